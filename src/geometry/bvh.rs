@@ -1,0 +1,167 @@
+//! One obvhs `Bvh2` over every primitive of the scene, shared read-only by all render threads.
+//!
+//! `Bvh2` rather than `CwBvh`: obvhs 0.4.0's `CwBvh` misses rays whose direction has a `-0.0`
+//! component and its node tests ignore `ray.tmin` (see DEPENDENCIES.md); `tests/geometry.rs`
+//! checks that the wrapper handles those rays.
+
+use super::primitive::{LocalHit, Placed, Primitive};
+use super::{GouraudVertices, Shading, Shape, ShapeGeometry, SurfaceHit};
+use glam::{Vec3, Vec3A};
+use obvhs::{bvh2::Bvh2, ray::Ray, ray::RayHit, BvhBuildParams};
+use std::time::Duration;
+
+/// The scene's primitives in BVH order and the BVH over them.
+pub struct SceneGeometry {
+    primitives: Vec<Placed>,
+    bvh: Option<Bvh2>,
+    shapes: Vec<Shape>,
+}
+
+impl SceneGeometry {
+    /// Builds the BVH. Degenerate (zero-area) triangles are left out: no ray can hit them.
+    pub fn build(shapes: &[Shape]) -> Self {
+        let mut primitives = Vec::new();
+        for (index, shape) in shapes.iter().enumerate() {
+            let shape_id = index as u32;
+            match &shape.geometry {
+                &ShapeGeometry::Sphere { center, radius } => primitives.push(Placed {
+                    primitive: Primitive::Sphere { center, radius },
+                    shape: shape_id,
+                }),
+                &ShapeGeometry::Quad { corner, u, v } => primitives.push(Placed {
+                    primitive: Primitive::Parallelogram { corner, u, v },
+                    shape: shape_id,
+                }),
+                ShapeGeometry::Mesh { mesh, .. } => {
+                    for triangle in 0..mesh.triangles.len() {
+                        let [a, b, c] = mesh.corners(triangle);
+                        let (e1, e2) = (b - a, c - a);
+                        if e1.cross(e2).length_squared() > 0.0 {
+                            let primitive = Primitive::Triangle {
+                                v0: a,
+                                e1,
+                                e2,
+                                triangle: triangle as u32,
+                            };
+                            primitives.push(Placed {
+                                primitive,
+                                shape: shape_id,
+                            });
+                        }
+                    }
+                }
+            }
+        }
+        let bvh = (!primitives.is_empty()).then(|| {
+            let bvh = obvhs::bvh2::builder::build_bvh2(
+                &primitives,
+                BvhBuildParams::medium_build(),
+                &mut Duration::default(),
+            );
+            primitives = bvh
+                .primitive_indices
+                .iter()
+                .map(|&i| primitives[i as usize])
+                .collect();
+            bvh
+        });
+        SceneGeometry {
+            primitives,
+            bvh,
+            shapes: shapes.to_vec(),
+        }
+    }
+
+    /// The number of primitives in the BVH.
+    pub fn primitive_count(&self) -> usize {
+        self.primitives.len()
+    }
+
+    /// The closest hit along a ray from `origin` in unit direction `direction`.
+    pub fn closest(&self, origin: Vec3, direction: Vec3) -> Option<SurfaceHit> {
+        let bvh = self.bvh.as_ref()?;
+        let ray = make_ray(origin, direction, f32::INFINITY);
+        let mut hit = RayHit::none();
+        let found = bvh.ray_traverse(ray, &mut hit, |ray, id| {
+            self.primitives[id].primitive.intersect(ray)
+        });
+        if !found {
+            return None;
+        }
+        let placed = &self.primitives[hit.primitive_id as usize];
+        let local = placed.primitive.local_hit(origin, direction, hit.t);
+        Some(self.surface_hit(placed, &local, -direction))
+    }
+
+    /// Whether the segment from `origin` along unit `direction` up to `distance` is free.
+    pub fn unoccluded(&self, origin: Vec3, direction: Vec3, distance: f32) -> bool {
+        match &self.bvh {
+            None => true,
+            Some(bvh) => bvh.ray_traverse_miss(make_ray(origin, direction, distance), |ray, id| {
+                self.primitives[id].primitive.intersect(ray)
+            }),
+        }
+    }
+
+    fn surface_hit(&self, placed: &Placed, local: &LocalHit, wo: Vec3) -> SurfaceHit {
+        let shape = &self.shapes[placed.shape as usize];
+        let side = if local.normal.dot(wo) < 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
+        let geometric_normal = local.normal * side;
+        let mut shading_normal = geometric_normal;
+        let mut gouraud = None;
+        if let (ShapeGeometry::Mesh { mesh, shading }, Primitive::Triangle { triangle, .. }) =
+            (&shape.geometry, placed.primitive)
+        {
+            let vertices = mesh.triangles[triangle as usize].map(|i| i as usize);
+            // Vertex normals on the viewer's side; a zero (missing) one falls back to the face.
+            let normals = vertices.map(|i| {
+                let n = mesh.normals[i];
+                let n = if n == Vec3::ZERO { local.normal } else { n };
+                if n.dot(local.normal) < 0.0 {
+                    -n * side
+                } else {
+                    n * side
+                }
+            });
+            match shading {
+                Shading::Flat => {}
+                Shading::Phong => {
+                    let [b0, b1, b2] = local.barycentric;
+                    shading_normal = (normals[0] * b0 + normals[1] * b1 + normals[2] * b2)
+                        .try_normalize()
+                        .unwrap_or(geometric_normal);
+                }
+                Shading::Gouraud => {
+                    gouraud = Some(GouraudVertices {
+                        positions: vertices.map(|i| mesh.positions[i]),
+                        normals,
+                        weights: local.barycentric,
+                    })
+                }
+            }
+        }
+        SurfaceHit {
+            position: local.position,
+            geometric_normal,
+            shading_normal,
+            material: shape.material,
+            error_scale: local.error_scale,
+            gouraud,
+        }
+    }
+}
+
+/// An obvhs ray. Adding +0.0 turns a `-0.0` direction component into `+0.0` (obvhs 0.4.0's
+/// CwBvh bug; harmless for Bvh2, kept so a switch of BVH type stays correct).
+fn make_ray(origin: Vec3, direction: Vec3, tmax: f32) -> Ray {
+    Ray::new(
+        Vec3A::from(origin),
+        Vec3A::from(direction) + Vec3A::ZERO,
+        0.0,
+        tmax,
+    )
+}

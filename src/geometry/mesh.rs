@@ -1,0 +1,160 @@
+//! Triangle meshes from Wavefront OBJ files (through `tobj`), with or without normals.
+
+use glam::Vec3;
+use std::path::Path;
+
+/// How normals are interpolated within a triangle (the notes' "shading within polygons").
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Shading {
+    /// One normal per triangle: the geometric one.
+    Flat,
+    /// Every term evaluated at the three vertices and interpolated (linear in each light).
+    Gouraud,
+    /// The vertex normals interpolated, the terms evaluated with that normal at the hit.
+    Phong,
+}
+
+impl Shading {
+    pub fn parse(name: &str) -> Option<Self> {
+        match name {
+            "flat" => Some(Shading::Flat),
+            "gouraud" => Some(Shading::Gouraud),
+            "phong" => Some(Shading::Phong),
+            _ => None,
+        }
+    }
+}
+
+/// An indexed triangle mesh. `normals` has one entry per position; an entry may be zero where
+/// the file's normal was zero-length, in which case shading falls back to the face normal.
+#[derive(Clone, Debug, Default)]
+pub struct TriangleMesh {
+    pub positions: Vec<Vec3>,
+    pub normals: Vec<Vec3>,
+    pub triangles: Vec<[u32; 3]>,
+}
+
+impl TriangleMesh {
+    /// Builds a mesh; without `normals`, computes area-weighted vertex normals.
+    pub fn new(positions: Vec<Vec3>, normals: Option<Vec<Vec3>>, triangles: Vec<[u32; 3]>) -> Self {
+        let mut mesh = TriangleMesh {
+            normals: normals.unwrap_or_default(),
+            positions,
+            triangles,
+        };
+        if mesh.normals.len() != mesh.positions.len() {
+            mesh.normals = mesh.area_weighted_normals();
+        }
+        for n in &mut mesh.normals {
+            *n = n.try_normalize().unwrap_or(Vec3::ZERO);
+        }
+        mesh
+    }
+
+    fn area_weighted_normals(&self) -> Vec<Vec3> {
+        let mut normals = vec![Vec3::ZERO; self.positions.len()];
+        for t in &self.triangles {
+            let [a, b, c] = t.map(|i| self.positions[i as usize]);
+            let face = (b - a).cross(c - a); // length = 2 × area: area weighting
+            for &i in t {
+                normals[i as usize] += face;
+            }
+        }
+        normals
+    }
+
+    /// The corners of triangle `index`.
+    pub fn corners(&self, index: usize) -> [Vec3; 3] {
+        self.triangles[index].map(|i| self.positions[i as usize])
+    }
+}
+
+/// Loads every mesh of an OBJ file into one triangle mesh (polygons are triangulated).
+/// The error is a one-line reason; the caller adds the file and key.
+pub fn load_obj(path: &Path) -> Result<TriangleMesh, String> {
+    let options = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ..Default::default()
+    };
+    let (models, _materials) = tobj::load_obj(path, &options)
+        .map_err(|e| format!("cannot load mesh '{}': {e}", path.display()))?;
+    let (mut positions, mut normals, mut triangles) = (Vec::new(), Vec::new(), Vec::new());
+    let mut all_have_normals = true;
+    for model in &models {
+        let m = &model.mesh;
+        let base = positions.len() as u32;
+        let vertex_count = m.positions.len() / 3;
+        positions.extend(
+            m.positions
+                .chunks_exact(3)
+                .map(|p| Vec3::new(p[0], p[1], p[2])),
+        );
+        if m.normals.len() == m.positions.len() {
+            normals.extend(
+                m.normals
+                    .chunks_exact(3)
+                    .map(|n| Vec3::new(n[0], n[1], n[2])),
+            );
+        } else {
+            all_have_normals = false;
+            normals.extend(std::iter::repeat_n(Vec3::ZERO, vertex_count));
+        }
+        for t in m.indices.chunks_exact(3) {
+            if t.iter().any(|&i| i as usize >= vertex_count) {
+                return Err(format!(
+                    "mesh '{}' has a face index out of range",
+                    path.display()
+                ));
+            }
+            triangles.push([base + t[0], base + t[1], base + t[2]]);
+        }
+    }
+    if triangles.is_empty() {
+        return Err(format!("mesh '{}' has no faces", path.display()));
+    }
+    if let Some(p) = positions.iter().find(|p| !p.is_finite()) {
+        return Err(format!(
+            "mesh '{}' has a non-finite vertex {p}",
+            path.display()
+        ));
+    }
+    if let Some(n) = normals.iter().find(|n| !n.is_finite()) {
+        return Err(format!(
+            "mesh '{}' has a non-finite normal {n}",
+            path.display()
+        ));
+    }
+    Ok(TriangleMesh::new(
+        positions,
+        all_have_normals.then_some(normals),
+        triangles,
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn computed_normals_are_area_weighted_and_unit() {
+        // Two triangles of a unit square in the z = 0 plane, wound counter-clockwise: +z.
+        let positions = vec![Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y];
+        let mesh = TriangleMesh::new(positions, None, vec![[0, 1, 2], [0, 2, 3]]);
+        for n in &mesh.normals {
+            assert!((*n - Vec3::Z).length() < 1e-6, "{n}");
+        }
+    }
+
+    #[test]
+    fn zero_length_file_normals_become_zero_for_fallback() {
+        let positions = vec![Vec3::ZERO, Vec3::X, Vec3::Y];
+        let mesh = TriangleMesh::new(
+            positions,
+            Some(vec![Vec3::ZERO, Vec3::Z * 2.0, Vec3::Z]),
+            vec![[0, 1, 2]],
+        );
+        assert_eq!(mesh.normals[0], Vec3::ZERO);
+        assert_eq!(mesh.normals[1], Vec3::Z);
+    }
+}

@@ -1,0 +1,71 @@
+//! Geometry: exact spheres, parallelograms and triangle meshes, the camera, and one obvhs BVH
+//! over the whole scene that answers closest-hit and any-hit (shadow) queries.
+
+mod bvh;
+mod camera;
+mod mesh;
+mod primitive;
+
+pub use bvh::SceneGeometry;
+pub use camera::Camera;
+pub use mesh::{load_obj, Shading, TriangleMesh};
+pub use primitive::Primitive;
+
+use glam::Vec3;
+use std::sync::Arc;
+
+/// A shape of the scene with its material (an index into the scene's materials).
+#[derive(Clone, Debug)]
+pub struct Shape {
+    pub material: usize,
+    pub geometry: ShapeGeometry,
+}
+
+/// What a shape is.
+#[derive(Clone, Debug)]
+pub enum ShapeGeometry {
+    /// An exact sphere (not tessellated).
+    Sphere { center: Vec3, radius: f32 },
+    /// A parallelogram `corner + a·u + b·v`, a, b ∈ [0, 1]; normal `normalize(u × v)`.
+    Quad { corner: Vec3, u: Vec3, v: Vec3 },
+    /// A triangle mesh and how its normals are interpolated.
+    Mesh {
+        mesh: Arc<TriangleMesh>,
+        shading: Shading,
+    },
+}
+
+/// The vertices of the triangle under a Gouraud-shaded hit: the estimator evaluates each term at
+/// them and interpolates with `weights` (barycentric), which keeps each term linear in its light.
+#[derive(Clone, Copy, Debug)]
+pub struct GouraudVertices {
+    pub positions: [Vec3; 3],
+    /// Unit vertex normals, on the viewer's side of the triangle.
+    pub normals: [Vec3; 3],
+    pub weights: [f32; 3],
+}
+
+/// What a camera ray found: the shading point and its frame.
+#[derive(Clone, Copy, Debug)]
+pub struct SurfaceHit {
+    pub position: Vec3,
+    /// Unit geometric normal, turned towards the viewer (surfaces are two-sided).
+    pub geometric_normal: Vec3,
+    /// Unit shading normal, on the same side as `geometric_normal`.
+    pub shading_normal: Vec3,
+    pub material: usize,
+    /// Magnitude of the numbers the hit point was computed from: the scale of its rounding error.
+    pub error_scale: f32,
+    pub gouraud: Option<GouraudVertices>,
+}
+
+/// Where a ray leaving `position` must start so that it cannot hit the surface it leaves:
+/// pushed along the geometric normal `normal` (on the side the ray leaves to) by 2⁻¹⁶ of the
+/// hit's magnitude, about 500 f32 ulps of it — well above the few ulps of error in a hit point
+/// recomputed from the primitive (sphere: reprojected; parallelogram and triangle: from their
+/// parameters).
+#[inline]
+pub fn offset_origin(position: Vec3, normal: Vec3, error_scale: f32) -> Vec3 {
+    let scale = error_scale.max(position.abs().max_element());
+    position + normal * (scale * (1.0 / 65536.0))
+}

@@ -1,0 +1,266 @@
+//! The primitives the BVH holds: exact spheres, parallelograms and single triangles.
+//! `intersect` returns the ray parameter of the nearest hit in (tmin, tmax), or +∞.
+
+use glam::{Vec3, Vec3A};
+use obvhs::{aabb::Aabb, ray::Ray, Boundable};
+
+#[derive(Clone, Copy, Debug)]
+pub enum Primitive {
+    Sphere {
+        center: Vec3,
+        radius: f32,
+    },
+    Parallelogram {
+        corner: Vec3,
+        u: Vec3,
+        v: Vec3,
+    },
+    /// Triangle `triangle` of the mesh of shape `shape`, stored as v0 and two edges.
+    Triangle {
+        v0: Vec3,
+        e1: Vec3,
+        e2: Vec3,
+        triangle: u32,
+    },
+}
+
+/// A primitive and the shape it belongs to.
+#[derive(Clone, Copy, Debug)]
+pub struct Placed {
+    pub primitive: Primitive,
+    pub shape: u32,
+}
+
+/// Where on a primitive a hit lies, in the primitive's own parameters.
+#[derive(Clone, Copy, Debug)]
+pub struct LocalHit {
+    pub position: Vec3,
+    /// Unit geometric normal as the primitive defines it (not yet turned to the viewer).
+    pub normal: Vec3,
+    /// Triangle barycentrics (b0, b1, b2); unused for other primitives.
+    pub barycentric: [f32; 3],
+    pub error_scale: f32,
+}
+
+impl Primitive {
+    #[inline]
+    pub fn intersect(&self, ray: &Ray) -> f32 {
+        let (o, d) = (Vec3::from(ray.origin), Vec3::from(ray.direction));
+        let t = match *self {
+            Primitive::Sphere { center, radius } => {
+                intersect_sphere(o, d, center, radius, ray.tmin)
+            }
+            Primitive::Parallelogram { corner, u, v } => {
+                intersect_parallelogram(o, d, corner, u, v)
+            }
+            Primitive::Triangle { v0, e1, e2, .. } => intersect_triangle(o, d, v0, e1, e2).0,
+        };
+        if t > ray.tmin && t < ray.tmax {
+            t
+        } else {
+            f32::INFINITY
+        }
+    }
+
+    /// The hit point and normal for a hit at `t` along (o, d), recomputed from the primitive's
+    /// parameters rather than from `o + t·d`, so that its error scales with the primitive.
+    pub fn local_hit(&self, o: Vec3, d: Vec3, t: f32) -> LocalHit {
+        match *self {
+            Primitive::Sphere { center, radius } => {
+                let normal = (o + d * t - center).normalize();
+                LocalHit {
+                    position: center + normal * radius,
+                    normal,
+                    barycentric: [1.0, 0.0, 0.0],
+                    error_scale: center.abs().max_element() + radius,
+                }
+            }
+            Primitive::Parallelogram { corner, u, v } => {
+                let n = u.cross(v);
+                let w = o + d * t - corner;
+                let (a, b) = (
+                    w.cross(v).dot(n) / n.length_squared(),
+                    u.cross(w).dot(n) / n.length_squared(),
+                );
+                LocalHit {
+                    position: corner + u * a + v * b,
+                    normal: n.normalize(),
+                    barycentric: [1.0, 0.0, 0.0],
+                    error_scale: corner.abs().max_element()
+                        + u.abs().max_element()
+                        + v.abs().max_element(),
+                }
+            }
+            Primitive::Triangle { v0, e1, e2, .. } => {
+                let (_, b1, b2) = intersect_triangle(o, d, v0, e1, e2);
+                LocalHit {
+                    position: v0 + e1 * b1 + e2 * b2,
+                    normal: e1.cross(e2).normalize(),
+                    barycentric: [1.0 - b1 - b2, b1, b2],
+                    error_scale: v0.abs().max_element()
+                        + e1.abs().max_element()
+                        + e2.abs().max_element(),
+                }
+            }
+        }
+    }
+}
+
+/// Ray–sphere with the discriminant computed as r² − |oc − (oc·d)d|² (Haines et al., Ray Tracing
+/// Gems ch. 7), which avoids the cancellation of b² − c far from the sphere. `d` is unit length.
+#[inline]
+fn intersect_sphere(o: Vec3, d: Vec3, center: Vec3, radius: f32, tmin: f32) -> f32 {
+    let oc = o - center;
+    let b = oc.dot(d);
+    let h = radius * radius - (oc - d * b).length_squared();
+    if h < 0.0 {
+        return f32::INFINITY;
+    }
+    let root = h.sqrt();
+    let near = -b - root;
+    if near > tmin {
+        near
+    } else {
+        -b + root
+    }
+}
+
+#[inline]
+fn intersect_parallelogram(o: Vec3, d: Vec3, corner: Vec3, u: Vec3, v: Vec3) -> f32 {
+    let n = u.cross(v);
+    let denominator = n.dot(d);
+    if denominator == 0.0 {
+        return f32::INFINITY;
+    }
+    let t = n.dot(corner - o) / denominator;
+    let w = o + d * t - corner;
+    let inv = 1.0 / n.length_squared();
+    let a = w.cross(v).dot(n) * inv;
+    let b = u.cross(w).dot(n) * inv;
+    if (0.0..=1.0).contains(&a) && (0.0..=1.0).contains(&b) {
+        t
+    } else {
+        f32::INFINITY
+    }
+}
+
+/// Möller–Trumbore, two-sided. Returns (t, b1, b2); t = +∞ on a miss.
+#[inline]
+fn intersect_triangle(o: Vec3, d: Vec3, v0: Vec3, e1: Vec3, e2: Vec3) -> (f32, f32, f32) {
+    let p = d.cross(e2);
+    let det = e1.dot(p);
+    if det == 0.0 || !det.is_finite() {
+        return (f32::INFINITY, 0.0, 0.0);
+    }
+    let inv = 1.0 / det;
+    let s = o - v0;
+    let b1 = s.dot(p) * inv;
+    if !(0.0..=1.0).contains(&b1) {
+        return (f32::INFINITY, 0.0, 0.0);
+    }
+    let q = s.cross(e1);
+    let b2 = d.dot(q) * inv;
+    if b2 < 0.0 || b1 + b2 > 1.0 {
+        return (f32::INFINITY, 0.0, 0.0);
+    }
+    (e2.dot(q) * inv, b1, b2)
+}
+
+impl Boundable for Placed {
+    fn aabb(&self) -> Aabb {
+        let (min, max) = match self.primitive {
+            Primitive::Sphere { center, radius } => {
+                (center - Vec3::splat(radius), center + Vec3::splat(radius))
+            }
+            Primitive::Parallelogram { corner, u, v } => {
+                let points = [corner, corner + u, corner + v, corner + u + v];
+                bounds(&points)
+            }
+            Primitive::Triangle { v0, e1, e2, .. } => bounds(&[v0, v0 + e1, v0 + e2]),
+        };
+        // Pad flat boxes (axis-aligned quads and triangles) by a relative hair so slab tests
+        // never divide a zero extent.
+        let pad = Vec3::splat(
+            (max - min)
+                .max_element()
+                .max(min.abs().max(max.abs()).max_element())
+                * 1e-6,
+        );
+        Aabb::new(Vec3A::from(min - pad), Vec3A::from(max + pad))
+    }
+}
+
+fn bounds(points: &[Vec3]) -> (Vec3, Vec3) {
+    let min = points.iter().fold(Vec3::INFINITY, |a, &p| a.min(p));
+    let max = points.iter().fold(Vec3::NEG_INFINITY, |a, &p| a.max(p));
+    (min, max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ray(o: Vec3, d: Vec3) -> Ray {
+        Ray::new(
+            Vec3A::from(o),
+            Vec3A::from(d.normalize()),
+            0.0,
+            f32::INFINITY,
+        )
+    }
+
+    #[test]
+    fn sphere_hit_from_outside_and_inside() {
+        let s = Primitive::Sphere {
+            center: Vec3::ZERO,
+            radius: 1.0,
+        };
+        assert!((s.intersect(&ray(Vec3::new(0.0, 0.0, 5.0), -Vec3::Z)) - 4.0).abs() < 1e-6);
+        assert!((s.intersect(&ray(Vec3::ZERO, Vec3::X)) - 1.0).abs() < 1e-6);
+        assert_eq!(
+            s.intersect(&ray(Vec3::new(0.0, 2.0, 5.0), -Vec3::Z)),
+            f32::INFINITY
+        );
+    }
+
+    #[test]
+    fn sphere_far_away_is_accurate() {
+        // b² − c would lose all digits here (|oc|² = 1e8, r² = 1); the stable form keeps them.
+        let s = Primitive::Sphere {
+            center: Vec3::new(0.0, 0.0, -1e4),
+            radius: 1.0,
+        };
+        let t = s.intersect(&ray(Vec3::new(0.5, 0.0, 0.0), -Vec3::Z));
+        let exact = 1e4 - (1.0f32 - 0.25).sqrt();
+        assert!((t - exact).abs() < 2e-3, "{t} vs {exact}"); // 2 ulp of 1e4 is 2e-3
+    }
+
+    #[test]
+    fn parallelogram_and_triangle_bounds() {
+        let q = Primitive::Parallelogram {
+            corner: Vec3::ZERO,
+            u: Vec3::X,
+            v: Vec3::Y,
+        };
+        assert!((q.intersect(&ray(Vec3::new(0.5, 0.5, 2.0), -Vec3::Z)) - 2.0).abs() < 1e-6);
+        assert_eq!(
+            q.intersect(&ray(Vec3::new(1.5, 0.5, 2.0), -Vec3::Z)),
+            f32::INFINITY
+        );
+        let t = Primitive::Triangle {
+            v0: Vec3::ZERO,
+            e1: Vec3::X,
+            e2: Vec3::Y,
+            triangle: 0,
+        };
+        assert!((t.intersect(&ray(Vec3::new(0.25, 0.25, -1.0), Vec3::Z)) - 1.0).abs() < 1e-6);
+        assert_eq!(
+            t.intersect(&ray(Vec3::new(0.75, 0.75, -1.0), Vec3::Z)),
+            f32::INFINITY
+        );
+        let hit = t.local_hit(Vec3::new(0.25, 0.25, -1.0), Vec3::Z, 1.0);
+        assert!(
+            (hit.barycentric[1] - 0.25).abs() < 1e-6 && (hit.barycentric[0] - 0.5).abs() < 1e-6
+        );
+    }
+}

@@ -1,0 +1,137 @@
+//! Image files: linear f32 OpenEXR, or 8-bit sRGB PNG after an exposure of `2^EV`.
+
+use super::write_atomic;
+use crate::error::{Error, Result};
+use crate::image::Image;
+use std::path::Path;
+
+/// The output format, chosen by the file extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OutputFormat {
+    /// Linear f32 RGB OpenEXR.
+    Exr,
+    /// sRGB-encoded 8-bit PNG, values clamped to [0, 1] after exposure.
+    Png,
+}
+
+impl OutputFormat {
+    pub fn from_path(path: &Path) -> Result<Self> {
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
+            Some("exr") => Ok(OutputFormat::Exr),
+            Some("png") => Ok(OutputFormat::Png),
+            _ => Err(Error::file(
+                path,
+                "output must end in .exr (linear float) or .png (sRGB)",
+            )),
+        }
+    }
+}
+
+/// Writes `image` to `path` (format from the extension), atomically. `exposure` (EV) applies to
+/// PNG only: EXR output is the linear radiance itself.
+pub fn save_image(image: &Image, path: &Path, exposure: f32) -> Result<()> {
+    let format = OutputFormat::from_path(path)?;
+    if let Some(v) = image.as_slice().iter().find(|v| !v.is_finite()) {
+        return Err(Error::file(
+            path,
+            format!("refusing to write an image with a non-finite value ({v})"),
+        ));
+    }
+    match format {
+        OutputFormat::Exr => write_atomic(path, |w| {
+            let (width, height) = (image.width() as usize, image.height() as usize);
+            let data = image.as_slice();
+            let pixels = exr::prelude::SpecificChannels::rgb(|p: exr::prelude::Vec2<usize>| {
+                let i = 3 * (p.y() * width + p.x());
+                (data[i], data[i + 1], data[i + 2])
+            });
+            use exr::prelude::WritableImage;
+            exr::prelude::Image::from_channels((width, height), pixels)
+                .write()
+                .to_buffered(w)
+                .map_err(|e| Error::file(path, format!("cannot write EXR: {e}")))
+        }),
+        OutputFormat::Png => {
+            let rgb = to_srgb8(image, exposure);
+            write_atomic(path, |w| {
+                rgb.write_to(w, image::ImageFormat::Png)
+                    .map_err(|e| Error::file(path, format!("cannot write PNG: {e}")))
+            })
+        }
+    }
+}
+
+/// The display encoding: `2^exposure · v`, clamped to [0, 1], sRGB transfer curve, 8 bits.
+pub fn to_srgb8(image: &Image, exposure: f32) -> image::RgbImage {
+    let scale = exposure.exp2();
+    let bytes = image
+        .as_slice()
+        .iter()
+        .map(|&v| (srgb_encode(v * scale) * 255.0 + 0.5) as u8)
+        .collect();
+    image::RgbImage::from_raw(image.width(), image.height(), bytes).expect("3 bytes per pixel")
+}
+
+/// The sRGB opto-electronic transfer function (IEC 61966-2-1) of a linear value, clamped to [0, 1].
+pub fn srgb_encode(linear: f32) -> f32 {
+    let v = linear.clamp(0.0, 1.0);
+    if v <= 0.003_130_8 {
+        12.92 * v
+    } else {
+        1.055 * v.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// Reads the R, G, B channels of the first layer of an EXR file (for tests and tools).
+pub fn read_exr_rgb(path: &Path) -> Result<Image> {
+    use exr::prelude::{read_first_rgba_layer_from_file, Vec2};
+    let image = read_first_rgba_layer_from_file(
+        path,
+        |resolution, _| Image3::new(resolution.width() as u32, resolution.height() as u32),
+        |img: &mut Image3, p: Vec2<usize>, (r, g, b, _a): (f32, f32, f32, f32)| {
+            let w = img.width() as usize;
+            let s = img.as_mut_slice();
+            let i = 3 * (p.y() * w + p.x());
+            s[i..i + 3].copy_from_slice(&[r, g, b]);
+        },
+    )
+    .map_err(|e| Error::file(path, format!("cannot read EXR: {e}")))?;
+    Ok(image.layer_data.channel_data.pixels)
+}
+
+type Image3 = crate::image::Image;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn srgb_known_values() {
+        assert_eq!(srgb_encode(0.0), 0.0);
+        assert!((srgb_encode(1.0) - 1.0).abs() < 1e-6);
+        // 0.18 linear (mid grey) encodes to 0.4614 (IEC 61966-2-1).
+        assert!((srgb_encode(0.18) - 0.4614).abs() < 1e-3);
+        assert_eq!(
+            srgb_encode(-1.0),
+            0.0,
+            "negative (SH) values clamp only at display"
+        );
+    }
+
+    #[test]
+    fn exr_round_trip_is_exact() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("x.exr");
+        let mut img = Image::new(5, 3);
+        for (i, v) in img.as_mut_slice().iter_mut().enumerate() {
+            *v = (i as f32 * 0.37).sin() * 1e3;
+        }
+        save_image(&img, &path, 0.0).unwrap();
+        assert_eq!(read_exr_rgb(&path).unwrap(), img);
+    }
+}

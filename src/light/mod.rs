@@ -1,0 +1,94 @@
+//! Light sources. Every light type answers one question, [`Light::incident`]: from where, from
+//! how far, and with what unit-intensity irradiance factor light reaches a point. One shared
+//! estimator (`render::estimate`) turns that into radiance for every type.
+//!
+//! - `point` (the notes' point source): radiant intensity `I` W/sr, attenuation
+//!   `1/(a0 + a1·d + a2·d²)`; `[0, 0, 1]` is the physical inverse-square law.
+//! - `directional` (the notes' distant source): irradiance `E` W/m² on a surface facing it.
+//! - ambient (see [`Ambient`]): radiance `a` from every direction, no shadows: `i = aλ`.
+
+use glam::Vec3;
+
+/// A named light of the scene. Its basis term is rendered at `intensity = 1`, `color = [1,1,1]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Light {
+    pub name: String,
+    pub kind: LightKind,
+    /// `intensity` (W/sr) of a point light, `irradiance` (W/m²) of a directional one.
+    pub intensity: f32,
+    pub color: Vec3,
+}
+
+/// The geometry of a light: what a change to needs a re-render.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LightKind {
+    Point {
+        position: Vec3,
+        attenuation: [f32; 3],
+    },
+    /// `direction` is the unit direction the light travels.
+    Directional { direction: Vec3 },
+}
+
+/// The ambient term: radiance `color` arriving from every direction, unshadowed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ambient {
+    pub color: Vec3,
+}
+
+/// How light from a source at unit intensity arrives at a point.
+#[derive(Clone, Copy, Debug)]
+pub struct Incident {
+    /// Unit direction from the point towards the light.
+    pub wi: Vec3,
+    /// Distance to the light (infinite for a distant light): a shadow ray's extent.
+    pub distance: f32,
+    /// Irradiance on a surface facing the light, per unit intensity.
+    pub irradiance: f32,
+}
+
+impl LightKind {
+    /// The type name used in scene and lighting files.
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            LightKind::Point { .. } => "point",
+            LightKind::Directional { .. } => "directional",
+        }
+    }
+
+    /// The name of the scalar key that scales this light (`intensity` or `irradiance`).
+    pub fn scale_key(&self) -> &'static str {
+        match self {
+            LightKind::Point { .. } => "intensity",
+            LightKind::Directional { .. } => "irradiance",
+        }
+    }
+
+    /// Light arriving at `p`, or `None` where it cannot (a point light exactly at `p`).
+    #[inline]
+    pub fn incident(&self, p: Vec3) -> Option<Incident> {
+        match *self {
+            LightKind::Point {
+                position,
+                attenuation: [a0, a1, a2],
+            } => {
+                let to_light = position - p;
+                let distance = to_light.length();
+                if distance <= 0.0 {
+                    return None;
+                }
+                let denominator = a0 + distance * (a1 + distance * a2);
+                Some(Incident {
+                    wi: to_light / distance,
+                    distance,
+                    irradiance: 1.0 / denominator,
+                })
+            }
+            LightKind::Directional { direction } => Some(Incident {
+                wi: -direction,
+                distance: f32::INFINITY,
+                irradiance: 1.0,
+            }),
+        }
+    }
+}

@@ -1,0 +1,258 @@
+//! The `relight` command line: a thin layer over the library. `anyhow` lives only here.
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use relight::{io, render_basis, render_direct, BasisSet, Lighting, Plan, Precision, Rig, Scene};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+#[derive(Parser)]
+#[command(
+    name = "relight",
+    version,
+    about = "Render a basis once, relight it instantly: light is linear."
+)]
+struct Cli {
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, global = true)]
+    threads: Option<usize>,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render the basis of a scene: one image per term, into a multi-layer EXR.
+    Render {
+        scene: PathBuf,
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Override [render] spp.
+        #[arg(long)]
+        spp: Option<u32>,
+        /// Override [render] sh_order (no effect without an [environment]).
+        #[arg(long)]
+        sh_order: Option<u32>,
+        /// Store the basis as half floats (f16) instead of f32.
+        #[arg(long)]
+        f16: bool,
+    },
+    /// Relight a basis with the scene's lighting, changed by an optional lighting file.
+    Apply {
+        basis: PathBuf,
+        lighting: Option<PathBuf>,
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Exposure in stops, applied to PNG output only.
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        exposure: f32,
+    },
+    /// Render one lighting configuration directly (no basis), for validation.
+    Direct {
+        scene: PathBuf,
+        lighting: Option<PathBuf>,
+        #[arg(short, long)]
+        output: PathBuf,
+        #[arg(long)]
+        spp: Option<u32>,
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        exposure: f32,
+    },
+    /// Print the plan of a scene file or the contents of a basis file.
+    Info { file: PathBuf },
+    /// Render the built-in demo scene (no input files) and relight it a few ways.
+    Demo {
+        #[arg(short, long, default_value = "demo-out")]
+        output: PathBuf,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    if let Some(n) = cli.threads {
+        if let Err(e) = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+        {
+            eprintln!("error: cannot set up {n} threads: {e}");
+            return ExitCode::FAILURE;
+        }
+    }
+    match run(cli.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {}", relight::error::one_line(&format!("{e:#}")));
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(command: Command) -> Result<()> {
+    match command {
+        Command::Render {
+            scene,
+            output,
+            spp,
+            sh_order,
+            f16,
+        } => {
+            let mut scene = load_scene(&scene, spp)?;
+            if sh_order.is_some() {
+                eprintln!(
+                    "note: {} has no [environment]: --sh-order has no effect",
+                    scene.name
+                );
+            }
+            let plan = Plan::new(&scene);
+            let start = Instant::now();
+            let basis = render_basis(&scene, &plan, &Bar::new("render"))?;
+            let elapsed = start.elapsed();
+            basis.save(&output, if f16 { Precision::F16 } else { Precision::F32 })?;
+            println!(
+                "wrote {} ({} terms, {}×{}, {} spp) in {:.2} s",
+                output.display(),
+                basis.terms.len(),
+                basis.meta.width,
+                basis.meta.height,
+                basis.meta.spp,
+                elapsed.as_secs_f64()
+            );
+        }
+        Command::Apply {
+            basis,
+            lighting,
+            output,
+            exposure,
+        } => {
+            io::OutputFormat::from_path(&output)?;
+            let basis = BasisSet::load(&basis)?;
+            let rig = lit_rig(&basis.rig, lighting.as_deref())?;
+            let image = basis.relight(&rig.weights(&basis.terms))?;
+            io::save_image(&image, &output, exposure)?;
+            println!("wrote {}", output.display());
+        }
+        Command::Direct {
+            scene,
+            lighting,
+            output,
+            spp,
+            exposure,
+        } => {
+            io::OutputFormat::from_path(&output)?;
+            let scene = load_scene(&scene, spp)?;
+            let plan = Plan::new(&scene);
+            let rig = lit_rig(&Rig::from_scene(&scene), lighting.as_deref())?;
+            let image = render_direct(
+                &scene,
+                &plan,
+                &rig.weights(&plan.term_ids()),
+                &Bar::new("direct"),
+            )?;
+            io::save_image(&image, &output, exposure)?;
+            println!("wrote {}", output.display());
+        }
+        Command::Info { file } => info(&file)?,
+        Command::Demo { output } => {
+            let start = Instant::now();
+            let report = relight::demo::run(&output, &Bar::new("demo"))?;
+            println!("terms: {}", report.terms.join(", "));
+            for f in &report.files {
+                println!("wrote {}", f.display());
+            }
+            println!(
+                "basis render {:.2} s; {} relights {:.2} ms in total; demo {:.2} s",
+                report.render_time.as_secs_f64(),
+                relight::demo::LIGHTINGS.len(),
+                report.relight_time.as_secs_f64() * 1e3,
+                start.elapsed().as_secs_f64()
+            );
+            println!("contact_sheet.png shows the basis images in the order of the terms above.");
+        }
+    }
+    Ok(())
+}
+
+fn load_scene(path: &Path, spp: Option<u32>) -> Result<Scene> {
+    let mut scene = Scene::load(path)?;
+    if let Some(spp) = spp {
+        anyhow::ensure!(
+            (1..=relight::scene::MAX_SPP).contains(&spp),
+            "--spp must be between 1 and {}",
+            relight::scene::MAX_SPP
+        );
+        scene.render.spp = spp;
+    }
+    Ok(scene)
+}
+
+fn lit_rig(rig: &Rig, lighting: Option<&Path>) -> Result<Rig> {
+    match lighting {
+        Some(path) => Ok(Lighting::load(path)?.apply(rig)?),
+        None => Ok(rig.clone()),
+    }
+}
+
+fn info(path: &Path) -> Result<()> {
+    let is_scene = path.extension().is_some_and(|e| e == "toml");
+    if is_scene {
+        let scene = Scene::load(path)?;
+        let r = &scene.render;
+        println!(
+            "scene {}: {}×{}, {} spp, seed {}, sampler {:?}",
+            scene.name, r.width, r.height, r.spp, r.seed, r.sampler
+        );
+        println!("{}", Plan::new(&scene));
+        return Ok(());
+    }
+    let basis = BasisSet::load(path)
+        .with_context(|| "expected a basis .exr or a scene .toml".to_string())?;
+    let m = &basis.meta;
+    println!(
+        "basis {}: {}×{}, {} spp, seed {}, {} terms",
+        path.display(),
+        m.width,
+        m.height,
+        m.spp,
+        m.seed,
+        basis.terms.len()
+    );
+    for (name, w) in basis.layer_names().iter().zip(basis.default_weights()) {
+        println!("  {name:<24} default weight [{}, {}, {}]", w[0], w[1], w[2]);
+    }
+    Ok(())
+}
+
+/// A progress bar on stderr; indicatif draws nothing when stderr is not a terminal.
+struct Bar(ProgressBar);
+
+impl Bar {
+    fn new(what: &str) -> Self {
+        let bar = ProgressBar::new(0);
+        bar.set_style(
+            ProgressStyle::with_template(
+                "{prefix} [{bar:40}] {percent}% {elapsed_precise} eta {eta}",
+            )
+            .expect("static template")
+            .progress_chars("=> "),
+        );
+        bar.set_prefix(what.to_string());
+        Bar(bar)
+    }
+}
+
+impl relight::Progress for Bar {
+    fn start(&self, total: u64) {
+        self.0.set_length(total);
+    }
+    fn advance(&self, pixels: u64) {
+        self.0.inc(pixels);
+    }
+}
+
+impl Drop for Bar {
+    fn drop(&mut self) {
+        self.0.finish_and_clear();
+    }
+}

@@ -1,0 +1,31 @@
+//! Lambertian reflection: `f = albedo / π`, the same in every direction (the notes' "Surfaces
+//! reflect light: Lambertian"; chalk, cloth, matte paint).
+//!
+//! Parameter: `albedo`, RGB in [0, 1] for energy conservation (values above 1 are accepted but
+//! create energy). A white (`albedo = 1`) surface under a uniform environment of radiance `a`
+//! has radiance `a`.
+
+use super::Brdf;
+use glam::Vec3;
+use std::f32::consts::FRAC_1_PI;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Lambert {
+    pub albedo: Vec3,
+}
+
+impl Brdf for Lambert {
+    #[inline]
+    fn eval(&self, wo: Vec3, wi: Vec3) -> Vec3 {
+        if wo.z <= 0.0 || wi.z <= 0.0 {
+            return Vec3::ZERO;
+        }
+        self.albedo * FRAC_1_PI
+    }
+    fn ambient_albedo(&self) -> Vec3 {
+        self.albedo
+    }
+    fn has_specular(&self) -> bool {
+        false
+    }
+}

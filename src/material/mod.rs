@@ -1,0 +1,72 @@
+//! Reflectance models. A closed set: [`Material`] is an enum of values, and every model also
+//! implements the small [`Brdf`] trait so that tests can be written once for all of them.
+//!
+//! Convention for every model: directions are in the local shading frame (z = shading normal),
+//! both pointing away from the surface, and `eval` returns the BRDF value **without** the cosine
+//! of the incident angle; the estimator multiplies by `cos θi`.
+
+mod frame;
+mod lambert;
+mod phong;
+
+pub use frame::Frame;
+pub use lambert::Lambert;
+pub use phong::Phong;
+
+use glam::Vec3;
+
+/// A bidirectional reflectance distribution function in the local shading frame.
+pub trait Brdf {
+    /// `f(wo, wi)` per RGB channel, excluding `cos θi`; zero when either direction is below the surface.
+    fn eval(&self, wo: Vec3, wi: Vec3) -> Vec3;
+    /// The diffuse albedo: what the notes' ambient term `i = aλ` multiplies (no shadows).
+    fn ambient_albedo(&self) -> Vec3;
+    /// Whether the model has a view-dependent (specular) lobe.
+    fn has_specular(&self) -> bool;
+}
+
+/// A named material of the scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NamedMaterial {
+    pub name: String,
+    pub model: Material,
+}
+
+/// Every reflectance model the engine knows.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Material {
+    Lambert(Lambert),
+    Phong(Phong),
+}
+
+impl Material {
+    /// The lowercase type name used in scene files.
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            Material::Lambert(_) => "lambert",
+            Material::Phong(_) => "phong",
+        }
+    }
+}
+
+impl Brdf for Material {
+    #[inline]
+    fn eval(&self, wo: Vec3, wi: Vec3) -> Vec3 {
+        match self {
+            Material::Lambert(m) => m.eval(wo, wi),
+            Material::Phong(m) => m.eval(wo, wi),
+        }
+    }
+    fn ambient_albedo(&self) -> Vec3 {
+        match self {
+            Material::Lambert(m) => m.ambient_albedo(),
+            Material::Phong(m) => m.ambient_albedo(),
+        }
+    }
+    fn has_specular(&self) -> bool {
+        match self {
+            Material::Lambert(m) => m.has_specular(),
+            Material::Phong(m) => m.has_specular(),
+        }
+    }
+}

@@ -1,0 +1,192 @@
+//! Lighting files: what `apply` and `direct` change in a rig. Anything not named keeps its
+//! value; a name the rig does not know is an error listing the known ones; a change that needs
+//! a re-render (position, direction, attenuation, type) is an error that says so.
+
+use super::{LightType, Rig};
+use crate::error::{Error, Result};
+use crate::scene::Source;
+use glam::Vec3;
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::ops::Range;
+use std::path::Path;
+use toml::Spanned;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLighting {
+    #[serde(default)]
+    light: BTreeMap<String, Spanned<RawLightChange>>,
+    ambient: Option<Spanned<RawAmbientChange>>,
+    environment: Option<Spanned<toml::Value>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLightChange {
+    intensity: Option<Spanned<f64>>,
+    irradiance: Option<Spanned<f64>>,
+    color: Option<Spanned<[f64; 3]>>,
+    enabled: Option<Spanned<bool>>,
+    position: Option<Spanned<toml::Value>>,
+    direction: Option<Spanned<toml::Value>>,
+    attenuation: Option<Spanned<toml::Value>>,
+    #[serde(rename = "type")]
+    kind: Option<Spanned<toml::Value>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawAmbientChange {
+    color: Option<Spanned<[f64; 3]>>,
+    enabled: Option<Spanned<bool>>,
+}
+
+/// A parsed lighting file, ready to [`apply`](Lighting::apply) to a rig.
+pub struct Lighting {
+    source: Source,
+    raw: RawLighting,
+}
+
+impl Lighting {
+    /// Reads a lighting file.
+    pub fn load(path: &Path) -> Result<Lighting> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Error::file(path, format!("cannot read lighting file: {e}")))?;
+        Lighting::from_toml(&text, &path.display().to_string())
+    }
+
+    /// Parses lighting TOML `text`, reported as `name`.
+    pub fn from_toml(text: &str, name: &str) -> Result<Lighting> {
+        let source = Source {
+            name: name.to_string(),
+            text: text.to_string(),
+        };
+        let raw = source.parse()?;
+        Ok(Lighting { source, raw })
+    }
+
+    /// The rig with this file's changes.
+    ///
+    /// ```
+    /// use relight::relight::{Lighting, Rig, LightSetting, LightType};
+    /// let rig = Rig {
+    ///     lights: vec![LightSetting { name: "key".into(), kind: LightType::Point, intensity: 30.0, color: glam::Vec3::ONE, enabled: true }],
+    ///     ambient: None,
+    /// };
+    /// let lit = Lighting::from_toml("[light.key]\nintensity = 50.0\n", "l.toml")?.apply(&rig)?;
+    /// assert_eq!(lit.lights[0].intensity, 50.0);
+    /// assert!(Lighting::from_toml("[light.fill]\nenabled = false\n", "l.toml")?.apply(&rig).is_err());
+    /// # Ok::<(), relight::Error>(())
+    /// ```
+    pub fn apply(&self, rig: &Rig) -> Result<Rig> {
+        let mut out = rig.clone();
+        let err =
+            |span: &Range<usize>, key: &str, message: String| self.source.error(span, key, message);
+        if let Some(env) = &self.raw.environment {
+            return Err(err(
+                &env.span(),
+                "environment",
+                "this basis has no environment terms (render a scene with [environment])".into(),
+            ));
+        }
+        for (name, change) in &self.raw.light {
+            let span = change.span();
+            let prefix = format!("light.{name}");
+            let index = rig.light_index(name).ok_or_else(|| {
+                let known: Vec<_> = rig.lights.iter().map(|l| l.name.as_str()).collect();
+                let known = if known.is_empty() {
+                    "none".to_string()
+                } else {
+                    known.join(", ")
+                };
+                err(
+                    &span,
+                    &prefix,
+                    format!("no light named '{name}' in the basis (known: {known})"),
+                )
+            })?;
+            let change = change.get_ref();
+            for (key, value) in [
+                ("position", &change.position),
+                ("direction", &change.direction),
+                ("attenuation", &change.attenuation),
+                ("type", &change.kind),
+            ] {
+                if let Some(v) = value {
+                    return Err(err(
+                        &v.span(),
+                        &format!("{prefix}.{key}"),
+                        format!("changing a light's {key} needs a re-render (`relight render`)"),
+                    ));
+                }
+            }
+            let light = &mut out.lights[index];
+            let (scale, other) = match light.kind {
+                LightType::Point => (&change.intensity, ("irradiance", &change.irradiance)),
+                LightType::Directional => (&change.irradiance, ("intensity", &change.intensity)),
+            };
+            if let Some(v) = other.1 {
+                return Err(err(
+                    &v.span(),
+                    &format!("{prefix}.{}", other.0),
+                    format!(
+                        "a {} light is scaled by `{}`",
+                        light.kind.name(),
+                        light.kind.scale_key()
+                    ),
+                ));
+            }
+            if let Some(v) = scale {
+                light.intensity = non_negative(
+                    &self.source,
+                    v,
+                    &format!("{prefix}.{}", light.kind.scale_key()),
+                )?;
+            }
+            if let Some(c) = &change.color {
+                light.color = color(&self.source, c, &format!("{prefix}.color"))?;
+            }
+            if let Some(e) = &change.enabled {
+                light.enabled = *e.get_ref();
+            }
+        }
+        if let Some(change) = &self.raw.ambient {
+            let ambient = out.ambient.as_mut().ok_or_else(|| {
+                err(
+                    &change.span(),
+                    "ambient",
+                    "the basis has no ambient term".into(),
+                )
+            })?;
+            let change = change.get_ref();
+            if let Some(c) = &change.color {
+                ambient.color = color(&self.source, c, "ambient.color")?;
+            }
+            if let Some(e) = &change.enabled {
+                ambient.enabled = *e.get_ref();
+            }
+        }
+        Ok(out)
+    }
+}
+
+fn non_negative(source: &Source, value: &Spanned<f64>, key: &str) -> Result<f32> {
+    let v = *value.get_ref();
+    if !v.is_finite() || v < 0.0 || v > f32::MAX as f64 {
+        return Err(source.error(
+            &value.span(),
+            key,
+            format!("must be a finite, non-negative f32, got {v}"),
+        ));
+    }
+    Ok(v as f32)
+}
+
+fn color(source: &Source, value: &Spanned<[f64; 3]>, key: &str) -> Result<Vec3> {
+    let mut out = [0.0f32; 3];
+    for (o, &v) in out.iter_mut().zip(value.get_ref()) {
+        *o = non_negative(source, &Spanned::new(value.span(), v), key)?;
+    }
+    Ok(Vec3::from(out))
+}

@@ -1,0 +1,82 @@
+//! Sample positions within a pixel. Every sequence is seeded from (scene seed, pixel) only, so a
+//! pixel's samples are the same whatever the thread count, the tile order or the weights.
+
+use crate::scene::PixelSampler;
+
+/// The sub-pixel offset in [0, 1)² of sample `sample` of pixel `pixel` (row-major index).
+#[inline]
+pub fn pixel_offset(sampler: PixelSampler, seed: u64, pixel: u32, sample: u32) -> (f32, f32) {
+    match sampler {
+        PixelSampler::Center => (0.5, 0.5),
+        PixelSampler::Sobol => {
+            let s = pixel_seed(seed, pixel);
+            (
+                sobol_burley::sample(sample, 0, s),
+                sobol_burley::sample(sample, 1, s),
+            )
+        }
+        PixelSampler::Random => {
+            let s = pixel_seed(seed, pixel);
+            (
+                unit_float(hash(s ^ hash(sample.wrapping_mul(2)))),
+                unit_float(hash(s ^ hash(sample.wrapping_mul(2) + 1))),
+            )
+        }
+    }
+}
+
+/// A 32-bit seed for one pixel's sequence.
+fn pixel_seed(seed: u64, pixel: u32) -> u32 {
+    hash(hash((seed as u32) ^ hash((seed >> 32) as u32)) ^ pixel)
+}
+
+/// A 32-bit integer hash with good avalanche (Wellons' "lowbias32").
+#[inline]
+fn hash(mut x: u32) -> u32 {
+    x ^= x >> 16;
+    x = x.wrapping_mul(0x7feb_352d);
+    x ^= x >> 15;
+    x = x.wrapping_mul(0x846c_a68b);
+    x ^ (x >> 16)
+}
+
+/// The top 24 bits as a float in [0, 1).
+#[inline]
+fn unit_float(x: u32) -> f32 {
+    (x >> 8) as f32 * (1.0 / 16_777_216.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn offsets_are_in_the_unit_square_and_stratified() {
+        for sampler in [PixelSampler::Sobol, PixelSampler::Random] {
+            let points: Vec<_> = (0..64).map(|s| pixel_offset(sampler, 7, 123, s)).collect();
+            assert!(points
+                .iter()
+                .all(|&(x, y)| (0.0..1.0).contains(&x) && (0.0..1.0).contains(&y)));
+            if sampler == PixelSampler::Sobol {
+                // (0, 2)-sequence property of Sobol: each of the 8×8 cells holds exactly one point.
+                let mut cells = [0u8; 64];
+                for &(x, y) in &points {
+                    cells[(x * 8.0) as usize * 8 + (y * 8.0) as usize] += 1;
+                }
+                assert!(cells.iter().all(|&c| c == 1), "{cells:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn pixels_get_different_sequences() {
+        assert_ne!(
+            pixel_offset(PixelSampler::Sobol, 0, 1, 0),
+            pixel_offset(PixelSampler::Sobol, 0, 2, 0)
+        );
+        assert_ne!(
+            pixel_offset(PixelSampler::Sobol, 0, 1, 0),
+            pixel_offset(PixelSampler::Sobol, 1, 1, 0)
+        );
+    }
+}

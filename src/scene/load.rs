@@ -1,0 +1,581 @@
+//! Raw scene → validated [`Scene`]: every check that can name a file, a line and a key.
+
+use super::raw::{
+    RawAmbient, RawCamera, RawLight, RawMaterial, RawRender, RawScene, RawShape, Vec3Raw, S,
+};
+use super::{PixelSampler, RenderSettings, Scene, Source, MAX_SPP};
+use crate::error::{Error, Result};
+use crate::geometry::{load_obj, Camera, Shading, Shape, ShapeGeometry};
+use crate::light::{Ambient, Light, LightKind};
+use crate::material::{Lambert, Material, NamedMaterial, Phong};
+use glam::Vec3;
+use std::ops::Range;
+use std::path::Path;
+use std::sync::Arc;
+
+/// The largest image side accepted, so that a typo cannot ask for terabytes.
+pub const MAX_IMAGE_SIDE: i64 = 1 << 15;
+
+pub(super) fn load(source: &Source, base: &Path) -> Result<Scene> {
+    let raw: RawScene = source.parse()?;
+    let check = Check { source };
+    if let Some(env) = &raw.environment {
+        return Err(check.error(
+            &env.span(),
+            "environment",
+            "environment lighting is not supported by this version (SH terms are planned)",
+        ));
+    }
+    let render = match &raw.render {
+        Some(r) => check.render(r.get_ref())?,
+        None => RenderSettings::default(),
+    };
+    let camera = match &raw.camera {
+        Some(c) => check.camera(c)?,
+        None => return Err(check.error(&(0..0), "camera", "missing required table [camera]")),
+    };
+    let mut materials: Vec<NamedMaterial> = Vec::new();
+    for (i, m) in raw.material.iter().enumerate() {
+        let material = check.material(m, i)?;
+        if materials.iter().any(|other| other.name == material.name) {
+            return Err(check.error(
+                &m.span(),
+                &format!("material[{i}].name"),
+                format!("duplicate material name '{}'", material.name),
+            ));
+        }
+        materials.push(material);
+    }
+    let shapes = raw
+        .shape
+        .iter()
+        .enumerate()
+        .map(|(i, s)| check.shape(s, i, &materials, base))
+        .collect::<Result<Vec<_>>>()?;
+    let mut lights: Vec<Light> = Vec::new();
+    for (i, l) in raw.light.iter().enumerate() {
+        let light = check.light(l, i)?;
+        if lights.iter().any(|other| other.name == light.name) {
+            return Err(check.error(
+                &l.span(),
+                &format!("light[{i}].name"),
+                format!("duplicate light name '{}'", light.name),
+            ));
+        }
+        lights.push(light);
+    }
+    let ambient = raw.ambient.as_ref().map(|a| check.ambient(a)).transpose()?;
+    Ok(Scene {
+        name: source.name.clone(),
+        render,
+        camera,
+        materials,
+        shapes,
+        lights,
+        ambient,
+    })
+}
+
+struct Check<'a> {
+    source: &'a Source,
+}
+
+/// A key that is present in a raw table, with its span.
+type Present = (&'static str, Range<usize>);
+
+fn present<T>(key: &'static str, value: &Option<S<T>>) -> Option<Present> {
+    value.as_ref().map(|v| (key, v.span()))
+}
+
+impl Check<'_> {
+    fn error(&self, span: &Range<usize>, key: &str, message: impl Into<String>) -> Error {
+        self.source.error(span, key, message)
+    }
+
+    fn required<'v, T>(
+        &self,
+        value: &'v Option<S<T>>,
+        table: &Range<usize>,
+        key: &str,
+    ) -> Result<&'v S<T>> {
+        value
+            .as_ref()
+            .ok_or_else(|| self.error(table, key, "missing required key"))
+    }
+
+    /// Rejects keys that exist in the raw struct but do not belong to this `type`.
+    fn only(
+        &self,
+        prefix: &str,
+        keys: &[Option<Present>],
+        allowed: &[&str],
+        what: &str,
+    ) -> Result<()> {
+        for (key, span) in keys.iter().flatten() {
+            if !allowed.contains(key) {
+                return Err(self.error(
+                    span,
+                    &format!("{prefix}.{key}"),
+                    format!("not a key of {what} (it takes {})", allowed.join(", ")),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn finite(&self, value: &S<f64>, key: &str) -> Result<f32> {
+        let v = *value.get_ref();
+        if !v.is_finite() {
+            return Err(self.error(
+                &value.span(),
+                key,
+                format!("must be a finite number, got {v}"),
+            ));
+        }
+        if v.abs() > f32::MAX as f64 {
+            return Err(self.error(
+                &value.span(),
+                key,
+                format!("{v} is out of the f32 range (±3.4e38)"),
+            ));
+        }
+        Ok(v as f32)
+    }
+
+    fn non_negative(&self, value: &S<f64>, key: &str) -> Result<f32> {
+        let v = self.finite(value, key)?;
+        if v < 0.0 {
+            return Err(self.error(&value.span(), key, format!("must not be negative, got {v}")));
+        }
+        Ok(v)
+    }
+
+    fn vec3(&self, value: &S<Vec3Raw>, key: &str) -> Result<Vec3> {
+        let [x, y, z] = *value.get_ref();
+        let mut out = [0.0f32; 3];
+        for (o, v) in out.iter_mut().zip([x, y, z]) {
+            *o = self.finite(&S::new(value.span(), v), key)?;
+        }
+        Ok(Vec3::from(out))
+    }
+
+    fn color(&self, value: &S<Vec3Raw>, key: &str) -> Result<Vec3> {
+        let c = self.vec3(value, key)?;
+        if c.min_element() < 0.0 {
+            return Err(self.error(
+                &value.span(),
+                key,
+                format!("colour components must not be negative, got {c}"),
+            ));
+        }
+        Ok(c)
+    }
+
+    /// A non-zero vector (not necessarily unit in the file); returned as given.
+    fn nonzero(&self, value: &S<Vec3Raw>, key: &str) -> Result<Vec3> {
+        let v = self.vec3(value, key)?;
+        if v.length_squared() == 0.0 || !v.length_squared().is_finite() {
+            return Err(self.error(
+                &value.span(),
+                key,
+                "must be a non-zero vector of finite length",
+            ));
+        }
+        Ok(v)
+    }
+
+    fn count(&self, value: &S<i64>, key: &str, min: i64, max: i64) -> Result<u32> {
+        let v = *value.get_ref();
+        if v < min || v > max {
+            return Err(self.error(
+                &value.span(),
+                key,
+                format!("must be between {min} and {max}, got {v}"),
+            ));
+        }
+        Ok(v as u32)
+    }
+
+    fn render(&self, r: &RawRender) -> Result<RenderSettings> {
+        let mut s = RenderSettings::default();
+        if let Some(v) = &r.width {
+            s.width = self.count(v, "render.width", 1, MAX_IMAGE_SIDE)?;
+        }
+        if let Some(v) = &r.height {
+            s.height = self.count(v, "render.height", 1, MAX_IMAGE_SIDE)?;
+        }
+        if let Some(v) = &r.spp {
+            s.spp = self.count(v, "render.spp", 1, MAX_SPP as i64)?;
+        }
+        if let Some(v) = &r.max_bounces {
+            s.max_bounces = self.count(v, "render.max_bounces", 1, 1)?;
+        }
+        if let Some(v) = &r.seed {
+            s.seed = self.count(v, "render.seed", 0, u32::MAX as i64)? as u64;
+        }
+        if let Some(v) = &r.sh_order {
+            let ok = matches!(v.get_ref(), toml::Value::Integer(0..=64))
+                || v.get_ref().as_str() == Some("auto");
+            if !ok {
+                return Err(self.error(
+                    &v.span(),
+                    "render.sh_order",
+                    "must be an integer 0..=64 or \"auto\"",
+                ));
+            }
+        }
+        if let Some(v) = &r.sampler {
+            s.sampler = match v.get_ref().as_str() {
+                "sobol" => PixelSampler::Sobol,
+                "random" => PixelSampler::Random,
+                "center" => PixelSampler::Center,
+                other => {
+                    return Err(self.error(
+                        &v.span(),
+                        "render.sampler",
+                        format!("unknown sampler '{other}' (sobol, random, center)"),
+                    ))
+                }
+            };
+        }
+        Ok(s)
+    }
+
+    fn camera(&self, c: &S<RawCamera>) -> Result<Camera> {
+        let (span, c) = (c.span(), c.get_ref());
+        let position = self.vec3(
+            self.required(&c.position, &span, "camera.position")?,
+            "camera.position",
+        )?;
+        let look_at = self.vec3(
+            self.required(&c.look_at, &span, "camera.look_at")?,
+            "camera.look_at",
+        )?;
+        let up = match &c.up {
+            Some(v) => self.nonzero(v, "camera.up")?,
+            None => Vec3::Y,
+        };
+        let fov = match &c.fov_y {
+            Some(v) => {
+                let f = self.finite(v, "camera.fov_y")?;
+                if !(f > 0.0 && f < 180.0) {
+                    return Err(self.error(
+                        &v.span(),
+                        "camera.fov_y",
+                        format!("must lie in (0, 180) degrees, got {f}"),
+                    ));
+                }
+                f
+            }
+            None => 40.0,
+        };
+        Camera::look_at(position, look_at, up, fov).ok_or_else(|| {
+            self.error(
+                &span,
+                "camera.look_at",
+                "the view direction must be non-zero and not parallel to `up`",
+            )
+        })
+    }
+
+    fn material(&self, m: &S<RawMaterial>, i: usize) -> Result<NamedMaterial> {
+        let (span, m) = (m.span(), m.get_ref());
+        let prefix = format!("material[{i}]");
+        let key = |k: &str| format!("{prefix}.{k}");
+        let name = self
+            .required(&m.name, &span, &key("name"))?
+            .get_ref()
+            .clone();
+        let kind = self.required(&m.kind, &span, &key("type"))?;
+        let keys = [
+            present("name", &m.name),
+            present("type", &m.kind),
+            present("albedo", &m.albedo),
+            present("diffuse", &m.diffuse),
+            present("specular", &m.specular),
+            present("exponent", &m.exponent),
+        ];
+        let model = match kind.get_ref().as_str() {
+            "lambert" => {
+                self.only(
+                    &prefix,
+                    &keys,
+                    &["name", "type", "albedo"],
+                    "a lambert material",
+                )?;
+                let albedo = self.color(
+                    self.required(&m.albedo, &span, &key("albedo"))?,
+                    &key("albedo"),
+                )?;
+                Material::Lambert(Lambert { albedo })
+            }
+            "phong" => {
+                self.only(
+                    &prefix,
+                    &keys,
+                    &["name", "type", "diffuse", "specular", "exponent"],
+                    "a phong material",
+                )?;
+                let diffuse = self.color(
+                    self.required(&m.diffuse, &span, &key("diffuse"))?,
+                    &key("diffuse"),
+                )?;
+                let specular = self.color(
+                    self.required(&m.specular, &span, &key("specular"))?,
+                    &key("specular"),
+                )?;
+                let exponent = self.non_negative(
+                    self.required(&m.exponent, &span, &key("exponent"))?,
+                    &key("exponent"),
+                )?;
+                Material::Phong(Phong {
+                    diffuse,
+                    specular,
+                    exponent,
+                })
+            }
+            other => {
+                return Err(self.error(
+                    &kind.span(),
+                    &key("type"),
+                    format!("unknown material type '{other}' (lambert, phong)"),
+                ))
+            }
+        };
+        Ok(NamedMaterial { name, model })
+    }
+
+    fn shape(
+        &self,
+        s: &S<RawShape>,
+        i: usize,
+        materials: &[NamedMaterial],
+        base: &Path,
+    ) -> Result<Shape> {
+        let (span, s) = (s.span(), s.get_ref());
+        let prefix = format!("shape[{i}]");
+        let key = |k: &str| format!("{prefix}.{k}");
+        let kind = self.required(&s.kind, &span, &key("type"))?;
+        let material_name = self.required(&s.material, &span, &key("material"))?;
+        let material = materials
+            .iter()
+            .position(|m| &m.name == material_name.get_ref())
+            .ok_or_else(|| {
+                let known: Vec<_> = materials.iter().map(|m| m.name.as_str()).collect();
+                self.error(
+                    &material_name.span(),
+                    &key("material"),
+                    format!(
+                        "no material named '{}' (known: {})",
+                        material_name.get_ref(),
+                        known.join(", ")
+                    ),
+                )
+            })?;
+        let keys = [
+            present("type", &s.kind),
+            present("material", &s.material),
+            present("center", &s.center),
+            present("radius", &s.radius),
+            present("corner", &s.corner),
+            present("u", &s.u),
+            present("v", &s.v),
+            present("file", &s.file),
+            present("shading", &s.shading),
+        ];
+        let geometry = match kind.get_ref().as_str() {
+            "sphere" => {
+                self.only(
+                    &prefix,
+                    &keys,
+                    &["type", "material", "center", "radius"],
+                    "a sphere",
+                )?;
+                let center = self.vec3(
+                    self.required(&s.center, &span, &key("center"))?,
+                    &key("center"),
+                )?;
+                let radius_raw = self.required(&s.radius, &span, &key("radius"))?;
+                let radius = self.finite(radius_raw, &key("radius"))?;
+                if radius <= 0.0 {
+                    return Err(self.error(
+                        &radius_raw.span(),
+                        &key("radius"),
+                        format!("must be positive, got {radius}"),
+                    ));
+                }
+                ShapeGeometry::Sphere { center, radius }
+            }
+            "quad" => {
+                self.only(
+                    &prefix,
+                    &keys,
+                    &["type", "material", "corner", "u", "v"],
+                    "a quad",
+                )?;
+                let corner = self.vec3(
+                    self.required(&s.corner, &span, &key("corner"))?,
+                    &key("corner"),
+                )?;
+                let u = self.nonzero(self.required(&s.u, &span, &key("u"))?, &key("u"))?;
+                let v_raw = self.required(&s.v, &span, &key("v"))?;
+                let v = self.nonzero(v_raw, &key("v"))?;
+                if u.cross(v).length_squared() == 0.0 {
+                    return Err(self.error(
+                        &v_raw.span(),
+                        &key("v"),
+                        "u and v are parallel: the quad has no area",
+                    ));
+                }
+                ShapeGeometry::Quad { corner, u, v }
+            }
+            "mesh" => {
+                self.only(
+                    &prefix,
+                    &keys,
+                    &["type", "material", "file", "shading"],
+                    "a mesh",
+                )?;
+                let file = self.required(&s.file, &span, &key("file"))?;
+                let shading = match &s.shading {
+                    Some(v) => Shading::parse(v.get_ref()).ok_or_else(|| {
+                        self.error(
+                            &v.span(),
+                            &key("shading"),
+                            format!("unknown shading '{}' (flat, gouraud, phong)", v.get_ref()),
+                        )
+                    })?,
+                    None => Shading::Phong,
+                };
+                let mesh = load_obj(&base.join(file.get_ref()))
+                    .map_err(|e| self.error(&file.span(), &key("file"), e))?;
+                ShapeGeometry::Mesh {
+                    mesh: Arc::new(mesh),
+                    shading,
+                }
+            }
+            other => {
+                return Err(self.error(
+                    &kind.span(),
+                    &key("type"),
+                    format!("unknown shape type '{other}' (sphere, quad, mesh)"),
+                ))
+            }
+        };
+        Ok(Shape { material, geometry })
+    }
+
+    fn light(&self, l: &S<RawLight>, i: usize) -> Result<Light> {
+        let (span, l) = (l.span(), l.get_ref());
+        let prefix = format!("light[{i}]");
+        let key = |k: &str| format!("{prefix}.{k}");
+        let name_raw = self.required(&l.name, &span, &key("name"))?;
+        let name = name_raw.get_ref().clone();
+        if name.is_empty()
+            || !name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+        {
+            return Err(self.error(&name_raw.span(), &key("name"), format!("'{name}' must be non-empty ASCII letters, digits, '_' or '-' (it names an EXR layer)")));
+        }
+        let kind_raw = self.required(&l.kind, &span, &key("type"))?;
+        let keys = [
+            present("name", &l.name),
+            present("type", &l.kind),
+            present("position", &l.position),
+            present("direction", &l.direction),
+            present("intensity", &l.intensity),
+            present("irradiance", &l.irradiance),
+            present("color", &l.color),
+            present("attenuation", &l.attenuation),
+        ];
+        let (kind, scale) = match kind_raw.get_ref().as_str() {
+            "point" => {
+                self.only(
+                    &prefix,
+                    &keys,
+                    &[
+                        "name",
+                        "type",
+                        "position",
+                        "intensity",
+                        "color",
+                        "attenuation",
+                    ],
+                    "a point light",
+                )?;
+                let position = self.vec3(
+                    self.required(&l.position, &span, &key("position"))?,
+                    &key("position"),
+                )?;
+                let attenuation = match &l.attenuation {
+                    Some(a) => {
+                        let att = self.color(a, &key("attenuation"))?;
+                        if att == Vec3::ZERO {
+                            return Err(self.error(
+                                &a.span(),
+                                &key("attenuation"),
+                                "all-zero attenuation [a0, a1, a2] divides by zero",
+                            ));
+                        }
+                        att.to_array()
+                    }
+                    None => [0.0, 0.0, 1.0],
+                };
+                (
+                    LightKind::Point {
+                        position,
+                        attenuation,
+                    },
+                    &l.intensity,
+                )
+            }
+            "directional" => {
+                self.only(
+                    &prefix,
+                    &keys,
+                    &["name", "type", "direction", "irradiance", "color"],
+                    "a directional light",
+                )?;
+                let direction = self.nonzero(
+                    self.required(&l.direction, &span, &key("direction"))?,
+                    &key("direction"),
+                )?;
+                (
+                    LightKind::Directional {
+                        direction: direction.normalize(),
+                    },
+                    &l.irradiance,
+                )
+            }
+            other => {
+                return Err(self.error(
+                    &kind_raw.span(),
+                    &key("type"),
+                    format!("unknown light type '{other}' (point, directional)"),
+                ))
+            }
+        };
+        let scale_key = key(kind.scale_key());
+        let intensity = self.non_negative(self.required(scale, &span, &scale_key)?, &scale_key)?;
+        let color = match &l.color {
+            Some(c) => self.color(c, &key("color"))?,
+            None => Vec3::ONE,
+        };
+        Ok(Light {
+            name,
+            kind,
+            intensity,
+            color,
+        })
+    }
+
+    fn ambient(&self, a: &S<RawAmbient>) -> Result<Ambient> {
+        let (span, a) = (a.span(), a.get_ref());
+        let color = self.color(
+            self.required(&a.color, &span, "ambient.color")?,
+            "ambient.color",
+        )?;
+        Ok(Ambient { color })
+    }
+}

@@ -1,0 +1,119 @@
+//! The scene: parsed from TOML (`raw.rs`), validated into typed values (`load.rs`).
+//! Every invalid input is an [`Error::Config`](crate::Error::Config) naming file, line and key.
+
+mod load;
+mod raw;
+mod source;
+
+pub use source::Source;
+
+use crate::geometry::{Camera, Shape};
+use crate::light::{Ambient, Light};
+use crate::material::NamedMaterial;
+use std::path::{Path, PathBuf};
+
+/// How the sub-pixel positions of a pixel's samples are chosen.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PixelSampler {
+    /// Owen-scrambled Sobol points (Burley 2020), one independent sequence per pixel. Default.
+    Sobol,
+    /// Independent uniform random points (for convergence comparisons).
+    Random,
+    /// Every sample at the pixel centre (x + 0.5, y + 0.5): for closed-form tests.
+    Center,
+}
+
+/// The `[render]` table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RenderSettings {
+    pub width: u32,
+    pub height: u32,
+    pub spp: u32,
+    pub max_bounces: u32,
+    pub seed: u64,
+    pub sampler: PixelSampler,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        RenderSettings {
+            width: 256,
+            height: 256,
+            spp: 64,
+            max_bounces: 1,
+            seed: 0,
+            sampler: PixelSampler::Sobol,
+        }
+    }
+}
+
+/// The largest `spp` the Sobol sampler supports (2¹⁶ points per sequence).
+pub const MAX_SPP: u32 = 1 << 16;
+
+/// A validated scene.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    /// Where the scene came from, for messages (`<demo>` for the built-in one).
+    pub name: String,
+    pub render: RenderSettings,
+    pub camera: Camera,
+    pub materials: Vec<NamedMaterial>,
+    pub shapes: Vec<Shape>,
+    pub lights: Vec<Light>,
+    pub ambient: Option<Ambient>,
+}
+
+impl Scene {
+    /// Reads and validates a scene file; mesh paths are relative to its folder.
+    ///
+    /// ```
+    /// let scene = relight::Scene::from_toml(
+    ///     r#"
+    ///     [camera]
+    ///     position = [0.0, 0.0, 5.0]
+    ///     look_at = [0.0, 0.0, 0.0]
+    ///     [[material]]
+    ///     name = "chalk"
+    ///     type = "lambert"
+    ///     albedo = [0.8, 0.8, 0.8]
+    ///     [[shape]]
+    ///     type = "sphere"
+    ///     center = [0.0, 0.0, 0.0]
+    ///     radius = 1.0
+    ///     material = "chalk"
+    ///     [[light]]
+    ///     name = "key"
+    ///     type = "point"
+    ///     position = [2.0, 2.0, 2.0]
+    ///     intensity = 10.0
+    ///     "#,
+    ///     "example.toml",
+    ///     ".",
+    /// )?;
+    /// assert_eq!(scene.lights[0].name, "key");
+    /// # Ok::<(), relight::Error>(())
+    /// ```
+    pub fn load(path: &Path) -> crate::Result<Scene> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| crate::Error::file(path, format!("cannot read scene: {e}")))?;
+        let base = path
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| PathBuf::from("."));
+        Scene::from_toml(&text, &path.display().to_string(), &base)
+    }
+
+    /// Validates scene TOML `text`, reported as `name`; relative mesh paths start at `base`.
+    pub fn from_toml(text: &str, name: &str, base: impl AsRef<Path>) -> crate::Result<Scene> {
+        let source = Source {
+            name: name.to_string(),
+            text: text.to_string(),
+        };
+        load::load(&source, base.as_ref())
+    }
+
+    /// The index of the light called `name`.
+    pub fn light_index(&self, name: &str) -> Option<usize> {
+        self.lights.iter().position(|l| l.name == name)
+    }
+}

@@ -1,0 +1,93 @@
+//! The serde mirror of the scene TOML: every field as written, with its span for error messages.
+//! Nothing here is validated; `load.rs` turns it into a [`super::Scene`].
+
+use serde::Deserialize;
+use toml::Spanned;
+
+pub type S<T> = Spanned<T>;
+pub type Vec3Raw = [f64; 3];
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawScene {
+    pub render: Option<S<RawRender>>,
+    pub camera: Option<S<RawCamera>>,
+    #[serde(default)]
+    pub material: Vec<S<RawMaterial>>,
+    #[serde(default)]
+    pub shape: Vec<S<RawShape>>,
+    #[serde(default)]
+    pub light: Vec<S<RawLight>>,
+    pub ambient: Option<S<RawAmbient>>,
+    pub environment: Option<S<toml::Value>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawRender {
+    pub width: Option<S<i64>>,
+    pub height: Option<S<i64>>,
+    pub spp: Option<S<i64>>,
+    pub sh_order: Option<S<toml::Value>>,
+    pub max_bounces: Option<S<i64>>,
+    pub seed: Option<S<i64>>,
+    pub sampler: Option<S<String>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawCamera {
+    pub position: Option<S<Vec3Raw>>,
+    pub look_at: Option<S<Vec3Raw>>,
+    pub up: Option<S<Vec3Raw>>,
+    pub fov_y: Option<S<f64>>,
+}
+
+/// One struct for every material type: which keys a type accepts is checked in `load.rs`,
+/// because serde's internally tagged enums lose the spans that errors need.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawMaterial {
+    pub name: Option<S<String>>,
+    #[serde(rename = "type")]
+    pub kind: Option<S<String>>,
+    pub albedo: Option<S<Vec3Raw>>,
+    pub diffuse: Option<S<Vec3Raw>>,
+    pub specular: Option<S<Vec3Raw>>,
+    pub exponent: Option<S<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawShape {
+    #[serde(rename = "type")]
+    pub kind: Option<S<String>>,
+    pub material: Option<S<String>>,
+    pub center: Option<S<Vec3Raw>>,
+    pub radius: Option<S<f64>>,
+    pub corner: Option<S<Vec3Raw>>,
+    pub u: Option<S<Vec3Raw>>,
+    pub v: Option<S<Vec3Raw>>,
+    pub file: Option<S<String>>,
+    pub shading: Option<S<String>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawLight {
+    pub name: Option<S<String>>,
+    #[serde(rename = "type")]
+    pub kind: Option<S<String>>,
+    pub position: Option<S<Vec3Raw>>,
+    pub direction: Option<S<Vec3Raw>>,
+    pub intensity: Option<S<f64>>,
+    pub irradiance: Option<S<f64>>,
+    pub color: Option<S<Vec3Raw>>,
+    pub attenuation: Option<S<Vec3Raw>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawAmbient {
+    pub color: Option<S<Vec3Raw>>,
+}
