@@ -1,6 +1,6 @@
 //! The `relight` command line: a thin layer over the library. `anyhow` lives only here.
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use relight::{io, render_basis, render_direct, BasisSet, Lighting, Plan, Precision, Rig, Scene};
@@ -98,7 +98,17 @@ fn run(command: Command) -> Result<()> {
             sh_order,
             f16,
         } => {
-            let mut scene = load_scene(&scene, spp)?;
+            if !output
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("exr"))
+            {
+                return Err(relight::Error::file(
+                    &output,
+                    "a basis is a multi-layer OpenEXR: the output must end in .exr",
+                )
+                .into());
+            }
+            let scene = load_scene(&scene, spp)?;
             if sh_order.is_some() {
                 eprintln!(
                     "note: {} has no [environment]: --sh-order has no effect",
@@ -206,8 +216,9 @@ fn info(path: &Path) -> Result<()> {
         println!("{}", Plan::new(&scene));
         return Ok(());
     }
+    // The hint goes after the error so the line still starts with the path (`error: PATH: …`).
     let basis = BasisSet::load(path)
-        .with_context(|| "expected a basis .exr or a scene .toml".to_string())?;
+        .map_err(|e| anyhow::anyhow!("{e} (info reads a basis .exr or a scene .toml)"))?;
     let m = &basis.meta;
     println!(
         "basis {}: {}×{}, {} spp, seed {}, {} terms",

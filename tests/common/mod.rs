@@ -1,0 +1,84 @@
+//! Fixture builders shared by the integration tests: small scenes as TOML text.
+#![allow(dead_code)] // each test binary uses a different subset of the builders
+
+use relight::{render_basis, BasisSet, NoProgress, Plan, Scene};
+
+/// `[render]` + `[camera]` looking from `eye` at `target`.
+pub fn header(width: u32, height: u32, spp: u32, sampler: &str, eye: [f32; 3], target: [f32; 3]) -> String {
+    format!(
+        "[render]\nwidth = {width}\nheight = {height}\nspp = {spp}\nsampler = \"{sampler}\"\nseed = 3\n\n\
+         [camera]\nposition = {}\nlook_at = {}\nup = [0.0, 1.0, 0.0]\nfov_y = 40.0\n\n",
+        v(eye),
+        v(target)
+    )
+}
+
+pub fn v(a: [f32; 3]) -> String {
+    format!("[{:?}, {:?}, {:?}]", a[0], a[1], a[2])
+}
+
+pub fn lambert(name: &str, albedo: [f32; 3]) -> String {
+    format!("[[material]]\nname = \"{name}\"\ntype = \"lambert\"\nalbedo = {}\n\n", v(albedo))
+}
+
+pub fn phong(name: &str, diffuse: [f32; 3], specular: [f32; 3], exponent: f32) -> String {
+    format!(
+        "[[material]]\nname = \"{name}\"\ntype = \"phong\"\ndiffuse = {}\nspecular = {}\nexponent = {exponent:?}\n\n",
+        v(diffuse),
+        v(specular)
+    )
+}
+
+pub fn sphere(center: [f32; 3], radius: f32, material: &str) -> String {
+    format!("[[shape]]\ntype = \"sphere\"\ncenter = {}\nradius = {radius:?}\nmaterial = \"{material}\"\n\n", v(center))
+}
+
+pub fn quad(corner: [f32; 3], u: [f32; 3], w: [f32; 3], material: &str) -> String {
+    format!("[[shape]]\ntype = \"quad\"\ncorner = {}\nu = {}\nv = {}\nmaterial = \"{material}\"\n\n", v(corner), v(u), v(w))
+}
+
+/// A ground quad at height `y`, 20 units across, normal +y.
+pub fn ground(y: f32, material: &str) -> String {
+    quad([-10.0, y, 10.0], [20.0, 0.0, 0.0], [0.0, 0.0, -20.0], material)
+}
+
+pub fn mesh(file: &str, shading: &str, material: &str) -> String {
+    format!("[[shape]]\ntype = \"mesh\"\nfile = \"{file}\"\nshading = \"{shading}\"\nmaterial = \"{material}\"\n\n")
+}
+
+pub fn point(name: &str, position: [f32; 3], intensity: f32, color: [f32; 3], attenuation: [f32; 3]) -> String {
+    format!(
+        "[[light]]\nname = \"{name}\"\ntype = \"point\"\nposition = {}\nintensity = {intensity:?}\ncolor = {}\nattenuation = {}\n\n",
+        v(position),
+        v(color),
+        v(attenuation)
+    )
+}
+
+pub fn directional(name: &str, direction: [f32; 3], irradiance: f32, color: [f32; 3]) -> String {
+    format!(
+        "[[light]]\nname = \"{name}\"\ntype = \"directional\"\ndirection = {}\nirradiance = {irradiance:?}\ncolor = {}\n\n",
+        v(direction),
+        v(color)
+    )
+}
+
+pub fn ambient(color: [f32; 3]) -> String {
+    format!("[ambient]\ncolor = {}\n\n", v(color))
+}
+
+/// Parses a scene (meshes relative to `base`) and panics with the error on failure.
+pub fn scene_in(text: &str, base: &std::path::Path) -> Scene {
+    Scene::from_toml(text, "test.toml", base).unwrap_or_else(|e| panic!("{e}\n{text}"))
+}
+
+pub fn scene(text: &str) -> Scene {
+    scene_in(text, std::path::Path::new("."))
+}
+
+pub fn basis(scene: &Scene) -> BasisSet {
+    render_basis(scene, &Plan::new(scene), &NoProgress).unwrap()
+}
+
+/// u = 2⁻²⁴, the unit roundoff of f32 (round to nearest).
+pub const U: f64 = 1.0 / 16_777_216.0;

@@ -1,0 +1,198 @@
+//! Superposition and homogeneity, as properties over random small scenes (proptest, 256 cases
+//! each): random spheres of Lambert and Phong materials on a ground plane, 1–4 point and
+//! directional lights with random attenuation, an optional ambient term.
+
+mod common;
+use common::*;
+use ndarray::Axis;
+use proptest::prelude::*;
+use relight::relight::Weight;
+use relight::{render_direct, BasisSet, NoProgress, Plan, Scene};
+
+#[derive(Clone, Debug)]
+enum MaterialSpec {
+    Lambert([f32; 3]),
+    Phong([f32; 3], [f32; 3], f32),
+}
+
+#[derive(Clone, Debug)]
+enum LightSpec {
+    Point([f32; 3], f32, [f32; 3], [f32; 3]),
+    Directional([f32; 3], f32, [f32; 3]),
+}
+
+#[derive(Clone, Debug)]
+struct SceneSpec {
+    materials: Vec<MaterialSpec>,
+    spheres: Vec<([f32; 3], f32, usize)>,
+    lights: Vec<LightSpec>,
+    ambient: Option<[f32; 3]>,
+    spp: u32,
+}
+
+fn rgb(lo: f32, hi: f32) -> impl Strategy<Value = [f32; 3]> {
+    [lo..hi, lo..hi, lo..hi]
+}
+
+fn material() -> impl Strategy<Value = MaterialSpec> {
+    prop_oneof![
+        rgb(0.0, 1.0).prop_map(MaterialSpec::Lambert),
+        (rgb(0.0, 0.6), rgb(0.0, 0.4), 1.0f32..200.0).prop_map(|(d, s, n)| MaterialSpec::Phong(d, s, n)),
+    ]
+}
+
+fn light() -> impl Strategy<Value = LightSpec> {
+    let attenuation = prop_oneof![Just([0.0, 0.0, 1.0]), Just([1.0, 0.0, 0.0]), rgb(0.0, 1.0).prop_map(|a| [a[0] + 0.01, a[1], a[2]])];
+    prop_oneof![
+        ([-4.0f32..4.0, 1.0f32..5.0, -4.0f32..4.0], 0.0f32..100.0, rgb(0.0, 1.0), attenuation)
+            .prop_map(|(p, i, c, a)| LightSpec::Point(p, i, c, a)),
+        ([-1.0f32..1.0, -1.0f32..-0.1, -1.0f32..1.0], 0.0f32..10.0, rgb(0.0, 1.0)).prop_map(|(d, e, c)| LightSpec::Directional(d, e, c)),
+    ]
+}
+
+fn scene_spec() -> impl Strategy<Value = SceneSpec> {
+    (
+        prop::collection::vec(material(), 1..3),
+        prop::collection::vec(([-2.0f32..2.0, -0.5f32..1.5, -2.0f32..2.0], 0.2f32..1.0, 0usize..3), 1..4),
+        prop::collection::vec(light(), 1..5),
+        prop::option::of(rgb(0.0, 0.3)),
+        1u32..4,
+    )
+        .prop_map(|(materials, spheres, lights, ambient, spp)| SceneSpec { materials, spheres, lights, ambient, spp })
+}
+
+/// 19×13: not a multiple of the 16-pixel tile, nor of the kernel's 8-pixel vector step.
+fn build(spec: &SceneSpec) -> Scene {
+    let mut text = header(19, 13, spec.spp, "sobol", [0.0, 2.0, 6.0], [0.0, 0.0, 0.0]);
+    for (i, m) in spec.materials.iter().enumerate() {
+        text += &match *m {
+            MaterialSpec::Lambert(a) => lambert(&format!("m{i}"), a),
+            MaterialSpec::Phong(d, s, n) => phong(&format!("m{i}"), d, s, n),
+        };
+    }
+    text += &ground(-1.0, "m0");
+    for &(c, r, m) in &spec.spheres {
+        text += &sphere(c, r, &format!("m{}", m % spec.materials.len()));
+    }
+    for (i, l) in spec.lights.iter().enumerate() {
+        text += &match *l {
+            LightSpec::Point(p, intensity, c, a) => point(&format!("l{i}"), p, intensity, c, a),
+            LightSpec::Directional(d, e, c) => directional(&format!("l{i}"), d, e, c),
+        };
+    }
+    if let Some(a) = spec.ambient {
+        text += &ambient(a);
+    }
+    scene(&text)
+}
+
+fn relit(basis: &BasisSet, weights: &[Weight]) -> Vec<f32> {
+    basis.relight(weights).unwrap().as_slice().to_vec()
+}
+
+/// Σ_k |w_k| · |B_k| per float of the image, in f64: the scale of every rounding bound below.
+fn magnitude(basis: &BasisSet, weight_sets: &[&[Weight]]) -> Vec<f64> {
+    let n = basis.data.len() / basis.terms.len();
+    let data = basis.data.as_slice().unwrap();
+    (0..n)
+        .map(|i| {
+            let mut s = 0.0;
+            for weights in weight_sets {
+                for (k, w) in weights.iter().enumerate() {
+                    s += (w[i % 3] as f64).abs() * (data[k * n + i] as f64).abs();
+                }
+            }
+            s
+        })
+        .collect()
+}
+
+fn weights_strategy(k: usize) -> impl Strategy<Value = Vec<Weight>> {
+    prop::collection::vec(rgb(-10.0, 10.0), k)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    /// Scaling every weight by 2^k scales every product and partial sum exactly.
+    #[test]
+    fn scaling_weights_by_a_power_of_two_is_bit_exact(spec in scene_spec(), k in -30i32..=30) {
+        let basis = basis(&build(&spec));
+        let weights = basis.default_weights();
+        let factor = 2f32.powi(k);
+        let scaled: Vec<Weight> = weights.iter().map(|w| w.map(|c| c * factor)).collect();
+        let (a, b) = (relit(&basis, &weights), relit(&basis, &scaled));
+        for (i, (x, y)) in a.iter().zip(&b).enumerate() {
+            prop_assert_eq!((x * factor).to_bits(), y.to_bits(), "float {} : {} · 2^{} vs {}", i, x, k, y);
+        }
+    }
+
+    /// relight(w1 + w2) = relight(w1) + relight(w2) within the rounding bound.
+    /// Bound: each relight of K terms errs by at most γ_K · Σ|w B| (γ_K = K·u/(1 − K·u) ≤ 1.01·K·u
+    /// here), forming w1 + w2 in f32 adds u · Σ|w1 + w2||B|, and the final sum R1 + R2 one more
+    /// u · |R1 + R2|. All are ≤ (2K + 3)·1.01·u · Σ_k (|w1_k| + |w2_k|)|B_k|.
+    #[test]
+    fn superposition_of_weights_within_rounding_bound(
+        (spec, w1, w2) in scene_spec().prop_flat_map(|s| {
+            let k = s.lights.len() + s.ambient.is_some() as usize;
+            (Just(s), weights_strategy(k), weights_strategy(k))
+        })
+    ) {
+        let basis = basis(&build(&spec));
+        let sum: Vec<Weight> = w1.iter().zip(&w2).map(|(a, b)| [a[0] + b[0], a[1] + b[1], a[2] + b[2]]).collect();
+        let (r12, r1, r2) = (relit(&basis, &sum), relit(&basis, &w1), relit(&basis, &w2));
+        let k = basis.terms.len() as f64;
+        let scale = magnitude(&basis, &[&w1, &w2]);
+        for i in 0..r12.len() {
+            let bound = (2.0 * k + 3.0) * 1.01 * U * scale[i];
+            let err = (r12[i] as f64 - (r1[i] + r2[i]) as f64).abs();
+            prop_assert!(err <= bound, "float {}: {} vs {} + {} (err {:e} > bound {:e})", i, r12[i], r1[i], r2[i], err, bound);
+        }
+    }
+
+    /// `direct` equals the relit basis within the rounding bound, not Monte-Carlo noise.
+    /// Both sum the same f32 estimates e_{k,s} (same samples, same code). The basis stores
+    /// B_k = fl32(mean_s e_{k,s}) (one rounding: u·B_k; the f64 sum adds < 2⁻⁴⁰ relative); the
+    /// kernel adds γ_K·Σ|w_k|B_k; direct rounds its f64 result once: u·|D| ≤ u·Σ|w_k|B_k·(1 + u).
+    /// Total ≤ (K + 3)·u·Σ_k |w_k| B_k, with margin for the O(u²) terms.
+    #[test]
+    fn direct_equals_relit_basis_within_rounding_bound(spec in scene_spec(), enabled in prop::collection::vec(any::<bool>(), 5)) {
+        let scene = build(&spec);
+        let basis = basis(&scene);
+        let mut rig = basis.rig.clone();
+        for (light, &on) in rig.lights.iter_mut().zip(&enabled) {
+            light.enabled = on;
+        }
+        let weights = rig.weights(&basis.terms);
+        let relit = relit(&basis, &weights);
+        let direct = render_direct(&scene, &Plan::new(&scene), &weights, &NoProgress).unwrap();
+        let k = basis.terms.len() as f64;
+        let scale = magnitude(&basis, &[&weights]);
+        for (i, (r, d)) in relit.iter().zip(direct.as_slice()).enumerate() {
+            let bound = (k + 3.0) * U * scale[i] + f32::MIN_POSITIVE as f64;
+            let err = (*r as f64 - *d as f64).abs();
+            prop_assert!(err <= bound, "float {}: relit {} vs direct {} (err {:e} > bound {:e})", i, r, d, err, bound);
+        }
+    }
+
+    /// Disabling a light gives, bit for bit, the image of a basis without that light's term.
+    #[test]
+    fn disabling_a_light_equals_omitting_its_term(spec in scene_spec(), pick in any::<prop::sample::Index>()) {
+        let basis = basis(&build(&spec));
+        let j = pick.index(basis.rig.lights.len());
+        let mut rig = basis.rig.clone();
+        rig.lights[j].enabled = false;
+        let with_disabled = relit(&basis, &rig.weights(&basis.terms));
+        let keep: Vec<usize> = (0..basis.terms.len()).filter(|&k| k != j).collect();
+        let without = BasisSet {
+            terms: keep.iter().map(|&k| basis.terms[k]).collect(),
+            data: basis.data.select(Axis(0), &keep),
+            ..basis.clone()
+        };
+        let omitted = relit(&without, &without.default_weights());
+        prop_assert_eq!(
+            with_disabled.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            omitted.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+        );
+    }
+}
