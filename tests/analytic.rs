@@ -38,14 +38,23 @@ fn check_sphere(scene: &Scene, expected: impl Fn(DVec3, DVec3) -> (f64, f64)) ->
     for y in 0..H {
         for x in 0..W {
             let (o, d) = centre_ray(scene, x, y);
-            let Some(p) = hit_sphere(o, d, DVec3::ZERO, 1.0) else { continue };
+            let Some(p) = hit_sphere(o, d, DVec3::ZERO, 1.0) else {
+                continue;
+            };
             let (value, cos) = expected(p, p.normalize());
             for c in 0..3 {
                 let want = ALBEDO[c] as f64 / PI * value;
                 let got = image[[y as usize, x as usize, c]] as f64;
                 let err = (got - want).abs();
-                let ok = if cos >= 0.1 { err <= 1e-5 * want } else { err <= 1e-5 * peak };
-                assert!(ok, "pixel ({x}, {y}) channel {c}: {got} vs {want} (cos {cos})");
+                let ok = if cos >= 0.1 {
+                    err <= 1e-5 * want
+                } else {
+                    err <= 1e-5 * peak
+                };
+                assert!(
+                    ok,
+                    "pixel ({x}, {y}) channel {c}: {got} vs {want} (cos {cos})"
+                );
             }
             checked += 1;
         }
@@ -54,14 +63,24 @@ fn check_sphere(scene: &Scene, expected: impl Fn(DVec3, DVec3) -> (f64, f64)) ->
 }
 
 fn sphere_scene(light: &str) -> Scene {
-    scene(&(header(W, H, 1, "center", [0.0, 0.0, 4.0], [0.0, 0.0, 0.0]) + &lambert("m", ALBEDO) + &sphere([0.0; 3], 1.0, "m") + light))
+    scene(
+        &(header(W, H, 1, "center", [0.0, 0.0, 4.0], [0.0, 0.0, 0.0])
+            + &lambert("m", ALBEDO)
+            + &sphere([0.0; 3], 1.0, "m")
+            + light),
+    )
 }
 
 #[test]
 fn lambert_sphere_under_directional_light() {
     let direction = DVec3::new(-1.0, -0.5, -0.7);
     let irradiance = 1.0; // the basis term is rendered at unit irradiance
-    let scene = sphere_scene(&directional("sun", direction.as_vec3().to_array(), 3.0, [1.0; 3]));
+    let scene = sphere_scene(&directional(
+        "sun",
+        direction.as_vec3().to_array(),
+        3.0,
+        [1.0; 3],
+    ));
     let l = -direction.normalize();
     let checked = check_sphere(&scene, |_, n| {
         let cos = n.dot(l).max(0.0);
@@ -73,8 +92,19 @@ fn lambert_sphere_under_directional_light() {
 #[test]
 fn lambert_sphere_under_point_light_with_attenuation() {
     let light = DVec3::new(1.5, 2.0, 2.5);
-    for att in [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.5, 0.25, 0.125]] {
-        let scene = sphere_scene(&point("bulb", light.as_vec3().to_array(), 7.0, [1.0; 3], att));
+    for att in [
+        [0.0, 0.0, 1.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.5, 0.25, 0.125],
+    ] {
+        let scene = sphere_scene(&point(
+            "bulb",
+            light.as_vec3().to_array(),
+            7.0,
+            [1.0; 3],
+            att,
+        ));
         let checked = check_sphere(&scene, |p, n| {
             let to_light = light - p;
             let d = to_light.length();
@@ -82,7 +112,10 @@ fn lambert_sphere_under_point_light_with_attenuation() {
             let falloff = 1.0 / (att[0] as f64 + att[1] as f64 * d + att[2] as f64 * d * d);
             (cos * falloff, cos)
         });
-        assert!(checked > 500, "attenuation {att:?}: only {checked} sphere pixels");
+        assert!(
+            checked > 500,
+            "attenuation {att:?}: only {checked} sphere pixels"
+        );
     }
 }
 
@@ -114,19 +147,29 @@ fn check_shadow(light: &str, shadow_radius: f64, lit: impl Fn(DVec3) -> f64) {
             } else if r > shadow_radius * 1.01 {
                 let want = ALBEDO[0] as f64 / PI * lit(p);
                 // Flat ground: cosθ is exact up to f32 rounding of the light vector, ~1e-6.
-                assert!((got - want).abs() <= 1e-5 * want, "lit ground pixel ({x}, {y}): {got} vs {want}");
+                assert!(
+                    (got - want).abs() <= 1e-5 * want,
+                    "lit ground pixel ({x}, {y}): {got} vs {want}"
+                );
                 outside += 1;
             }
         }
     }
-    assert!(inside > 20 && outside > 200, "{inside} shadowed and {outside} lit pixels checked");
+    assert!(
+        inside > 20 && outside > 200,
+        "{inside} shadowed and {outside} lit pixels checked"
+    );
 }
 
 #[test]
 fn sphere_casts_exact_shadow_of_directional_light() {
     // Straight down: the shadow is the sphere's disk, radius 1. `-0.0` components on purpose
     // (obvhs 0.4 CwBvh misses such rays; the wrapper must not).
-    check_shadow(&directional("sun", [-0.0, -1.0, -0.0], 1.0, [1.0; 3]), 1.0, |_| 1.0);
+    check_shadow(
+        &directional("sun", [-0.0, -1.0, -0.0], 1.0, [1.0; 3]),
+        1.0,
+        |_| 1.0,
+    );
 }
 
 #[test]
@@ -135,11 +178,15 @@ fn sphere_casts_exact_shadow_of_point_light() {
     // Tangent cone from the light: sin α = r / (h − c); the disk on the ground has radius (h − g)·tan α.
     let alpha = (r / (h - c)).asin();
     let radius = (h - g) * alpha.tan();
-    check_shadow(&point("bulb", [0.0, h as f32, 0.0], 1.0, [1.0; 3], [0.0, 0.0, 1.0]), radius, |p| {
-        let to_light = DVec3::new(0.0, h, 0.0) - p;
-        let d = to_light.length();
-        (to_light.y / d) / (d * d)
-    });
+    check_shadow(
+        &point("bulb", [0.0, h as f32, 0.0], 1.0, [1.0; 3], [0.0, 0.0, 1.0]),
+        radius,
+        |p| {
+            let to_light = DVec3::new(0.0, h, 0.0) - p;
+            let d = to_light.length();
+            (to_light.y / d) / (d * d)
+        },
+    );
 }
 
 #[test]

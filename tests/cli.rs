@@ -300,7 +300,7 @@ fn bad_lighting(lighting: &str, needle: &str, key: &str) -> String {
 #[test]
 fn unknown_key_in_shape() {
     let scene = replace_once(&base_scene(), "radius = 1.0", "radiuss = 1.0");
-    let msg = bad_scene(&scene, "radiuss", "radiuss");
+    let msg = bad_scene(&scene, "radiuss", "shape[0].radiuss");
     assert!(msg.contains("unknown field"), "{msg}");
 }
 

@@ -37,28 +37,56 @@ fn rgb(lo: f32, hi: f32) -> impl Strategy<Value = [f32; 3]> {
 fn material() -> impl Strategy<Value = MaterialSpec> {
     prop_oneof![
         rgb(0.0, 1.0).prop_map(MaterialSpec::Lambert),
-        (rgb(0.0, 0.6), rgb(0.0, 0.4), 1.0f32..200.0).prop_map(|(d, s, n)| MaterialSpec::Phong(d, s, n)),
+        (rgb(0.0, 0.6), rgb(0.0, 0.4), 1.0f32..200.0)
+            .prop_map(|(d, s, n)| MaterialSpec::Phong(d, s, n)),
     ]
 }
 
 fn light() -> impl Strategy<Value = LightSpec> {
-    let attenuation = prop_oneof![Just([0.0, 0.0, 1.0]), Just([1.0, 0.0, 0.0]), rgb(0.0, 1.0).prop_map(|a| [a[0] + 0.01, a[1], a[2]])];
+    let attenuation = prop_oneof![
+        Just([0.0, 0.0, 1.0]),
+        Just([1.0, 0.0, 0.0]),
+        rgb(0.0, 1.0).prop_map(|a| [a[0] + 0.01, a[1], a[2]])
+    ];
     prop_oneof![
-        ([-4.0f32..4.0, 1.0f32..5.0, -4.0f32..4.0], 0.0f32..100.0, rgb(0.0, 1.0), attenuation)
+        (
+            [-4.0f32..4.0, 1.0f32..5.0, -4.0f32..4.0],
+            0.0f32..100.0,
+            rgb(0.0, 1.0),
+            attenuation
+        )
             .prop_map(|(p, i, c, a)| LightSpec::Point(p, i, c, a)),
-        ([-1.0f32..1.0, -1.0f32..-0.1, -1.0f32..1.0], 0.0f32..10.0, rgb(0.0, 1.0)).prop_map(|(d, e, c)| LightSpec::Directional(d, e, c)),
+        (
+            [-1.0f32..1.0, -1.0f32..-0.1, -1.0f32..1.0],
+            0.0f32..10.0,
+            rgb(0.0, 1.0)
+        )
+            .prop_map(|(d, e, c)| LightSpec::Directional(d, e, c)),
     ]
 }
 
 fn scene_spec() -> impl Strategy<Value = SceneSpec> {
     (
         prop::collection::vec(material(), 1..3),
-        prop::collection::vec(([-2.0f32..2.0, -0.5f32..1.5, -2.0f32..2.0], 0.2f32..1.0, 0usize..3), 1..4),
+        prop::collection::vec(
+            (
+                [-2.0f32..2.0, -0.5f32..1.5, -2.0f32..2.0],
+                0.2f32..1.0,
+                0usize..3,
+            ),
+            1..4,
+        ),
         prop::collection::vec(light(), 1..5),
         prop::option::of(rgb(0.0, 0.3)),
         1u32..4,
     )
-        .prop_map(|(materials, spheres, lights, ambient, spp)| SceneSpec { materials, spheres, lights, ambient, spp })
+        .prop_map(|(materials, spheres, lights, ambient, spp)| SceneSpec {
+            materials,
+            spheres,
+            lights,
+            ambient,
+            spp,
+        })
 }
 
 /// 19×13: not a multiple of the 16-pixel tile, nor of the kernel's 8-pixel vector step.

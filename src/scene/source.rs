@@ -40,6 +40,7 @@ impl Source {
                 line,
                 key: key_in_message(&message)
                     .or_else(|| e.span().and_then(|s| self.key_on_line(&s)))
+                    .map(|key| self.qualify(line, key))
                     .unwrap_or_else(|| "toml".to_string()),
                 message,
             }
@@ -48,6 +49,36 @@ impl Source {
 }
 
 impl Source {
+    /// `key` prefixed with the table that holds `line`: `shape[2].radiuss`, `light.key.colour`.
+    /// A key on a table header line itself (an unknown table) stays bare.
+    fn qualify(&self, line: usize, key: String) -> String {
+        let mut table = String::new();
+        let mut counts = std::collections::HashMap::<String, usize>::new();
+        for (i, text) in self.text.lines().take(line).enumerate() {
+            let text = text.trim();
+            let header = if let Some(name) =
+                text.strip_prefix("[[").and_then(|t| t.split("]]").next())
+            {
+                let n = counts.entry(name.trim().to_string()).or_insert(0);
+                *n += 1;
+                format!("{}[{}]", name.trim(), *n - 1)
+            } else if let Some(name) = text.strip_prefix('[').and_then(|t| t.split(']').next()) {
+                name.trim().to_string()
+            } else {
+                continue;
+            };
+            if i + 1 == line {
+                return key;
+            }
+            table = header;
+        }
+        if table.is_empty() {
+            key
+        } else {
+            format!("{table}.{key}")
+        }
+    }
+
     /// The key assigned on the line holding `span` (`key = value`), if that line has one.
     fn key_on_line(&self, span: &Range<usize>) -> Option<String> {
         let line = self.text.lines().nth(self.line_of(span) - 1)?;

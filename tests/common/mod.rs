@@ -4,7 +4,14 @@
 use relight::{render_basis, BasisSet, NoProgress, Plan, Scene};
 
 /// `[render]` + `[camera]` looking from `eye` at `target`.
-pub fn header(width: u32, height: u32, spp: u32, sampler: &str, eye: [f32; 3], target: [f32; 3]) -> String {
+pub fn header(
+    width: u32,
+    height: u32,
+    spp: u32,
+    sampler: &str,
+    eye: [f32; 3],
+    target: [f32; 3],
+) -> String {
     format!(
         "[render]\nwidth = {width}\nheight = {height}\nspp = {spp}\nsampler = \"{sampler}\"\nseed = 3\n\n\
          [camera]\nposition = {}\nlook_at = {}\nup = [0.0, 1.0, 0.0]\nfov_y = 40.0\n\n",
@@ -18,7 +25,10 @@ pub fn v(a: [f32; 3]) -> String {
 }
 
 pub fn lambert(name: &str, albedo: [f32; 3]) -> String {
-    format!("[[material]]\nname = \"{name}\"\ntype = \"lambert\"\nalbedo = {}\n\n", v(albedo))
+    format!(
+        "[[material]]\nname = \"{name}\"\ntype = \"lambert\"\nalbedo = {}\n\n",
+        v(albedo)
+    )
 }
 
 pub fn phong(name: &str, diffuse: [f32; 3], specular: [f32; 3], exponent: f32) -> String {
@@ -34,19 +44,35 @@ pub fn sphere(center: [f32; 3], radius: f32, material: &str) -> String {
 }
 
 pub fn quad(corner: [f32; 3], u: [f32; 3], w: [f32; 3], material: &str) -> String {
-    format!("[[shape]]\ntype = \"quad\"\ncorner = {}\nu = {}\nv = {}\nmaterial = \"{material}\"\n\n", v(corner), v(u), v(w))
+    format!(
+        "[[shape]]\ntype = \"quad\"\ncorner = {}\nu = {}\nv = {}\nmaterial = \"{material}\"\n\n",
+        v(corner),
+        v(u),
+        v(w)
+    )
 }
 
 /// A ground quad at height `y`, 20 units across, normal +y.
 pub fn ground(y: f32, material: &str) -> String {
-    quad([-10.0, y, 10.0], [20.0, 0.0, 0.0], [0.0, 0.0, -20.0], material)
+    quad(
+        [-10.0, y, 10.0],
+        [20.0, 0.0, 0.0],
+        [0.0, 0.0, -20.0],
+        material,
+    )
 }
 
 pub fn mesh(file: &str, shading: &str, material: &str) -> String {
     format!("[[shape]]\ntype = \"mesh\"\nfile = \"{file}\"\nshading = \"{shading}\"\nmaterial = \"{material}\"\n\n")
 }
 
-pub fn point(name: &str, position: [f32; 3], intensity: f32, color: [f32; 3], attenuation: [f32; 3]) -> String {
+pub fn point(
+    name: &str,
+    position: [f32; 3],
+    intensity: f32,
+    color: [f32; 3],
+    attenuation: [f32; 3],
+) -> String {
     format!(
         "[[light]]\nname = \"{name}\"\ntype = \"point\"\nposition = {}\nintensity = {intensity:?}\ncolor = {}\nattenuation = {}\n\n",
         v(position),
