@@ -1,8 +1,8 @@
 //! The relight kernel: `out = Σ_k w_k ⊙ B_k` over interleaved RGB images.
 //!
-//! Blocked so that each output chunk (12 KiB) stays in L1 while all K terms are added into it,
-//! one pass over the basis bytes; rayon across chunks; the inner loop runs over 24 floats
-//! (8 RGB pixels) with a weight pattern repeated to match, so it vectorises.
+//! Blocked so that each output chunk (48 KiB) stays in cache while all K terms are added into it,
+//! four terms per pass, so the basis is read once; rayon across chunks; the inner loop runs over
+//! 24 floats (8 RGB pixels) with a weight pattern repeated to match, so it vectorises.
 //!
 //! Accumulation is plain f32 `mul` then `add`, terms in index order, and terms whose three
 //! weights are zero are skipped. Hence: scaling all weights by 2ᵏ scales every product and sum
@@ -14,10 +14,14 @@
 use super::Weight;
 use rayon::prelude::*;
 
-/// Floats per output chunk: a multiple of 3 (channel phase) and of 24 (vector pattern).
-const CHUNK: usize = 3 * 1024;
+/// Floats per output chunk: a multiple of 3 (channel phase) and of 24 (vector pattern); 48 KiB
+/// of output stays in L2 while every term is added into it.
+const CHUNK: usize = 3 * 4096;
 /// Floats per vector step: 8 RGB pixels.
 const STEP: usize = 24;
+/// Terms read together per pass over a chunk: enough streams to keep the prefetchers busy,
+/// few enough for the registers.
+const GROUP: usize = 4;
 
 /// `out[i] = Σ_k weights[k][i % 3] · basis[k · out.len() + i]`.
 ///
@@ -39,43 +43,63 @@ pub fn relight_into(basis: &[f32], weights: &[Weight], out: &mut [f32]) {
         .enumerate()
         .for_each(|(chunk, out)| {
             let start = chunk * CHUNK;
-            match active.split_first() {
-                None => out.fill(0.0),
-                Some((first, rest)) => {
-                    scaled(out, &basis[first.0 * n + start..][..out.len()], &first.1);
-                    for (k, pattern) in rest {
-                        add_scaled(out, &basis[k * n + start..][..out.len()], pattern);
-                    }
-                }
+            if active.is_empty() {
+                out.fill(0.0);
+            }
+            for (g, group) in active.chunks(GROUP).enumerate() {
+                let terms: Vec<(&[f32], &[f32; STEP])> = group
+                    .iter()
+                    .map(|(k, w)| (&basis[k * n + start..][..out.len()], w))
+                    .collect();
+                accumulate(out, &terms, g == 0);
             }
         });
 }
 
+/// Adds the terms' products into `out` in term order (`out` is overwritten when `first`):
+/// `acc = out; acc += w₀b₀; acc += w₁b₁; …` — the same rounding as one pass per term, with
+/// one load and store of `out` per group.
 #[inline]
-fn scaled(out: &mut [f32], b: &[f32], w: &[f32; STEP]) {
-    let mut o = out.chunks_exact_mut(STEP);
-    let mut i = b.chunks_exact(STEP);
-    for (o, b) in (&mut o).zip(&mut i) {
-        for j in 0..STEP {
-            o[j] = w[j] * b[j];
-        }
-    }
-    for (j, (o, b)) in o.into_remainder().iter_mut().zip(i.remainder()).enumerate() {
-        *o = w[j] * b;
+fn accumulate(out: &mut [f32], terms: &[(&[f32], &[f32; STEP])], first: bool) {
+    match terms.len() {
+        1 => accumulate_n::<1>(out, terms.try_into().unwrap(), first),
+        2 => accumulate_n::<2>(out, terms.try_into().unwrap(), first),
+        3 => accumulate_n::<3>(out, terms.try_into().unwrap(), first),
+        _ => accumulate_n::<4>(out, terms.try_into().unwrap(), first),
     }
 }
 
 #[inline]
-fn add_scaled(out: &mut [f32], b: &[f32], w: &[f32; STEP]) {
-    let mut o = out.chunks_exact_mut(STEP);
-    let mut i = b.chunks_exact(STEP);
-    for (o, b) in (&mut o).zip(&mut i) {
+fn accumulate_n<const N: usize>(out: &mut [f32], terms: &[(&[f32], &[f32; STEP]); N], first: bool) {
+    let len = out.len();
+    let whole = len - len % STEP;
+    for base in (0..whole).step_by(STEP) {
+        let o: &mut [f32; STEP] = (&mut out[base..base + STEP]).try_into().unwrap();
+        let b: [&[f32; STEP]; N] =
+            std::array::from_fn(|t| terms[t].0[base..base + STEP].try_into().unwrap());
         for j in 0..STEP {
-            o[j] += w[j] * b[j];
+            let mut acc = if first {
+                terms[0].1[j] * b[0][j]
+            } else {
+                o[j] + terms[0].1[j] * b[0][j]
+            };
+            for t in 1..N {
+                acc += terms[t].1[j] * b[t][j];
+            }
+            o[j] = acc;
         }
     }
-    for (j, (o, b)) in o.into_remainder().iter_mut().zip(i.remainder()).enumerate() {
-        *o += w[j] * b;
+    for i in whole..len {
+        let j = i - whole;
+        let mut acc = if first {
+            terms[0].1[j] * terms[0].0[i]
+        } else {
+            out[i] + terms[0].1[j] * terms[0].0[i]
+        };
+        for t in 1..N {
+            acc += terms[t].1[j] * terms[t].0[i];
+        }
+        out[i] = acc;
     }
 }
 
