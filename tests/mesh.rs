@@ -162,3 +162,48 @@ fn zero_length_normals_and_degenerate_faces_fall_back_to_the_face() {
         assert_close(&b, &flat, shading);
     }
 }
+
+/// Regression: Phong-shaded coarse meshes used to show the facets along the shadow terminator
+/// (light behind a flat triangle but in front of its interpolated normal was cut off). Shadow
+/// rays now start on the lifted surface (Hanika 2021), so where the smooth sphere is clearly
+/// lit, the 80-triangle icosphere is lit too.
+#[test]
+fn phong_shaded_coarse_mesh_has_a_smooth_terminator() {
+    let meshes = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/meshes");
+    let light = directional("side", [-1.0, 0.0, 0.0], 1.0, [1.0; 3]);
+    let text = |shape: &str| {
+        header(64, 64, 1, "center", [0.0, 0.0, 4.0], [0.0, 0.0, 0.0])
+            + &lambert("m", [ALBEDO; 3])
+            + shape
+            + &light
+            + &ambient([1.0; 3])
+    };
+    let smooth = basis(&scene_in(
+        &text(&mesh("icosphere.obj", "phong", "m")),
+        &meshes,
+    ));
+    let exact = basis(&scene_in(&text(&sphere([0.0; 3], 1.0, "m")), &meshes));
+    let (mut near_terminator, mut dark) = (0, 0);
+    let covered = smooth.term_image(1); // the ambient term is the albedo where the mesh is hit
+    for ((s, e), a) in smooth
+        .term_image(0)
+        .iter()
+        .zip(exact.term_image(0).iter())
+        .zip(covered.iter())
+    {
+        // cosθ between 0.1 and 0.4 on the exact sphere: the band the facets used to cut.
+        let cos = *e as f64 * PI / ALBEDO as f64;
+        if *a > 0.0 && (0.1..0.4).contains(&cos) {
+            near_terminator += 1;
+            dark += (*s == 0.0) as usize;
+        }
+    }
+    assert!(
+        near_terminator > 100,
+        "{near_terminator} pixels in the band"
+    );
+    assert_eq!(
+        dark, 0,
+        "{dark} of {near_terminator} clearly lit pixels are black on the smooth mesh"
+    );
+}

@@ -112,6 +112,8 @@ impl SceneGeometry {
         };
         let geometric_normal = local.normal * side;
         let mut shading_normal = geometric_normal;
+        let mut shadow_position = local.position;
+        let mut smooth = false;
         let mut gouraud = None;
         if let (ShapeGeometry::Mesh { mesh, shading }, Primitive::Triangle { triangle, .. }) =
             (&shape.geometry, placed.primitive)
@@ -134,6 +136,14 @@ impl SceneGeometry {
                     shading_normal = (normals[0] * b0 + normals[1] * b1 + normals[2] * b2)
                         .try_normalize()
                         .unwrap_or(geometric_normal);
+                    let corners = vertices.map(|i| mesh.positions[i]);
+                    smooth = true;
+                    shadow_position = terminator_safe_position(
+                        local.position,
+                        &corners,
+                        &normals,
+                        local.barycentric,
+                    );
                 }
                 Shading::Gouraud => {
                     gouraud = Some(GouraudVertices {
@@ -146,6 +156,8 @@ impl SceneGeometry {
         }
         SurfaceHit {
             position: local.position,
+            shadow_position,
+            smooth,
             geometric_normal,
             shading_normal,
             material: shape.material,
@@ -164,4 +176,23 @@ fn make_ray(origin: Vec3, direction: Vec3, tmax: f32) -> Ray {
         0.0,
         tmax,
     )
+}
+
+/// Where shadow rays of a Phong-shaded triangle start (Hanika 2021, "Hacking the Shadow
+/// Terminator", Ray Tracing Gems II ch. 4): the hit point lifted onto the curved surface that
+/// the vertex normals describe — each vertex's tangent plane, where the point lies below it,
+/// blended barycentrically. Without it, coarse meshes show the faceted "shadow terminator" where
+/// interpolated normals face a light that the flat triangles themselves block.
+fn terminator_safe_position(
+    p: Vec3,
+    corners: &[Vec3; 3],
+    normals: &[Vec3; 3],
+    weights: [f32; 3],
+) -> Vec3 {
+    let mut lifted = p;
+    for i in 0..3 {
+        let below = (p - corners[i]).dot(normals[i]).min(0.0);
+        lifted -= normals[i] * (below * weights[i]);
+    }
+    lifted
 }

@@ -49,6 +49,11 @@ pub struct GouraudVertices {
 #[derive(Clone, Copy, Debug)]
 pub struct SurfaceHit {
     pub position: Vec3,
+    /// Where shadow rays start: `position`, except on Phong-shaded meshes (see
+    /// `terminator_safe_position` in `bvh.rs`).
+    pub shadow_position: Vec3,
+    /// Whether `shading_normal` is interpolated from vertex normals (a Phong-shaded mesh).
+    pub smooth: bool,
     /// Unit geometric normal, turned towards the viewer (surfaces are two-sided).
     pub geometric_normal: Vec3,
     /// Unit shading normal, on the same side as `geometric_normal`.

@@ -18,6 +18,10 @@ pub struct ShadeContext<'a> {
 /// A shading point: where, with which normals, seen from where.
 struct ShadingPoint {
     position: Vec3,
+    /// Where the shadow ray starts (before the offset against self-intersection).
+    shadow_position: Vec3,
+    /// Whether the shading normal is interpolated (Phong-shaded mesh).
+    smooth: bool,
     geometric_normal: Vec3,
     shading_normal: Vec3,
     wo: Vec3,
@@ -37,6 +41,8 @@ impl ShadeContext<'_> {
                     None => {
                         let point = ShadingPoint {
                             position: hit.position,
+                            shadow_position: hit.shadow_position,
+                            smooth: hit.smooth,
                             geometric_normal: hit.geometric_normal,
                             shading_normal: hit.shading_normal,
                             wo,
@@ -50,6 +56,8 @@ impl ShadeContext<'_> {
                         .map(|i| {
                             let point = ShadingPoint {
                                 position: g.positions[i],
+                                shadow_position: g.positions[i],
+                                smooth: false,
                                 geometric_normal: g.normals[i],
                                 shading_normal: g.normals[i],
                                 wo: (self.scene.camera.position - g.positions[i])
@@ -70,8 +78,10 @@ impl ShadeContext<'_> {
         let Some(incident) = kind.incident(point.position) else {
             return Vec3::ZERO;
         };
-        // Light from behind the geometric surface cannot arrive, whatever the shading normal says.
-        if incident.wi.dot(point.geometric_normal) <= 0.0 {
+        // Light from behind the geometric surface cannot arrive, whatever the shading normal says;
+        // except on smooth (Phong-shaded) meshes, where the shadow ray from the lifted point
+        // decides, so that the terminator follows the smooth surface rather than the facets.
+        if !point.smooth && incident.wi.dot(point.geometric_normal) <= 0.0 {
             return Vec3::ZERO;
         }
         let cos_theta = incident.wi.dot(point.shading_normal);
@@ -86,7 +96,11 @@ impl ShadeContext<'_> {
         if f == Vec3::ZERO {
             return Vec3::ZERO;
         }
-        let origin = offset_origin(point.position, point.geometric_normal, point.error_scale);
+        let origin = offset_origin(
+            point.shadow_position,
+            point.geometric_normal,
+            point.error_scale,
+        );
         let visible = match *kind {
             LightKind::Point { position, .. } => {
                 let to_light = position - origin;
