@@ -30,6 +30,7 @@
 
 pub mod basis;
 pub mod demo;
+pub mod environment;
 pub mod error;
 pub mod geometry;
 pub mod image;

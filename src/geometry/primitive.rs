@@ -51,7 +51,7 @@ impl Primitive {
                 intersect_sphere(o, d, center, radius, ray.tmin)
             }
             Primitive::Parallelogram { corner, u, v } => {
-                intersect_parallelogram(o, d, corner, u, v)
+                intersect_parallelogram(o, d, corner, u, v).0
             }
             Primitive::Triangle { v0, e1, e2, .. } => intersect_triangle(o, d, v0, e1, e2).0,
         };
@@ -76,15 +76,10 @@ impl Primitive {
                 }
             }
             Primitive::Parallelogram { corner, u, v } => {
-                let n = u.cross(v);
-                let w = o + d * t - corner;
-                let (a, b) = (
-                    w.cross(v).dot(n) / n.length_squared(),
-                    u.cross(w).dot(n) / n.length_squared(),
-                );
+                let (_, a, b) = intersect_parallelogram(o, d, corner, u, v);
                 LocalHit {
                     position: corner + u * a + v * b,
-                    normal: n.normalize(),
+                    normal: u.cross(v).normalize(),
                     barycentric: [1.0, 0.0, 0.0],
                     error_scale: corner.abs().max_element()
                         + u.abs().max_element()
@@ -126,11 +121,12 @@ fn intersect_sphere(o: Vec3, d: Vec3, center: Vec3, radius: f32, tmin: f32) -> f
 }
 
 #[inline]
-fn intersect_parallelogram(o: Vec3, d: Vec3, corner: Vec3, u: Vec3, v: Vec3) -> f32 {
+/// Ray–parallelogram. Returns (t, a, b) with the hit at `corner + a·u + b·v`; t = +∞ on a miss.
+fn intersect_parallelogram(o: Vec3, d: Vec3, corner: Vec3, u: Vec3, v: Vec3) -> (f32, f32, f32) {
     let n = u.cross(v);
     let denominator = n.dot(d);
     if denominator == 0.0 {
-        return f32::INFINITY;
+        return (f32::INFINITY, 0.0, 0.0);
     }
     let t = n.dot(corner - o) / denominator;
     let w = o + d * t - corner;
@@ -138,9 +134,9 @@ fn intersect_parallelogram(o: Vec3, d: Vec3, corner: Vec3, u: Vec3, v: Vec3) -> 
     let a = w.cross(v).dot(n) * inv;
     let b = u.cross(w).dot(n) * inv;
     if (0.0..=1.0).contains(&a) && (0.0..=1.0).contains(&b) {
-        t
+        (t, a, b)
     } else {
-        f32::INFINITY
+        (f32::INFINITY, 0.0, 0.0)
     }
 }
 

@@ -92,8 +92,8 @@ pub fn read_exr_rgb(path: &Path) -> Result<Image> {
     use exr::prelude::{read_first_rgba_layer_from_file, Vec2};
     let image = read_first_rgba_layer_from_file(
         path,
-        |resolution, _| Image3::new(resolution.width() as u32, resolution.height() as u32),
-        |img: &mut Image3, p: Vec2<usize>, (r, g, b, _a): (f32, f32, f32, f32)| {
+        |resolution, _| Image::new(resolution.width() as u32, resolution.height() as u32),
+        |img: &mut Image, p: Vec2<usize>, (r, g, b, _a): (f32, f32, f32, f32)| {
             let w = img.width() as usize;
             let s = img.as_mut_slice();
             let i = 3 * (p.y() * w + p.x());
@@ -103,8 +103,6 @@ pub fn read_exr_rgb(path: &Path) -> Result<Image> {
     .map_err(|e| Error::file(path, format!("cannot read EXR: {e}")))?;
     Ok(image.layer_data.channel_data.pixels)
 }
-
-type Image3 = crate::image::Image;
 
 #[cfg(test)]
 mod tests {

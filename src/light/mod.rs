@@ -1,4 +1,4 @@
-//! Light sources. Every light type answers one question, [`Light::incident`]: from where, from
+//! Light sources. Every light type answers one question, [`LightKind::incident`]: from where, from
 //! how far, and with what unit-intensity irradiance factor light reaches a point. One shared
 //! estimator (`render::estimate`) turns that into radiance for every type.
 //!

@@ -160,12 +160,16 @@ impl Check<'_> {
     }
 
     fn color(&self, value: &S<Vec3Raw>, key: &str) -> Result<Vec3> {
+        self.non_negative_vec3(value, key, "colour components")
+    }
+
+    fn non_negative_vec3(&self, value: &S<Vec3Raw>, key: &str, what: &str) -> Result<Vec3> {
         let c = self.vec3(value, key)?;
         if c.min_element() < 0.0 {
             return Err(self.error(
                 &value.span(),
                 key,
-                format!("colour components must not be negative, got {c}"),
+                format!("{what} must not be negative, got {c}"),
             ));
         }
         Ok(c)
@@ -510,7 +514,11 @@ impl Check<'_> {
                 )?;
                 let attenuation = match &l.attenuation {
                     Some(a) => {
-                        let att = self.color(a, &key("attenuation"))?;
+                        let att = self.non_negative_vec3(
+                            a,
+                            &key("attenuation"),
+                            "attenuation coefficients",
+                        )?;
                         if att == Vec3::ZERO {
                             return Err(self.error(
                                 &a.span(),

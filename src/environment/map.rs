@@ -1,0 +1,103 @@
+//! Equirectangular (lat-long) radiance maps, oriented as SCENE_FORMAT.md and Mitsuba 3's
+//! `envmap`: texel (i, j) of a W×H map, row 0 at the top, has its centre at u = (i + ½)/W,
+//! v = (j + ½)/H, φ = 2πu, θ = πv, and holds the radiance arriving from
+//! `(sin φ sin θ, cos θ, −cos φ sin θ)`: u = 0 faces −z, u = ¼ faces +x, the top row faces +y.
+
+use glam::Vec3;
+use std::f64::consts::PI;
+
+/// A lat-long map of RGB radiance, row-major, row 0 at the top (+y).
+#[derive(Clone, Debug, PartialEq)]
+pub struct LatLong {
+    pub width: usize,
+    pub height: usize,
+    pub data: Vec<Vec3>,
+}
+
+impl LatLong {
+    /// A map of `width × height` texels, all `value`.
+    pub fn constant(width: usize, height: usize, value: Vec3) -> Self {
+        LatLong { width, height, data: vec![value; width * height] }
+    }
+
+    /// A map whose texel (i, j) is `f(direction of its centre)`.
+    pub fn from_fn(width: usize, height: usize, f: impl Fn(Vec3) -> Vec3) -> Self {
+        let mut data = Vec::with_capacity(width * height);
+        for j in 0..height {
+            for i in 0..width {
+                data.push(f(Self::texel_direction(width, height, i, j)));
+            }
+        }
+        LatLong { width, height, data }
+    }
+
+    /// The unit direction through the centre of texel (i, j).
+    pub fn texel_direction(width: usize, height: usize, i: usize, j: usize) -> Vec3 {
+        direction_of((i as f64 + 0.5) / width as f64, (j as f64 + 0.5) / height as f64)
+    }
+
+    /// The exact solid angle of a texel in row `j`: Δφ · (cos θ_top − cos θ_bottom). The
+    /// solid angles of all texels sum to 4π.
+    pub fn texel_solid_angle(&self, j: usize) -> f64 {
+        let (top, bottom) = (PI * j as f64 / self.height as f64, PI * (j + 1) as f64 / self.height as f64);
+        2.0 * PI / self.width as f64 * (top.cos() - bottom.cos())
+    }
+
+    /// The texel holding the radiance that arrives from unit direction `d` (nearest texel).
+    pub fn texel_of(&self, d: Vec3) -> (usize, usize) {
+        let (u, v) = uv_of(d);
+        let i = ((u * self.width as f64) as usize).min(self.width - 1);
+        let j = ((v * self.height as f64) as usize).min(self.height - 1);
+        (i, j)
+    }
+
+    /// The radiance arriving from unit direction `d` (nearest texel: the map at full resolution).
+    pub fn lookup(&self, d: Vec3) -> Vec3 {
+        let (i, j) = self.texel_of(d);
+        self.data[j * self.width + i]
+    }
+}
+
+/// The direction of lat-long coordinates (u, v) ∈ [0, 1]².
+pub fn direction_of(u: f64, v: f64) -> Vec3 {
+    let (phi, theta) = (2.0 * PI * u, PI * v);
+    Vec3::new((phi.sin() * theta.sin()) as f32, theta.cos() as f32, (-phi.cos() * theta.sin()) as f32)
+}
+
+/// The lat-long coordinates (u, v) ∈ [0, 1)² × [0, 1] of unit direction `d`.
+pub fn uv_of(d: Vec3) -> (f64, f64) {
+    let (x, y, z) = (d.x as f64, d.y as f64, d.z as f64);
+    let theta = y.clamp(-1.0, 1.0).acos();
+    let mut phi = x.atan2(-z); // sin φ ∝ x, cos φ ∝ −z
+    if phi < 0.0 {
+        phi += 2.0 * PI;
+    }
+    ((phi / (2.0 * PI)).min(1.0 - f64::EPSILON), theta / PI)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn orientation_matches_the_format() {
+        let close = |a: Vec3, b: Vec3| (a - b).length() < 1e-6;
+        assert!(close(direction_of(0.0, 0.5), -Vec3::Z), "u = 0 faces −z");
+        assert!(close(direction_of(0.25, 0.5), Vec3::X), "u = 0.25 faces +x");
+        assert!(close(direction_of(0.5, 0.5), Vec3::Z), "centre column faces +z");
+        assert!(close(direction_of(0.75, 0.5), -Vec3::X), "u = 0.75 faces −x");
+        assert!(close(direction_of(0.3, 0.0), Vec3::Y), "top row faces +y");
+    }
+
+    #[test]
+    fn texel_round_trip_and_solid_angles() {
+        let map = LatLong::constant(64, 32, Vec3::ONE);
+        for j in 0..32 {
+            for i in 0..64 {
+                assert_eq!(map.texel_of(LatLong::texel_direction(64, 32, i, j)), (i, j));
+            }
+        }
+        let total: f64 = (0..32).map(|j| map.texel_solid_angle(j) * 64.0).sum();
+        assert!((total - 4.0 * PI).abs() < 1e-12, "{total}");
+    }
+}
