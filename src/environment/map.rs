@@ -17,7 +17,11 @@ pub struct LatLong {
 impl LatLong {
     /// A map of `width × height` texels, all `value`.
     pub fn constant(width: usize, height: usize, value: Vec3) -> Self {
-        LatLong { width, height, data: vec![value; width * height] }
+        LatLong {
+            width,
+            height,
+            data: vec![value; width * height],
+        }
     }
 
     /// A map whose texel (i, j) is `f(direction of its centre)`.
@@ -28,18 +32,28 @@ impl LatLong {
                 data.push(f(Self::texel_direction(width, height, i, j)));
             }
         }
-        LatLong { width, height, data }
+        LatLong {
+            width,
+            height,
+            data,
+        }
     }
 
     /// The unit direction through the centre of texel (i, j).
     pub fn texel_direction(width: usize, height: usize, i: usize, j: usize) -> Vec3 {
-        direction_of((i as f64 + 0.5) / width as f64, (j as f64 + 0.5) / height as f64)
+        direction_of(
+            (i as f64 + 0.5) / width as f64,
+            (j as f64 + 0.5) / height as f64,
+        )
     }
 
     /// The exact solid angle of a texel in row `j`: Δφ · (cos θ_top − cos θ_bottom). The
     /// solid angles of all texels sum to 4π.
     pub fn texel_solid_angle(&self, j: usize) -> f64 {
-        let (top, bottom) = (PI * j as f64 / self.height as f64, PI * (j + 1) as f64 / self.height as f64);
+        let (top, bottom) = (
+            PI * j as f64 / self.height as f64,
+            PI * (j + 1) as f64 / self.height as f64,
+        );
         2.0 * PI / self.width as f64 * (top.cos() - bottom.cos())
     }
 
@@ -61,7 +75,11 @@ impl LatLong {
 /// The direction of lat-long coordinates (u, v) ∈ [0, 1]².
 pub fn direction_of(u: f64, v: f64) -> Vec3 {
     let (phi, theta) = (2.0 * PI * u, PI * v);
-    Vec3::new((phi.sin() * theta.sin()) as f32, theta.cos() as f32, (-phi.cos() * theta.sin()) as f32)
+    Vec3::new(
+        (phi.sin() * theta.sin()) as f32,
+        theta.cos() as f32,
+        (-phi.cos() * theta.sin()) as f32,
+    )
 }
 
 /// The lat-long coordinates (u, v) ∈ [0, 1)² × [0, 1] of unit direction `d`.
@@ -84,8 +102,14 @@ mod tests {
         let close = |a: Vec3, b: Vec3| (a - b).length() < 1e-6;
         assert!(close(direction_of(0.0, 0.5), -Vec3::Z), "u = 0 faces −z");
         assert!(close(direction_of(0.25, 0.5), Vec3::X), "u = 0.25 faces +x");
-        assert!(close(direction_of(0.5, 0.5), Vec3::Z), "centre column faces +z");
-        assert!(close(direction_of(0.75, 0.5), -Vec3::X), "u = 0.75 faces −x");
+        assert!(
+            close(direction_of(0.5, 0.5), Vec3::Z),
+            "centre column faces +z"
+        );
+        assert!(
+            close(direction_of(0.75, 0.5), -Vec3::X),
+            "u = 0.75 faces −x"
+        );
         assert!(close(direction_of(0.3, 0.0), Vec3::Y), "top row faces +y");
     }
 
