@@ -1,15 +1,13 @@
 //! Raw scene → validated [`Scene`]: every check that can name a file, a line and a key.
 
-use super::raw::{
-    RawAmbient, RawCamera, RawLight, RawMaterial, RawRender, RawScene, RawShape, Vec3Raw, S,
-};
+use super::check::{present, Check};
+use super::raw::{RawAmbient, RawCamera, RawLight, RawMaterial, RawRender, RawScene, RawShape, S};
 use super::{PixelSampler, RenderSettings, Scene, Source, MAX_SPP};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::geometry::{load_obj, Camera, Shading, Shape, ShapeGeometry};
 use crate::light::{Ambient, Light, LightKind};
 use crate::material::{Lambert, Material, NamedMaterial, Phong};
 use glam::Vec3;
-use std::ops::Range;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -76,130 +74,7 @@ pub(super) fn load(source: &Source, base: &Path) -> Result<Scene> {
     })
 }
 
-struct Check<'a> {
-    source: &'a Source,
-}
-
-/// A key that is present in a raw table, with its span.
-type Present = (&'static str, Range<usize>);
-
-fn present<T>(key: &'static str, value: &Option<S<T>>) -> Option<Present> {
-    value.as_ref().map(|v| (key, v.span()))
-}
-
 impl Check<'_> {
-    fn error(&self, span: &Range<usize>, key: &str, message: impl Into<String>) -> Error {
-        self.source.error(span, key, message)
-    }
-
-    fn required<'v, T>(
-        &self,
-        value: &'v Option<S<T>>,
-        table: &Range<usize>,
-        key: &str,
-    ) -> Result<&'v S<T>> {
-        value
-            .as_ref()
-            .ok_or_else(|| self.error(table, key, "missing required key"))
-    }
-
-    /// Rejects keys that exist in the raw struct but do not belong to this `type`.
-    fn only(
-        &self,
-        prefix: &str,
-        keys: &[Option<Present>],
-        allowed: &[&str],
-        what: &str,
-    ) -> Result<()> {
-        for (key, span) in keys.iter().flatten() {
-            if !allowed.contains(key) {
-                return Err(self.error(
-                    span,
-                    &format!("{prefix}.{key}"),
-                    format!("not a key of {what} (it takes {})", allowed.join(", ")),
-                ));
-            }
-        }
-        Ok(())
-    }
-
-    fn finite(&self, value: &S<f64>, key: &str) -> Result<f32> {
-        let v = *value.get_ref();
-        if !v.is_finite() {
-            return Err(self.error(
-                &value.span(),
-                key,
-                format!("must be a finite number, got {v}"),
-            ));
-        }
-        if v.abs() > f32::MAX as f64 {
-            return Err(self.error(
-                &value.span(),
-                key,
-                format!("{v} is out of the f32 range (±3.4e38)"),
-            ));
-        }
-        Ok(v as f32)
-    }
-
-    fn non_negative(&self, value: &S<f64>, key: &str) -> Result<f32> {
-        let v = self.finite(value, key)?;
-        if v < 0.0 {
-            return Err(self.error(&value.span(), key, format!("must not be negative, got {v}")));
-        }
-        Ok(v)
-    }
-
-    fn vec3(&self, value: &S<Vec3Raw>, key: &str) -> Result<Vec3> {
-        let [x, y, z] = *value.get_ref();
-        let mut out = [0.0f32; 3];
-        for (o, v) in out.iter_mut().zip([x, y, z]) {
-            *o = self.finite(&S::new(value.span(), v), key)?;
-        }
-        Ok(Vec3::from(out))
-    }
-
-    fn color(&self, value: &S<Vec3Raw>, key: &str) -> Result<Vec3> {
-        self.non_negative_vec3(value, key, "colour components")
-    }
-
-    fn non_negative_vec3(&self, value: &S<Vec3Raw>, key: &str, what: &str) -> Result<Vec3> {
-        let c = self.vec3(value, key)?;
-        if c.min_element() < 0.0 {
-            return Err(self.error(
-                &value.span(),
-                key,
-                format!("{what} must not be negative, got {c}"),
-            ));
-        }
-        Ok(c)
-    }
-
-    /// A non-zero vector (not necessarily unit in the file); returned as given.
-    fn nonzero(&self, value: &S<Vec3Raw>, key: &str) -> Result<Vec3> {
-        let v = self.vec3(value, key)?;
-        if v.length_squared() == 0.0 || !v.length_squared().is_finite() {
-            return Err(self.error(
-                &value.span(),
-                key,
-                "must be a non-zero vector of finite length",
-            ));
-        }
-        Ok(v)
-    }
-
-    fn count(&self, value: &S<i64>, key: &str, min: i64, max: i64) -> Result<u32> {
-        let v = *value.get_ref();
-        if v < min || v > max {
-            return Err(self.error(
-                &value.span(),
-                key,
-                format!("must be between {min} and {max}, got {v}"),
-            ));
-        }
-        Ok(v as u32)
-    }
-
     fn render(&self, r: &RawRender) -> Result<RenderSettings> {
         let mut s = RenderSettings::default();
         if let Some(v) = &r.width {

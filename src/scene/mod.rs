@@ -1,6 +1,7 @@
 //! The scene: parsed from TOML (`raw.rs`), validated into typed values (`load.rs`).
 //! Every invalid input is an [`Error::Config`](crate::Error::Config) naming file, line and key.
 
+mod check;
 mod load;
 mod raw;
 mod source;

@@ -1,0 +1,142 @@
+//! Value checks shared by the scene's table validators: each names the key and the line.
+
+use super::raw::{Vec3Raw, S};
+use super::Source;
+use crate::error::{Error, Result};
+use glam::Vec3;
+use std::ops::Range;
+
+pub(super) struct Check<'a> {
+    pub source: &'a Source,
+}
+
+/// A key that is present in a raw table, with its span.
+pub(super) type Present = (&'static str, Range<usize>);
+
+pub(super) fn present<T>(key: &'static str, value: &Option<S<T>>) -> Option<Present> {
+    value.as_ref().map(|v| (key, v.span()))
+}
+
+impl Check<'_> {
+    pub(super) fn error(
+        &self,
+        span: &Range<usize>,
+        key: &str,
+        message: impl Into<String>,
+    ) -> Error {
+        self.source.error(span, key, message)
+    }
+
+    pub(super) fn required<'v, T>(
+        &self,
+        value: &'v Option<S<T>>,
+        table: &Range<usize>,
+        key: &str,
+    ) -> Result<&'v S<T>> {
+        value
+            .as_ref()
+            .ok_or_else(|| self.error(table, key, "missing required key"))
+    }
+
+    /// Rejects keys that exist in the raw struct but do not belong to this `type`.
+    pub(super) fn only(
+        &self,
+        prefix: &str,
+        keys: &[Option<Present>],
+        allowed: &[&str],
+        what: &str,
+    ) -> Result<()> {
+        for (key, span) in keys.iter().flatten() {
+            if !allowed.contains(key) {
+                return Err(self.error(
+                    span,
+                    &format!("{prefix}.{key}"),
+                    format!("not a key of {what} (it takes {})", allowed.join(", ")),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    pub(super) fn finite(&self, value: &S<f64>, key: &str) -> Result<f32> {
+        let v = *value.get_ref();
+        if !v.is_finite() {
+            return Err(self.error(
+                &value.span(),
+                key,
+                format!("must be a finite number, got {v}"),
+            ));
+        }
+        if v.abs() > f32::MAX as f64 {
+            return Err(self.error(
+                &value.span(),
+                key,
+                format!("{v} is out of the f32 range (±3.4e38)"),
+            ));
+        }
+        Ok(v as f32)
+    }
+
+    pub(super) fn non_negative(&self, value: &S<f64>, key: &str) -> Result<f32> {
+        let v = self.finite(value, key)?;
+        if v < 0.0 {
+            return Err(self.error(&value.span(), key, format!("must not be negative, got {v}")));
+        }
+        Ok(v)
+    }
+
+    pub(super) fn vec3(&self, value: &S<Vec3Raw>, key: &str) -> Result<Vec3> {
+        let [x, y, z] = *value.get_ref();
+        let mut out = [0.0f32; 3];
+        for (o, v) in out.iter_mut().zip([x, y, z]) {
+            *o = self.finite(&S::new(value.span(), v), key)?;
+        }
+        Ok(Vec3::from(out))
+    }
+
+    pub(super) fn color(&self, value: &S<Vec3Raw>, key: &str) -> Result<Vec3> {
+        self.non_negative_vec3(value, key, "colour components")
+    }
+
+    pub(super) fn non_negative_vec3(
+        &self,
+        value: &S<Vec3Raw>,
+        key: &str,
+        what: &str,
+    ) -> Result<Vec3> {
+        let c = self.vec3(value, key)?;
+        if c.min_element() < 0.0 {
+            return Err(self.error(
+                &value.span(),
+                key,
+                format!("{what} must not be negative, got {c}"),
+            ));
+        }
+        Ok(c)
+    }
+
+    /// A non-zero vector (not necessarily unit in the file); returned as given.
+    pub(super) fn nonzero(&self, value: &S<Vec3Raw>, key: &str) -> Result<Vec3> {
+        let v = self.vec3(value, key)?;
+        if v.length_squared() == 0.0 || !v.length_squared().is_finite() {
+            return Err(self.error(
+                &value.span(),
+                key,
+                "must be a non-zero vector of finite length",
+            ));
+        }
+        Ok(v)
+    }
+
+    pub(super) fn count(&self, value: &S<i64>, key: &str, min: i64, max: i64) -> Result<u32> {
+        let v = *value.get_ref();
+        if v < min || v > max {
+            return Err(self.error(
+                &value.span(),
+                key,
+                format!("must be between {min} and {max}, got {v}"),
+            ));
+        }
+        Ok(v as u32)
+    }
+}
