@@ -19,7 +19,7 @@ fn demo_scene(size: Option<(u32, u32, u32)>) -> Scene {
 fn bench_render(c: &mut Criterion) {
     let small = demo_scene(Some((160, 120, 4)));
     let small_plan = Plan::new(&small);
-    let small_weights = Rig::from_scene(&small).weights(&small_plan.term_ids());
+    let small_rig = Rig::from_scene(&small);
     {
         let mut group = c.benchmark_group("render/demo_160x120_spp4");
         group
@@ -31,7 +31,7 @@ fn bench_render(c: &mut Criterion) {
         });
         group.bench_function("direct", |b| {
             b.iter(|| {
-                black_box(render_direct(&small, &small_plan, &small_weights, &NoProgress).unwrap())
+                black_box(render_direct(&small, &small_plan, &small_rig, &NoProgress).unwrap())
             })
         });
         group.finish();

@@ -121,7 +121,7 @@ pub fn run(dir: &Path, progress: &dyn Progress) -> Result<DemoReport> {
     for (stem, text) in LIGHTINGS {
         let rig = Lighting::from_toml(text, &format!("<demo {stem}>"))?.apply(&basis.rig)?;
         let start = Instant::now();
-        basis.relight_into(&rig.weights(&basis.terms), &mut image)?;
+        basis.relight_rig_into(&rig, &mut image)?;
         relight_time += start.elapsed();
         for ext in ["png", "exr"] {
             let path = dir.join(format!("{stem}.{ext}"));

@@ -40,6 +40,7 @@ pub mod material;
 pub mod relight;
 pub mod render;
 pub mod scene;
+pub mod sh;
 
 pub use basis::{BasisSet, Precision, TermId};
 pub use error::{Error, Result};

@@ -62,10 +62,31 @@ enum Command {
     },
     /// Print the plan of a scene file or the contents of a basis file.
     Info { file: PathBuf },
+    /// Spherical harmonics of an environment map: print its coefficients as lighting-file TOML.
+    Sh {
+        #[command(subcommand)]
+        command: ShCommand,
+    },
     /// Render the built-in demo scene (no input files) and relight it a few ways.
     Demo {
         #[arg(short, long, default_value = "demo-out")]
         output: PathBuf,
+    },
+}
+
+#[derive(Subcommand)]
+enum ShCommand {
+    /// Project a lat-long map (EXR or .hdr) onto SH bands 0..=L; print `[environment] sh = …`.
+    Project {
+        map: PathBuf,
+        #[arg(long)]
+        order: usize,
+        /// Ringing window applied to the coefficients: none, hanning or lanczos.
+        #[arg(long, default_value = "none")]
+        window: String,
+        /// Also write the map reconstructed from the coefficients (the truncation) as EXR.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
     },
 }
 
@@ -139,7 +160,7 @@ fn run(command: Command) -> Result<()> {
             io::OutputFormat::from_path(&output)?;
             let basis = BasisSet::load(&basis)?;
             let rig = lit_rig(&basis.rig, lighting.as_deref())?;
-            let image = basis.relight(&rig.weights(&basis.terms))?;
+            let image = basis.relight_rig(&rig)?;
             io::save_image(&image, &output, exposure)?;
             println!("wrote {}", output.display());
         }
@@ -154,16 +175,20 @@ fn run(command: Command) -> Result<()> {
             let scene = load_scene(&scene, spp)?;
             let plan = Plan::new(&scene);
             let rig = lit_rig(&Rig::from_scene(&scene), lighting.as_deref())?;
-            let image = render_direct(
-                &scene,
-                &plan,
-                &rig.weights(&plan.term_ids()),
-                &Bar::new("direct"),
-            )?;
+            let image = render_direct(&scene, &plan, &rig, &Bar::new("direct"))?;
             io::save_image(&image, &output, exposure)?;
             println!("wrote {}", output.display());
         }
         Command::Info { file } => info(&file)?,
+        Command::Sh {
+            command:
+                ShCommand::Project {
+                    map,
+                    order,
+                    window,
+                    output,
+                },
+        } => sh_project(&map, order, &window, output.as_deref())?,
         Command::Demo { output } => {
             let start = Instant::now();
             let report = relight::demo::run(&output, &Bar::new("demo"))?;
@@ -180,6 +205,31 @@ fn run(command: Command) -> Result<()> {
             );
             println!("contact_sheet.png shows the basis images in the order of the terms above.");
         }
+    }
+    Ok(())
+}
+
+fn sh_project(path: &Path, order: usize, window: &str, output: Option<&Path>) -> Result<()> {
+    let max = relight::scene::MAX_SH_ORDER as usize;
+    anyhow::ensure!(order <= max, "--order must be at most {max}");
+    let window = relight::light::parse_window(window)
+        .ok_or_else(|| anyhow::anyhow!("unknown --window '{window}' (none, hanning, lanczos)"))?;
+    let map = relight::environment::load_map(path)?;
+    let sh = relight::sh::ShRgb::project(&map, order).windowed(window);
+    println!(
+        "# SH order {order} of {} ({}×{}), index l² + l + m",
+        path.display(),
+        map.width,
+        map.height
+    );
+    println!("[environment]\nsh = [");
+    for c in &sh.coefficients {
+        println!("  [{:?}, {:?}, {:?}],", c.x, c.y, c.z);
+    }
+    println!("]");
+    if let Some(out) = output {
+        relight::environment::save_map(&sh.reconstruct(map.width, map.height), out)?;
+        eprintln!("wrote {} (the map as the truncated series)", out.display());
     }
     Ok(())
 }

@@ -193,7 +193,7 @@ proptest! {
         }
         let weights = rig.weights(&basis.terms);
         let relit = relit(&basis, &weights);
-        let direct = render_direct(&scene, &Plan::new(&scene), &weights, &NoProgress).unwrap();
+        let direct = render_direct(&scene, &Plan::new(&scene), &rig, &NoProgress).unwrap();
         let k = basis.terms.len() as f64;
         let scale = magnitude(&basis, &[&weights]);
         for (i, (r, d)) in relit.iter().zip(direct.as_slice()).enumerate() {

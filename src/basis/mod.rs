@@ -10,7 +10,7 @@ pub use term::TermId;
 use crate::error::{Error, Result};
 use crate::image::Image;
 use crate::relight::{relight_into, Rig, Weight};
-use ndarray::{s, Array4, ArrayView3};
+use ndarray::{s, Array3, Array4, ArrayView3};
 use std::path::Path;
 
 /// The basis-file format version written to the `relight.version` header attribute.
@@ -67,6 +67,18 @@ pub struct BasisSet {
     pub rig: Rig,
     pub terms: Vec<TermId>,
     pub data: Array4<f32>,
+    /// The exact environment direction term, present when the scene has an environment.
+    pub background: Option<Background>,
+}
+
+/// The environment direction term: camera rays that escape see the environment itself, at full
+/// resolution rather than through SH. Per pixel, `directions` is the mean unit direction of the
+/// escaping camera samples and `throughput` their fraction; the relit pixel gains
+/// `throughput ⊙ L_env(direction)`, which is linear in the environment.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Background {
+    pub directions: Array3<f32>,
+    pub throughput: Array3<f32>,
 }
 
 impl BasisSet {
@@ -77,7 +89,8 @@ impl BasisSet {
 
     /// The layer names, in term order.
     pub fn layer_names(&self) -> Vec<String> {
-        self.terms.iter().map(|t| t.layer_name(&self.rig)).collect()
+        let names = self.rig.light_names();
+        self.terms.iter().map(|t| t.layer_name(&names)).collect()
     }
 
     /// The scene's own weights, in term order.
@@ -109,6 +122,43 @@ impl BasisSet {
             .ok_or_else(|| Error::Invalid("basis data must be in standard (C) layout".into()))?;
         relight_into(basis, weights, out.as_mut_slice());
         Ok(())
+    }
+
+    /// The image of `rig`: the weighted sum of the terms plus, with an environment, its direction
+    /// term. `out` must be the basis' size.
+    pub fn relight_rig_into(&self, rig: &Rig, out: &mut Image) -> Result<()> {
+        self.relight_into(&rig.weights(&self.terms), out)?;
+        if let (Some(background), Some(env)) = (&self.background, &rig.environment) {
+            if env.enabled {
+                let rgb = out.as_mut_slice();
+                let directions = background.directions.as_slice().ok_or_else(|| {
+                    Error::Invalid("background must be in standard layout".into())
+                })?;
+                let throughput = background.throughput.as_slice().ok_or_else(|| {
+                    Error::Invalid("background must be in standard layout".into())
+                })?;
+                for ((o, d), t) in rgb
+                    .chunks_exact_mut(3)
+                    .zip(directions.chunks_exact(3))
+                    .zip(throughput.chunks_exact(3))
+                {
+                    if t != [0.0; 3] {
+                        let l = env.radiance(glam::Vec3::from_slice(d));
+                        for c in 0..3 {
+                            o[c] += t[c] * l[c];
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// A new image of `rig` (see [`BasisSet::relight_rig_into`]).
+    pub fn relight_rig(&self, rig: &Rig) -> Result<Image> {
+        let mut out = Image::new(self.meta.width, self.meta.height);
+        self.relight_rig_into(rig, &mut out)?;
+        Ok(out)
     }
 
     /// A new image of `Σ_k weights[k] · term_k`.

@@ -1,5 +1,22 @@
-//! Environment lighting: lat-long radiance maps (`map.rs`).
+//! Environment lighting: lat-long radiance maps (`map.rs`), their files (`file.rs`: OpenEXR and
+//! Radiance `.hdr`), a procedural clear sky (`sky.rs`), power-preserving downsampling
+//! (`resample.rs`) and importance sampling ∝ luminance × solid angle (`sampling.rs`).
+//!
+//! ```
+//! use relight::environment::{MapSampler, Sky};
+//! let map = Sky::default().to_map(64, 32);
+//! let sampler = MapSampler::new(&map);
+//! let (direction, pdf, radiance) = sampler.sample(0.5, 0.25);
+//! assert!(pdf > 0.0 && radiance == map.lookup(direction));
+//! ```
 
+mod file;
 mod map;
+mod resample;
+mod sampling;
+mod sky;
 
+pub use file::{load_map, save_map, NEGATIVE_TOLERANCE};
 pub use map::{direction_of, uv_of, LatLong};
+pub use sampling::{MapSampler, LUMINANCE};
+pub use sky::Sky;

@@ -7,6 +7,10 @@
 //! - `directional` (the notes' distant source): irradiance `E` W/m² on a surface facing it.
 //! - ambient (see [`Ambient`]): radiance `a` from every direction, no shadows: `i = aλ`.
 
+mod environment;
+
+pub use environment::{parse_window, window_name, Environment, EnvironmentSource};
+
 use glam::Vec3;
 
 /// A named light of the scene. Its basis term is rendered at `intensity = 1`, `color = [1,1,1]`.

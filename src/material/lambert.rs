@@ -5,7 +5,7 @@
 //! create energy). A white (`albedo = 1`) surface under a uniform environment of radiance `a`
 //! has radiance `a`.
 
-use super::Brdf;
+use super::{sample_cosine, Brdf};
 use glam::Vec3;
 use std::f32::consts::FRAC_1_PI;
 
@@ -27,5 +27,14 @@ impl Brdf for Lambert {
     }
     fn has_specular(&self) -> bool {
         false
+    }
+    /// Cosine sampling: `f·cosθ/pdf = albedo` exactly.
+    #[inline]
+    fn sample(&self, wo: Vec3, u: (f32, f32)) -> Option<(Vec3, Vec3)> {
+        let wi = sample_cosine(u);
+        (wo.z > 0.0 && wi.z > 0.0).then_some((wi, self.albedo))
+    }
+    fn pdf(&self, _wo: Vec3, wi: Vec3) -> f32 {
+        wi.z.max(0.0) * FRAC_1_PI
     }
 }

@@ -23,6 +23,19 @@ pub trait Brdf {
     fn ambient_albedo(&self) -> Vec3;
     /// Whether the model has a view-dependent (specular) lobe.
     fn has_specular(&self) -> bool;
+    /// Samples an incident direction for `wo` from the uniform pair `u`: `(wi, f·cosθi / pdf)`,
+    /// or `None` where the sample carries nothing (below the surface).
+    fn sample(&self, wo: Vec3, u: (f32, f32)) -> Option<(Vec3, Vec3)>;
+    /// The density (per steradian) with which [`Brdf::sample`] picks `wi` for `wo`.
+    fn pdf(&self, wo: Vec3, wi: Vec3) -> f32;
+}
+
+/// A cosine-distributed direction about +z (Malley's method): pdf = cosθ/π.
+#[inline]
+pub fn sample_cosine(u: (f32, f32)) -> Vec3 {
+    let r = u.0.sqrt();
+    let phi = 2.0 * std::f32::consts::PI * u.1;
+    Vec3::new(r * phi.cos(), r * phi.sin(), (1.0 - u.0).max(0.0).sqrt())
 }
 
 /// A named material of the scene.
@@ -67,6 +80,19 @@ impl Brdf for Material {
         match self {
             Material::Lambert(m) => m.has_specular(),
             Material::Phong(m) => m.has_specular(),
+        }
+    }
+    #[inline]
+    fn sample(&self, wo: Vec3, u: (f32, f32)) -> Option<(Vec3, Vec3)> {
+        match self {
+            Material::Lambert(m) => m.sample(wo, u),
+            Material::Phong(m) => m.sample(wo, u),
+        }
+    }
+    fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        match self {
+            Material::Lambert(m) => m.pdf(wo, wi),
+            Material::Phong(m) => m.pdf(wo, wi),
         }
     }
 }

@@ -8,7 +8,7 @@
 //! keeps the albedo ≤ 1), `exponent` n ≥ 0 (large n approaches a mirror; 1e6 stays finite since
 //! `cos α ≤ 1`). The specular colour is that of the source ("good model for plastic").
 
-use super::Brdf;
+use super::{sample_cosine, Brdf, Frame};
 use glam::Vec3;
 use std::f32::consts::{FRAC_1_PI, PI};
 
@@ -31,6 +31,29 @@ impl Phong {
     }
 }
 
+impl Phong {
+    /// The probability of sampling the specular lobe rather than the cosine: the lobe's share
+    /// of the luminance of kd + ks.
+    fn specular_probability(&self) -> f32 {
+        let luminance = |c: Vec3| c.dot(Vec3::new(0.2126, 0.7152, 0.0722));
+        let (d, s) = (luminance(self.diffuse), luminance(self.specular));
+        if s > 0.0 {
+            s / (d + s)
+        } else {
+            0.0
+        }
+    }
+
+    /// The density of the lobe sampler: `(n + 1)/(2π) · cosⁿα` about the mirror direction.
+    fn lobe_pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        let cos_alpha = -wi.x * wo.x - wi.y * wo.y + wi.z * wo.z;
+        if cos_alpha <= 0.0 {
+            return 0.0;
+        }
+        (self.exponent + 1.0) / (2.0 * PI) * cos_alpha.min(1.0).powf(self.exponent)
+    }
+}
+
 impl Brdf for Phong {
     #[inline]
     fn eval(&self, wo: Vec3, wi: Vec3) -> Vec3 {
@@ -44,5 +67,39 @@ impl Brdf for Phong {
     }
     fn has_specular(&self) -> bool {
         self.specular != Vec3::ZERO
+    }
+    /// A mixture of cosine sampling and the lobe `cos α = u^(1/(n+1))` about the mirror direction,
+    /// chosen by [`Phong::specular_probability`]; the weight uses the mixture's pdf.
+    fn sample(&self, wo: Vec3, u: (f32, f32)) -> Option<(Vec3, Vec3)> {
+        if wo.z <= 0.0 {
+            return None;
+        }
+        let p = self.specular_probability();
+        let wi = if u.0 < p {
+            let u0 = u.0 / p;
+            let cos_alpha = u0.powf(1.0 / (self.exponent + 1.0));
+            let sin_alpha = (1.0 - cos_alpha * cos_alpha).max(0.0).sqrt();
+            let phi = 2.0 * PI * u.1;
+            let mirror = Vec3::new(-wo.x, -wo.y, wo.z);
+            Frame::from_normal(mirror).world_from_local(Vec3::new(
+                sin_alpha * phi.cos(),
+                sin_alpha * phi.sin(),
+                cos_alpha,
+            ))
+        } else {
+            sample_cosine(((u.0 - p) / (1.0 - p), u.1))
+        };
+        if wi.z <= 0.0 {
+            return None;
+        }
+        let pdf = self.pdf(wo, wi);
+        (pdf > 0.0).then(|| (wi, self.eval(wo, wi) * (wi.z / pdf)))
+    }
+    fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        if wi.z <= 0.0 {
+            return 0.0;
+        }
+        let p = self.specular_probability();
+        p * self.lobe_pdf(wo, wi) + (1.0 - p) * wi.z * FRAC_1_PI
     }
 }

@@ -2,14 +2,16 @@
 //! value; a name the rig does not know is an error listing the known ones; a change that needs
 //! a re-render (position, direction, attenuation, type) is an error that says so.
 
-use super::{LightType, Rig};
+use super::{EnvironmentSetting, LightType, Rig};
 use crate::error::{Error, Result};
+use crate::scene::check::Check;
+use crate::scene::raw::RawEnvironment;
 use crate::scene::Source;
 use glam::Vec3;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::ops::Range;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use toml::Spanned;
 
 #[derive(Deserialize)]
@@ -18,7 +20,7 @@ struct RawLighting {
     #[serde(default)]
     light: BTreeMap<String, Spanned<RawLightChange>>,
     ambient: Option<Spanned<RawAmbientChange>>,
-    environment: Option<Spanned<toml::Value>>,
+    environment: Option<Spanned<RawEnvironment>>,
 }
 
 #[derive(Deserialize)]
@@ -46,6 +48,8 @@ struct RawAmbientChange {
 pub struct Lighting {
     source: Source,
     raw: RawLighting,
+    /// The folder relative paths (an environment `file`) start from.
+    base: PathBuf,
 }
 
 impl Lighting {
@@ -53,7 +57,9 @@ impl Lighting {
     pub fn load(path: &Path) -> Result<Lighting> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| Error::file(path, format!("cannot read lighting file: {e}")))?;
-        Lighting::from_toml(&text, &path.display().to_string())
+        let mut lighting = Lighting::from_toml(&text, &path.display().to_string())?;
+        lighting.base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        Ok(lighting)
     }
 
     /// Parses lighting TOML `text`, reported as `name`.
@@ -63,7 +69,11 @@ impl Lighting {
             text: text.to_string(),
         };
         let raw = source.parse()?;
-        Ok(Lighting { source, raw })
+        Ok(Lighting {
+            source,
+            raw,
+            base: PathBuf::from("."),
+        })
     }
 
     /// The rig with this file's changes.
@@ -73,6 +83,7 @@ impl Lighting {
     /// let rig = Rig {
     ///     lights: vec![LightSetting { name: "key".into(), kind: LightType::Point, intensity: 30.0, color: glam::Vec3::ONE, enabled: true }],
     ///     ambient: None,
+    ///     environment: None,
     /// };
     /// let lit = Lighting::from_toml("[light.key]\nintensity = 50.0\n", "l.toml")?.apply(&rig)?;
     /// assert_eq!(lit.lights[0].intensity, 50.0);
@@ -83,12 +94,16 @@ impl Lighting {
         let mut out = rig.clone();
         let err =
             |span: &Range<usize>, key: &str, message: String| self.source.error(span, key, message);
-        if let Some(env) = &self.raw.environment {
-            return Err(err(
-                &env.span(),
-                "environment",
-                "this basis has no environment terms (render a scene with [environment])".into(),
-            ));
+        if let Some(change) = &self.raw.environment {
+            let setting = out.environment.as_mut().ok_or_else(|| {
+                err(
+                    &change.span(),
+                    "environment",
+                    "this basis has no environment terms (render a scene with [environment])"
+                        .into(),
+                )
+            })?;
+            self.apply_environment(change.get_ref(), setting)?;
         }
         for (name, change) in &self.raw.light {
             let span = change.span();
@@ -168,6 +183,42 @@ impl Lighting {
             }
         }
         Ok(out)
+    }
+}
+
+impl Lighting {
+    fn apply_environment(
+        &self,
+        raw: &RawEnvironment,
+        setting: &mut EnvironmentSetting,
+    ) -> Result<()> {
+        let check = Check {
+            source: &self.source,
+        };
+        if let Some(v) = &raw.shadows {
+            return Err(check.error(
+                &v.span(),
+                "environment.shadows",
+                "changing occlusion needs a re-render (`relight render`)",
+            ));
+        }
+        if let Some(source) = check.environment_source(raw, &self.base)? {
+            let fresh = EnvironmentSetting::new(&source, setting.sh.order);
+            (setting.map, setting.sh) = (fresh.map, fresh.sh);
+        }
+        if let Some(scale) = check.environment_scale(raw)? {
+            setting.scale = scale;
+        }
+        if let Some(rotation) = check.rotation(raw)? {
+            setting.rotation = rotation;
+        }
+        if let Some(window) = check.window(raw)? {
+            setting.window = window;
+        }
+        if let Some(e) = &raw.enabled {
+            setting.enabled = *e.get_ref();
+        }
+        Ok(())
     }
 }
 

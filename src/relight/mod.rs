@@ -7,4 +7,4 @@ mod rig;
 
 pub use kernel::relight_into;
 pub use lighting::Lighting;
-pub use rig::{AmbientSetting, LightSetting, LightType, Rig, Weight};
+pub use rig::{AmbientSetting, EnvironmentSetting, LightSetting, LightType, Rig, Weight};

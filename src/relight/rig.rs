@@ -2,9 +2,12 @@
 //! the ambient colour. A term's weight is derived from the rig, per channel.
 
 use crate::basis::TermId;
-use crate::light::LightKind;
+use crate::environment::LatLong;
+use crate::light::{EnvironmentSource, LightKind};
 use crate::scene::Scene;
-use glam::Vec3;
+use crate::sh::{ShRgb, Window};
+use glam::{Mat3, Vec3};
+use std::sync::Arc;
 
 /// A light's type, as far as relighting is concerned (its geometry is baked into the basis).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -55,11 +58,72 @@ pub struct AmbientSetting {
     pub enabled: bool,
 }
 
+/// The environment's relightable settings. Radiance arriving from world direction ω is
+/// `scale · L(rotationᵀ ω)`, where `L` is the map (or, without one, the SH function `sh`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct EnvironmentSetting {
+    /// The full-resolution map, for the exact direction term; `None` for inline SH lighting.
+    pub map: Option<Arc<LatLong>>,
+    /// The unrotated, unscaled radiance as SH coefficients at the basis' order.
+    pub sh: ShRgb,
+    pub scale: f32,
+    pub rotation: Mat3,
+    pub window: Window,
+    pub enabled: bool,
+}
+
+impl EnvironmentSetting {
+    /// The setting of `source` at SH order `order` (a map is projected; inline coefficients
+    /// are truncated or zero-padded to the order).
+    pub fn new(source: &EnvironmentSource, order: usize) -> Self {
+        let (map, sh) = match source {
+            EnvironmentSource::Map { map, .. } => (Some(map.clone()), ShRgb::project(map, order)),
+            EnvironmentSource::Sh(sh) => (None, resize(sh, order)),
+        };
+        EnvironmentSetting {
+            map,
+            sh,
+            scale: 1.0,
+            rotation: Mat3::IDENTITY,
+            window: Window::None,
+            enabled: true,
+        }
+    }
+
+    /// The weights of the `sh.<l>.<m>` terms, in coefficient order: rotated, windowed, scaled;
+    /// zero when disabled.
+    pub fn coefficients(&self) -> Vec<Vec3> {
+        if !self.enabled {
+            return vec![Vec3::ZERO; self.sh.coefficients.len()];
+        }
+        self.sh
+            .rotated(self.rotation)
+            .windowed(self.window)
+            .scaled(self.scale)
+            .coefficients
+    }
+
+    /// The radiance arriving from unit world direction `d` (zero when disabled): the map at full
+    /// resolution, or the SH function where there is no map.
+    pub fn radiance(&self, d: Vec3) -> Vec3 {
+        if !self.enabled {
+            return Vec3::ZERO;
+        }
+        let local = self.rotation.transpose() * d;
+        let l = match &self.map {
+            Some(map) => map.lookup(local),
+            None => self.sh.eval(local),
+        };
+        l * self.scale
+    }
+}
+
 /// All relightable settings of a scene or basis.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Rig {
     pub lights: Vec<LightSetting>,
     pub ambient: Option<AmbientSetting>,
+    pub environment: Option<EnvironmentSetting>,
 }
 
 /// A term's weight per RGB channel.
@@ -86,12 +150,48 @@ impl Rig {
             color: a.color,
             enabled: true,
         });
-        Rig { lights, ambient }
+        let environment = scene.environment.as_ref().map(|e| EnvironmentSetting {
+            scale: e.scale,
+            rotation: e.rotation,
+            window: e.window,
+            ..EnvironmentSetting::new(&e.source, crate::render::sh_order(scene).0 as usize)
+        });
+        Rig {
+            lights,
+            ambient,
+            environment,
+        }
     }
 
-    /// The weight of `term`: intensity × colour per channel, or zero when disabled.
+    /// The weight of `term`: intensity × colour per channel, or zero when disabled. For SH
+    /// terms prefer [`Rig::weights`], which rotates the coefficients once for all of them.
     pub fn weight(&self, term: TermId) -> Weight {
+        self.weight_with(term, &self.sh_weights(&[term]))
+    }
+
+    /// The weights of `terms`, in order.
+    pub fn weights(&self, terms: &[TermId]) -> Vec<Weight> {
+        let sh = self.sh_weights(terms);
+        terms.iter().map(|&t| self.weight_with(t, &sh)).collect()
+    }
+
+    /// The environment's coefficients, if any of `terms` needs them.
+    fn sh_weights(&self, terms: &[TermId]) -> Vec<Vec3> {
+        match &self.environment {
+            Some(env) if terms.iter().any(|t| matches!(t, TermId::Sh { .. })) => env.coefficients(),
+            _ => Vec::new(),
+        }
+    }
+
+    fn weight_with(&self, term: TermId, sh: &[Vec3]) -> Weight {
         let (scaled, enabled) = match term {
+            TermId::Sh { .. } => (
+                term.sh_index()
+                    .and_then(|k| sh.get(k))
+                    .copied()
+                    .unwrap_or(Vec3::ZERO),
+                true,
+            ),
             TermId::Light(i) => {
                 let l = &self.lights[i];
                 (l.color * l.intensity, l.enabled)
@@ -107,13 +207,22 @@ impl Rig {
         }
     }
 
-    /// The weights of `terms`, in order.
-    pub fn weights(&self, terms: &[TermId]) -> Vec<Weight> {
-        terms.iter().map(|&t| self.weight(t)).collect()
+    /// The lights' names, in index order (as [`TermId::layer_name`] takes them).
+    pub fn light_names(&self) -> Vec<&str> {
+        self.lights.iter().map(|l| l.name.as_str()).collect()
     }
 
     /// The index of the light called `name`.
     pub fn light_index(&self, name: &str) -> Option<usize> {
         self.lights.iter().position(|l| l.name == name)
     }
+}
+
+/// `sh` at `order`: higher bands dropped (SH truncation), missing ones zero.
+fn resize(sh: &ShRgb, order: usize) -> ShRgb {
+    let mut out = ShRgb::zero(order);
+    for (o, c) in out.coefficients.iter_mut().zip(&sh.coefficients) {
+        *o = *c;
+    }
+    out
 }

@@ -3,25 +3,30 @@
 //! divided by `spp` once. Each pixel depends only on (scene, seed, pixel), so the result is
 //! bit-identical whatever the number of threads.
 
-use super::estimate::ShadeContext;
-use super::{pixel_offset, Plan, Progress, TILE};
-use crate::basis::{BasisMeta, BasisSet};
+use super::estimate::{ShTransfer, ShadeContext};
+use super::{pixel_offset, stream_sample, Plan, Progress, Stream, TILE};
+use crate::basis::{Background, BasisMeta, BasisSet};
 use crate::error::{Error, Result};
 use crate::geometry::{SceneGeometry, SurfaceHit};
 use crate::relight::Rig;
 use crate::scene::Scene;
 use glam::Vec3;
-use ndarray::Array4;
+use ndarray::{Array3, Array4};
 use rayon::prelude::*;
 
 /// The most memory a basis may take (f32, all terms), checked before anything is allocated.
 pub const BASIS_MEMORY_BUDGET: u64 = 8 << 30;
 
+/// Floats per pixel of the background (direction term): mean escaped direction, escaped fraction.
+const BACKGROUND_FLOATS: usize = 4;
+
 /// Renders every term of `plan` for `scene`.
 pub fn render_basis(scene: &Scene, plan: &Plan, progress: &dyn Progress) -> Result<BasisSet> {
     let (width, height) = (scene.render.width, scene.render.height);
     let k = plan.terms.len();
-    let bytes = width as u64 * height as u64 * 3 * 4 * k as u64;
+    let background = plan.environment.is_some();
+    let floats = k * 3 + if background { BACKGROUND_FLOATS } else { 0 };
+    let bytes = width as u64 * height as u64 * 4 * floats as u64;
     if bytes > BASIS_MEMORY_BUDGET {
         return Err(Error::Invalid(format!(
             "{}: a {width}×{height} basis of {k} terms needs {:.1} GiB, over the budget of {} GiB",
@@ -35,14 +40,38 @@ pub fn render_basis(scene: &Scene, plan: &Plan, progress: &dyn Progress) -> Resu
         scene,
         geometry: &geometry,
     };
-    let estimators: Vec<_> = plan.terms.iter().map(|t| t.estimator).collect();
-    let tiles = render_tiles(scene, k * 3, progress, |x, y, out| {
+    let sh_range = plan.sh_terms();
+    let simple: Vec<_> = plan.terms[..sh_range.start]
+        .iter()
+        .map(|t| t.estimator)
+        .collect();
+    let transfer = plan.environment.as_ref().map(ShTransfer::new);
+    let tiles = render_tiles(scene, floats, progress, |x, y, out| {
         let mut sums = vec![[0.0f64; 3]; k];
-        for_each_sample(&context, x, y, |hit, wo| {
-            for (sum, &estimator) in sums.iter_mut().zip(&estimators) {
-                let v = context.estimate(estimator, hit, wo);
-                for c in 0..3 {
-                    sum[c] += v[c] as f64;
+        let mut sh = vec![Vec3::ZERO; sh_range.len()];
+        let mut scratch = vec![0.0f32; sh_range.len()];
+        let (mut escaped, mut escaped_direction) = (0u32, Vec3::ZERO);
+        for_each_sample(&context, x, y, |sample| {
+            let Some(hit) = &sample.hit else {
+                escaped += 1;
+                escaped_direction += sample.direction;
+                return;
+            };
+            let wo = -sample.direction;
+            for (sum, &estimator) in sums.iter_mut().zip(&simple) {
+                add(sum, context.estimate(estimator, hit, wo));
+            }
+            if let Some(transfer) = &transfer {
+                sh.fill(Vec3::ZERO);
+                let u = stream_sample(
+                    scene.render.seed,
+                    sample.pixel,
+                    sample.index,
+                    Stream::ShTransfer,
+                );
+                context.estimate_sh(transfer, hit, wo, u, &mut scratch, &mut sh);
+                for (sum, v) in sums[sh_range.clone()].iter_mut().zip(&sh) {
+                    add(sum, *v);
                 }
             }
         });
@@ -52,17 +81,29 @@ pub fn render_basis(scene: &Scene, plan: &Plan, progress: &dyn Progress) -> Resu
                 o[c] = (s[c] / spp) as f32;
             }
         }
+        if background {
+            let d = escaped_direction.normalize_or_zero();
+            out[k * 3..].copy_from_slice(&[d.x, d.y, d.z, (escaped as f64 / spp) as f32]);
+        }
     });
     let mut data = Array4::<f32>::zeros((k, height as usize, width as usize, 3));
+    let mut directions = Array3::<f32>::zeros((height as usize, width as usize, 3));
+    let mut throughput = Array3::<f32>::zeros((height as usize, width as usize, 3));
     for tile in tiles {
-        for (i, pixel) in tile.values.chunks_exact(k * 3).enumerate() {
+        for (i, pixel) in tile.values.chunks_exact(floats).enumerate() {
             let (x, y) = (
-                tile.x0 + i as u32 % tile.width,
-                tile.y0 + i as u32 / tile.width,
+                (tile.x0 + i as u32 % tile.width) as usize,
+                (tile.y0 + i as u32 / tile.width) as usize,
             );
-            for (term, rgb) in pixel.chunks_exact(3).enumerate() {
+            for (term, rgb) in pixel[..k * 3].chunks_exact(3).enumerate() {
                 for c in 0..3 {
-                    data[[term, y as usize, x as usize, c]] = rgb[c];
+                    data[[term, y, x, c]] = rgb[c];
+                }
+            }
+            if background {
+                for c in 0..3 {
+                    directions[[y, x, c]] = pixel[k * 3 + c];
+                    throughput[[y, x, c]] = pixel[k * 3 + 3];
                 }
             }
         }
@@ -73,12 +114,24 @@ pub fn render_basis(scene: &Scene, plan: &Plan, progress: &dyn Progress) -> Resu
         spp: scene.render.spp,
         seed: scene.render.seed,
     };
+    let background = background.then_some(Background {
+        directions,
+        throughput,
+    });
     Ok(BasisSet {
         meta,
         rig: Rig::from_scene(scene),
         terms: plan.term_ids(),
         data,
+        background,
     })
+}
+
+#[inline]
+fn add(sum: &mut [f64; 3], v: Vec3) {
+    for c in 0..3 {
+        sum[c] += v[c] as f64;
+    }
 }
 
 /// A rendered tile: `values` holds `floats_per_pixel` values per pixel, row-major in the tile.
@@ -123,28 +176,40 @@ where
         .collect()
 }
 
-/// Calls `shade(hit, wo)` for each of the pixel's samples whose camera ray hits a surface;
-/// samples that escape contribute nothing to any term.
+/// One camera sample of a pixel: its ray and what it hit.
+pub(super) struct CameraSample {
+    pub pixel: u32,
+    pub index: u32,
+    /// Unit direction of the camera ray.
+    pub direction: Vec3,
+    pub hit: Option<SurfaceHit>,
+}
+
+/// Calls `shade` for each of the pixel's `spp` camera samples.
 #[inline]
 pub(super) fn for_each_sample(
     context: &ShadeContext,
     x: u32,
     y: u32,
-    mut shade: impl FnMut(&SurfaceHit, Vec3),
+    mut shade: impl FnMut(&CameraSample),
 ) {
     let settings = &context.scene.render;
     let camera = &context.scene.camera;
     let pixel = y * settings.width + x;
-    for s in 0..settings.spp {
-        let (dx, dy) = pixel_offset(settings.sampler, settings.seed, pixel, s);
+    for index in 0..settings.spp {
+        let (dx, dy) = pixel_offset(settings.sampler, settings.seed, pixel, index);
         let direction = camera.direction(
             x as f32 + dx,
             y as f32 + dy,
             settings.width,
             settings.height,
         );
-        if let Some(hit) = context.geometry.closest(camera.position, direction) {
-            shade(&hit, -direction);
-        }
+        let hit = context.geometry.closest(camera.position, direction);
+        shade(&CameraSample {
+            pixel,
+            index,
+            direction,
+            hit,
+        });
     }
 }

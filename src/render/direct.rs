@@ -1,52 +1,90 @@
 //! `direct`: one lighting configuration rendered the ordinary way — per sample, loop over every
 //! light and accumulate weight × estimate — with the same per-pixel, per-term sample sequences
-//! as the basis renderer. It and the relit basis therefore differ only by floating-point
-//! rounding: the basis rounds each term's mean to f32 and the relight sums K f32 products, so
-//! `|relit − direct| ≤ (K + 3)·2⁻²⁴ · Σ_k |w_k|·B_k` per channel (see `tests/linearity.rs`).
+//! as the basis renderer. For lights and ambient it and the relit basis therefore differ only by
+//! floating-point rounding: the basis rounds each term's mean to f32 and the relight sums K f32
+//! products, so `|relit − direct| ≤ (K + 3)·2⁻²⁴ · Σ_k |w_k|·B_k` per channel (see
+//! `tests/linearity.rs`). The environment is not projected to SH here: `direct` importance-samples
+//! the full map (one direction per camera sample), so it is the ground truth for SH truncation.
 
 use super::basis_render::{for_each_sample, render_tiles};
-use super::estimate::ShadeContext;
-use super::{Plan, Progress};
-use crate::error::{Error, Result};
+use super::estimate::{EnvironmentLight, ShadeContext};
+use super::{stream_sample, Estimator, Plan, Progress, Stream};
+use crate::environment::MapSampler;
+use crate::error::Result;
 use crate::geometry::SceneGeometry;
 use crate::image::Image;
-use crate::relight::Weight;
+use crate::relight::Rig;
 use crate::scene::Scene;
 
-/// Renders `scene` lit with `weights` (one per term of `plan`, e.g. from
-/// [`Rig::weights`](crate::relight::Rig::weights)). Terms whose weight is zero are not evaluated.
+/// The resolution an inline-SH environment is reconstructed at for importance sampling.
+const SH_MAP_RESOLUTION: (usize, usize) = (256, 128);
+
+/// Renders `scene` lit by `rig` (e.g. [`Rig::from_scene`], changed by a lighting file). Terms
+/// whose weight is zero are not evaluated.
 pub fn render_direct(
     scene: &Scene,
     plan: &Plan,
-    weights: &[Weight],
+    rig: &Rig,
     progress: &dyn Progress,
 ) -> Result<Image> {
-    if weights.len() != plan.terms.len() {
-        return Err(Error::Invalid(format!(
-            "{} weights given for {} terms",
-            weights.len(),
-            plan.terms.len()
-        )));
-    }
     let geometry = SceneGeometry::build(&scene.shapes);
     let context = ShadeContext {
         scene,
         geometry: &geometry,
     };
-    let lit: Vec<_> = plan
-        .terms
+    let sh_start = plan.sh_terms().start;
+    let weights = rig.weights(&plan.term_ids()[..sh_start]);
+    let lit: Vec<(Estimator, [f32; 3])> = plan.terms[..sh_start]
         .iter()
         .zip(weights)
-        .filter(|(_, w)| **w != [0.0; 3])
-        .map(|(t, w)| (t.estimator, *w))
+        .filter(|(_, w)| *w != [0.0; 3])
+        .map(|(t, w)| (t.estimator, w))
         .collect();
+    let environment = rig
+        .environment
+        .as_ref()
+        .filter(|e| e.enabled && plan.environment.is_some())
+        .map(|setting| {
+            let sampler = match &setting.map {
+                Some(map) => MapSampler::new(map),
+                None => MapSampler::new(
+                    &setting
+                        .sh
+                        .reconstruct(SH_MAP_RESOLUTION.0, SH_MAP_RESOLUTION.1),
+                ),
+            };
+            EnvironmentLight { setting, sampler }
+        });
+    let shadows = plan.environment.as_ref().is_some_and(|e| e.shadows);
     let tiles = render_tiles(scene, 3, progress, |x, y, out| {
         let mut sum = [0.0f64; 3];
-        for_each_sample(&context, x, y, |hit, wo| {
+        for_each_sample(&context, x, y, |sample| {
+            let Some(hit) = &sample.hit else {
+                if let Some(env) = &environment {
+                    let l = env.setting.radiance(sample.direction);
+                    for c in 0..3 {
+                        sum[c] += l[c] as f64;
+                    }
+                }
+                return;
+            };
+            let wo = -sample.direction;
             for &(estimator, weight) in &lit {
                 let v = context.estimate(estimator, hit, wo);
                 for c in 0..3 {
                     sum[c] += weight[c] as f64 * v[c] as f64;
+                }
+            }
+            if let Some(env) = &environment {
+                let u = stream_sample(
+                    scene.render.seed,
+                    sample.pixel,
+                    sample.index,
+                    Stream::EnvironmentLight,
+                );
+                let v = context.estimate_environment(env, shadows, hit, wo, u);
+                for c in 0..3 {
+                    sum[c] += v[c] as f64;
                 }
             }
         });

@@ -1,18 +1,57 @@
 //! The per-term estimators, shared by the basis renderer and `direct`: given a camera-ray hit,
 //! the radiance towards the camera of one term at unit intensity. One path serves every light
-//! type through [`LightKind::incident`](crate::light::LightKind::incident).
+//! type through [`LightKind::incident`](crate::light::LightKind::incident); the SH transfer
+//! estimates all bands at once from one direction per sample.
 
-use super::Estimator;
+use super::{EnvironmentPlan, Estimator, TransferPath};
+use crate::environment::MapSampler;
 use crate::geometry::{offset_origin, SceneGeometry, SurfaceHit};
 use crate::light::LightKind;
 use crate::material::{Brdf, Frame, Material};
+use crate::relight::EnvironmentSetting;
 use crate::scene::Scene;
+use crate::sh::{eval_into, lambert_convolution};
 use glam::Vec3;
 
 /// What the estimators read: the scene and its BVH.
 pub struct ShadeContext<'a> {
     pub scene: &'a Scene,
     pub geometry: &'a SceneGeometry,
+}
+
+/// What the SH transfer estimator needs, prepared once per render.
+pub struct ShTransfer {
+    pub order: usize,
+    pub shadows: bool,
+    paths: Vec<TransferPath>,
+    /// `A_l / π` per coefficient index: the closed-form Lambertian transfer per unit albedo.
+    lambert: Vec<f32>,
+}
+
+impl ShTransfer {
+    pub fn new(plan: &EnvironmentPlan) -> Self {
+        let order = plan.order as usize;
+        let lambert = (0..=order)
+            .flat_map(|l| {
+                std::iter::repeat_n(
+                    (lambert_convolution(l) / std::f64::consts::PI) as f32,
+                    2 * l + 1,
+                )
+            })
+            .collect();
+        ShTransfer {
+            order,
+            shadows: plan.shadows,
+            paths: plan.paths.clone(),
+            lambert,
+        }
+    }
+}
+
+/// The environment as `direct` samples it: the full map, by importance sampling.
+pub struct EnvironmentLight<'a> {
+    pub setting: &'a EnvironmentSetting,
+    pub sampler: MapSampler,
 }
 
 /// A shading point: where, with which normals, seen from where.
@@ -28,8 +67,63 @@ struct ShadingPoint {
     error_scale: f32,
 }
 
+impl ShadingPoint {
+    /// The shadow-ray origin for light arriving along `wi`, or `None` where light from `wi`
+    /// cannot arrive (behind the geometric surface; smooth meshes let the shadow ray decide).
+    #[inline]
+    fn shadow_origin(&self, wi: Vec3) -> Option<Vec3> {
+        if !self.smooth && wi.dot(self.geometric_normal) <= 0.0 {
+            return None;
+        }
+        Some(offset_origin(
+            self.shadow_position,
+            self.geometric_normal,
+            self.error_scale,
+        ))
+    }
+}
+
 impl ShadeContext<'_> {
-    /// The radiance of one term at a hit, seen along `wo` (unit, towards the camera).
+    /// The points a hit is shaded at, with their weights: the hit itself, or for Gouraud the
+    /// triangle's vertices with barycentric weights (each term evaluated at the vertices and
+    /// interpolated: a fixed linear combination, so still linear in every light).
+    fn for_each_point(
+        &self,
+        hit: &SurfaceHit,
+        wo: Vec3,
+        mut shade: impl FnMut(&ShadingPoint, f32),
+    ) {
+        match &hit.gouraud {
+            None => shade(
+                &ShadingPoint {
+                    position: hit.position,
+                    shadow_position: hit.shadow_position,
+                    smooth: hit.smooth,
+                    geometric_normal: hit.geometric_normal,
+                    shading_normal: hit.shading_normal,
+                    wo,
+                    error_scale: hit.error_scale,
+                },
+                1.0,
+            ),
+            Some(g) => {
+                for i in 0..3 {
+                    let point = ShadingPoint {
+                        position: g.positions[i],
+                        shadow_position: g.positions[i],
+                        smooth: false,
+                        geometric_normal: g.normals[i],
+                        shading_normal: g.normals[i],
+                        wo: (self.scene.camera.position - g.positions[i]).normalize_or_zero(),
+                        error_scale: hit.error_scale,
+                    };
+                    shade(&point, g.weights[i]);
+                }
+            }
+        }
+    }
+
+    /// The radiance of one light or ambient term at a hit, seen along `wo` (towards the camera).
     #[inline]
     pub fn estimate(&self, estimator: Estimator, hit: &SurfaceHit, wo: Vec3) -> Vec3 {
         let material = &self.scene.materials[hit.material].model;
@@ -37,38 +131,13 @@ impl ShadeContext<'_> {
             Estimator::Ambient => material.ambient_albedo(),
             Estimator::DirectLight { light } => {
                 let kind = &self.scene.lights[light].kind;
-                match &hit.gouraud {
-                    None => {
-                        let point = ShadingPoint {
-                            position: hit.position,
-                            shadow_position: hit.shadow_position,
-                            smooth: hit.smooth,
-                            geometric_normal: hit.geometric_normal,
-                            shading_normal: hit.shading_normal,
-                            wo,
-                            error_scale: hit.error_scale,
-                        };
-                        self.direct_light(kind, material, &point)
-                    }
-                    // Gouraud: the term evaluated at each vertex (with its own shadow ray), then
-                    // interpolated: a fixed linear combination, so still linear in the light.
-                    Some(g) => (0..3)
-                        .map(|i| {
-                            let point = ShadingPoint {
-                                position: g.positions[i],
-                                shadow_position: g.positions[i],
-                                smooth: false,
-                                geometric_normal: g.normals[i],
-                                shading_normal: g.normals[i],
-                                wo: (self.scene.camera.position - g.positions[i])
-                                    .normalize_or_zero(),
-                                error_scale: hit.error_scale,
-                            };
-                            self.direct_light(kind, material, &point) * g.weights[i]
-                        })
-                        .fold(Vec3::ZERO, |a, b| a + b),
-                }
+                let mut sum = Vec3::ZERO;
+                self.for_each_point(hit, wo, |point, weight| {
+                    sum += self.direct_light(kind, material, point) * weight
+                });
+                sum
             }
+            Estimator::Sh { .. } => unreachable!("SH terms are estimated together by estimate_sh"),
         }
     }
 
@@ -78,12 +147,9 @@ impl ShadeContext<'_> {
         let Some(incident) = kind.incident(point.position) else {
             return Vec3::ZERO;
         };
-        // Light from behind the geometric surface cannot arrive, whatever the shading normal says;
-        // except on smooth (Phong-shaded) meshes, where the shadow ray from the lifted point
-        // decides, so that the terminator follows the smooth surface rather than the facets.
-        if !point.smooth && incident.wi.dot(point.geometric_normal) <= 0.0 {
+        let Some(origin) = point.shadow_origin(incident.wi) else {
             return Vec3::ZERO;
-        }
+        };
         let cos_theta = incident.wi.dot(point.shading_normal);
         if cos_theta <= 0.0 {
             return Vec3::ZERO;
@@ -96,11 +162,6 @@ impl ShadeContext<'_> {
         if f == Vec3::ZERO {
             return Vec3::ZERO;
         }
-        let origin = offset_origin(
-            point.shadow_position,
-            point.geometric_normal,
-            point.error_scale,
-        );
         let visible = match *kind {
             LightKind::Point { position, .. } => {
                 let to_light = position - origin;
@@ -118,5 +179,86 @@ impl ShadeContext<'_> {
             return Vec3::ZERO;
         }
         f * (cos_theta * incident.irradiance)
+    }
+
+    /// Adds one sample of every SH band's transfer `∫ f cosθ V Y_lm dω` at a hit into `out`
+    /// (`(L+1)²` entries), using the uniform pair `u` for the direction; `y` is scratch of the
+    /// same length. Closed-form materials ignore `u`.
+    pub fn estimate_sh(
+        &self,
+        transfer: &ShTransfer,
+        hit: &SurfaceHit,
+        wo: Vec3,
+        u: (f32, f32),
+        y: &mut [f32],
+        out: &mut [Vec3],
+    ) {
+        let material = &self.scene.materials[hit.material].model;
+        let path = transfer.paths[hit.material];
+        self.for_each_point(hit, wo, |point, weight| {
+            if path == TransferPath::ClosedForm {
+                // Lambertian, unoccluded: albedo/π · A_l · Y_lm(n) (Ramamoorthi–Hanrahan 2001).
+                eval_into(transfer.order, point.shading_normal, y);
+                let albedo = material.ambient_albedo() * weight;
+                for ((o, &y), &a) in out.iter_mut().zip(y.iter()).zip(&transfer.lambert) {
+                    *o += albedo * (a * y);
+                }
+                return;
+            }
+            let frame = Frame::from_normal(point.shading_normal);
+            let Some((wi_local, throughput)) = material.sample(frame.local_from_world(point.wo), u)
+            else {
+                return;
+            };
+            let wi = frame.world_from_local(wi_local);
+            let Some(origin) = point.shadow_origin(wi) else {
+                return;
+            };
+            if transfer.shadows && !self.geometry.unoccluded(origin, wi, f32::INFINITY) {
+                return;
+            }
+            eval_into(transfer.order, wi, y);
+            let throughput = throughput * weight;
+            for (o, &y) in out.iter_mut().zip(y.iter()) {
+                *o += throughput * y;
+            }
+        });
+    }
+
+    /// One sample of the environment's reflected radiance at a hit, by importance sampling the
+    /// full map (no SH): `f cosθ V L / pdf`, for `direct`.
+    pub fn estimate_environment(
+        &self,
+        light: &EnvironmentLight,
+        shadows: bool,
+        hit: &SurfaceHit,
+        wo: Vec3,
+        u: (f32, f32),
+    ) -> Vec3 {
+        let material = &self.scene.materials[hit.material].model;
+        let (local_direction, pdf, radiance) = light.sampler.sample(u.0, u.1);
+        if pdf <= 0.0 {
+            return Vec3::ZERO;
+        }
+        let wi = light.setting.rotation * local_direction;
+        let radiance = radiance * light.setting.scale;
+        let mut sum = Vec3::ZERO;
+        self.for_each_point(hit, wo, |point, weight| {
+            let cos_theta = wi.dot(point.shading_normal);
+            if cos_theta <= 0.0 {
+                return;
+            }
+            let Some(origin) = point.shadow_origin(wi) else {
+                return;
+            };
+            let frame = Frame::from_normal(point.shading_normal);
+            let f = material.eval(frame.local_from_world(point.wo), frame.local_from_world(wi));
+            if f == Vec3::ZERO || (shadows && !self.geometry.unoccluded(origin, wi, f32::INFINITY))
+            {
+                return;
+            }
+            sum += f * radiance * (cos_theta / pdf * weight);
+        });
+        sum
     }
 }

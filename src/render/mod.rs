@@ -10,9 +10,9 @@ mod sampler;
 
 pub use basis_render::render_basis;
 pub use direct::render_direct;
-pub use plan::{Estimator, Features, Plan, TermPlan};
+pub use plan::{sh_order, EnvironmentPlan, Estimator, Features, Plan, TermPlan, TransferPath};
 pub use progress::{NoProgress, Progress};
-pub use sampler::pixel_offset;
+pub use sampler::{pixel_offset, stream_sample, Stream};
 
 /// Side of the square tiles the image is split into for rayon.
 pub const TILE: u32 = 16;

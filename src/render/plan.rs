@@ -1,12 +1,12 @@
 //! The plan: the terms a scene needs and, for each, the work its estimator does. This is where
 //! "model only what the scene requires" lives: a light gets a shadow ray, the ambient term none,
+//! SH terms exist only with an environment (and take the closed form where the scene allows),
 //! and a specular lobe is evaluated only where a material has one.
 
 use crate::basis::TermId;
 use crate::geometry::{Shading, ShapeGeometry};
-use crate::material::Brdf;
-use crate::relight::Rig;
-use crate::scene::Scene;
+use crate::material::{Brdf, Material};
+use crate::scene::{Scene, ShOrder};
 use std::fmt;
 
 /// How a term is estimated at a camera-ray hit.
@@ -16,6 +16,8 @@ pub enum Estimator {
     DirectLight { light: usize },
     /// The diffuse albedo: unit ambient radiance, no shadows (the notes' `i = aλ`).
     Ambient,
+    /// SH band `index` of the environment transfer; all bands are estimated together.
+    Sh { index: usize },
 }
 
 /// One term and its estimator.
@@ -24,6 +26,26 @@ pub struct TermPlan {
     pub id: TermId,
     pub layer: String,
     pub estimator: Estimator,
+}
+
+/// How the SH transfer of a material is computed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TransferPath {
+    /// Lambertian without occlusion: `albedo/π · A_l · Y_lm(n)` (Ramamoorthi–Hanrahan), no samples.
+    ClosedForm,
+    /// Directions drawn by BRDF importance sampling, one per pixel sample, all bands at once.
+    Sampled,
+}
+
+/// The environment part of the plan.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EnvironmentPlan {
+    pub order: u32,
+    /// Why this order (for `sh_order = "auto"`, the rule that chose it).
+    pub order_reason: String,
+    pub shadows: bool,
+    /// The transfer path per material index.
+    pub paths: Vec<TransferPath>,
 }
 
 /// What the scene's materials and shapes need.
@@ -42,35 +64,108 @@ pub struct Features {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Plan {
     pub terms: Vec<TermPlan>,
+    pub environment: Option<EnvironmentPlan>,
     pub features: Features,
 }
 
 impl Plan {
-    /// One term per light (`light.<name>`) in scene order, then `ambient` if the scene has one.
+    /// One term per light (`light.<name>`) in scene order, then `ambient` if the scene has one,
+    /// then `sh.<l>.<m>` for l ≤ the SH order if it has an environment.
     pub fn new(scene: &Scene) -> Self {
-        let rig = Rig::from_scene(scene);
+        let names: Vec<&str> = scene.lights.iter().map(|l| l.name.as_str()).collect();
         let mut ids: Vec<(TermId, Estimator)> = (0..scene.lights.len())
             .map(|i| (TermId::Light(i), Estimator::DirectLight { light: i }))
             .collect();
         if scene.ambient.is_some() {
             ids.push((TermId::Ambient, Estimator::Ambient));
         }
+        let environment = scene.environment.as_ref().map(|env| {
+            let (order, order_reason) = sh_order(scene);
+            let paths = scene
+                .materials
+                .iter()
+                .map(|m| match m.model {
+                    Material::Lambert(_) if !env.shadows => TransferPath::ClosedForm,
+                    _ => TransferPath::Sampled,
+                })
+                .collect();
+            EnvironmentPlan {
+                order,
+                order_reason,
+                shadows: env.shadows,
+                paths,
+            }
+        });
+        if let Some(env) = &environment {
+            for l in 0..=env.order {
+                for m in -(l as i32)..=l as i32 {
+                    let id = TermId::Sh { l, m };
+                    ids.push((
+                        id,
+                        Estimator::Sh {
+                            index: id.sh_index().expect("an SH term"),
+                        },
+                    ));
+                }
+            }
+        }
         let terms = ids
             .into_iter()
             .map(|(id, estimator)| TermPlan {
                 id,
-                layer: id.layer_name(&rig),
+                layer: id.layer_name(&names),
                 estimator,
             })
             .collect();
         Plan {
             terms,
+            environment,
             features: Features::of(scene),
         }
     }
 
     pub fn term_ids(&self) -> Vec<TermId> {
         self.terms.iter().map(|t| t.id).collect()
+    }
+
+    /// The range of term indices holding the SH terms (empty without an environment).
+    pub fn sh_terms(&self) -> std::ops::Range<usize> {
+        let start = self
+            .terms
+            .iter()
+            .position(|t| matches!(t.estimator, Estimator::Sh { .. }))
+            .unwrap_or(self.terms.len());
+        start..self.terms.len()
+    }
+}
+
+/// The SH order of a scene's environment and the reason for it. `"auto"` keeps the bands a
+/// material can reflect: 2 for Lambertian surfaces (the clamped cosine keeps 99% of its energy
+/// in l ≤ 2, Ramamoorthi–Hanrahan 2001); for Phong lobes of exponent n, whose band attenuation is
+/// about exp(−l²/2n), the l where it falls below 5%: ⌈√(2n ln 20)⌉ ≈ 2.45√n, at most 16.
+pub fn sh_order(scene: &Scene) -> (u32, String) {
+    match scene.render.sh_order {
+        ShOrder::Fixed(l) => (l, format!("sh_order = {l}")),
+        ShOrder::Auto => {
+            let exponent = scene
+                .materials
+                .iter()
+                .filter_map(|m| match &m.model {
+                    Material::Phong(p) if p.has_specular() => Some(p.exponent),
+                    _ => None,
+                })
+                .fold(None, |a: Option<f32>, n| Some(a.map_or(n, |a| a.max(n))));
+            match exponent {
+                None => (
+                    2,
+                    "auto: Lambertian transfer is 99% in bands l ≤ 2".to_string(),
+                ),
+                Some(n) => {
+                    let l = ((2.0 * n as f64 * 20f64.ln()).sqrt().ceil() as u32).clamp(2, 16);
+                    (l, format!("auto: a phong lobe of exponent {n} attenuates band l by ≈ exp(−l²/2n), below 5% from l = {l} (capped at 16)"))
+                }
+            }
+        }
     }
 }
 
@@ -100,14 +195,35 @@ impl Features {
 impl fmt::Display for Plan {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(f, "terms: {}", self.terms.len())?;
-        for t in &self.terms {
+        for t in self
+            .terms
+            .iter()
+            .filter(|t| !matches!(t.estimator, Estimator::Sh { .. }))
+        {
             let work = match t.estimator {
                 Estimator::DirectLight { .. } => {
                     "direct light: BRDF·cosθ·falloff, 1 shadow ray per hit"
                 }
-                Estimator::Ambient => "ambient: diffuse albedo, no shadow rays",
+                _ => "ambient: diffuse albedo, no shadow rays",
             };
             writeln!(f, "  {:<24} {work}", t.layer)?;
+        }
+        if let Some(env) = &self.environment {
+            let n = self.sh_terms().len();
+            writeln!(
+                f,
+                "  sh.0.0 … sh.{0}.{0} ({n} terms) environment transfer, order {0} ({1})",
+                env.order, env.order_reason
+            )?;
+            let occlusion = if env.shadows {
+                "with occlusion (1 shadow ray per sample)"
+            } else {
+                "no occlusion"
+            };
+            writeln!(
+                f,
+                "    {occlusion}; camera rays that escape: exact direction term"
+            )?;
         }
         let lobes = if self.features.specular {
             "diffuse + specular"
@@ -119,6 +235,18 @@ impl fmt::Display for Plan {
             "materials: {} ({lobes})",
             self.features.materials.join(", ")
         )?;
+        if let Some(env) = &self.environment {
+            let closed = env
+                .paths
+                .iter()
+                .filter(|p| **p == TransferPath::ClosedForm)
+                .count();
+            writeln!(
+                f,
+                "SH transfer: {closed} material(s) in closed form A_l, {} sampled",
+                env.paths.len() - closed
+            )?;
+        }
         if !self.features.shading.is_empty() {
             let modes: Vec<_> = self
                 .features

@@ -25,6 +25,27 @@ pub fn pixel_offset(sampler: PixelSampler, seed: u64, pixel: u32, sample: u32) -
     }
 }
 
+/// Which estimator a sample sequence belongs to: every estimator has its own, so that adding or
+/// removing a term never changes another term's samples.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stream {
+    /// Directions for the SH transfer (all bands share them).
+    ShTransfer = 1,
+    /// Directions sampled from the environment map (`direct`'s ground truth).
+    EnvironmentLight = 2,
+}
+
+/// A 2D point in [0, 1)² for sample `sample` of pixel `pixel` in estimator stream `stream`:
+/// Owen-scrambled Sobol, seeded from (scene seed, pixel, stream).
+#[inline]
+pub fn stream_sample(seed: u64, pixel: u32, sample: u32, stream: Stream) -> (f32, f32) {
+    let s = hash(pixel_seed(seed, pixel) ^ hash(stream as u32));
+    (
+        sobol_burley::sample(sample, 0, s),
+        sobol_burley::sample(sample, 1, s),
+    )
+}
+
 /// A 32-bit seed for one pixel's sequence.
 fn pixel_seed(seed: u64, pixel: u32) -> u32 {
     hash(hash((seed as u32) ^ hash((seed >> 32) as u32)) ^ pixel)

@@ -6,19 +6,19 @@ use crate::error::{Error, Result};
 use glam::Vec3;
 use std::ops::Range;
 
-pub(super) struct Check<'a> {
+pub(crate) struct Check<'a> {
     pub source: &'a Source,
 }
 
 /// A key that is present in a raw table, with its span.
-pub(super) type Present = (&'static str, Range<usize>);
+pub(crate) type Present = (&'static str, Range<usize>);
 
-pub(super) fn present<T>(key: &'static str, value: &Option<S<T>>) -> Option<Present> {
+pub(crate) fn present<T>(key: &'static str, value: &Option<S<T>>) -> Option<Present> {
     value.as_ref().map(|v| (key, v.span()))
 }
 
 impl Check<'_> {
-    pub(super) fn error(
+    pub(crate) fn error(
         &self,
         span: &Range<usize>,
         key: &str,
@@ -27,7 +27,7 @@ impl Check<'_> {
         self.source.error(span, key, message)
     }
 
-    pub(super) fn required<'v, T>(
+    pub(crate) fn required<'v, T>(
         &self,
         value: &'v Option<S<T>>,
         table: &Range<usize>,
@@ -39,7 +39,7 @@ impl Check<'_> {
     }
 
     /// Rejects keys that exist in the raw struct but do not belong to this `type`.
-    pub(super) fn only(
+    pub(crate) fn only(
         &self,
         prefix: &str,
         keys: &[Option<Present>],
@@ -58,7 +58,7 @@ impl Check<'_> {
         Ok(())
     }
 
-    pub(super) fn finite(&self, value: &S<f64>, key: &str) -> Result<f32> {
+    pub(crate) fn finite(&self, value: &S<f64>, key: &str) -> Result<f32> {
         let v = *value.get_ref();
         if !v.is_finite() {
             return Err(self.error(
@@ -77,7 +77,7 @@ impl Check<'_> {
         Ok(v as f32)
     }
 
-    pub(super) fn non_negative(&self, value: &S<f64>, key: &str) -> Result<f32> {
+    pub(crate) fn non_negative(&self, value: &S<f64>, key: &str) -> Result<f32> {
         let v = self.finite(value, key)?;
         if v < 0.0 {
             return Err(self.error(&value.span(), key, format!("must not be negative, got {v}")));
@@ -85,7 +85,7 @@ impl Check<'_> {
         Ok(v)
     }
 
-    pub(super) fn vec3(&self, value: &S<Vec3Raw>, key: &str) -> Result<Vec3> {
+    pub(crate) fn vec3(&self, value: &S<Vec3Raw>, key: &str) -> Result<Vec3> {
         let [x, y, z] = *value.get_ref();
         let mut out = [0.0f32; 3];
         for (o, v) in out.iter_mut().zip([x, y, z]) {
@@ -94,11 +94,11 @@ impl Check<'_> {
         Ok(Vec3::from(out))
     }
 
-    pub(super) fn color(&self, value: &S<Vec3Raw>, key: &str) -> Result<Vec3> {
+    pub(crate) fn color(&self, value: &S<Vec3Raw>, key: &str) -> Result<Vec3> {
         self.non_negative_vec3(value, key, "colour components")
     }
 
-    pub(super) fn non_negative_vec3(
+    pub(crate) fn non_negative_vec3(
         &self,
         value: &S<Vec3Raw>,
         key: &str,
@@ -116,7 +116,7 @@ impl Check<'_> {
     }
 
     /// A non-zero vector (not necessarily unit in the file); returned as given.
-    pub(super) fn nonzero(&self, value: &S<Vec3Raw>, key: &str) -> Result<Vec3> {
+    pub(crate) fn nonzero(&self, value: &S<Vec3Raw>, key: &str) -> Result<Vec3> {
         let v = self.vec3(value, key)?;
         if v.length_squared() == 0.0 || !v.length_squared().is_finite() {
             return Err(self.error(
@@ -128,7 +128,7 @@ impl Check<'_> {
         Ok(v)
     }
 
-    pub(super) fn count(&self, value: &S<i64>, key: &str, min: i64, max: i64) -> Result<u32> {
+    pub(crate) fn count(&self, value: &S<i64>, key: &str, min: i64, max: i64) -> Result<u32> {
         let v = *value.get_ref();
         if v < min || v > max {
             return Err(self.error(

@@ -2,7 +2,7 @@
 
 use super::check::{present, Check};
 use super::raw::{RawAmbient, RawCamera, RawLight, RawMaterial, RawRender, RawScene, RawShape, S};
-use super::{PixelSampler, RenderSettings, Scene, Source, MAX_SPP};
+use super::{PixelSampler, RenderSettings, Scene, ShOrder, Source, MAX_SH_ORDER, MAX_SPP};
 use crate::error::Result;
 use crate::geometry::{load_obj, Camera, Shading, Shape, ShapeGeometry};
 use crate::light::{Ambient, Light, LightKind};
@@ -11,19 +11,14 @@ use glam::Vec3;
 use std::path::Path;
 use std::sync::Arc;
 
+const MAX_SH_ORDER_I64: i64 = MAX_SH_ORDER as i64;
+
 /// The largest image side accepted, so that a typo cannot ask for terabytes.
 pub const MAX_IMAGE_SIDE: i64 = 1 << 15;
 
 pub(super) fn load(source: &Source, base: &Path) -> Result<Scene> {
     let raw: RawScene = source.parse()?;
     let check = Check { source };
-    if let Some(env) = &raw.environment {
-        return Err(check.error(
-            &env.span(),
-            "environment",
-            "environment lighting is not supported by this version (SH terms are planned)",
-        ));
-    }
     let render = match &raw.render {
         Some(r) => check.render(r.get_ref())?,
         None => RenderSettings::default(),
@@ -63,6 +58,11 @@ pub(super) fn load(source: &Source, base: &Path) -> Result<Scene> {
         lights.push(light);
     }
     let ambient = raw.ambient.as_ref().map(|a| check.ambient(a)).transpose()?;
+    let environment = raw
+        .environment
+        .as_ref()
+        .map(|e| check.environment(e, base))
+        .transpose()?;
     Ok(Scene {
         name: source.name.clone(),
         render,
@@ -71,6 +71,7 @@ pub(super) fn load(source: &Source, base: &Path) -> Result<Scene> {
         shapes,
         lights,
         ambient,
+        environment,
     })
 }
 
@@ -93,15 +94,17 @@ impl Check<'_> {
             s.seed = self.count(v, "render.seed", 0, u32::MAX as i64)? as u64;
         }
         if let Some(v) = &r.sh_order {
-            let ok = matches!(v.get_ref(), toml::Value::Integer(0..=64))
-                || v.get_ref().as_str() == Some("auto");
-            if !ok {
-                return Err(self.error(
-                    &v.span(),
-                    "render.sh_order",
-                    "must be an integer 0..=64 or \"auto\"",
-                ));
-            }
+            s.sh_order = match v.get_ref() {
+                toml::Value::Integer(l @ 0..=MAX_SH_ORDER_I64) => ShOrder::Fixed(*l as u32),
+                toml::Value::String(a) if a == "auto" => ShOrder::Auto,
+                _ => {
+                    return Err(self.error(
+                        &v.span(),
+                        "render.sh_order",
+                        format!("must be an integer 0..={MAX_SH_ORDER} or \"auto\""),
+                    ))
+                }
+            };
         }
         if let Some(v) = &r.sampler {
             s.sampler = match v.get_ref().as_str() {

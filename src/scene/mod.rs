@@ -1,15 +1,16 @@
 //! The scene: parsed from TOML (`raw.rs`), validated into typed values (`load.rs`).
 //! Every invalid input is an [`Error::Config`](crate::Error::Config) naming file, line and key.
 
-mod check;
+pub(crate) mod check;
+mod environment;
 mod load;
-mod raw;
+pub(crate) mod raw;
 mod source;
 
 pub use source::Source;
 
 use crate::geometry::{Camera, Shape};
-use crate::light::{Ambient, Light};
+use crate::light::{Ambient, Environment, Light};
 use crate::material::NamedMaterial;
 use std::path::{Path, PathBuf};
 
@@ -24,12 +25,24 @@ pub enum PixelSampler {
     Center,
 }
 
+/// `[render] sh_order`: the highest SH band rendered for the environment.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ShOrder {
+    Fixed(u32),
+    /// Chosen from the materials by the plan (which says why).
+    Auto,
+}
+
+/// The highest SH order accepted (the evaluation stays accurate well beyond it).
+pub const MAX_SH_ORDER: u32 = 30;
+
 /// The `[render]` table.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RenderSettings {
     pub width: u32,
     pub height: u32,
     pub spp: u32,
+    pub sh_order: ShOrder,
     pub max_bounces: u32,
     pub seed: u64,
     pub sampler: PixelSampler,
@@ -41,6 +54,7 @@ impl Default for RenderSettings {
             width: 256,
             height: 256,
             spp: 64,
+            sh_order: ShOrder::Fixed(2),
             max_bounces: 1,
             seed: 0,
             sampler: PixelSampler::Sobol,
@@ -62,6 +76,7 @@ pub struct Scene {
     pub shapes: Vec<Shape>,
     pub lights: Vec<Light>,
     pub ambient: Option<Ambient>,
+    pub environment: Option<Environment>,
 }
 
 impl Scene {

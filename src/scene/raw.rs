@@ -19,7 +19,7 @@ pub struct RawScene {
     #[serde(default)]
     pub light: Vec<S<RawLight>>,
     pub ambient: Option<S<RawAmbient>>,
-    pub environment: Option<S<toml::Value>>,
+    pub environment: Option<S<RawEnvironment>>,
 }
 
 #[derive(Deserialize)]
@@ -90,4 +90,34 @@ pub struct RawLight {
 #[serde(deny_unknown_fields)]
 pub struct RawAmbient {
     pub color: Option<S<Vec3Raw>>,
+}
+
+/// `[environment]`, in a scene or a lighting file (which keys each accepts is checked on use).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawEnvironment {
+    pub file: Option<S<String>>,
+    pub sh: Option<S<Vec<Vec3Raw>>>,
+    #[serde(rename = "type")]
+    pub kind: Option<S<String>>,
+    pub scale: Option<S<f64>>,
+    pub shadows: Option<S<bool>>,
+    pub enabled: Option<S<bool>>,
+    pub rotation: Option<S<RawRotation>>,
+    pub window: Option<S<String>>,
+    // The procedural sky (`type = "sky"`).
+    pub zenith: Option<S<Vec3Raw>>,
+    pub horizon: Option<S<Vec3Raw>>,
+    pub ground: Option<S<Vec3Raw>>,
+    pub sun_direction: Option<S<Vec3Raw>>,
+    pub sun_radius: Option<S<f64>>,
+    pub sun_radiance: Option<S<Vec3Raw>>,
+}
+
+/// `rotation = { axis = [x, y, z], degrees = a }`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawRotation {
+    pub axis: S<Vec3Raw>,
+    pub degrees: S<f64>,
 }

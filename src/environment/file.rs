@@ -1,0 +1,285 @@
+//! Environment map files: lat-long OpenEXR (through `exr`) and Radiance `.hdr` (through `image`),
+//! chosen by extension, decoded into a [`LatLong`] of linear RGB radiance (W·sr⁻¹·m⁻²).
+//!
+//! Conventions (SCENE_FORMAT.md): row 0 of the file is the top row of the map (+y), column 0 is
+//! u = 0 (−z); the map must be exactly twice as wide as it is tall. OpenEXR: the first layer with
+//! R, G and B channels (any of f16, f32, u32; alpha and other channels are ignored), at its
+//! largest resolution level, in any compression `exr` 1.74 decodes (NONE, RLE, ZIPS, ZIP, PIZ,
+//! PXR24, B44, B44A, DWAA, DWAB); a compression it cannot decode (HTJ2K) is named in the error.
+//! Radiance: RGBE, standard orientation (`-Y H +X W`).
+//!
+//! Every radiance must be finite and non-negative: the first offending texel is named by its
+//! column i and row j. Real maps carry tiny negative channels (lossy compression, out-of-gamut
+//! colours): those within [`NEGATIVE_TOLERANCE`] × the map's mean radiance are set to 0.
+//! Errors are one line, `path: message`.
+
+use super::LatLong;
+use crate::error::{Error, Result};
+use exr::meta::attribute::EnvironmentMap;
+use exr::prelude::traits::*;
+use exr::prelude::{Compression, RgbaChannels, Vec2};
+use glam::Vec3;
+use std::io::Cursor;
+use std::path::Path;
+
+/// The compressions `exr` 1.74 decodes, for error messages.
+const READABLE: &str = "NONE, RLE, ZIPS, ZIP, PIZ, PXR24, B44, B44A, DWAA, DWAB";
+
+/// Reads a lat-long radiance map: `.exr` (OpenEXR) or `.hdr` (Radiance RGBE), by extension.
+///
+/// ```no_run
+/// let sky = relight::environment::load_map("scenes/env/courtyard_256.exr".as_ref())?;
+/// assert_eq!(sky.width, 2 * sky.height);
+/// # Ok::<(), relight::Error>(())
+/// ```
+pub fn load_map(path: &Path) -> Result<LatLong> {
+    let extension = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let is_exr = match extension.as_deref() {
+        Some("exr") => true,
+        Some("hdr") => false,
+        _ => {
+            return Err(Error::file(
+                path,
+                "an environment map must be a lat-long OpenEXR (.exr) or Radiance (.hdr) file",
+            ))
+        }
+    };
+    let bytes = std::fs::read(path)
+        .map_err(|e| Error::file(path, format!("cannot read environment map: {e}")))?;
+    let (width, height, mut data) = if is_exr {
+        decode_exr(path, &bytes)?
+    } else {
+        decode_hdr(path, &bytes)?
+    };
+    validate(path, width, height, &mut data)?;
+    Ok(LatLong {
+        width,
+        height,
+        data,
+    })
+}
+
+/// Writes `map` as an f32 RGB OpenEXR (ZIP, lossless, tagged `envmap = latlong`), atomically:
+/// on failure no partial file is left. Non-finite radiance is refused.
+pub fn save_map(map: &LatLong, path: &Path) -> Result<()> {
+    if map.data.len() != map.width * map.height || map.width == 0 {
+        return Err(Error::file(
+            path,
+            format!(
+                "map of {}×{} has {} texels",
+                map.width,
+                map.height,
+                map.data.len()
+            ),
+        ));
+    }
+    if let Some(k) = map.data.iter().position(|v| !v.is_finite()) {
+        let (i, j) = (k % map.width, k / map.width);
+        let v = map.data[k];
+        return Err(Error::file(
+            path,
+            format!("refusing to write non-finite radiance {v} at texel ({i}, {j})"),
+        ));
+    }
+    use exr::prelude::{Encoding, Image, Layer, LayerAttributes, LineOrder, SpecificChannels};
+    crate::io::write_atomic(path, |w| {
+        let width = map.width;
+        let pixels = SpecificChannels::rgb(|p: Vec2<usize>| {
+            let v = map.data[p.y() * width + p.x()];
+            (v.x, v.y, v.z)
+        });
+        let mut attributes = LayerAttributes::default();
+        attributes.environment_map = Some(EnvironmentMap::LatitudeLongitude);
+        let encoding = Encoding {
+            line_order: LineOrder::Increasing,
+            ..Encoding::SMALL_LOSSLESS
+        };
+        let layer = Layer::new((map.width, map.height), attributes, encoding, pixels);
+        Image::from_layer(layer)
+            .write()
+            .to_buffered(w)
+            .map_err(|e| Error::file(path, format!("cannot write EXR: {e}")))
+    })
+}
+
+/// Decodes the first RGB layer of an OpenEXR file.
+fn decode_exr(path: &Path, bytes: &[u8]) -> Result<(usize, usize, Vec<Vec3>)> {
+    if !bytes.starts_with(&[0x76, 0x2f, 0x31, 0x01]) {
+        return Err(Error::file(
+            path,
+            "not an OpenEXR file (it does not start with the OpenEXR magic number)",
+        ));
+    }
+    let image = exr::prelude::read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .rgba_channels(
+            |size: Vec2<usize>, _: &RgbaChannels| (size.width(), vec![Vec3::ZERO; size.area()]),
+            |(width, data): &mut (usize, Vec<Vec3>),
+             p: Vec2<usize>,
+             (r, g, b, _a): (f32, f32, f32, f32)| {
+                data[p.y() * *width + p.x()] = Vec3::new(r, g, b);
+            },
+        )
+        .first_valid_layer()
+        .all_attributes()
+        .from_buffered(Cursor::new(bytes))
+        .map_err(|e| Error::file(path, explain_exr_error(bytes, e)))?;
+    let layer = image.layer_data;
+    if layer.attributes.environment_map == Some(EnvironmentMap::Cube) {
+        return Err(Error::file(
+            path,
+            "this OpenEXR is a cube map (envmap = cube); a lat-long map is required",
+        ));
+    }
+    let (width, height) = (layer.size.width(), layer.size.height());
+    Ok((width, height, layer.channel_data.pixels.1))
+}
+
+/// Turns an `exr` error into a sentence that names the file's compression where it matters.
+fn explain_exr_error(bytes: &[u8], error: exr::error::Error) -> String {
+    use exr::error::Error as ExrError;
+    let compression = match exr::meta::MetaData::read_from_buffered(bytes, false) {
+        Ok(meta) => meta
+            .headers
+            .first()
+            .map(|h| compression_name(h.compression).to_owned()),
+        Err(_) => raw_compression_code(bytes).map(|code| match CODES.get(code as usize) {
+            Some(name) => format!("{name} compression"),
+            None => format!("unknown compression code {code}"),
+        }),
+    };
+    let compression = compression.unwrap_or_else(|| "unknown compression".into());
+    match error {
+        ExrError::NotSupported(message) => {
+            format!("cannot decode this OpenEXR ({compression}; readable: {READABLE}): {message}")
+        }
+        ExrError::Invalid(message)
+            if message.contains("no layer") || message.contains("channel") =>
+        {
+            format!("no layer with R, G and B channels in this OpenEXR ({message})")
+        }
+        ExrError::Invalid(message) => {
+            format!("truncated or corrupt OpenEXR ({compression}): {message}")
+        }
+        ExrError::Io(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => {
+            format!("truncated OpenEXR ({compression}): the file ends early")
+        }
+        other => format!("cannot read OpenEXR ({compression}): {other}"),
+    }
+}
+
+/// The OpenEXR names of compression codes 0..=11.
+const CODES: [&str; 12] = [
+    "NONE", "RLE", "ZIPS", "ZIP", "PIZ", "PXR24", "B44", "B44A", "DWAA", "DWAB", "HTJ2K256",
+    "HTJ2K32",
+];
+
+/// The OpenEXR name of a compression.
+fn compression_name(compression: Compression) -> &'static str {
+    match compression {
+        Compression::Uncompressed => "NONE compression",
+        Compression::RLE => "RLE compression",
+        Compression::ZIP1 => "ZIPS compression",
+        Compression::ZIP16 => "ZIP compression",
+        Compression::PIZ => "PIZ compression",
+        Compression::PXR24 => "PXR24 compression",
+        Compression::B44 => "B44 compression",
+        Compression::B44A => "B44A compression",
+        Compression::DWAA(_) => "DWAA compression",
+        Compression::DWAB(_) => "DWAB compression",
+        Compression::HTJ2K256 => "HTJ2K256 compression",
+        Compression::HTJ2K32 => "HTJ2K32 compression",
+    }
+}
+
+/// The byte of the first header's `compression` attribute, found by its name and type, for
+/// files whose header `exr` refuses (an unknown compression code).
+fn raw_compression_code(bytes: &[u8]) -> Option<u8> {
+    let key = b"compression\0compression\0";
+    let at = bytes.windows(key.len()).position(|w| w == key)?;
+    bytes.get(at + key.len() + 4).copied() // after the u32 attribute size
+}
+
+/// Decodes a Radiance RGBE file.
+fn decode_hdr(path: &Path, bytes: &[u8]) -> Result<(usize, usize, Vec<Vec3>)> {
+    use image::ImageDecoder;
+    let decoder = image::codecs::hdr::HdrDecoder::new(Cursor::new(bytes))
+        .map_err(|e| Error::file(path, format!("not a Radiance HDR file ({e})")))?;
+    let (width, height) = decoder.dimensions();
+    let (width, height) = (width as usize, height as usize);
+    let mut raw = vec![0u8; decoder.total_bytes() as usize];
+    decoder.read_image(&mut raw).map_err(|e| {
+        Error::file(
+            path,
+            format!("truncated or corrupt Radiance HDR file ({e})"),
+        )
+    })?;
+    let data = raw
+        .chunks_exact(12)
+        .map(|p| {
+            let f = |k: usize| f32::from_ne_bytes([p[k], p[k + 1], p[k + 2], p[k + 3]]);
+            Vec3::new(f(0), f(4), f(8))
+        })
+        .collect();
+    Ok((width, height, data))
+}
+
+/// Negative channels down to `−NEGATIVE_TOLERANCE ×` the map's mean radiance are noise (lossy
+/// compression, out-of-gamut colours converted to Rec.709) and are set to 0; the shipped maps
+/// reach −2.7·10⁻³ × their mean (forest.exr: −0.0022). Anything more negative is an error.
+pub const NEGATIVE_TOLERANCE: f32 = 1e-2;
+
+/// Checks the 2:1 shape and that every radiance is finite and non-negative (up to
+/// [`NEGATIVE_TOLERANCE`], whose noise is set to 0).
+fn validate(path: &Path, width: usize, height: usize, data: &mut [Vec3]) -> Result<()> {
+    if width == 0 || height == 0 || width != 2 * height {
+        let ratio = if width == 0 || height == 0 {
+            "empty".to_owned()
+        } else {
+            let g = gcd(width, height);
+            format!("{}:{}", width / g, height / g)
+        };
+        return Err(Error::file(
+            path,
+            format!(
+                "a lat-long environment map must be twice as wide as it is tall (2:1); \
+                 this one is {width}×{height} ({ratio})"
+            ),
+        ));
+    }
+    let bad = |what: &str, k: usize, v: Vec3| {
+        let (i, j) = (k % width, k / width);
+        Error::file(
+            path,
+            format!(
+                "{what} radiance ({}, {}, {}) at texel i = {i}, j = {j} (column, row from the top)",
+                v.x, v.y, v.z
+            ),
+        )
+    };
+    if let Some(k) = data.iter().position(|v| !v.is_finite()) {
+        return Err(bad("non-finite", k, data[k]));
+    }
+    let mean =
+        data.iter().map(|v| v.as_dvec3().element_sum()).sum::<f64>() / (3 * data.len()) as f64;
+    let floor = -(NEGATIVE_TOLERANCE as f64 * mean.max(0.0)) as f32;
+    for (k, v) in data.iter_mut().enumerate() {
+        if v.min_element() < floor {
+            return Err(bad("negative", k, *v));
+        }
+        *v = v.max(Vec3::ZERO);
+    }
+    Ok(())
+}
+
+fn gcd(a: usize, b: usize) -> usize {
+    if b == 0 {
+        a
+    } else {
+        gcd(b, a % b)
+    }
+}

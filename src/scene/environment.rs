@@ -1,0 +1,183 @@
+//! `[environment]` validation, shared by scene and lighting files: where the radiance comes from
+//! (a map file, inline SH coefficients or the procedural sky), scale, rotation and window.
+
+use super::check::{present, Check};
+use super::raw::{RawEnvironment, RawRotation, S};
+use crate::environment::{load_map, Sky};
+use crate::error::Result;
+use crate::light::{parse_window, Environment, EnvironmentSource};
+use crate::sh::{rotation_from_axis_angle, ShRgb, Window};
+use glam::{Mat3, Vec3};
+use std::path::Path;
+use std::sync::Arc;
+
+/// The resolution the procedural sky is rasterised at (0.35° texels).
+pub const SKY_RESOLUTION: (usize, usize) = (1024, 512);
+
+impl Check<'_> {
+    /// A scene's `[environment]`.
+    pub(crate) fn environment(&self, e: &S<RawEnvironment>, base: &Path) -> Result<Environment> {
+        let span = e.span();
+        let raw = e.get_ref();
+        if let Some(v) = &raw.enabled {
+            return Err(self.error(
+                &v.span(),
+                "environment.enabled",
+                "a scene's environment is always on; disable it in a lighting file",
+            ));
+        }
+        let source = self.environment_source(raw, base)?.ok_or_else(|| {
+            self.error(
+                &span,
+                "environment",
+                "needs one of `file`, `sh` or `type = \"sky\"`",
+            )
+        })?;
+        Ok(Environment {
+            source,
+            scale: self.environment_scale(raw)?.unwrap_or(1.0),
+            shadows: raw.shadows.as_ref().is_none_or(|s| *s.get_ref()),
+            rotation: self.rotation(raw)?.unwrap_or(Mat3::IDENTITY),
+            window: self.window(raw)?.unwrap_or(Window::None),
+        })
+    }
+
+    /// The radiance source of an `[environment]` table, if it names one; paths are relative to `base`.
+    pub(crate) fn environment_source(
+        &self,
+        raw: &RawEnvironment,
+        base: &Path,
+    ) -> Result<Option<EnvironmentSource>> {
+        let sky_keys = [
+            present("zenith", &raw.zenith),
+            present("horizon", &raw.horizon),
+            present("ground", &raw.ground),
+            present("sun_direction", &raw.sun_direction),
+            present("sun_radius", &raw.sun_radius),
+            present("sun_radiance", &raw.sun_radiance),
+        ];
+        let sources = [
+            present("file", &raw.file),
+            present("sh", &raw.sh),
+            present("type", &raw.kind),
+        ];
+        let given: Vec<_> = sources.iter().flatten().collect();
+        if given.len() > 1 {
+            return Err(self.error(
+                &given[1].1,
+                &format!("environment.{}", given[1].0),
+                "give only one of `file`, `sh` or `type`",
+            ));
+        }
+        if raw.kind.is_none() {
+            if let Some((key, span)) = sky_keys.iter().flatten().next() {
+                return Err(self.error(
+                    span,
+                    &format!("environment.{key}"),
+                    "is a key of `type = \"sky\"`",
+                ));
+            }
+        }
+        if let Some(file) = &raw.file {
+            let path = base.join(file.get_ref());
+            let map = load_map(&path)
+                .map_err(|e| self.error(&file.span(), "environment.file", e.to_string()))?;
+            return Ok(Some(EnvironmentSource::Map {
+                map: Arc::new(map),
+                origin: file.get_ref().clone(),
+            }));
+        }
+        if let Some(sh) = &raw.sh {
+            let coefficients = sh
+                .get_ref()
+                .iter()
+                .map(|c| self.vec3(&S::new(sh.span(), *c), "environment.sh"))
+                .collect::<Result<Vec<_>>>()?;
+            let count = coefficients.len();
+            let sh = ShRgb::from_coefficients(coefficients).ok_or_else(|| {
+                self.error(
+                    &sh.span(),
+                    "environment.sh",
+                    format!("needs (L+1)² coefficients, got {count}"),
+                )
+            })?;
+            return Ok(Some(EnvironmentSource::Sh(sh)));
+        }
+        if let Some(kind) = &raw.kind {
+            if kind.get_ref() != "sky" {
+                return Err(self.error(
+                    &kind.span(),
+                    "environment.type",
+                    format!("unknown environment type '{}' (sky)", kind.get_ref()),
+                ));
+            }
+            let sky = self.sky(raw)?;
+            let map = sky.to_map(SKY_RESOLUTION.0, SKY_RESOLUTION.1);
+            return Ok(Some(EnvironmentSource::Map {
+                map: Arc::new(map),
+                origin: "sky".to_string(),
+            }));
+        }
+        Ok(None)
+    }
+
+    fn sky(&self, raw: &RawEnvironment) -> Result<Sky> {
+        let mut sky = Sky::default();
+        let colour = |v: &Option<S<[f64; 3]>>, key: &str, into: &mut Vec3| -> Result<()> {
+            if let Some(v) = v {
+                *into = self.color(v, &format!("environment.{key}"))?;
+            }
+            Ok(())
+        };
+        colour(&raw.zenith, "zenith", &mut sky.zenith)?;
+        colour(&raw.horizon, "horizon", &mut sky.horizon)?;
+        colour(&raw.ground, "ground", &mut sky.ground)?;
+        colour(&raw.sun_radiance, "sun_radiance", &mut sky.sun_radiance)?;
+        if let Some(d) = &raw.sun_direction {
+            sky.sun_direction = self.nonzero(d, "environment.sun_direction")?.normalize();
+        }
+        if let Some(r) = &raw.sun_radius {
+            let degrees = self.non_negative(r, "environment.sun_radius")?;
+            if degrees >= 90.0 {
+                return Err(self.error(
+                    &r.span(),
+                    "environment.sun_radius",
+                    format!("must be below 90 degrees, got {degrees}"),
+                ));
+            }
+            sky.sun_angular_radius_degrees = degrees;
+        }
+        Ok(sky)
+    }
+
+    pub(crate) fn environment_scale(&self, raw: &RawEnvironment) -> Result<Option<f32>> {
+        raw.scale
+            .as_ref()
+            .map(|s| self.non_negative(s, "environment.scale"))
+            .transpose()
+    }
+
+    pub(crate) fn rotation(&self, raw: &RawEnvironment) -> Result<Option<Mat3>> {
+        let Some(rotation) = &raw.rotation else {
+            return Ok(None);
+        };
+        let RawRotation { axis, degrees } = rotation.get_ref();
+        let axis = self.nonzero(axis, "environment.rotation.axis")?;
+        let degrees = self.finite(degrees, "environment.rotation.degrees")?;
+        Ok(Some(rotation_from_axis_angle(axis.normalize(), degrees)))
+    }
+
+    pub(crate) fn window(&self, raw: &RawEnvironment) -> Result<Option<Window>> {
+        let Some(w) = &raw.window else {
+            return Ok(None);
+        };
+        match parse_window(w.get_ref()) {
+            Some(window) => Ok(Some(window)),
+            None => Err(self.error(
+                &w.span(),
+                "environment.window",
+                format!("unknown window '{}' (none, hanning, lanczos)", w.get_ref()),
+            )),
+        }
+    }
+}
