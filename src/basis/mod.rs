@@ -11,6 +11,7 @@ use crate::error::{Error, Result};
 use crate::image::Image;
 use crate::relight::{relight_into, Rig, Weight};
 use ndarray::{s, Array3, Array4, ArrayView3};
+use rayon::prelude::*;
 use std::path::Path;
 
 /// The basis-file format version written to the `relight.version` header attribute.
@@ -130,25 +131,32 @@ impl BasisSet {
         self.relight_into(&rig.weights(&self.terms), out)?;
         if let (Some(background), Some(env)) = (&self.background, &rig.environment) {
             if env.enabled {
-                let rgb = out.as_mut_slice();
                 let directions = background.directions.as_slice().ok_or_else(|| {
                     Error::Invalid("background must be in standard layout".into())
                 })?;
                 let throughput = background.throughput.as_slice().ok_or_else(|| {
                     Error::Invalid("background must be in standard layout".into())
                 })?;
-                for ((o, d), t) in rgb
-                    .chunks_exact_mut(3)
-                    .zip(directions.chunks_exact(3))
-                    .zip(throughput.chunks_exact(3))
-                {
-                    if t != [0.0; 3] {
-                        let l = env.radiance(glam::Vec3::from_slice(d));
-                        for c in 0..3 {
-                            o[c] += t[c] * l[c];
+                // Rows in parallel: each escaping pixel costs a map lookup (two inverse trig calls).
+                let row = 3 * self.meta.width as usize;
+                out.as_mut_slice()
+                    .par_chunks_mut(row)
+                    .zip(directions.par_chunks(row))
+                    .zip(throughput.par_chunks(row))
+                    .for_each(|((o, d), t)| {
+                        for ((o, d), t) in o
+                            .chunks_exact_mut(3)
+                            .zip(d.chunks_exact(3))
+                            .zip(t.chunks_exact(3))
+                        {
+                            if t != [0.0; 3] {
+                                let l = env.radiance(glam::Vec3::from_slice(d));
+                                for c in 0..3 {
+                                    o[c] += t[c] * l[c];
+                                }
+                            }
                         }
-                    }
-                }
+                    });
             }
         }
         Ok(())

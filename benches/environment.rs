@@ -1,0 +1,154 @@
+//! The SH order trade under a real high-dynamic-range sky (`scenes/env/city.exr`, sun 35000×
+//! the sky): for a shadowed Lambertian scene and a Phong (n = 20) scene, for L = 1..8, the
+//! basis render time and the relative RMSE of the relit image against `direct` (the full map,
+//! importance-sampled, no SH), over the pixels that see a surface; and the relight time with and
+//! without the exact direction term. Prints a table; run with `cargo bench --bench environment`.
+
+use relight::{render_basis, render_direct, Image, NoProgress, Plan, Rig, Scene};
+use std::time::Instant;
+
+const REFERENCE_SPP: u32 = 2048;
+const BASIS_SPP: u32 = 64;
+
+fn scene(material: &str, order: u32, spp: u32, window: &str) -> Scene {
+    let text = format!(
+        r#"
+[render]
+width = 160
+height = 120
+spp = {spp}
+sh_order = {order}
+
+[camera]
+position = [0.0, 2.2, 5.0]
+look_at = [0.0, 0.0, 0.0]
+fov_y = 40.0
+
+{material}
+
+[[material]]
+name = "floor"
+type = "lambert"
+albedo = [0.6, 0.6, 0.6]
+
+[[shape]]
+type = "sphere"
+center = [-0.9, 0.0, 0.0]
+radius = 0.9
+material = "m"
+
+[[shape]]
+type = "sphere"
+center = [1.0, -0.35, 0.5]
+radius = 0.55
+material = "m"
+
+[[shape]]
+type = "quad"
+corner = [-8.0, -0.9, 8.0]
+u = [16.0, 0.0, 0.0]
+v = [0.0, 0.0, -16.0]
+material = "floor"
+
+[environment]
+file = "env/city.exr"
+shadows = true
+window = "{window}"
+"#
+    );
+    let base = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes");
+    Scene::from_toml(&text, "bench.toml", base).expect("bench scene")
+}
+
+const LAMBERT: &str = "[[material]]\nname = \"m\"\ntype = \"lambert\"\nalbedo = [0.8, 0.8, 0.8]";
+const PHONG: &str = "[[material]]\nname = \"m\"\ntype = \"phong\"\ndiffuse = [0.5, 0.2, 0.1]\nspecular = [0.3, 0.3, 0.3]\nexponent = 20.0";
+
+/// Relative RMSE over the pixels whose samples all hit a surface.
+fn relative_rmse(image: &Image, reference: &Image, surface: &[bool]) -> f64 {
+    let (mut num, mut den) = (0.0, 0.0);
+    for (i, (a, b)) in image
+        .as_slice()
+        .chunks_exact(3)
+        .zip(reference.as_slice().chunks_exact(3))
+        .enumerate()
+    {
+        if surface[i] {
+            for c in 0..3 {
+                num += ((a[c] - b[c]) as f64).powi(2);
+                den += (b[c] as f64).powi(2);
+            }
+        }
+    }
+    (num / den).sqrt()
+}
+
+fn time<T>(f: impl FnOnce() -> T) -> (T, f64) {
+    let start = Instant::now();
+    let out = f();
+    (out, start.elapsed().as_secs_f64())
+}
+
+fn main() {
+    for (name, material) in [
+        ("lambert, shadowed", LAMBERT),
+        ("phong n=20, shadowed", PHONG),
+    ] {
+        let reference_scene = scene(material, 0, REFERENCE_SPP, "none");
+        let (reference, t_ref) = time(|| {
+            render_direct(
+                &reference_scene,
+                &Plan::new(&reference_scene),
+                &Rig::from_scene(&reference_scene),
+                &NoProgress,
+            )
+            .unwrap()
+        });
+        println!("\n{name}: 160×120, basis {BASIS_SPP} spp; reference: direct, {REFERENCE_SPP} spp, {t_ref:.2} s");
+        println!("| L | terms | basis render s | rel. RMSE (no window) | rel. RMSE (hanning) | relight ms | relight + direction term ms |");
+        println!("|---|---|---|---|---|---|---|");
+        for order in 1..=8 {
+            let mut errors = Vec::new();
+            let mut row = String::new();
+            for window in ["none", "hanning"] {
+                let s = scene(material, order, BASIS_SPP, window);
+                let plan = Plan::new(&s);
+                let (basis, t_render) = time(|| render_basis(&s, &plan, &NoProgress).unwrap());
+                let surface: Vec<bool> = basis
+                    .background
+                    .as_ref()
+                    .unwrap()
+                    .throughput
+                    .as_slice()
+                    .unwrap()
+                    .chunks_exact(3)
+                    .map(|t| t[0] == 0.0)
+                    .collect();
+                let mut image = Image::new(basis.meta.width, basis.meta.height);
+                basis.relight_rig_into(&basis.rig, &mut image).unwrap();
+                errors.push(relative_rmse(&image, &reference, &surface));
+                if window == "none" {
+                    let weights = basis.default_weights();
+                    let runs = 200;
+                    let (_, t_plain) = time(|| {
+                        (0..runs).for_each(|_| basis.relight_into(&weights, &mut image).unwrap())
+                    });
+                    let (_, t_full) = time(|| {
+                        (0..runs)
+                            .for_each(|_| basis.relight_rig_into(&basis.rig, &mut image).unwrap())
+                    });
+                    row = format!(
+                        "| {order} | {} | {t_render:.2} | {{}} | {{}} | {:.3} | {:.3} |",
+                        basis.terms.len(),
+                        t_plain / runs as f64 * 1e3,
+                        t_full / runs as f64 * 1e3
+                    );
+                }
+            }
+            println!(
+                "{}",
+                row.replacen("{}", &format!("{:.4}", errors[0]), 1)
+                    .replacen("{}", &format!("{:.4}", errors[1]), 1)
+            );
+        }
+    }
+}
