@@ -544,3 +544,106 @@ fn direct_writes_png() {
     assert_eq!(png.dimensions(), (8, 6));
     assert!(png.as_raw().iter().any(|&b| b > 0), "PNG is all black");
 }
+
+// ---------------------------------------------------------------------------------------------
+// Environment lighting through the CLI
+
+/// The base scene without point lights and ambient, lit by the map `sky.exr` at `sh_order = 2`.
+fn environment_scene() -> String {
+    [
+        "[render]\nwidth = 8\nheight = 6\nspp = 2\nsh_order = 2\n".to_string(),
+        camera_table(),
+        lambert("chalk", [0.8, 0.8, 0.8]),
+        phong("plastic"),
+        sphere("plastic"),
+        quad("chalk"),
+        "[environment]\nfile = \"sky.exr\"\nshadows = true\n".to_string(),
+    ]
+    .join("\n")
+}
+
+fn write_sky(work: &Work, name: &str, brightness: f32) {
+    let map = relight::environment::LatLong::from_fn(64, 32, |d| {
+        glam::Vec3::new(1.0 + d.y.max(0.0), 0.8, 0.6 + d.x.abs()) * brightness
+    });
+    relight::environment::save_map(&map, &work.path(name)).expect("write map");
+}
+
+#[test]
+fn sh_project_prints_lighting_that_apply_accepts() {
+    let work = Work::new();
+    write_sky(&work, "sky.exr", 1.0);
+    write_sky(&work, "other.exr", 3.0);
+    work.basis(&environment_scene());
+    let toml = work.ok(&[
+        "sh",
+        "project",
+        "other.exr",
+        "--order",
+        "2",
+        "-o",
+        "out/truncated.exr",
+    ]);
+    assert_eq!(
+        toml.matches("],").count(),
+        9,
+        "9 coefficients for order 2:\n{toml}"
+    );
+    work.write("projected.toml", &toml);
+    work.write("file.toml", "[environment]\nfile = \"other.exr\"\n");
+    work.ok(&[
+        "apply",
+        "basis.exr",
+        "projected.toml",
+        "-o",
+        "out/projected.exr",
+    ]);
+    work.ok(&["apply", "basis.exr", "file.toml", "-o", "out/file.exr"]);
+    let projected = relight::io::read_exr_rgb(&work.path("out/projected.exr")).unwrap();
+    let file = relight::io::read_exr_rgb(&work.path("out/file.exr")).unwrap();
+    let basis = BasisSet::load(&work.path("basis.exr")).unwrap();
+    let surface = basis
+        .background
+        .as_ref()
+        .unwrap()
+        .throughput
+        .iter()
+        .step_by(3)
+        .map(|t| *t == 0.0)
+        .collect::<Vec<_>>();
+    for (i, (a, b)) in projected
+        .as_slice()
+        .chunks_exact(3)
+        .zip(file.as_slice().chunks_exact(3))
+        .enumerate()
+    {
+        if surface[i] {
+            // Same coefficients, printed with `{:?}` (shortest round-trip form): identical terms.
+            assert_eq!(
+                a, b,
+                "pixel {i}: printed coefficients relight as the projected file"
+            );
+        }
+    }
+    let info = work.ok(&["info", "basis.exr"]);
+    assert!(
+        info.contains("sh.2.2") && info.contains("9 terms"),
+        "{info}"
+    );
+    assert!(work.path("out/truncated.exr").exists());
+}
+
+#[test]
+fn environment_errors_name_the_key() {
+    let work = Work::new();
+    write_sky(&work, "sky.exr", 1.0);
+    let scene = environment_scene();
+    let missing = replace_once(&scene, "file = \"sky.exr\"", "file = \"nowhere.exr\"");
+    bad_scene(&missing, "nowhere.exr", "environment.file");
+    let both = replace_once(&scene, "shadows = true", "shadows = true\ntype = \"sky\"");
+    bad_scene(&both, "type = \"sky\"", "environment.type");
+    // bad_scene runs in a fresh folder without sky.exr: use the procedural sky here.
+    let sky = replace_once(&scene, "file = \"sky.exr\"", "type = \"sky\"");
+    let window = replace_once(&sky, "shadows = true", "window = \"gauss\"");
+    bad_scene(&window, "gauss", "environment.window");
+}
