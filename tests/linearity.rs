@@ -27,6 +27,8 @@ struct SceneSpec {
     spheres: Vec<([f32; 3], f32, usize)>,
     lights: Vec<LightSpec>,
     ambient: Option<[f32; 3]>,
+    /// Inline order-1 SH coefficients (4 RGB triples) and whether the transfer is occluded.
+    environment: Option<(Vec<[f32; 3]>, bool)>,
     spp: u32,
 }
 
@@ -78,15 +80,19 @@ fn scene_spec() -> impl Strategy<Value = SceneSpec> {
         ),
         prop::collection::vec(light(), 1..5),
         prop::option::of(rgb(0.0, 0.3)),
+        prop::option::of((prop::collection::vec(rgb(-1.0, 1.0), 4), any::<bool>())),
         1u32..4,
     )
-        .prop_map(|(materials, spheres, lights, ambient, spp)| SceneSpec {
-            materials,
-            spheres,
-            lights,
-            ambient,
-            spp,
-        })
+        .prop_map(
+            |(materials, spheres, lights, ambient, environment, spp)| SceneSpec {
+                materials,
+                spheres,
+                lights,
+                ambient,
+                environment,
+                spp,
+            },
+        )
 }
 
 /// 19×13: not a multiple of the 16-pixel tile, nor of the kernel's 8-pixel vector step.
@@ -110,6 +116,14 @@ fn build(spec: &SceneSpec) -> Scene {
     }
     if let Some(a) = spec.ambient {
         text += &ambient(a);
+    }
+    if let Some((sh, shadows)) = &spec.environment {
+        let list: Vec<String> = sh.iter().map(|c| v(*c)).collect();
+        text = text.replace("spp =", "sh_order = 1\nspp =");
+        text += &format!(
+            "[environment]\nsh = [{}]\nshadows = {shadows}\n",
+            list.join(", ")
+        );
     }
     scene(&text)
 }
@@ -153,6 +167,34 @@ proptest! {
         for (i, (x, y)) in a.iter().zip(&b).enumerate() {
             prop_assert_eq!((x * factor).to_bits(), y.to_bits(), "float {} : {} · 2^{} vs {}", i, x, k, y);
         }
+        // The same through the rig, direction term included: every intensity, the ambient
+        // colour and the environment scale times 2^k.
+        let mut rig = basis.rig.clone();
+        rig.lights.iter_mut().for_each(|l| l.intensity *= factor);
+        rig.ambient.iter_mut().for_each(|a| a.color *= factor);
+        rig.environment.iter_mut().for_each(|e| e.scale *= factor);
+        let (a, b) = (basis.relight_rig(&basis.rig).unwrap(), basis.relight_rig(&rig).unwrap());
+        for (x, y) in a.as_slice().iter().zip(b.as_slice()) {
+            prop_assert_eq!((x * factor).to_bits(), y.to_bits());
+        }
+    }
+
+    /// Disabling the environment gives, bit for bit, the image of a basis without its SH terms
+    /// and direction term.
+    #[test]
+    fn disabling_the_environment_equals_omitting_its_terms(spec in scene_spec()) {
+        let basis = basis(&build(&spec));
+        let mut rig = basis.rig.clone();
+        rig.environment.iter_mut().for_each(|e| e.enabled = false);
+        let keep: Vec<usize> = (0..basis.terms.len()).filter(|&k| !matches!(basis.terms[k], relight::TermId::Sh { .. })).collect();
+        let without = BasisSet {
+            terms: keep.iter().map(|&k| basis.terms[k]).collect(),
+            data: basis.data.select(Axis(0), &keep),
+            background: None,
+            ..basis.clone()
+        };
+        let bits = |b: &BasisSet, r: &relight::Rig| b.relight_rig(r).unwrap().as_slice().iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        prop_assert_eq!(bits(&basis, &rig), bits(&without, &without.rig));
     }
 
     /// relight(w1 + w2) = relight(w1) + relight(w2) within the rounding bound.
@@ -162,7 +204,7 @@ proptest! {
     #[test]
     fn superposition_of_weights_within_rounding_bound(
         (spec, w1, w2) in scene_spec().prop_flat_map(|s| {
-            let k = s.lights.len() + s.ambient.is_some() as usize;
+            let k = s.lights.len() + s.ambient.is_some() as usize + 4 * s.environment.is_some() as usize;
             (Just(s), weights_strategy(k), weights_strategy(k))
         })
     ) {
@@ -191,6 +233,8 @@ proptest! {
         for (light, &on) in rig.lights.iter_mut().zip(&enabled) {
             light.enabled = on;
         }
+        // The environment is SH in the basis but the full map in `direct`: compare without it.
+        rig.environment.iter_mut().for_each(|e| e.enabled = false);
         let weights = rig.weights(&basis.terms);
         let relit = relit(&basis, &weights);
         let direct = render_direct(&scene, &Plan::new(&scene), &rig, &NoProgress).unwrap();
