@@ -40,11 +40,12 @@ pub fn load_map(path: &Path) -> Result<LatLong> {
     let is_exr = match extension.as_deref() {
         Some("exr") => true,
         Some("hdr") => false,
-        _ => {
+        other => {
+            let got = other.map_or("no extension".to_owned(), |e| format!("'.{e}'"));
             return Err(Error::file(
                 path,
-                "an environment map must be a lat-long OpenEXR (.exr) or Radiance (.hdr) file",
-            ))
+                format!("an environment map must be a lat-long OpenEXR (.exr) or Radiance (.hdr) file, not {got}"),
+            ));
         }
     };
     let bytes = std::fs::read(path)
@@ -91,8 +92,10 @@ pub fn save_map(map: &LatLong, path: &Path) -> Result<()> {
             let v = map.data[p.y() * width + p.x()];
             (v.x, v.y, v.z)
         });
-        let mut attributes = LayerAttributes::default();
-        attributes.environment_map = Some(EnvironmentMap::LatitudeLongitude);
+        let attributes = LayerAttributes {
+            environment_map: Some(EnvironmentMap::LatitudeLongitude),
+            ..LayerAttributes::default()
+        };
         let encoding = Encoding {
             line_order: LineOrder::Increasing,
             ..Encoding::SMALL_LOSSLESS

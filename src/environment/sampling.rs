@@ -2,8 +2,10 @@
 //! "Infinite area lights", with solid-angle weights in place of the sin θ factor).
 //!
 //! The texel distribution is piecewise constant, `p(i, j) = Y(i, j)·ΔΩ_j / Σ Y·ΔΩ`, where
-//! `Y = 0.2126 R + 0.7152 G + 0.0722 B` (Rec.709 luminance; negative or non-finite luminance
-//! counts as 0) and `ΔΩ_j` is the exact solid angle of a texel in row j. A row is drawn from the
+//! `Y = 0.2126 R + 0.7152 G + 0.0722 B` (Rec.709 luminance) and `ΔΩ_j` is the exact solid angle
+//! of a texel in row j. Maps with negative values (SH reconstructions; files are non-negative)
+//! use `Y(|R|, |G|, |B|)`, positive wherever the radiance is not zero, so the estimator
+//! `L/pdf` stays unbiased for signed maps; non-finite texels count as 0. A row is drawn from the
 //! marginal CDF with `u2`, a column within it from the row's conditional CDF with `u1` (binary
 //! searches; all in f64, so a sun 10⁶× the sky keeps the sky's texels), and the direction
 //! uniformly within the texel: uniform in φ and in cos θ across it, with the two remainders of
@@ -11,7 +13,7 @@
 //! is what [`MapSampler::pdf`] returns. With this density `L/pdf = (Σ Y·ΔΩ)·L/Y` per texel:
 //! constant up to the texel's chromaticity, so the estimator of `∫ L dω` has tiny variance.
 //!
-//! A map whose luminance is zero everywhere has no distribution: [`MapSampler::sample`] then
+//! A map that is zero everywhere has no distribution: [`MapSampler::sample`] then
 //! returns pdf 0 and radiance 0 (callers skip samples with pdf 0), and [`MapSampler::pdf`] is 0.
 //! Sampling allocates nothing.
 
@@ -38,9 +40,10 @@ pub struct MapSampler {
     inv_total: f64,
 }
 
-/// The sampling weight (luminance) of a radiance: negative or non-finite counts as 0.
+/// The sampling weight of a radiance: the luminance of its channel magnitudes (the luminance
+/// itself for a non-negative radiance); non-finite counts as 0.
 fn weight(radiance: Vec3) -> f64 {
-    let y = radiance.as_dvec3().dot(LUMINANCE.as_dvec3());
+    let y = radiance.abs().as_dvec3().dot(LUMINANCE.as_dvec3());
     if y.is_finite() && y > 0.0 {
         y
     } else {
@@ -125,13 +128,14 @@ impl MapSampler {
         &self.map
     }
 
-    /// `∫ Y dω = Σ Y·ΔΩ`, the luminance integral over the sphere (0 for a black map).
+    /// `∫ Y dω = Σ Y·ΔΩ`, the luminance integral over the sphere (of the channel magnitudes for
+    /// a signed map; 0 for a black map).
     #[must_use]
     pub fn luminance_integral(&self) -> f64 {
         self.total
     }
 
-    /// Whether the map has no luminance anywhere (then every pdf is 0).
+    /// Whether the map is zero (or non-finite) everywhere: then every pdf is 0.
     #[must_use]
     pub fn is_black(&self) -> bool {
         self.total == 0.0

@@ -44,7 +44,7 @@ impl Default for Sky {
     /// A clear day at 45° sun elevation, in the units of the shipped maps (sky radiance ≈ 1):
     /// - zenith `(0.30, 0.50, 1.00)`, horizon `(0.90, 0.95, 1.00)`: a blue sky that whitens
     ///   towards the horizon; its horizontal irradiance is `π(0.2·horizon + 0.8·zenith)`
-    ///   ≈ `(1.32, 1.85, 3.14)`.
+    ///   ≈ `(1.32, 1.85, π)`.
     /// - sun towards `(0.5, 0.7071, 0.5)` (45° up, between +x and +z), radius 0.27° (the real
     ///   sun's 16′), radiance `(2.3, 2.2, 2.0)·10⁵`: normal irradiance ≈ `(16.0, 15.3, 14.0)`,
     ///   about 5–8× the sky's, as on a clear day; 2·10⁵× the sky radiance.

@@ -69,7 +69,7 @@ impl Brdf for Phong {
         self.specular != Vec3::ZERO
     }
     /// A mixture of cosine sampling and the lobe `cos α = u^(1/(n+1))` about the mirror direction,
-    /// chosen by [`Phong::specular_probability`]; the weight uses the mixture's pdf.
+    /// chosen by the lobe's share of the luminance of kd + ks; the weight uses the mixture's pdf.
     fn sample(&self, wo: Vec3, u: (f32, f32)) -> Option<(Vec3, Vec3)> {
         if wo.z <= 0.0 {
             return None;
