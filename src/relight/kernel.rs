@@ -1,17 +1,21 @@
-//! The relight kernel: `out = Σ_k w_k ⊙ B_k` over interleaved RGB images.
+//! The relight kernel: `out = Σ_k w_k ⊙ B_k` over interleaved RGB images, for f32 or f16 bases.
 //!
 //! Blocked so that each output chunk (48 KiB) stays in cache while all K terms are added into it,
 //! four terms per pass, so the basis is read once; rayon across chunks; the inner loop runs over
-//! 24 floats (8 RGB pixels) with a weight pattern repeated to match, so it vectorises.
+//! 24 floats (8 RGB pixels) with a weight pattern repeated to match, so it vectorises. No
+//! allocation per call: the active terms are gathered on the stack, four at a time.
 //!
 //! Accumulation is plain f32 `mul` then `add`, terms in index order, and terms whose three
 //! weights are zero are skipped. Hence: scaling all weights by 2ᵏ scales every product and sum
 //! exactly (bit-exact, barring overflow/underflow); a disabled term is bit-identical to a basis
 //! without it; and the error against the exact sum is at most γ_K · Σ_k |w_k B_k| with
 //! γ_K = K·u/(1 − K·u), u = 2⁻²⁴ (Higham, Accuracy and Stability, §3.1). FMA would tighten the
-//! bound but is not available on every target without a slow software fallback.
+//! bound but is not available on every target without a slow software fallback. An f16 basis
+//! is widened to f32 exactly (F16C `vcvtph2ps`, 8 values per instruction), so the same holds for
+//! the stored f16 values; storing them rounds each basis value once by at most 2⁻¹¹ relative.
 
 use super::Weight;
+use half::f16;
 use rayon::prelude::*;
 
 /// Floats per output chunk: a multiple of 3 (channel phase) and of 24 (vector pattern); 48 KiB
@@ -23,83 +27,171 @@ const STEP: usize = 24;
 /// few enough for the registers.
 const GROUP: usize = 4;
 
-/// `out[i] = Σ_k weights[k][i % 3] · basis[k · out.len() + i]`.
+/// A basis value type the kernel reads: f32, or f16 widened exactly to f32.
+pub trait BasisValue: Copy + Send + Sync {
+    /// Adds (or, when `first`, stores) `Σ_t w_t ⊙ b_t` into `out`, terms in order.
+    fn accumulate<const N: usize>(
+        out: &mut [f32],
+        terms: &[(&[Self], [f32; STEP]); N],
+        first: bool,
+    );
+}
+
+/// `out[i] = Σ_k weights[k][i % 3] · basis[k · out.len() + i]`, for f32 or f16 basis values.
 ///
 /// # Panics
 /// If `basis.len() != weights.len() · out.len()` or `out.len()` is not a multiple of 3.
-pub fn relight_into(basis: &[f32], weights: &[Weight], out: &mut [f32]) {
+pub fn relight_into<T: BasisValue>(basis: &[T], weights: &[Weight], out: &mut [f32]) {
     let n = out.len();
     assert!(
         n % 3 == 0 && basis.len() == weights.len() * n,
         "relight_into: buffer sizes do not match"
     );
-    let active: Vec<(usize, [f32; STEP])> = weights
-        .iter()
-        .enumerate()
-        .filter(|(_, w)| **w != [0.0; 3])
-        .map(|(k, w)| (k, std::array::from_fn(|j| w[j % 3])))
-        .collect();
     out.par_chunks_mut(CHUNK)
         .enumerate()
         .for_each(|(chunk, out)| {
             let start = chunk * CHUNK;
-            if active.is_empty() {
-                out.fill(0.0);
+            let len = out.len();
+            let term = |k: usize| -> (&[T], [f32; STEP]) {
+                (
+                    &basis[k * n + start..][..len],
+                    std::array::from_fn(|j| weights[k][j % 3]),
+                )
+            };
+            let (mut group, mut count, mut first) = ([0usize; GROUP], 0, true);
+            let mut flush = |group: &[usize], first: bool| match *group {
+                [a] => T::accumulate(out, &[term(a)], first),
+                [a, b] => T::accumulate(out, &[term(a), term(b)], first),
+                [a, b, c] => T::accumulate(out, &[term(a), term(b), term(c)], first),
+                [a, b, c, d] => T::accumulate(out, &[term(a), term(b), term(c), term(d)], first),
+                _ => {}
+            };
+            for (k, w) in weights.iter().enumerate() {
+                if *w == [0.0; 3] {
+                    continue;
+                }
+                group[count] = k;
+                count += 1;
+                if count == GROUP {
+                    flush(&group, first);
+                    (count, first) = (0, false);
+                }
             }
-            for (g, group) in active.chunks(GROUP).enumerate() {
-                let terms: Vec<(&[f32], &[f32; STEP])> = group
-                    .iter()
-                    .map(|(k, w)| (&basis[k * n + start..][..out.len()], w))
-                    .collect();
-                accumulate(out, &terms, g == 0);
+            if count > 0 {
+                flush(&group[..count], first);
+            } else if first {
+                out.fill(0.0);
             }
         });
 }
 
-/// Adds the terms' products into `out` in term order (`out` is overwritten when `first`):
-/// `acc = out; acc += w₀b₀; acc += w₁b₁; …` — the same rounding as one pass per term, with
-/// one load and store of `out` per group.
-#[inline]
-fn accumulate(out: &mut [f32], terms: &[(&[f32], &[f32; STEP])], first: bool) {
-    match terms.len() {
-        1 => accumulate_n::<1>(out, terms.try_into().unwrap(), first),
-        2 => accumulate_n::<2>(out, terms.try_into().unwrap(), first),
-        3 => accumulate_n::<3>(out, terms.try_into().unwrap(), first),
-        _ => accumulate_n::<4>(out, terms.try_into().unwrap(), first),
+impl BasisValue for f32 {
+    #[inline]
+    fn accumulate<const N: usize>(
+        out: &mut [f32],
+        terms: &[(&[f32], [f32; STEP]); N],
+        first: bool,
+    ) {
+        accumulate_with(out, terms, first, |b, i| b[i]);
     }
 }
 
-#[inline]
-fn accumulate_n<const N: usize>(out: &mut [f32], terms: &[(&[f32], &[f32; STEP]); N], first: bool) {
+impl BasisValue for f16 {
+    #[inline]
+    fn accumulate<const N: usize>(
+        out: &mut [f32],
+        terms: &[(&[f16], [f32; STEP]); N],
+        first: bool,
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("f16c") && std::arch::is_x86_feature_detected!("avx")
+        {
+            // SAFETY: the CPU supports F16C and AVX (checked just above).
+            unsafe { f16c::accumulate(out, terms, first) };
+            return;
+        }
+        accumulate_with(out, terms, first, |b, i| b[i].to_f32());
+    }
+}
+
+/// The portable loop: `acc = out; acc += w₀b₀; acc += w₁b₁; …` — the same rounding as one pass
+/// per term, with one load and store of `out` per group.
+#[inline(always)]
+fn accumulate_with<T, const N: usize>(
+    out: &mut [f32],
+    terms: &[(&[T], [f32; STEP]); N],
+    first: bool,
+    get: impl Fn(&[T], usize) -> f32,
+) {
     let len = out.len();
     let whole = len - len % STEP;
     for base in (0..whole).step_by(STEP) {
         let o: &mut [f32; STEP] = (&mut out[base..base + STEP]).try_into().unwrap();
-        let b: [&[f32; STEP]; N] =
-            std::array::from_fn(|t| terms[t].0[base..base + STEP].try_into().unwrap());
+        let b: [&[T]; N] = std::array::from_fn(|t| &terms[t].0[base..base + STEP]);
         for j in 0..STEP {
-            let mut acc = if first {
-                terms[0].1[j] * b[0][j]
-            } else {
-                o[j] + terms[0].1[j] * b[0][j]
-            };
+            let p0 = terms[0].1[j] * get(b[0], j);
+            let mut acc = if first { p0 } else { o[j] + p0 };
             for t in 1..N {
-                acc += terms[t].1[j] * b[t][j];
+                acc += terms[t].1[j] * get(b[t], j);
             }
             o[j] = acc;
         }
     }
     for i in whole..len {
         let j = i - whole;
-        let mut acc = if first {
-            terms[0].1[j] * terms[0].0[i]
-        } else {
-            out[i] + terms[0].1[j] * terms[0].0[i]
-        };
+        let p0 = terms[0].1[j] * get(terms[0].0, i);
+        let mut acc = if first { p0 } else { out[i] + p0 };
         for t in 1..N {
-            acc += terms[t].1[j] * terms[t].0[i];
+            acc += terms[t].1[j] * get(terms[t].0, i);
         }
         out[i] = acc;
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod f16c {
+    use super::{accumulate_with, STEP};
+    use half::f16;
+    use std::arch::x86_64::*;
+
+    /// The f16 loop with `vcvtph2ps`: three 8-lane vectors per 24-float step.
+    #[target_feature(enable = "avx,f16c")]
+    pub(super) unsafe fn accumulate<const N: usize>(
+        out: &mut [f32],
+        terms: &[(&[f16], [f32; STEP]); N],
+        first: bool,
+    ) {
+        let len = out.len();
+        let whole = len - len % STEP;
+        let w: [[__m256; 3]; N] = std::array::from_fn(|t| {
+            std::array::from_fn(|v| _mm256_loadu_ps(terms[t].1.as_ptr().add(8 * v)))
+        });
+        let mut base = 0;
+        while base < whole {
+            for v in 0..3 {
+                let at = base + 8 * v;
+                let load = |t: usize| {
+                    _mm256_cvtph_ps(_mm_loadu_si128(
+                        terms[t].0.as_ptr().add(at) as *const __m128i
+                    ))
+                };
+                let p0 = _mm256_mul_ps(w[0][v], load(0));
+                let mut acc = if first {
+                    p0
+                } else {
+                    _mm256_add_ps(_mm256_loadu_ps(out.as_ptr().add(at)), p0)
+                };
+                for t in 1..N {
+                    acc = _mm256_add_ps(acc, _mm256_mul_ps(w[t][v], load(t)));
+                }
+                _mm256_storeu_ps(out.as_mut_ptr().add(at), acc);
+            }
+            base += STEP;
+        }
+        // The tail (< 8 pixels) through the portable loop, on the same phase of the pattern.
+        let tail: [(&[f16], [f32; STEP]); N] =
+            std::array::from_fn(|t| (&terms[t].0[whole..], terms[t].1));
+        accumulate_with(&mut out[whole..], &tail, first, |b, i| b[i].to_f32());
     }
 }
 
@@ -107,26 +199,57 @@ fn accumulate_n<const N: usize>(out: &mut [f32], terms: &[(&[f32], &[f32; STEP])
 mod tests {
     use super::*;
 
-    #[test]
-    fn matches_naive_sum_on_odd_sizes() {
-        for pixels in [1usize, 7, 1025, 4099] {
-            let n = pixels * 3;
-            let weights: Vec<Weight> = vec![[0.5, -2.0, 3.0], [0.0; 3], [1.25, 0.75, -0.125]];
-            let basis: Vec<f32> = (0..n * weights.len())
-                .map(|i| ((i * 7919) % 1000) as f32 / 999.0)
-                .collect();
-            let mut out = vec![f32::NAN; n];
-            relight_into(&basis, &weights, &mut out);
-            for i in 0..n {
-                let mut naive = 0.0f32;
-                let mut first = true;
+    /// The straightforward sum in the kernel's order: the reference both paths must match exactly.
+    fn naive(basis: &[f32], weights: &[Weight], n: usize) -> Vec<f32> {
+        (0..n)
+            .map(|i| {
+                let mut sum: Option<f32> = None;
                 for (k, w) in weights.iter().enumerate().filter(|(_, w)| **w != [0.0; 3]) {
                     let p = w[i % 3] * basis[k * n + i];
-                    naive = if first { p } else { naive + p };
-                    first = false;
+                    sum = Some(sum.map_or(p, |s| s + p));
                 }
+                sum.unwrap_or(0.0)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn f32_and_f16_match_the_naive_sum_bit_for_bit_on_odd_sizes() {
+        for pixels in [1usize, 7, 1025, 4099, 4096 * 3 + 5] {
+            for k in [0usize, 1, 3, 4, 5, 9] {
+                let n = pixels * 3;
+                let weights: Vec<Weight> = (0..k)
+                    .map(|t| {
+                        if t == 1 {
+                            [0.0; 3]
+                        } else {
+                            [0.5 + t as f32, -2.0, 3.0 / (t + 1) as f32]
+                        }
+                    })
+                    .collect();
+                let basis: Vec<f32> = (0..n * k)
+                    .map(|i| ((i * 7919) % 1000) as f32 / 999.0)
+                    .collect();
+                let mut out = vec![f32::NAN; n];
+                relight_into(&basis, &weights, &mut out);
+                let want = naive(&basis, &weights, n);
                 // Same operations in the same order: bit-identical.
-                assert_eq!(out[i].to_bits(), naive.to_bits(), "pixel float {i} of {n}");
+                assert!(
+                    out.iter()
+                        .zip(&want)
+                        .all(|(a, b)| a.to_bits() == b.to_bits()),
+                    "f32, {pixels} px, K = {k}"
+                );
+                let halves: Vec<f16> = basis.iter().map(|v| f16::from_f32(*v)).collect();
+                let widened: Vec<f32> = halves.iter().map(|v| v.to_f32()).collect();
+                relight_into(&halves, &weights, &mut out);
+                let want = naive(&widened, &weights, n);
+                assert!(
+                    out.iter()
+                        .zip(&want)
+                        .all(|(a, b)| a.to_bits() == b.to_bits()),
+                    "f16, {pixels} px, K = {k}"
+                );
             }
         }
     }
