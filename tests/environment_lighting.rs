@@ -403,7 +403,6 @@ fn environment_basis_file_round_trip() {
 
 #[test]
 fn lighting_file_changes_the_environment() {
-    let dir = tempfile::tempdir().unwrap();
     let text = header(W, H, 2, "sobol", [0.0, 0.5, 4.0], [0.0; 3])
         .replace("spp =", "sh_order = 2\nspp =")
         + &lambert("m", [0.6; 3])
