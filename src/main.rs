@@ -62,6 +62,34 @@ enum Command {
     },
     /// Print the plan of a scene file or the contents of a basis file.
     Info { file: PathBuf },
+    /// Compress a basis to fewer component images (truncated SVD): relights read r images.
+    #[command(group(clap::ArgGroup::new("how").required(true).args(["rank", "max_error"])))]
+    Compress {
+        basis: PathBuf,
+        /// Keep exactly this many components (1 ≤ r ≤ the number of terms).
+        #[arg(long)]
+        rank: Option<usize>,
+        /// Keep the fewest components whose relative Frobenius truncation error is at most this
+        /// (0 < e < 1).
+        #[arg(long, allow_negative_numbers = true)]
+        max_error: Option<f64>,
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Store the components as half floats (f16) instead of f32.
+        #[arg(long)]
+        f16: bool,
+    },
+    /// Relight a basis for every frame of a sweep (a light fading, a colour ramp, an
+    /// environment turntable), writing numbered frames into a folder.
+    Sweep {
+        basis: PathBuf,
+        sweep: PathBuf,
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Relight from half floats (half the bytes per frame).
+        #[arg(long)]
+        f16: bool,
+    },
     /// Spherical harmonics of an environment map: print its coefficients as lighting-file TOML.
     Sh {
         #[command(subcommand)]
@@ -180,6 +208,19 @@ fn run(command: Command) -> Result<()> {
             println!("wrote {}", output.display());
         }
         Command::Info { file } => info(&file)?,
+        Command::Sweep {
+            basis,
+            sweep,
+            output,
+            f16,
+        } => sweep_frames(&basis, &sweep, &output, f16)?,
+        Command::Compress {
+            basis,
+            rank,
+            max_error,
+            output,
+            f16,
+        } => compress(&basis, rank, max_error, &output, f16)?,
         Command::Sh {
             command:
                 ShCommand::Project {
@@ -206,6 +247,144 @@ fn run(command: Command) -> Result<()> {
             println!("contact_sheet.png shows the basis images in the order of the terms above.");
         }
     }
+    Ok(())
+}
+
+fn compress(
+    input: &Path,
+    rank: Option<usize>,
+    max_error: Option<f64>,
+    output: &Path,
+    f16: bool,
+) -> Result<()> {
+    use relight::basis::{relative_rmse, Decomposition, Rank};
+    if !output
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("exr"))
+    {
+        return Err(relight::Error::file(
+            output,
+            "a basis is a multi-layer OpenEXR: the output must end in .exr",
+        )
+        .into());
+    }
+    let rank = match (rank, max_error) {
+        (Some(r), _) => {
+            anyhow::ensure!(r >= 1, "--rank must be at least 1");
+            Rank::Fixed(r)
+        }
+        (None, Some(e)) => {
+            anyhow::ensure!(
+                e > 0.0 && e < 1.0,
+                "--max-error must be strictly between 0 and 1 (a relative error), not {e}"
+            );
+            Rank::MaxError(e)
+        }
+        (None, None) => anyhow::bail!("give --rank or --max-error"),
+    };
+    let basis = BasisSet::load(input)?;
+    let k = basis.terms.len();
+    if let (Rank::Fixed(r), None) = (rank, &basis.mixing) {
+        anyhow::ensure!(r <= k, "--rank {r} exceeds the basis' {k} terms");
+    }
+    let start = Instant::now();
+    let decomposition = Decomposition::new(&basis).map_err(|e| relight::Error::file(input, e))?;
+    let decomposed = start.elapsed();
+    let r = decomposition.rank(rank)?;
+    let compressed = decomposition.compress(&basis, r)?;
+    let elapsed = start.elapsed();
+    let weights = basis.default_weights();
+    let (full, low) = (basis.relight(&weights)?, compressed.relight(&weights)?);
+    let measured = relative_rmse(low.as_slice(), full.as_slice());
+    compressed.save(output, if f16 { Precision::F16 } else { Precision::F32 })?;
+    let sigma = &decomposition.singular_values;
+    let relative: Vec<String> = sigma
+        .iter()
+        .map(|s| format!("{:.3e}", s / sigma[0].max(f64::MIN_POSITIVE)))
+        .collect();
+    let list = |values: &[String]| match values.len() {
+        0..=12 => values.join(" "),
+        n => format!(
+            "{} … {} ({n} values)",
+            values[..3].join(" "),
+            values[n - 2..].join(" ")
+        ),
+    };
+    let mib = |bytes: u64| bytes as f64 / (1024.0 * 1024.0);
+    let file_size = |p: &Path| std::fs::metadata(p).map(|m| m.len()).unwrap_or(0);
+    let image_bytes = 4 * basis.data.len() as u64 / k as u64;
+    println!("rank {r} of {k} terms");
+    println!(
+        "singular values / σ₁, kept: {}; dropped: {}",
+        list(&relative[..r]),
+        if r == k {
+            "none".to_string()
+        } else {
+            list(&relative[r..])
+        }
+    );
+    println!(
+        "truncation error (relative Frobenius, from the singular values): {:.3e}",
+        decomposition.truncation_error(r)
+    );
+    println!(
+        "default lighting, relative RMSE of the term sum: predicted {:.3e}, measured {:.3e}",
+        decomposition.predicted_error(r, &weights),
+        measured
+    );
+    println!(
+        "size: {k} → {r} images of {}×{}, {:.2} → {:.2} MiB in memory; file {:.2} → {:.2} MiB",
+        basis.meta.width,
+        basis.meta.height,
+        mib(image_bytes * k as u64),
+        mib(image_bytes * r as u64),
+        mib(file_size(input)),
+        mib(file_size(output))
+    );
+    println!(
+        "wrote {} (decomposition {:.2} s, components {:.2} s)",
+        output.display(),
+        decomposed.as_secs_f64(),
+        (elapsed - decomposed).as_secs_f64()
+    );
+    Ok(())
+}
+
+fn sweep_frames(basis: &Path, sweep: &Path, dir: &Path, f16: bool) -> Result<()> {
+    let file = relight::relight::SweepFile::load(sweep)?;
+    let basis = BasisSet::load(basis)?;
+    std::fs::create_dir_all(dir)
+        .map_err(|e| relight::Error::file(dir, format!("cannot create output folder: {e}")))?;
+    let relighter = relight::relight::Relighter::new(
+        &basis,
+        if f16 { Precision::F16 } else { Precision::F32 },
+    )?;
+    let frames = file.sweep.frames;
+    let bar = Bar::new("sweep");
+    relight::Progress::start(&bar, frames as u64);
+    let (start, mut relighting) = (Instant::now(), std::time::Duration::ZERO);
+    let mut image = relight::Image::new(basis.meta.width, basis.meta.height);
+    for (i, rig) in file.sweep.rigs(&basis.rig).enumerate() {
+        let t = Instant::now();
+        let rig = rig.map_err(|e| anyhow::anyhow!("{}: {e}", sweep.display()))?;
+        relighter.relight_into(&rig, &mut image)?;
+        relighting += t.elapsed();
+        io::save_image(
+            &image,
+            &dir.join(format!("frame_{i:04}.{}", file.format)),
+            file.exposure,
+        )?;
+        relight::Progress::advance(&bar, 1);
+    }
+    drop(bar);
+    let total = start.elapsed().as_secs_f64();
+    println!(
+        "wrote {frames} frames to {}: {:.1} frames/s with file writing, {:.0} frames/s relighting alone ({:?})",
+        dir.display(),
+        frames as f64 / total,
+        frames as f64 / relighting.as_secs_f64(),
+        relighter.precision()
+    );
     Ok(())
 }
 
@@ -279,6 +458,16 @@ fn info(path: &Path) -> Result<()> {
         m.seed,
         basis.terms.len()
     );
+    if let Some(mixing) = &basis.mixing {
+        println!(
+            "compressed: rank {} of {} terms ({} component images pc.0…pc.{}), truncation error {:.3e}",
+            mixing.rank,
+            mixing.terms(),
+            mixing.rank,
+            mixing.rank - 1,
+            mixing.truncation_error()
+        );
+    }
     for (name, w) in basis.layer_names().iter().zip(basis.default_weights()) {
         println!("  {name:<24} default weight [{}, {}, {}]", w[0], w[1], w[2]);
     }

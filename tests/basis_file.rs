@@ -5,21 +5,7 @@ use common::*;
 use relight::{BasisSet, Precision};
 
 fn small_basis() -> BasisSet {
-    let text = header(21, 11, 2, "sobol", [0.0, 1.0, 5.0], [0.0, 0.0, 0.0])
-        + &lambert("m", [0.7, 0.6, 0.5])
-        + &phong("p", [0.3, 0.1, 0.1], [0.5, 0.5, 0.5], 40.0)
-        + &sphere([-0.6, 0.0, 0.0], 0.7, "m")
-        + &sphere([0.8, 0.0, 0.3], 0.5, "p")
-        + &ground(-0.7, "m")
-        + &point(
-            "key",
-            [2.0, 3.0, 2.0],
-            30.0,
-            [1.0, 0.9, 0.8],
-            [0.0, 0.0, 1.0],
-        )
-        + &directional("sun", [-1.0, -1.0, -1.0], 2.0, [1.0, 1.0, 0.9])
-        + &ambient([0.05, 0.06, 0.07]);
+    let text = two_spheres(21, 11, 2) + &ambient([0.05, 0.06, 0.07]);
     basis(&scene(&text))
 }
 

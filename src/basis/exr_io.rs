@@ -11,8 +11,30 @@
 //! `sh`) and the term's default setting: `light_type` (text), `intensity` (f32), `color` (3 ×
 //! f32; for SH terms the scene's unrotated coefficient), `enabled` (i32). Pixels are f32 or f16,
 //! ZIP-compressed per 16 scanlines (lossless: the file reads back bit-exactly).
+//!
+//! A **compressed** (low-rank) basis has `version` 2 (so a build that predates it says it cannot
+//! read it, rather than misreading it) and no term layers: its weighted layers are the r
+//! components `pc.0` … `pc.<r−1>` (channels R, G, B, f32 or f16), and the terms, which have no
+//! image of their own, are described by a table of attributes on the header of layer `pc.0`
+//! (once: image attributes are repeated in every part's header, and the table of K = 81 terms
+//! on 41 parts would take 1.1 MB):
+//! - `terms` (string vector): the K term names (`light.<name>`, `ambient`, `sh.<l>.<m>`), in
+//!   weight order;
+//! - `term.<k>.term`, `term.<k>.light_type`, `term.<k>.intensity`, `term.<k>.color`,
+//!   `term.<k>.enabled`: term k's default setting, the same attributes with the same types as
+//!   on an uncompressed term layer, keyed by the term's index (not its name, so that no light
+//!   name can make an attribute name exceed EXR's 255 characters);
+//! - `term.<k>.mixing` (OpenEXR's `floatvector`: r little-endian f32): row k of the mixing
+//!   matrix M, so term k = Σ_j M[k][j] · `pc.<j>`;
+//! - `rank` (i32): r; `singular_values` (string vector): all K singular values of the
+//!   lighting-scaled basis (`compress.rs`), descending, as shortest round-trip decimals (exact
+//!   f64).
+//!
+//! The `env.*` layers and image attributes are as above.
 
-use super::{Background, BasisMeta, BasisSet, TermId, FORMAT_VERSION};
+use super::{
+    Background, BasisMeta, BasisSet, Mixing, TermId, COMPRESSED_FORMAT_VERSION, FORMAT_VERSION,
+};
 use crate::environment::LatLong;
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
@@ -89,8 +111,39 @@ fn rgb_layer(
     )
 }
 
-/// The default setting of one term, as layer attributes.
-fn term_attributes(basis: &BasisSet, term: TermId) -> Result<Attributes> {
+/// OpenEXR's `floatvector` attribute type: little-endian f32 values.
+const FLOAT_VECTOR: &str = "floatvector";
+
+fn float_vector(values: &[f32]) -> AttributeValue {
+    AttributeValue::Custom {
+        kind: Text::from(FLOAT_VECTOR),
+        bytes: values.iter().flat_map(|v| v.to_le_bytes()).collect(),
+    }
+}
+
+fn read_float_vector(value: &AttributeValue) -> Option<Vec<f32>> {
+    match value {
+        AttributeValue::Custom { kind, bytes }
+            if kind.to_string() == FLOAT_VECTOR && bytes.len() % 4 == 0 =>
+        {
+            Some(
+                bytes
+                    .chunks_exact(4)
+                    .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+                    .collect(),
+            )
+        }
+        _ => None,
+    }
+}
+
+/// The default setting of one term, as attributes named by `key` (`relight.<a>` on a term
+/// layer, `relight.term.<k>.<a>` in a compressed basis' term table).
+fn term_attributes(
+    basis: &BasisSet,
+    term: TermId,
+    key: &dyn Fn(&str) -> Text,
+) -> Result<Attributes> {
     let mut a = Attributes::new();
     let rig = &basis.rig;
     let missing = |what: &str| {
@@ -149,15 +202,60 @@ pub(super) fn save(basis: &BasisSet, path: &Path, precision: Precision) -> Resul
         }
     }
     let light_names = basis.rig.light_names();
-    let mut layers = Vec::with_capacity(basis.terms.len() + 3);
-    for (k, term) in basis.terms.iter().enumerate() {
-        let name = text(&term.layer_name(&light_names), path)?;
-        layers.push(rgb_layer(
-            name,
-            basis.term_image(k),
-            precision,
-            term_attributes(basis, *term)?,
-        ));
+    let mut layers = Vec::with_capacity(basis.data.dim().0 + 3);
+    // A compressed basis' term table, stored once, on layer pc.0.
+    let mut table = Attributes::new();
+    match &basis.mixing {
+        None => {
+            for (k, term) in basis.terms.iter().enumerate() {
+                let name = text(&term.layer_name(&light_names), path)?;
+                layers.push(rgb_layer(
+                    name,
+                    basis.stored_image(k),
+                    precision,
+                    term_attributes(basis, *term, &key)?,
+                ));
+            }
+        }
+        Some(mixing) => {
+            mixing
+                .check(basis.terms.len(), basis.data.dim().0)
+                .map_err(|e| Error::file(path, e))?;
+            let r = mixing.rank;
+            let mut names = Vec::with_capacity(basis.terms.len());
+            for (k, term) in basis.terms.iter().enumerate() {
+                names.push(text(&term.layer_name(&light_names), path)?);
+                let term_key = |a: &str| key(&format!("term.{k}.{a}"));
+                table.extend(term_attributes(basis, *term, &term_key)?);
+                table.insert(
+                    term_key("mixing"),
+                    float_vector(&mixing.matrix[k * r..(k + 1) * r]),
+                );
+            }
+            table.insert(key("terms"), AttributeValue::TextVector(names));
+            table.insert(key("rank"), AttributeValue::I32(r as i32));
+            let sigma = mixing.singular_values.iter();
+            table.insert(
+                key("singular_values"),
+                AttributeValue::TextVector(
+                    sigma
+                        .map(|s| Text::from(format!("{s:e}").as_str()))
+                        .collect(),
+                ),
+            );
+            for j in 0..r {
+                layers.push(rgb_layer(
+                    Text::from(format!("pc.{j}").as_str()),
+                    basis.stored_image(j),
+                    precision,
+                    if j == 0 {
+                        std::mem::take(&mut table)
+                    } else {
+                        Attributes::new()
+                    },
+                ));
+            }
+        }
     }
     if layers.is_empty() {
         return Err(Error::file(path, "a basis with no terms cannot be written (the scene has no lights, ambient or environment)"));
@@ -165,7 +263,11 @@ pub(super) fn save(basis: &BasisSet, path: &Path, precision: Precision) -> Resul
     let (width, height) = (basis.meta.width as usize, basis.meta.height as usize);
     let mut attributes = ImageAttributes::new(IntegerBounds::from_dimensions((width, height)));
     let other = &mut attributes.other;
-    other.insert(key("version"), AttributeValue::I32(FORMAT_VERSION));
+    let version = match basis.mixing {
+        None => FORMAT_VERSION,
+        Some(_) => COMPRESSED_FORMAT_VERSION,
+    };
+    other.insert(key("version"), AttributeValue::I32(version));
     other.insert(key("spp"), AttributeValue::I32(basis.meta.spp as i32));
     other.insert(
         key("seed"),
@@ -282,11 +384,12 @@ pub(super) fn load(path: &Path) -> Result<BasisSet> {
             .get(&key(name))
             .or_else(|| first.attributes.other.get(&key(name)))
     };
-    match global("version") {
-        Some(AttributeValue::I32(v)) if *v == FORMAT_VERSION => {}
+    let compressed = match global("version") {
+        Some(AttributeValue::I32(v)) if *v == FORMAT_VERSION => false,
+        Some(AttributeValue::I32(v)) if *v == COMPRESSED_FORMAT_VERSION => true,
         Some(AttributeValue::I32(v)) => {
             return Err(bad(format!(
-                "basis format version {v} is not supported (this build reads {FORMAT_VERSION})"
+                "basis format version {v} is not supported (this build reads {FORMAT_VERSION} and {COMPRESSED_FORMAT_VERSION})"
             )))
         }
         _ => {
@@ -294,7 +397,7 @@ pub(super) fn load(path: &Path) -> Result<BasisSet> {
                 "not a relight basis file (no relight.version attribute)".into(),
             ))
         }
-    }
+    };
     let spp = match global("spp") {
         Some(AttributeValue::I32(v)) if *v > 0 => *v as u32,
         _ => {
@@ -318,6 +421,7 @@ pub(super) fn load(path: &Path) -> Result<BasisSet> {
     };
     let (mut terms, mut images, mut sh_defaults) = (Vec::new(), Vec::new(), Vec::new());
     let (mut map, mut directions, mut throughput) = (None, None, None);
+    let (mut components, mut table) = (Vec::new(), None);
     for layer in &image.layer_data {
         let name = layer
             .attributes
@@ -351,9 +455,24 @@ pub(super) fn load(path: &Path) -> Result<BasisSet> {
         match name.as_str() {
             "env.direction" => directions = Some(rgb),
             "env.throughput" => throughput = Some(rgb),
+            _ if compressed => {
+                let j = name
+                    .strip_prefix("pc.")
+                    .and_then(|j| j.parse::<usize>().ok())
+                    .ok_or_else(|| {
+                        at(
+                            "is not a component (a compressed basis has layers pc.<j> and env.*)"
+                                .into(),
+                        )
+                    })?;
+                if j == 0 {
+                    table = Some(&layer.attributes.other);
+                }
+                components.push((j, rgb));
+            }
             _ => {
-                let term = read_term(&name, &layer.attributes.other, &mut rig, &mut sh_defaults)
-                    .map_err(at)?;
+                let get = |a: &str| layer.attributes.other.get(&key(a));
+                let term = read_term(&name, &get, &mut rig, &mut sh_defaults).map_err(at)?;
                 if terms.contains(&term) {
                     return Err(at("appears twice".to_string()));
                 }
@@ -362,6 +481,27 @@ pub(super) fn load(path: &Path) -> Result<BasisSet> {
             }
         }
     }
+    let mixing = if compressed {
+        let table = table.ok_or_else(|| bad("a compressed basis needs a layer pc.0".into()))?;
+        let get = |name: &str| table.get(&key(name));
+        let (mixing, table_terms) =
+            read_term_table(&get, &mut rig, &mut sh_defaults).map_err(|m| bad(m))?;
+        terms = table_terms;
+        components.sort_by_key(|(j, _)| *j);
+        if components.len() != mixing.rank
+            || components.iter().enumerate().any(|(i, (j, _))| i != *j)
+        {
+            return Err(bad(format!(
+                "a basis of rank {} needs exactly the layers pc.0 … pc.{}",
+                mixing.rank,
+                mixing.rank - 1
+            )));
+        }
+        images = components.into_iter().map(|(_, image)| image).collect();
+        Some(mixing)
+    } else {
+        None
+    };
     if !sh_defaults.is_empty() {
         rig.environment = Some(read_environment(&global, sh_defaults, map).map_err(|m| bad(m))?);
     }
@@ -377,7 +517,7 @@ pub(super) fn load(path: &Path) -> Result<BasisSet> {
             ))
         }
     };
-    let mut data = Array4::<f32>::zeros((terms.len(), height, width, 3));
+    let mut data = Array4::<f32>::zeros((images.len(), height, width, 3));
     for (k, image) in images.into_iter().enumerate() {
         data.slice_mut(ndarray::s![k, .., .., ..]).assign(&image);
     }
@@ -393,7 +533,74 @@ pub(super) fn load(path: &Path) -> Result<BasisSet> {
         terms,
         data,
         background,
+        mixing,
     })
+}
+
+/// A compressed basis' term table (the attributes of layer pc.0): the mixing and the terms
+/// (their defaults into `rig` and `sh_defaults`); the error is a short reason.
+fn read_term_table<'a>(
+    global: &impl Fn(&str) -> Option<&'a AttributeValue>,
+    rig: &mut Rig,
+    sh_defaults: &mut Vec<(usize, Vec3)>,
+) -> std::result::Result<(Mixing, Vec<TermId>), String> {
+    let rank = match global("rank") {
+        Some(AttributeValue::I32(r)) if *r > 0 => *r as usize,
+        _ => return Err("relight.rank attribute is missing or not a positive integer".into()),
+    };
+    let names: Vec<String> = match global("terms") {
+        Some(AttributeValue::TextVector(v)) => v.iter().map(Text::to_string).collect(),
+        _ => return Err("relight.terms attribute is missing".into()),
+    };
+    if rank > names.len() {
+        return Err(format!("rank {rank} exceeds the {} terms", names.len()));
+    }
+    let (mut terms, mut matrix) = (Vec::with_capacity(names.len()), Vec::new());
+    for (k, name) in names.iter().enumerate() {
+        let at = |m: String| format!("term {k} ('{name}'): {m}");
+        let get = |a: &str| global(&format!("term.{k}.{a}"));
+        let term = read_term(name, &get, rig, sh_defaults).map_err(at)?;
+        if terms.contains(&term) {
+            return Err(at("appears twice".into()));
+        }
+        terms.push(term);
+        let row = get("mixing")
+            .and_then(read_float_vector)
+            .filter(|row| row.len() == rank && row.iter().all(|v| v.is_finite()))
+            .ok_or_else(|| {
+                at(format!(
+                    "relight.term.{k}.mixing is missing or not {rank} finite floats"
+                ))
+            })?;
+        matrix.extend(row);
+    }
+    let singular_values = match global("singular_values") {
+        Some(AttributeValue::TextVector(v)) => v
+            .iter()
+            .map(|t| {
+                t.to_string()
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|s| s.is_finite() && *s >= 0.0)
+            })
+            .collect::<Option<Vec<f64>>>(),
+        _ => None,
+    }
+    .filter(|s| s.len() == names.len())
+    .ok_or_else(|| {
+        format!(
+            "relight.singular_values is missing or not {} non-negative numbers",
+            names.len()
+        )
+    })?;
+    Ok((
+        Mixing {
+            rank,
+            matrix,
+            singular_values,
+        },
+        terms,
+    ))
 }
 
 /// The environment setting from the image attributes and the SH layers' defaults.
@@ -436,13 +643,12 @@ fn read_environment<'a>(
 
 /// Parses one term layer and its default setting into `rig` (SH defaults into `sh_defaults`);
 /// the error is a short reason.
-fn read_term(
+fn read_term<'a>(
     name: &str,
-    attributes: &Attributes,
+    get: &dyn Fn(&str) -> Option<&'a AttributeValue>,
     rig: &mut Rig,
     sh_defaults: &mut Vec<(usize, Vec3)>,
 ) -> std::result::Result<TermId, String> {
-    let get = |a: &str| attributes.get(&key(a));
     let color = match get("color") {
         Some(AttributeValue::FloatVec3((r, g, b))) => Vec3::new(*r, *g, *b),
         _ => return Err("relight.color attribute is missing".into()),

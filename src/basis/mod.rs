@@ -1,21 +1,29 @@
 //! The basis: one image per term, with what is needed to relight it ([`Rig`] defaults and the
-//! render settings), stored as a multi-layer OpenEXR file (`exr_io.rs`).
+//! render settings), stored as a multi-layer OpenEXR file (`exr_io.rs`); optionally compressed to
+//! fewer component images and a mixing matrix (`compress.rs`).
 
+mod compress;
 mod exr_io;
 mod term;
 
+pub use compress::{
+    compress, lighting_scales, relative_rmse, truncation_error, Decomposition, Mixing, Rank,
+};
 pub use exr_io::Precision;
 pub use term::TermId;
 
 use crate::error::{Error, Result};
 use crate::image::Image;
 use crate::relight::{relight_into, Rig, Weight};
-use ndarray::{s, Array3, Array4, ArrayView3};
+use ndarray::{s, Array3, Array4, ArrayView3, CowArray, Ix3};
 use rayon::prelude::*;
+use std::borrow::Cow;
 use std::path::Path;
 
 /// The basis-file format version written to the `relight.version` header attribute.
 pub const FORMAT_VERSION: i32 = 1;
+/// The format version of a compressed (low-rank) basis file: components and a term table.
+pub const COMPRESSED_FORMAT_VERSION: i32 = 2;
 
 /// Settings the basis was rendered with.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -26,7 +34,8 @@ pub struct BasisMeta {
     pub seed: u64,
 }
 
-/// A rendered basis: `data[[k, y, x, c]]` is channel c of pixel (x, y) of term `terms[k]`.
+/// A rendered basis: `data[[k, y, x, c]]` is channel c of pixel (x, y) of term `terms[k]`, or,
+/// for a compressed basis (`mixing` is `Some`), of component k (see [`compress()`]).
 ///
 /// ```
 /// use relight::{BasisSet, Image};
@@ -66,10 +75,15 @@ pub struct BasisSet {
     pub meta: BasisMeta,
     /// The scene's lighting: the default weights.
     pub rig: Rig,
+    /// The K terms, in weight order: also for a compressed basis, whose `data` holds fewer images.
     pub terms: Vec<TermId>,
+    /// K term images, or r component images when `mixing` is `Some`.
     pub data: Array4<f32>,
     /// The exact environment direction term, present when the scene has an environment.
     pub background: Option<Background>,
+    /// How the K terms map to the r component images of a compressed basis; `None`: `data`
+    /// holds one image per term.
+    pub mixing: Option<Mixing>,
 }
 
 /// The environment direction term: camera rays that escape see the environment itself, at full
@@ -82,10 +96,46 @@ pub struct Background {
     pub throughput: Array3<f32>,
 }
 
+/// Component weights gathered on the stack up to this rank (more allocate).
+const STACK_RANK: usize = 128;
+
 impl BasisSet {
-    /// The image of term index `k` as (height, width, 3).
-    pub fn term_image(&self, k: usize) -> ArrayView3<'_, f32> {
-        self.data.slice(s![k, .., .., ..])
+    /// The image of term index `k` as (height, width, 3): a view of `data`, or, for a compressed
+    /// basis, its reconstruction `Σ_j M[k][j] · C_j` (summed in f64, rounded once; approximate
+    /// below full rank).
+    pub fn term_image(&self, k: usize) -> CowArray<'_, f32, Ix3> {
+        let Some(mixing) = &self.mixing else {
+            return self.stored_image(k).into();
+        };
+        let r = mixing.rank;
+        let row = &mixing.matrix[k * r..(k + 1) * r];
+        let (_, h, w, _) = self.data.dim();
+        let data = self.data.as_slice().expect("basis data in standard layout");
+        let n = h * w * 3;
+        let mut image = Array3::<f32>::zeros((h, w, 3));
+        image
+            .as_slice_mut()
+            .expect("standard layout")
+            .par_chunks_mut(4096)
+            .enumerate()
+            .for_each(|(b, out)| {
+                for (i, o) in out.iter_mut().enumerate() {
+                    let i = b * 4096 + i;
+                    let sum: f64 = (0..r).map(|j| row[j] as f64 * data[j * n + i] as f64).sum();
+                    *o = sum as f32;
+                }
+            });
+        image.into()
+    }
+
+    /// Stored image `j` of `data` as (height, width, 3): term j, or component j when compressed.
+    pub fn stored_image(&self, j: usize) -> ArrayView3<'_, f32> {
+        self.data.slice(s![j, .., .., ..])
+    }
+
+    /// Compresses the basis to fewer component images (see [`compress()`]).
+    pub fn compress(&self, rank: Rank) -> Result<BasisSet> {
+        compress(self, rank)
     }
 
     /// The layer names, in term order.
@@ -100,7 +150,35 @@ impl BasisSet {
     }
 
     /// Writes `Σ_k weights[k] · term_k` into `out` (which must be the basis' size); no allocation.
+    /// A compressed basis first maps the K term weights to r component weights
+    /// ([`Mixing::component_weights_into`]: f64, rounded to f32 once) and sums the components.
     pub fn relight_into(&self, weights: &[Weight], out: &mut Image) -> Result<()> {
+        self.check_relight_sizes(weights, out)?;
+        let basis = self
+            .data
+            .as_slice()
+            .ok_or_else(|| Error::Invalid("basis data must be in standard (C) layout".into()))?;
+        match &self.mixing {
+            None => relight_into(basis, weights, out.as_mut_slice()),
+            Some(mixing) => {
+                let mut stack = [[0.0f32; 3]; STACK_RANK];
+                let mut heap = Vec::new();
+                let components = if mixing.rank <= STACK_RANK {
+                    &mut stack[..mixing.rank]
+                } else {
+                    heap.resize(mixing.rank, [0.0; 3]);
+                    &mut heap[..]
+                };
+                mixing.component_weights_into(weights, components);
+                relight_into(basis, &*components, out.as_mut_slice());
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks that `weights` has one weight per term, `out` the basis' size and, for a
+    /// compressed basis, that the mixing fits the data.
+    pub fn check_relight_sizes(&self, weights: &[Weight], out: &Image) -> Result<()> {
         if weights.len() != self.terms.len() {
             return Err(Error::Invalid(format!(
                 "{} weights given for a basis of {} terms",
@@ -117,18 +195,41 @@ impl BasisSet {
                 self.meta.height
             )));
         }
-        let basis = self
-            .data
-            .as_slice()
-            .ok_or_else(|| Error::Invalid("basis data must be in standard (C) layout".into()))?;
-        relight_into(basis, weights, out.as_mut_slice());
+        if let Some(mixing) = &self.mixing {
+            mixing.check(self.terms.len(), self.data.dim().0)?;
+        }
         Ok(())
+    }
+
+    /// The weights of the stored images (`data`) for K term weights: the term weights themselves
+    /// (borrowed), or the r component weights of a compressed basis. With these, any kernel over
+    /// `data` relights the basis.
+    pub fn image_weights<'w>(&self, weights: &'w [Weight]) -> Cow<'w, [Weight]> {
+        match &self.mixing {
+            None => Cow::Borrowed(weights),
+            Some(mixing) => Cow::Owned(mixing.component_weights(weights)),
+        }
     }
 
     /// The image of `rig`: the weighted sum of the terms plus, with an environment, its direction
     /// term. `out` must be the basis' size.
     pub fn relight_rig_into(&self, rig: &Rig, out: &mut Image) -> Result<()> {
         self.relight_into(&rig.weights(&self.terms), out)?;
+        self.add_background(rig, out)
+    }
+
+    /// Adds the environment's direction term of `rig` to `out` (nothing without an environment,
+    /// or with it disabled).
+    pub fn add_background(&self, rig: &Rig, out: &mut Image) -> Result<()> {
+        if (out.width(), out.height()) != (self.meta.width, self.meta.height) {
+            return Err(Error::Invalid(format!(
+                "output image is {}×{}, the basis {}×{}",
+                out.width(),
+                out.height(),
+                self.meta.width,
+                self.meta.height
+            )));
+        }
         if let (Some(background), Some(env)) = (&self.background, &rig.environment) {
             if env.enabled {
                 let directions = background.directions.as_slice().ok_or_else(|| {

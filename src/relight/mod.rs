@@ -3,8 +3,12 @@
 
 mod kernel;
 mod lighting;
+mod relighter;
 mod rig;
+mod sweep;
 
 pub use kernel::relight_into;
 pub use lighting::Lighting;
+pub use relighter::Relighter;
 pub use rig::{AmbientSetting, EnvironmentSetting, LightSetting, LightType, Rig, Weight};
+pub use sweep::{Sweep, SweepFile, SweepParameter};

@@ -124,6 +124,7 @@ pub fn render_basis(scene: &Scene, plan: &Plan, progress: &dyn Progress) -> Resu
         terms: plan.term_ids(),
         data,
         background,
+        mixing: None,
     })
 }
 

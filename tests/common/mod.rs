@@ -108,3 +108,28 @@ pub fn basis(scene: &Scene) -> BasisSet {
 
 /// u = 2⁻²⁴, the unit roundoff of f32 (round to nearest).
 pub const U: f64 = 1.0 / 16_777_216.0;
+
+/// A small two-sphere scene (Lambert and Phong on a ground plane) lit by a point light `key`
+/// and a directional `sun`; the caller appends ambient or environment tables.
+pub fn two_spheres(width: u32, height: u32, spp: u32) -> String {
+    header(
+        width,
+        height,
+        spp,
+        "sobol",
+        [0.0, 1.0, 5.0],
+        [0.0, 0.0, 0.0],
+    ) + &lambert("m", [0.7, 0.6, 0.5])
+        + &phong("p", [0.3, 0.1, 0.1], [0.5, 0.5, 0.5], 40.0)
+        + &sphere([-0.6, 0.0, 0.0], 0.7, "m")
+        + &sphere([0.8, 0.0, 0.3], 0.5, "p")
+        + &ground(-0.7, "m")
+        + &point(
+            "key",
+            [2.0, 3.0, 2.0],
+            30.0,
+            [1.0, 0.9, 0.8],
+            [0.0, 0.0, 1.0],
+        )
+        + &directional("sun", [-1.0, -1.0, -1.0], 2.0, [1.0, 1.0, 0.9])
+}

@@ -1,0 +1,100 @@
+//! The sweep API: a [`Relighter`] holds a basis in the precision chosen for relighting (f32, or
+//! f16 converted once: half the bytes to read per frame) and relights into a caller-owned image
+//! for any weights or rig; [`Relighter::sweep`] renders every frame of a [`Sweep`] into one
+//! reused buffer.
+
+use super::{kernel, Rig, Sweep, Weight};
+use crate::basis::{BasisSet, Precision};
+use crate::error::{Error, Result};
+use crate::image::Image;
+use half::f16;
+
+/// A basis ready for repeated relighting.
+///
+/// ```
+/// # let scene = relight::Scene::from_toml(relight::demo::SCENE, "demo", ".")?;
+/// # let mut scene = scene; scene.render.width = 16; scene.render.height = 12; scene.render.spp = 1;
+/// # let basis = relight::render_basis(&scene, &relight::Plan::new(&scene), &relight::NoProgress)?;
+/// use relight::relight::{Relighter, Sweep, SweepParameter};
+/// let relighter = Relighter::new(&basis, relight::Precision::F16)?;
+/// let fade = Sweep { parameter: SweepParameter::LightIntensity { light: "key".into() },
+///                    from: glam::Vec3::ZERO, to: glam::Vec3::splat(50.0), frames: 10, endpoint: true };
+/// let mut peak = Vec::new();
+/// relighter.sweep(&basis.rig, &fade, |_, image| {
+///     peak.push(image.as_slice().iter().fold(0f32, |a, &b| a.max(b)));
+///     Ok(())
+/// })?;
+/// assert!(peak[9] > peak[0]);
+/// # Ok::<(), relight::Error>(())
+/// ```
+pub struct Relighter<'a> {
+    basis: &'a BasisSet,
+    /// The basis images as f16, when relighting from half floats.
+    half: Option<Vec<f16>>,
+}
+
+impl<'a> Relighter<'a> {
+    /// Prepares `basis`; for [`Precision::F16`] converts it once (an error if a value overflows
+    /// f16's 65504, never Inf).
+    pub fn new(basis: &'a BasisSet, precision: Precision) -> Result<Self> {
+        let half = match precision {
+            Precision::F32 => None,
+            Precision::F16 => {
+                if let Some(v) = basis.data.iter().find(|v| v.abs() > f16::MAX.to_f32()) {
+                    return Err(Error::Invalid(format!(
+                        "basis value {v} overflows f16 (max 65504): relight in f32"
+                    )));
+                }
+                Some(basis.data.iter().map(|v| f16::from_f32(*v)).collect())
+            }
+        };
+        Ok(Relighter { basis, half })
+    }
+
+    pub fn basis(&self) -> &BasisSet {
+        self.basis
+    }
+
+    pub fn precision(&self) -> Precision {
+        if self.half.is_some() {
+            Precision::F16
+        } else {
+            Precision::F32
+        }
+    }
+
+    /// `out = Σ_k weights[k] ⊙ term_k` (no direction term); allocation-free.
+    pub fn relight_weights_into(&self, weights: &[Weight], out: &mut Image) -> Result<()> {
+        match &self.half {
+            None => self.basis.relight_into(weights, out),
+            Some(half) => {
+                self.basis.check_relight_sizes(weights, out)?;
+                let images = self.basis.image_weights(weights);
+                kernel::relight_into(half, &images, out.as_mut_slice());
+                Ok(())
+            }
+        }
+    }
+
+    /// The image of `rig`: its weights, plus the environment's direction term.
+    pub fn relight_into(&self, rig: &Rig, out: &mut Image) -> Result<()> {
+        self.relight_weights_into(&rig.weights(&self.basis.terms), out)?;
+        self.basis.add_background(rig, out)
+    }
+
+    /// Renders every frame of `sweep` (starting from `base`) into one buffer and hands it to
+    /// `frame(index, image)`; frames are computed one at a time, when needed.
+    pub fn sweep(
+        &self,
+        base: &Rig,
+        sweep: &Sweep,
+        mut frame: impl FnMut(usize, &Image) -> Result<()>,
+    ) -> Result<()> {
+        let mut image = Image::new(self.basis.meta.width, self.basis.meta.height);
+        for (i, rig) in sweep.rigs(base).enumerate() {
+            self.relight_into(&rig?, &mut image)?;
+            frame(i, &image)?;
+        }
+        Ok(())
+    }
+}
