@@ -186,6 +186,15 @@ impl BasisSet {
                 self.terms.len()
             )));
         }
+        self.check_image_size(out)?;
+        if let Some(mixing) = &self.mixing {
+            mixing.check(self.terms.len(), self.data.dim().0)?;
+        }
+        Ok(())
+    }
+
+    /// Checks that `out` has the basis' size.
+    fn check_image_size(&self, out: &Image) -> Result<()> {
         if (out.width(), out.height()) != (self.meta.width, self.meta.height) {
             return Err(Error::Invalid(format!(
                 "output image is {}×{}, the basis {}×{}",
@@ -194,9 +203,6 @@ impl BasisSet {
                 self.meta.width,
                 self.meta.height
             )));
-        }
-        if let Some(mixing) = &self.mixing {
-            mixing.check(self.terms.len(), self.data.dim().0)?;
         }
         Ok(())
     }
@@ -221,15 +227,7 @@ impl BasisSet {
     /// Adds the environment's direction term of `rig` to `out` (nothing without an environment,
     /// or with it disabled).
     pub fn add_background(&self, rig: &Rig, out: &mut Image) -> Result<()> {
-        if (out.width(), out.height()) != (self.meta.width, self.meta.height) {
-            return Err(Error::Invalid(format!(
-                "output image is {}×{}, the basis {}×{}",
-                out.width(),
-                out.height(),
-                self.meta.width,
-                self.meta.height
-            )));
-        }
+        self.check_image_size(out)?;
         if let (Some(background), Some(env)) = (&self.background, &rig.environment) {
             if env.enabled {
                 let directions = background.directions.as_slice().ok_or_else(|| {
