@@ -21,7 +21,12 @@ mod sky;
 pub const REAL_MAPS: [&str; 4] = ["city", "courtyard", "forest", "studio"];
 
 /// `shared/env/<name>.exr`, beside the repository.
+/// `city.exr` is read from the repository's unchanged copy (`scenes/env/city.exr`), so the
+/// sampler tests that use it do not depend on `shared/`.
 pub fn shared_map(name: &str) -> PathBuf {
+    if name == "city" {
+        return PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/env/city.exr"));
+    }
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/env")).join(format!("{name}.exr"))
 }
 
