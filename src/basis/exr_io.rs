@@ -187,13 +187,19 @@ fn term_attributes(
 }
 
 pub(super) fn save(basis: &BasisSet, path: &Path, precision: Precision) -> Result<()> {
+    if let Some(v) = basis.data.iter().find(|v| !v.is_finite()) {
+        return Err(Error::file(
+            path,
+            format!("refusing to write a basis with a non-finite value ({v})"),
+        ));
+    }
     if precision == Precision::F16 {
         let throughput = basis.background.iter().flat_map(|b| b.throughput.iter());
         if let Some(v) = basis
             .data
             .iter()
             .chain(throughput)
-            .find(|v| v.abs() > f16::MAX.to_f32())
+            .find(|v| !(v.abs() <= f16::MAX.to_f32()))
         {
             return Err(Error::file(
                 path,

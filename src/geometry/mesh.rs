@@ -46,7 +46,7 @@ impl TriangleMesh {
             mesh.normals = mesh.area_weighted_normals();
         }
         for n in &mut mesh.normals {
-            *n = n.try_normalize().unwrap_or(Vec3::ZERO);
+            *n = unit_or_zero(*n);
         }
         mesh
     }
@@ -66,6 +66,21 @@ impl TriangleMesh {
     /// The corners of triangle `index`.
     pub fn corners(&self, index: usize) -> [Vec3; 3] {
         self.triangles[index].map(|i| self.positions[i as usize])
+    }
+}
+
+/// `n` normalised, or zero for a zero or non-finite `n`. Where `|n|²` leaves f32's normal range
+/// (a file normal of 1e-20 or 1e30) `n` is first divided by its largest component: its direction
+/// is well defined even though its squared length under- or overflows.
+fn unit_or_zero(n: Vec3) -> Vec3 {
+    if n.length_squared().is_normal() {
+        return n.try_normalize().unwrap_or(Vec3::ZERO);
+    }
+    let largest = n.abs().max_element();
+    if largest > 0.0 && largest.is_finite() {
+        (n / largest).try_normalize().unwrap_or(Vec3::ZERO)
+    } else {
+        Vec3::ZERO
     }
 }
 
@@ -143,6 +158,21 @@ mod tests {
         let mesh = TriangleMesh::new(positions, None, vec![[0, 1, 2], [0, 2, 3]]);
         for n in &mesh.normals {
             assert!((*n - Vec3::Z).length() < 1e-6, "{n}");
+        }
+    }
+
+    #[test]
+    fn tiny_and_huge_file_normals_keep_their_direction() {
+        let positions = vec![Vec3::ZERO, Vec3::X, Vec3::Y];
+        let s = std::f32::consts::FRAC_1_SQRT_2;
+        for scale in [1e-30f32, 1e-20, 1e30, f32::MAX] {
+            let n = Vec3::new(scale, scale, 0.0);
+            let mesh = TriangleMesh::new(positions.clone(), Some(vec![n; 3]), vec![[0, 1, 2]]);
+            // (1, 1, 0)/√2 to a couple of roundings (the division by √2's length).
+            assert!(
+                (mesh.normals[0] - Vec3::new(s, s, 0.0)).length() < 1e-6,
+                "{scale}"
+            );
         }
     }
 

@@ -77,7 +77,7 @@ impl LightKind {
                 attenuation: [a0, a1, a2],
             } => {
                 let to_light = position - p;
-                let distance = to_light.length();
+                let distance = length(to_light);
                 if distance <= 0.0 {
                     return None;
                 }
@@ -94,5 +94,42 @@ impl LightKind {
                 irradiance: 1.0,
             }),
         }
+    }
+}
+
+/// `|v|`, also where `|v|²` leaves f32's normal range (components below ~1e-19 or above ~1e19):
+/// there `v` is divided by its largest component first, so a light 1e-24 from a point is
+/// 1e-24 away, not 0. Equal to `v.length()` wherever `|v|²` is a normal f32.
+#[inline]
+pub(crate) fn length(v: Vec3) -> f32 {
+    let squared = v.length_squared();
+    if squared.is_normal() {
+        return squared.sqrt();
+    }
+    let largest = v.abs().max_element();
+    if largest == 0.0 || !largest.is_finite() {
+        return largest;
+    }
+    (v / largest).length() * largest
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn point_light_distance_does_not_underflow() {
+        let light = LightKind::Point {
+            position: Vec3::new(0.0, 1e-24, 0.0),
+            attenuation: [1.0, 0.0, 0.0],
+        };
+        let incident = light.incident(Vec3::ZERO).unwrap();
+        assert_eq!(incident.distance, 1e-24);
+        assert_eq!(incident.wi, Vec3::Y);
+        assert_eq!(incident.irradiance, 1.0);
+        assert!(light.incident(Vec3::new(0.0, 1e-24, 0.0)).is_none());
+        // A few roundings (the division, the length, the product): 1e-6 relative.
+        assert!((length(Vec3::new(3e30, 4e30, 0.0)) / 5e30 - 1.0).abs() < 1e-6);
+        assert_eq!(length(Vec3::new(3.0, 4.0, 0.0)), 5.0);
     }
 }

@@ -108,6 +108,12 @@ pub fn render_basis(scene: &Scene, plan: &Plan, progress: &dyn Progress) -> Resu
             }
         }
     }
+    if let Some(((k, y, x, _), v)) = data.indexed_iter().find(|(_, v)| !v.is_finite()) {
+        return Err(Error::Invalid(format!(
+            "{}: term `{}` is not finite at pixel ({x}, {y}) ({v}): a value beyond f32's 3.4e38 (a point light almost on a surface?)",
+            scene.name, plan.terms[k].layer
+        )));
+    }
     let meta = BasisMeta {
         width,
         height,

@@ -104,5 +104,11 @@ pub fn render_direct(
             }
         }
     }
+    if let Some(((y, x, _), v)) = image.data.indexed_iter().find(|(_, v)| !v.is_finite()) {
+        return Err(crate::Error::Invalid(format!(
+            "{}: pixel ({x}, {y}) is not finite ({v}): a value beyond f32's 3.4e38 (a point light almost on a surface?)",
+            scene.name
+        )));
+    }
     Ok(image)
 }

@@ -164,10 +164,12 @@ impl ShadeContext<'_> {
         }
         let visible = match *kind {
             LightKind::Point { position, .. } => {
+                // A light at the shadow ray's origin (within the self-intersection offset of the
+                // surface) has nothing in between: visible, not dropped.
                 let to_light = position - origin;
-                let distance = to_light.length();
-                distance > 0.0
-                    && self
+                let distance = crate::light::length(to_light);
+                distance == 0.0
+                    || self
                         .geometry
                         .unoccluded(origin, to_light / distance, distance)
             }

@@ -404,6 +404,17 @@ impl Check<'_> {
                                 "all-zero attenuation [a0, a1, a2] divides by zero",
                             ));
                         }
+                        // At the light (d → 0) the factor is 1/a0: it must not overflow f32.
+                        if att.x > 0.0 && (1.0 / att.x).is_infinite() {
+                            return Err(self.error(
+                                &a.span(),
+                                &key("attenuation"),
+                                format!(
+                                    "a0 = {:e} makes 1/a0 overflow f32; use 0 or at least 1e-38",
+                                    att.x
+                                ),
+                            ));
+                        }
                         att.to_array()
                     }
                     None => [0.0, 0.0, 1.0],
