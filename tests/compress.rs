@@ -114,15 +114,7 @@ fn s_bound(full: &BasisSet, low: &BasisSet, w: &[Weight]) -> Vec<f64> {
     let n = data(full).len() / k;
     let d = scales(full);
     let p = |t: usize, j: usize| d[t] * d[t] * m.matrix[t * r + j] as f64;
-    let mw: Vec<[f64; 3]> = (0..r)
-        .map(|j| {
-            std::array::from_fn(|c| {
-                (0..k)
-                    .map(|l| (w[l][c] as f64 * m.matrix[l * r + j] as f64).abs())
-                    .sum()
-            })
-        })
-        .collect();
+    let mw = mixed_weight_magnitudes(m, w);
     (0..n)
         .map(|i| {
             (0..r)
@@ -137,12 +129,10 @@ fn s_bound(full: &BasisSet, low: &BasisSet, w: &[Weight]) -> Vec<f64> {
         .collect()
 }
 
-/// `T_r(w)` per float (see the module docs), from the compressed basis alone.
-fn t_bound(low: &BasisSet, w: &[Weight]) -> Vec<f64> {
-    let m = low.mixing.as_ref().unwrap();
+/// `Σ_l |w_l[c] · M[l][j]|` per component j and channel c: the magnitude of the component weights.
+fn mixed_weight_magnitudes(m: &relight::basis::Mixing, w: &[Weight]) -> Vec<[f64; 3]> {
     let (k, r) = (w.len(), m.rank);
-    let n = data(low).len() / r;
-    let mw: Vec<[f64; 3]> = (0..r)
+    (0..r)
         .map(|j| {
             std::array::from_fn(|c| {
                 (0..k)
@@ -150,7 +140,15 @@ fn t_bound(low: &BasisSet, w: &[Weight]) -> Vec<f64> {
                     .sum()
             })
         })
-        .collect();
+        .collect()
+}
+
+/// `T_r(w)` per float (see the module docs), from the compressed basis alone.
+fn t_bound(low: &BasisSet, w: &[Weight]) -> Vec<f64> {
+    let m = low.mixing.as_ref().unwrap();
+    let r = m.rank;
+    let n = data(low).len() / r;
+    let mw = mixed_weight_magnitudes(m, w);
     (0..n)
         .map(|i| {
             (0..r)

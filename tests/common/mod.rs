@@ -112,6 +112,11 @@ pub const U: f64 = 1.0 / 16_777_216.0;
 /// A small two-sphere scene (Lambert and Phong on a ground plane) lit by a point light `key`
 /// and a directional `sun`; the caller appends ambient or environment tables.
 pub fn two_spheres(width: u32, height: u32, spp: u32) -> String {
+    two_spheres_scaled(width, height, spp, 1.0)
+}
+
+/// [`two_spheres`] with both lights' intensities multiplied by `s`.
+pub fn two_spheres_scaled(width: u32, height: u32, spp: u32, s: f32) -> String {
     header(
         width,
         height,
@@ -127,9 +132,9 @@ pub fn two_spheres(width: u32, height: u32, spp: u32) -> String {
         + &point(
             "key",
             [2.0, 3.0, 2.0],
-            30.0,
+            30.0 * s,
             [1.0, 0.9, 0.8],
             [0.0, 0.0, 1.0],
         )
-        + &directional("sun", [-1.0, -1.0, -1.0], 2.0, [1.0, 1.0, 0.9])
+        + &directional("sun", [-1.0, -1.0, -1.0], 2.0 * s, [1.0, 1.0, 0.9])
 }

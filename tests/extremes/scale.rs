@@ -12,21 +12,7 @@ use std::path::Path;
 /// The two-sphere scene (Lambert and Phong on a ground plane) with its point light, directional
 /// light and ambient all scaled by `s`: K = 3 terms.
 fn spheres(s: f32) -> String {
-    header(24, 16, 2, "sobol", [0.0, 1.0, 5.0], [0.0, 0.0, 0.0])
-        + &lambert("m", [0.7, 0.6, 0.5])
-        + &phong("p", [0.3, 0.1, 0.1], [0.5, 0.5, 0.5], 40.0)
-        + &sphere([-0.6, 0.0, 0.0], 0.7, "m")
-        + &sphere([0.8, 0.0, 0.3], 0.5, "p")
-        + &ground(-0.7, "m")
-        + &point(
-            "key",
-            [2.0, 3.0, 2.0],
-            30.0 * s,
-            [1.0, 0.9, 0.8],
-            [0.0, 0.0, 1.0],
-        )
-        + &directional("sun", [-1.0, -1.0, -1.0], 2.0 * s, [1.0, 1.0, 0.9])
-        + &ambient([0.2 * s, 0.25 * s, 0.3 * s])
+    two_spheres_scaled(24, 16, 2, s) + &ambient([0.2 * s, 0.25 * s, 0.3 * s])
 }
 
 /// Per float of the image: `Σ_k |w_k B_k|` and the smallest non-zero `|w_k B_k|` (exact, f64).
