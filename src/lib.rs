@@ -41,6 +41,7 @@ pub mod relight;
 pub mod render;
 pub mod scene;
 pub mod sh;
+pub mod trade;
 
 pub use basis::{BasisSet, Precision, TermId};
 pub use error::{Error, Result};

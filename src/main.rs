@@ -3,10 +3,12 @@
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use relight::{io, render_basis, render_direct, BasisSet, Lighting, Plan, Precision, Rig, Scene};
+use relight::{io, render_direct, BasisSet, Lighting, Plan, Precision, Rig, Scene};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
+
+mod commands;
 
 #[derive(Parser)]
 #[command(
@@ -38,6 +40,38 @@ enum Command {
         /// Store the basis as half floats (f16) instead of f32.
         #[arg(long)]
         f16: bool,
+        /// Pick spp and SH order for a target error: draft (10%), preview (3%), final (1%)
+        /// relative RMSE, from a measured trade (a quick pilot unless --trade is given).
+        #[arg(long)]
+        quality: Option<String>,
+        /// Pick spp and SH order for this relative RMSE (0 < e < 1), like --quality.
+        #[arg(long)]
+        target_error: Option<f64>,
+        /// A trade.csv written by `relight trade` for --quality / --target-error to pick from.
+        #[arg(long)]
+        trade: Option<PathBuf>,
+    },
+    /// Measure the speed/accuracy trade of a scene's knobs (spp, SH order, precision, rank)
+    /// against a high-spp reference; write trade.csv, trade.png and trade.md.
+    Trade {
+        scene: PathBuf,
+        #[arg(short, long, default_value = "trade")]
+        output: PathBuf,
+        /// Seeds averaged for every stochastic row.
+        #[arg(long, default_value_t = 4)]
+        seeds: u32,
+        /// spp of each of the two reference renders (at least 4 × --max-spp).
+        #[arg(long, default_value_t = 4096)]
+        reference_spp: u32,
+        /// The largest spp measured (powers of two from 1).
+        #[arg(long, default_value_t = 1024)]
+        max_spp: u32,
+        /// The largest SH order measured (scenes with an [environment]).
+        #[arg(long, default_value_t = 10)]
+        max_order: u32,
+        /// Resolution scale in (0, 1]: the trade renders many images.
+        #[arg(long, default_value_t = 1.0)]
+        scale: f64,
     },
     /// Relight a basis with the scene's lighting, changed by an optional lighting file.
     Apply {
@@ -146,39 +180,41 @@ fn run(command: Command) -> Result<()> {
             spp,
             sh_order,
             f16,
-        } => {
-            if !output
-                .extension()
-                .is_some_and(|e| e.eq_ignore_ascii_case("exr"))
-            {
-                return Err(relight::Error::file(
-                    &output,
-                    "a basis is a multi-layer OpenEXR: the output must end in .exr",
-                )
-                .into());
-            }
-            let scene = load_scene(&scene, spp)?;
-            if sh_order.is_some() {
-                eprintln!(
-                    "note: {} has no [environment]: --sh-order has no effect",
-                    scene.name
-                );
-            }
-            let plan = Plan::new(&scene);
-            let start = Instant::now();
-            let basis = render_basis(&scene, &plan, &Bar::new("render"))?;
-            let elapsed = start.elapsed();
-            basis.save(&output, if f16 { Precision::F16 } else { Precision::F32 })?;
-            println!(
-                "wrote {} ({} terms, {}×{}, {} spp) in {:.2} s",
-                output.display(),
-                basis.terms.len(),
-                basis.meta.width,
-                basis.meta.height,
-                basis.meta.spp,
-                elapsed.as_secs_f64()
-            );
-        }
+            quality,
+            target_error,
+            trade,
+        } => commands::render::run(
+            &mut Scene::load(&scene)?,
+            &commands::render::RenderArgs {
+                output: &output,
+                spp,
+                sh_order,
+                f16,
+                quality: quality.as_deref(),
+                target_error,
+                trade: trade.as_deref(),
+            },
+            &Bar::new("render"),
+        )?,
+        Command::Trade {
+            scene,
+            output,
+            seeds,
+            reference_spp,
+            max_spp,
+            max_order,
+            scale,
+        } => commands::trade::run(
+            &scene,
+            &output,
+            &relight::trade::TradeOptions {
+                seeds,
+                reference_spp,
+                max_spp,
+                max_order,
+                scale,
+            },
+        )?,
         Command::Apply {
             basis,
             lighting,

@@ -64,6 +64,7 @@ pub fn render_basis(scene: &Scene, plan: &Plan, progress: &dyn Progress) -> Resu
             if let Some(transfer) = &transfer {
                 sh.fill(Vec3::ZERO);
                 let u = stream_sample(
+                    scene.render.sampler,
                     scene.render.seed,
                     sample.pixel,
                     sample.index,

@@ -77,6 +77,7 @@ pub fn render_direct(
             }
             if let Some(env) = &environment {
                 let u = stream_sample(
+                    scene.render.sampler,
                     scene.render.seed,
                     sample.pixel,
                     sample.index,

@@ -35,15 +35,29 @@ pub enum Stream {
     EnvironmentLight = 2,
 }
 
-/// A 2D point in [0, 1)² for sample `sample` of pixel `pixel` in estimator stream `stream`:
-/// Owen-scrambled Sobol, seeded from (scene seed, pixel, stream).
+/// A 2D point in [0, 1)² for sample `sample` of pixel `pixel` in estimator stream `stream`,
+/// seeded from (scene seed, pixel, stream): Owen-scrambled Sobol, or independent uniform points
+/// when the scene's sampler is [`PixelSampler::Random`] (so that a convergence comparison
+/// changes every stream, not only the sub-pixel positions).
 #[inline]
-pub fn stream_sample(seed: u64, pixel: u32, sample: u32, stream: Stream) -> (f32, f32) {
+pub fn stream_sample(
+    sampler: PixelSampler,
+    seed: u64,
+    pixel: u32,
+    sample: u32,
+    stream: Stream,
+) -> (f32, f32) {
     let s = hash(pixel_seed(seed, pixel) ^ hash(stream as u32));
-    (
-        sobol_burley::sample(sample, 0, s),
-        sobol_burley::sample(sample, 1, s),
-    )
+    match sampler {
+        PixelSampler::Random => (
+            unit_float(hash(s ^ hash(sample.wrapping_mul(2)))),
+            unit_float(hash(s ^ hash(sample.wrapping_mul(2) + 1))),
+        ),
+        PixelSampler::Sobol | PixelSampler::Center => (
+            sobol_burley::sample(sample, 0, s),
+            sobol_burley::sample(sample, 1, s),
+        ),
+    }
 }
 
 /// A 32-bit seed for one pixel's sequence.

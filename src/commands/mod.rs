@@ -1,0 +1,4 @@
+//! Subcommands whose handling is more than a few library calls, one file each.
+
+pub mod render;
+pub mod trade;

@@ -1,0 +1,514 @@
+//! The speed/accuracy trade: what each knob of a basis render buys.
+//!
+//! [`run`] renders a high-quality reference of the scene with [`render_direct`] (the full
+//! environment map importance-sampled, not its SH projection), twice with independent seeds so
+//! that the reference's own noise is measured rather than assumed. Then, one knob at a time,
+//! everything else at the scene's values:
+//!
+//! - **spp** 1, 2, 4 … `max_spp`, for the scene's QMC sampler (Owen-scrambled Sobol) and for
+//!   independent random samples, averaged over `seeds` seeds: basis render time against error;
+//!   the log-log slope of each is the sampler's convergence rate;
+//! - **SH order** 0 … `max_order` (scenes with an `[environment]`): render time against the
+//!   truncation plus noise error;
+//! - **precision** f32 / f16 of the basis at relight time;
+//! - **rank** of the low-rank compressed basis ([`Decomposition`]).
+//!
+//! Each row reports basis render time, relight time, basis bytes and [`ErrorMetrics`] of the
+//! relit image against the reference. A `direct` row records the cost of re-rendering one
+//! lighting change the ordinary way at the scene's spp, the baseline a relight replaces.
+
+mod metrics;
+mod plot;
+mod report;
+mod select;
+
+pub use metrics::{log_log_slope, smooth_mask, ErrorMetrics, RELATIVE_FLOOR};
+pub use plot::{plot, PLOT_SIZE};
+pub use report::{read_csv, table, write_csv, CSV_HEADER};
+pub use select::{pick, Pick, Quality};
+
+use crate::basis::{Decomposition, Precision};
+use crate::error::{Error, Result};
+use crate::image::Image;
+use crate::relight::{Relighter, Rig};
+use crate::render::{render_basis, render_direct, NoProgress, Plan};
+use crate::scene::{PixelSampler, Scene, ShOrder, MAX_SPP};
+use std::time::Instant;
+
+/// What [`run`] measures.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TradeOptions {
+    /// Seeds averaged for every stochastic row.
+    pub seeds: u32,
+    /// spp of each of the two reference renders.
+    pub reference_spp: u32,
+    /// The largest spp of the spp knob (a power of two is reached only up to it).
+    pub max_spp: u32,
+    /// The largest SH order of the order knob.
+    pub max_order: u32,
+    /// Image scale against the scene's resolution, in (0, 1]: the trade renders many images.
+    pub scale: f64,
+}
+
+impl Default for TradeOptions {
+    fn default() -> Self {
+        TradeOptions {
+            seeds: 4,
+            reference_spp: 4096,
+            max_spp: 1024,
+            max_order: 10,
+            scale: 1.0,
+        }
+    }
+}
+
+/// The knob a row varies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Knob {
+    /// Two reference renders against each other: the noise floor of every other row.
+    Reference,
+    /// An ordinary render of the scene's lighting at its spp: the cost a relight replaces.
+    Direct,
+    Spp,
+    SppRandom,
+    ShOrder,
+    Precision,
+    Rank,
+}
+
+impl Knob {
+    /// The name in `trade.csv` and the table.
+    pub fn name(self) -> &'static str {
+        match self {
+            Knob::Reference => "reference",
+            Knob::Direct => "direct",
+            Knob::Spp => "spp",
+            Knob::SppRandom => "spp_random",
+            Knob::ShOrder => "sh_order",
+            Knob::Precision => "precision",
+            Knob::Rank => "rank",
+        }
+    }
+
+    pub fn parse(name: &str) -> Option<Knob> {
+        [
+            Knob::Reference,
+            Knob::Direct,
+            Knob::Spp,
+            Knob::SppRandom,
+            Knob::ShOrder,
+            Knob::Precision,
+            Knob::Rank,
+        ]
+        .into_iter()
+        .find(|k| k.name() == name)
+    }
+}
+
+/// One measured setting.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TradeRow {
+    pub knob: Knob,
+    /// The knob's setting as written (`64`, `f16`, `3`).
+    pub value: String,
+    /// spp and SH order of the basis the row relights (order `None` without an environment).
+    pub spp: u32,
+    pub sh_order: Option<u32>,
+    /// Seeds whose errors were pooled.
+    pub seeds: u32,
+    /// Mean basis render time (for `direct` and `reference`, the render itself).
+    pub render_seconds: f64,
+    /// Median time of one relight (0 where there is none).
+    pub relight_seconds: f64,
+    /// Bytes of the stored term (or component) images.
+    pub basis_bytes: u64,
+    /// Against the reference, pooled over seeds.
+    pub error: ErrorMetrics,
+    /// Relative RMSE on the smooth pixels only (see [`smooth_mask`]).
+    pub smooth_relative_rmse: f64,
+    /// For precision and rank: relative RMSE against the f32, full-rank relight of the same
+    /// basis, which is the error the knob alone adds (noise cancels).
+    pub versus_full: Option<f64>,
+}
+
+/// A convergence rate: the fitted slope of error against spp.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Slope {
+    pub knob: Knob,
+    /// `all` pixels or the `smooth` ones.
+    pub pixels: &'static str,
+    pub slope: f64,
+    /// The spp range fitted: where the error is at least 4× the reference's own, so that the
+    /// reference adds at most 3% to it (√(1 + 1/16)).
+    pub fitted: (u32, u32),
+}
+
+/// The whole measurement.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trade {
+    pub scene: String,
+    pub width: u32,
+    pub height: u32,
+    pub reference_spp: u32,
+    pub seeds: u32,
+    /// The relative RMSE of the (two-seed mean) reference itself: half that between the two.
+    pub reference_error: f64,
+    pub smooth_reference_error: f64,
+    pub rows: Vec<TradeRow>,
+    pub slopes: Vec<Slope>,
+}
+
+/// Seeds of the two references, far from those of the knobs (which are `seed + i`).
+const REFERENCE_SEED_OFFSET: u64 = 1 << 20;
+
+/// Relative tolerance of [`smooth_mask`]: a neighbour within 5% is "no edge".
+const SMOOTH_TOLERANCE: f64 = 0.05;
+
+/// Measures the trade of `scene`; `status` receives a line per stage.
+pub fn run(scene: &Scene, options: &TradeOptions, status: &mut dyn FnMut(&str)) -> Result<Trade> {
+    let scene = &scaled(scene, options)?;
+    let reference_spp = options.reference_spp;
+    status(&format!(
+        "reference: 2 × {reference_spp} spp at {}×{}",
+        scene.render.width, scene.render.height
+    ));
+    let mut reference_seconds = 0.0;
+    let mut references = Vec::new();
+    for r in 0..2 {
+        let mut s = scene.clone();
+        s.render.spp = reference_spp;
+        s.render.seed = scene.render.seed + REFERENCE_SEED_OFFSET + r;
+        let start = Instant::now();
+        references.push(render_direct(
+            &s,
+            &Plan::new(&s),
+            &Rig::from_scene(&s),
+            &NoProgress,
+        )?);
+        reference_seconds += start.elapsed().as_secs_f64() / 2.0;
+    }
+    let reference = mean_image(&references[0], &references[1]);
+    let smooth = smooth_mask(&reference, SMOOTH_TOLERANCE);
+    let between = ErrorMetrics::measure(&references[0], &references[1], None);
+    let smooth_between = ErrorMetrics::measure(&references[0], &references[1], Some(&smooth));
+    let judge = Judge {
+        reference: &reference,
+        smooth: &smooth,
+    };
+    let order = scene
+        .environment
+        .as_ref()
+        .map(|_| Plan::new(scene).environment.unwrap().order);
+    let mut rows = vec![TradeRow {
+        knob: Knob::Reference,
+        value: reference_spp.to_string(),
+        spp: reference_spp,
+        sh_order: None,
+        seeds: 2,
+        render_seconds: reference_seconds,
+        relight_seconds: 0.0,
+        basis_bytes: 0,
+        error: between,
+        smooth_relative_rmse: smooth_between.relative_rmse,
+        versus_full: None,
+    }];
+
+    status(&format!(
+        "direct: the scene's lighting at {} spp",
+        scene.render.spp
+    ));
+    let start = Instant::now();
+    let direct = render_direct(
+        scene,
+        &Plan::new(scene),
+        &Rig::from_scene(scene),
+        &NoProgress,
+    )?;
+    let (error, smooth_rmse) = judge.measure(&[direct]);
+    rows.push(TradeRow {
+        knob: Knob::Direct,
+        value: scene.render.spp.to_string(),
+        spp: scene.render.spp,
+        sh_order: order,
+        seeds: 1,
+        render_seconds: start.elapsed().as_secs_f64(),
+        relight_seconds: 0.0,
+        basis_bytes: 0,
+        error,
+        smooth_relative_rmse: smooth_rmse,
+        versus_full: None,
+    });
+
+    for (knob, sampler) in [
+        (Knob::Spp, scene.render.sampler),
+        (Knob::SppRandom, PixelSampler::Random),
+    ] {
+        let spps: Vec<u32> = (0..=16)
+            .map(|i| 1u32 << i)
+            .take_while(|s| *s <= options.max_spp)
+            .collect();
+        for spp in spps {
+            status(&format!("{}: {spp}", knob.name()));
+            let mut s = scene.clone();
+            s.render.spp = spp;
+            s.render.sampler = sampler;
+            rows.push(judge.seeded_row(&s, knob, spp.to_string(), options.seeds)?);
+        }
+    }
+    if scene.environment.is_some() {
+        for l in 0..=options.max_order {
+            status(&format!("sh_order: {l}"));
+            let mut s = scene.clone();
+            s.render.sh_order = ShOrder::Fixed(l);
+            rows.push(judge.seeded_row(&s, Knob::ShOrder, l.to_string(), options.seeds)?);
+        }
+    }
+
+    status("precision and rank");
+    let start = Instant::now();
+    let basis = render_basis(scene, &Plan::new(scene), &NoProgress)?;
+    let render_seconds = start.elapsed().as_secs_f64();
+    let rig = Rig::from_scene(scene);
+    let mut full = Image::new(scene.render.width, scene.render.height);
+    basis.relight_rig_into(&rig, &mut full)?;
+    let fixed_row = |knob, value: String, relight_seconds, basis_bytes, image: &Image| {
+        let (error, smooth_rmse) = judge.measure(std::slice::from_ref(image));
+        TradeRow {
+            knob,
+            value,
+            spp: scene.render.spp,
+            sh_order: order,
+            seeds: 1,
+            render_seconds,
+            relight_seconds,
+            basis_bytes,
+            error,
+            smooth_relative_rmse: smooth_rmse,
+            versus_full: Some(ErrorMetrics::measure(image, &full, None).relative_rmse),
+        }
+    };
+    for precision in [Precision::F32, Precision::F16] {
+        let relighter = Relighter::new(&basis, precision)?;
+        let mut image = Image::new(scene.render.width, scene.render.height);
+        let seconds = median_seconds(|| relighter.relight_into(&rig, &mut image))?;
+        let bytes = basis.data.len() as u64 * precision_bytes(precision);
+        let name = match precision {
+            Precision::F32 => "f32",
+            Precision::F16 => "f16",
+        };
+        rows.push(fixed_row(
+            Knob::Precision,
+            name.into(),
+            seconds,
+            bytes,
+            &image,
+        ));
+    }
+    if basis.terms.len() > 1 {
+        let decomposition = Decomposition::new(&basis)?;
+        for r in ranks(basis.terms.len()) {
+            let compressed = decomposition.compress(&basis, r)?;
+            let mut image = Image::new(scene.render.width, scene.render.height);
+            let seconds = median_seconds(|| compressed.relight_rig_into(&rig, &mut image))?;
+            let bytes = compressed.data.len() as u64 * 4;
+            rows.push(fixed_row(Knob::Rank, r.to_string(), seconds, bytes, &image));
+        }
+    }
+
+    let reference_error = between.relative_rmse / 2.0;
+    let smooth_reference_error = smooth_between.relative_rmse / 2.0;
+    let mut slopes = Vec::new();
+    for knob in [Knob::Spp, Knob::SppRandom] {
+        for (pixels, floor, pick) in [
+            (
+                "all",
+                reference_error,
+                (|r: &TradeRow| r.error.relative_rmse) as fn(&TradeRow) -> f64,
+            ),
+            ("smooth", smooth_reference_error, |r: &TradeRow| {
+                r.smooth_relative_rmse
+            }),
+        ] {
+            let points: Vec<(u32, f64)> = rows
+                .iter()
+                .filter(|r| r.knob == knob && pick(r) >= 4.0 * floor)
+                .map(|r| (r.spp, pick(r)))
+                .collect();
+            let fit: Vec<(f64, f64)> = points.iter().map(|(s, e)| (*s as f64, *e)).collect();
+            if let Some(slope) = log_log_slope(&fit) {
+                slopes.push(Slope {
+                    knob,
+                    pixels,
+                    slope,
+                    fitted: (points[0].0, points[points.len() - 1].0),
+                });
+            }
+        }
+    }
+    Ok(Trade {
+        scene: scene.name.clone(),
+        width: scene.render.width,
+        height: scene.render.height,
+        reference_spp,
+        seeds: options.seeds,
+        reference_error,
+        smooth_reference_error,
+        rows,
+        slopes,
+    })
+}
+
+/// The reference and its smooth pixels; measures relit images against it.
+struct Judge<'a> {
+    reference: &'a Image,
+    smooth: &'a [bool],
+}
+
+impl Judge<'_> {
+    /// Pooled metrics of `images` and their pooled smooth-pixel RMSE.
+    fn measure(&self, images: &[Image]) -> (ErrorMetrics, f64) {
+        let all: Vec<ErrorMetrics> = images
+            .iter()
+            .map(|im| ErrorMetrics::measure(im, self.reference, None))
+            .collect();
+        let smooth: Vec<ErrorMetrics> = images
+            .iter()
+            .map(|im| ErrorMetrics::measure(im, self.reference, Some(self.smooth)))
+            .collect();
+        (
+            ErrorMetrics::pooled(&all),
+            ErrorMetrics::pooled(&smooth).relative_rmse,
+        )
+    }
+
+    /// Renders `scene`'s basis with `seeds` seeds, relights each with the scene's lighting and
+    /// pools their errors; times are means (render) and the first seed's median (relight).
+    fn seeded_row(&self, scene: &Scene, knob: Knob, value: String, seeds: u32) -> Result<TradeRow> {
+        let (mut images, mut render_seconds, mut relight_seconds, mut bytes) =
+            (Vec::new(), 0.0, 0.0, 0);
+        for i in 0..seeds.max(1) {
+            let mut s = scene.clone();
+            s.render.seed = scene.render.seed + i as u64;
+            let plan = Plan::new(&s);
+            let start = Instant::now();
+            let basis = render_basis(&s, &plan, &NoProgress)?;
+            render_seconds += start.elapsed().as_secs_f64() / seeds.max(1) as f64;
+            let rig = Rig::from_scene(&s);
+            let mut image = Image::new(s.render.width, s.render.height);
+            if i == 0 {
+                relight_seconds = median_seconds(|| basis.relight_rig_into(&rig, &mut image))?;
+                bytes = basis.data.len() as u64 * 4;
+            } else {
+                basis.relight_rig_into(&rig, &mut image)?;
+            }
+            images.push(image);
+        }
+        let (error, smooth_rmse) = self.measure(&images);
+        Ok(TradeRow {
+            knob,
+            value,
+            spp: scene.render.spp,
+            sh_order: scene
+                .environment
+                .as_ref()
+                .map(|_| Plan::new(scene).environment.unwrap().order),
+            seeds: seeds.max(1),
+            render_seconds,
+            relight_seconds,
+            basis_bytes: bytes,
+            error,
+            smooth_relative_rmse: smooth_rmse,
+            versus_full: None,
+        })
+    }
+}
+
+/// The scene at `options.scale` of its resolution, after checking the options.
+fn scaled(scene: &Scene, options: &TradeOptions) -> Result<Scene> {
+    let invalid = |what: String| Err(Error::Invalid(format!("trade: {what}")));
+    if !(options.scale > 0.0 && options.scale <= 1.0) {
+        return invalid(format!("--scale must be in (0, 1], not {}", options.scale));
+    }
+    if options.seeds == 0 || options.max_spp == 0 || options.reference_spp == 0 {
+        return invalid("--seeds, --max-spp and --reference-spp must be at least 1".into());
+    }
+    if options.reference_spp > MAX_SPP || options.max_spp > MAX_SPP {
+        return invalid(format!("spp above the sampler's {MAX_SPP}"));
+    }
+    if options.reference_spp < 4 * options.max_spp {
+        return invalid(format!(
+            "--reference-spp {} is below 4 × --max-spp {}: the reference would be as noisy as the rows it judges",
+            options.reference_spp, options.max_spp
+        ));
+    }
+    let mut s = scene.clone();
+    s.render.width = ((scene.render.width as f64 * options.scale).round() as u32).max(1);
+    s.render.height = ((scene.render.height as f64 * options.scale).round() as u32).max(1);
+    Ok(s)
+}
+
+fn mean_image(a: &Image, b: &Image) -> Image {
+    let mut out = a.clone();
+    for (o, v) in out.as_mut_slice().iter_mut().zip(b.as_slice()) {
+        *o = 0.5 * (*o + *v);
+    }
+    out
+}
+
+fn precision_bytes(precision: Precision) -> u64 {
+    match precision {
+        Precision::F32 => 4,
+        Precision::F16 => 2,
+    }
+}
+
+/// Ranks measured for `k` terms: every rank up to 16, then powers of two, and `k`.
+fn ranks(k: usize) -> Vec<usize> {
+    let mut r: Vec<usize> = (1..=k.min(16)).collect();
+    r.extend((5..).map(|i| 1usize << i).take_while(|p| *p < k));
+    if !r.contains(&k) {
+        r.push(k);
+    }
+    r
+}
+
+/// The median of at least 5 timed runs of `f` (after one untimed warm-up), running for about
+/// 0.2 s in all: a relight takes micro- to milliseconds, too short to time once.
+fn median_seconds(mut f: impl FnMut() -> Result<()>) -> Result<f64> {
+    f()?;
+    let (mut times, budget) = (Vec::new(), Instant::now());
+    while times.len() < 5 || (budget.elapsed().as_secs_f64() < 0.2 && times.len() < 1000) {
+        let start = Instant::now();
+        f()?;
+        times.push(start.elapsed().as_secs_f64());
+    }
+    times.sort_by(f64::total_cmp);
+    Ok(times[times.len() / 2])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ranks_cover_small_and_large_bases() {
+        assert_eq!(ranks(4), vec![1, 2, 3, 4]);
+        let r = ranks(81);
+        assert_eq!(&r[14..], &[15, 16, 32, 64, 81]);
+    }
+
+    #[test]
+    fn knob_names_round_trip() {
+        for k in [
+            Knob::Reference,
+            Knob::Direct,
+            Knob::Spp,
+            Knob::SppRandom,
+            Knob::ShOrder,
+            Knob::Precision,
+            Knob::Rank,
+        ] {
+            assert_eq!(Knob::parse(k.name()), Some(k));
+        }
+    }
+}
