@@ -647,3 +647,15 @@ fn environment_errors_name_the_key() {
     let window = replace_once(&sky, "shadows = true", "window = \"gauss\"");
     bad_scene(&window, "gauss", "environment.window");
 }
+
+#[test]
+fn render_sh_order_flag_overrides_the_scene() {
+    let work = Work::new();
+    write_sky(&work, "sky.exr", 1.0);
+    work.write("scene.toml", environment_scene());
+    work.ok(&["render", "scene.toml", "-o", "b3.exr", "--sh-order", "3"]);
+    let basis = BasisSet::load(&work.path("b3.exr")).unwrap();
+    // Bands 0..=3: 16 SH terms (the scene says 2, which would be 9), and no other term.
+    assert_eq!(basis.terms.len(), 16);
+    assert!(basis.terms.contains(&relight::TermId::Sh { l: 3, m: -3 }));
+}
