@@ -2,7 +2,7 @@
 //!
 //! Layers: `light.<name>`, `ambient`, `sh.<l>.<m>` (the weighted terms); with an environment
 //! also `env.direction` (x, y, z of the mean escaping camera direction in R, G, B),
-//! `env.throughput` (the escaping fraction) and `env.map` (the scene's environment map at its
+//! `env.throughput` (the escaping fraction times the reflectance of any mirrors on the way, RGB) and `env.map` (the scene's environment map at its
 //! own resolution, so that the file alone reproduces the scene's background).
 //!
 //! Attributes (all prefixed `relight.`): on the image, `version` (i32), `spp` (i32), `seed`

@@ -7,10 +7,12 @@
 
 mod frame;
 mod lambert;
+mod mirror;
 mod phong;
 
 pub use frame::Frame;
 pub use lambert::Lambert;
+pub use mirror::Mirror;
 pub use phong::Phong;
 
 use glam::Vec3;
@@ -50,6 +52,7 @@ pub struct NamedMaterial {
 pub enum Material {
     Lambert(Lambert),
     Phong(Phong),
+    Mirror(Mirror),
 }
 
 impl Material {
@@ -58,6 +61,7 @@ impl Material {
         match self {
             Material::Lambert(_) => "lambert",
             Material::Phong(_) => "phong",
+            Material::Mirror(_) => "mirror",
         }
     }
 }
@@ -68,18 +72,21 @@ impl Brdf for Material {
         match self {
             Material::Lambert(m) => m.eval(wo, wi),
             Material::Phong(m) => m.eval(wo, wi),
+            Material::Mirror(m) => m.eval(wo, wi),
         }
     }
     fn ambient_albedo(&self) -> Vec3 {
         match self {
             Material::Lambert(m) => m.ambient_albedo(),
             Material::Phong(m) => m.ambient_albedo(),
+            Material::Mirror(m) => m.ambient_albedo(),
         }
     }
     fn has_specular(&self) -> bool {
         match self {
             Material::Lambert(m) => m.has_specular(),
             Material::Phong(m) => m.has_specular(),
+            Material::Mirror(m) => m.has_specular(),
         }
     }
     #[inline]
@@ -87,12 +94,14 @@ impl Brdf for Material {
         match self {
             Material::Lambert(m) => m.sample(wo, u),
             Material::Phong(m) => m.sample(wo, u),
+            Material::Mirror(m) => m.sample(wo, u),
         }
     }
     fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
         match self {
             Material::Lambert(m) => m.pdf(wo, wi),
             Material::Phong(m) => m.pdf(wo, wi),
+            Material::Mirror(m) => m.pdf(wo, wi),
         }
     }
 }

@@ -7,18 +7,21 @@ use super::estimate::{ShTransfer, ShadeContext};
 use super::{pixel_offset, stream_sample, Plan, Progress, Stream, TILE};
 use crate::basis::{Background, BasisMeta, BasisSet};
 use crate::error::{Error, Result};
-use crate::geometry::{SceneGeometry, SurfaceHit};
+use crate::geometry::{offset_origin, SceneGeometry, SurfaceHit};
+use crate::material::Material;
 use crate::relight::Rig;
 use crate::scene::Scene;
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 use ndarray::{Array3, Array4};
 use rayon::prelude::*;
 
 /// The most memory a basis may take (f32, all terms), checked before anything is allocated.
 pub const BASIS_MEMORY_BUDGET: u64 = 8 << 30;
 
-/// Floats per pixel of the background (direction term): mean escaped direction, escaped fraction.
-const BACKGROUND_FLOATS: usize = 4;
+/// Floats per pixel of the background (direction term): the mean escaped direction (weighted by
+/// throughput) and the RGB throughput of the escaping samples (their fraction, times the
+/// reflectances of any mirrors on the way).
+const BACKGROUND_FLOATS: usize = 6;
 
 /// Renders every term of `plan` for `scene`.
 pub fn render_basis(scene: &Scene, plan: &Plan, progress: &dyn Progress) -> Result<BasisSet> {
@@ -50,16 +53,17 @@ pub fn render_basis(scene: &Scene, plan: &Plan, progress: &dyn Progress) -> Resu
         let mut sums = vec![[0.0f64; 3]; k];
         let mut sh = vec![Vec3::ZERO; sh_range.len()];
         let mut scratch = vec![0.0f32; sh_range.len()];
-        let (mut escaped, mut escaped_direction) = (0u32, Vec3::ZERO);
+        let (mut escaped, mut escaped_direction) = (DVec3::ZERO, Vec3::ZERO);
         for_each_sample(&context, x, y, |sample| {
+            let t = sample.throughput;
             let Some(hit) = &sample.hit else {
-                escaped += 1;
-                escaped_direction += sample.direction;
+                escaped += t.as_dvec3();
+                escaped_direction += sample.direction * t.element_sum();
                 return;
             };
             let wo = -sample.direction;
             for (sum, &estimator) in sums.iter_mut().zip(&simple) {
-                add(sum, context.estimate(estimator, hit, wo));
+                add(sum, t * context.estimate(estimator, hit, wo));
             }
             if let Some(transfer) = &transfer {
                 sh.fill(Vec3::ZERO);
@@ -72,7 +76,7 @@ pub fn render_basis(scene: &Scene, plan: &Plan, progress: &dyn Progress) -> Resu
                 );
                 context.estimate_sh(transfer, hit, wo, u, &mut scratch, &mut sh);
                 for (sum, v) in sums[sh_range.clone()].iter_mut().zip(&sh) {
-                    add(sum, *v);
+                    add(sum, t * *v);
                 }
             }
         });
@@ -84,7 +88,8 @@ pub fn render_basis(scene: &Scene, plan: &Plan, progress: &dyn Progress) -> Resu
         }
         if background {
             let d = escaped_direction.normalize_or_zero();
-            out[k * 3..].copy_from_slice(&[d.x, d.y, d.z, (escaped as f64 / spp) as f32]);
+            let e = escaped / spp;
+            out[k * 3..].copy_from_slice(&[d.x, d.y, d.z, e.x as f32, e.y as f32, e.z as f32]);
         }
     });
     let mut data = Array4::<f32>::zeros((k, height as usize, width as usize, 3));
@@ -104,7 +109,7 @@ pub fn render_basis(scene: &Scene, plan: &Plan, progress: &dyn Progress) -> Resu
             if background {
                 for c in 0..3 {
                     directions[[y, x, c]] = pixel[k * 3 + c];
-                    throughput[[y, x, c]] = pixel[k * 3 + 3];
+                    throughput[[y, x, c]] = pixel[k * 3 + 3 + c];
                 }
             }
         }
@@ -184,13 +189,17 @@ where
         .collect()
 }
 
-/// One camera sample of a pixel: its ray and what it hit.
+/// One camera sample of a pixel: its ray and what it hit, after any mirrors on the way.
 pub(super) struct CameraSample {
     pub pixel: u32,
     pub index: u32,
-    /// Unit direction of the camera ray.
+    /// Unit direction of the ray's last segment (the camera ray itself without mirrors).
     pub direction: Vec3,
+    /// The first non-mirror surface the ray reaches, or `None` where it escapes (or the chain
+    /// is longer than `max_bounces` allows, when `throughput` is zero).
     pub hit: Option<SurfaceHit>,
+    /// The product of the reflectances of the mirrors on the way (1 without mirrors).
+    pub throughput: Vec3,
 }
 
 /// Calls `shade` for each of the pixel's `spp` camera samples.
@@ -213,11 +222,45 @@ pub(super) fn for_each_sample(
             settings.height,
         );
         let hit = context.geometry.closest(camera.position, direction);
+        let (direction, hit, throughput) = follow_mirrors(context, direction, hit);
         shade(&CameraSample {
             pixel,
             index,
             direction,
             hit,
+            throughput,
         });
     }
+}
+
+/// Reflects a camera ray on through perfect mirrors. A chain of n mirrors then a surface is a
+/// path of n + 1 bounces; a chain of n mirrors then the environment, n bounces: longer paths
+/// than `max_bounces` carry nothing (zero throughput). A reflection that would leave below the
+/// geometric surface (possible where shading normals are interpolated) also ends the path.
+#[inline]
+fn follow_mirrors(
+    context: &ShadeContext,
+    mut direction: Vec3,
+    mut hit: Option<SurfaceHit>,
+) -> (Vec3, Option<SurfaceHit>, Vec3) {
+    let max_bounces = context.scene.render.max_bounces;
+    let (mut throughput, mut mirrors) = (Vec3::ONE, 0);
+    while let Some(h) = &hit {
+        let Material::Mirror(mirror) = &context.scene.materials[h.material].model else {
+            break;
+        };
+        mirrors += 1;
+        let n = h.shading_normal;
+        direction = (direction - 2.0 * direction.dot(n) * n).normalize_or_zero();
+        if mirrors > max_bounces || direction.dot(h.geometric_normal) <= 0.0 {
+            return (direction, None, Vec3::ZERO);
+        }
+        throughput *= mirror.reflectance;
+        let origin = offset_origin(h.position, h.geometric_normal, h.error_scale);
+        hit = context.geometry.closest(origin, direction);
+    }
+    if hit.is_some() && mirrors + 1 > max_bounces {
+        return (direction, None, Vec3::ZERO);
+    }
+    (direction, hit, throughput)
 }

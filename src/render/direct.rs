@@ -59,9 +59,10 @@ pub fn render_direct(
     let tiles = render_tiles(scene, 3, progress, |x, y, out| {
         let mut sum = [0.0f64; 3];
         for_each_sample(&context, x, y, |sample| {
+            let t = sample.throughput;
             let Some(hit) = &sample.hit else {
                 if let Some(env) = &environment {
-                    let l = env.setting.radiance(sample.direction);
+                    let l = t * env.setting.radiance(sample.direction);
                     for c in 0..3 {
                         sum[c] += l[c] as f64;
                     }
@@ -70,7 +71,7 @@ pub fn render_direct(
             };
             let wo = -sample.direction;
             for &(estimator, weight) in &lit {
-                let v = context.estimate(estimator, hit, wo);
+                let v = t * context.estimate(estimator, hit, wo);
                 for c in 0..3 {
                     sum[c] += weight[c] as f64 * v[c] as f64;
                 }
@@ -83,7 +84,7 @@ pub fn render_direct(
                     sample.index,
                     Stream::EnvironmentLight,
                 );
-                let v = context.estimate_environment(env, shadows, hit, wo, u);
+                let v = t * context.estimate_environment(env, shadows, hit, wo, u);
                 for c in 0..3 {
                     sum[c] += v[c] as f64;
                 }

@@ -2,11 +2,13 @@
 
 use super::check::{present, Check};
 use super::raw::{RawAmbient, RawCamera, RawLight, RawMaterial, RawRender, RawScene, RawShape, S};
-use super::{PixelSampler, RenderSettings, Scene, ShOrder, Source, MAX_SH_ORDER, MAX_SPP};
+use super::{
+    PixelSampler, RenderSettings, Scene, ShOrder, Source, MAX_BOUNCES, MAX_SH_ORDER, MAX_SPP,
+};
 use crate::error::Result;
 use crate::geometry::{load_obj, Camera, Shading, Shape, ShapeGeometry};
 use crate::light::{Ambient, Light, LightKind};
-use crate::material::{Lambert, Material, NamedMaterial, Phong};
+use crate::material::{Lambert, Material, Mirror, NamedMaterial, Phong};
 use glam::Vec3;
 use std::path::Path;
 use std::sync::Arc;
@@ -45,6 +47,22 @@ pub(super) fn load(source: &Source, base: &Path) -> Result<Scene> {
         .enumerate()
         .map(|(i, s)| check.shape(s, i, &materials, base))
         .collect::<Result<Vec<_>>>()?;
+    if let Some(v) = raw
+        .render
+        .as_ref()
+        .and_then(|r| r.get_ref().max_bounces.as_ref())
+    {
+        let mirrors = shapes
+            .iter()
+            .any(|s| matches!(materials[s.material].model, Material::Mirror(_)));
+        if render.max_bounces > 1 && !mirrors {
+            return Err(check.error(
+                &v.span(),
+                "render.max_bounces",
+                "max_bounces > 1 adds the paths through mirrors only (interreflection between other surfaces is not implemented), and no shape here is a mirror",
+            ));
+        }
+    }
     let mut lights: Vec<Light> = Vec::new();
     for (i, l) in raw.light.iter().enumerate() {
         let light = check.light(l, i)?;
@@ -88,7 +106,7 @@ impl Check<'_> {
             s.spp = self.count(v, "render.spp", 1, MAX_SPP as i64)?;
         }
         if let Some(v) = &r.max_bounces {
-            s.max_bounces = self.count(v, "render.max_bounces", 1, 1)?;
+            s.max_bounces = self.count(v, "render.max_bounces", 1, MAX_BOUNCES as i64)?;
         }
         if let Some(v) = &r.seed {
             s.seed = self.count(v, "render.seed", 0, u32::MAX as i64)? as u64;
@@ -176,6 +194,7 @@ impl Check<'_> {
             present("diffuse", &m.diffuse),
             present("specular", &m.specular),
             present("exponent", &m.exponent),
+            present("reflectance", &m.reflectance),
         ];
         let model = match kind.get_ref().as_str() {
             "lambert" => {
@@ -216,11 +235,24 @@ impl Check<'_> {
                     exponent,
                 })
             }
+            "mirror" => {
+                self.only(
+                    &prefix,
+                    &keys,
+                    &["name", "type", "reflectance"],
+                    "a mirror material",
+                )?;
+                let reflectance = self.color(
+                    self.required(&m.reflectance, &span, &key("reflectance"))?,
+                    &key("reflectance"),
+                )?;
+                Material::Mirror(Mirror { reflectance })
+            }
             other => {
                 return Err(self.error(
                     &kind.span(),
                     &key("type"),
-                    format!("unknown material type '{other}' (lambert, phong)"),
+                    format!("unknown material type '{other}' (lambert, phong, mirror)"),
                 ))
             }
         };

@@ -62,6 +62,9 @@ impl Default for RenderSettings {
     }
 }
 
+/// The largest `max_bounces` accepted: the longest mirror chain a camera ray follows is one less.
+pub const MAX_BOUNCES: u32 = 16;
+
 /// The largest `spp` the Sobol sampler supports (2¹⁶ points per sequence).
 pub const MAX_SPP: u32 = 1 << 16;
 

@@ -55,6 +55,7 @@ pub struct RawMaterial {
     pub diffuse: Option<S<Vec3Raw>>,
     pub specular: Option<S<Vec3Raw>>,
     pub exponent: Option<S<f64>>,
+    pub reflectance: Option<S<Vec3Raw>>,
 }
 
 #[derive(Deserialize)]

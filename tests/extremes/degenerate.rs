@@ -221,7 +221,7 @@ fn one_by_one_images_render_relight_and_save() {
 #[test]
 fn a_4096_square_basis_over_the_memory_budget_is_refused_before_rendering() {
     // 64 SH terms (order 7) plus the direction term's 4 floats: 4096² × (64·3 + 4) × 4 B =
-    // 12.25 GiB, over BASIS_MEMORY_BUDGET (8 GiB, src/render/basis_render.rs; not exported).
+    // 12.4 GiB (64 RGB terms + 6 direction-term floats per pixel), over BASIS_MEMORY_BUDGET (8 GiB, src/render/basis_render.rs; not exported).
     let sh = vec!["[0.0, 0.0, 0.0]"; 63].join(", ");
     let env = format!("[environment]\nsh = [[1.0, 1.0, 1.0], {sh}]\nshadows = false\n");
     let text = with_render(
@@ -244,7 +244,7 @@ fn a_4096_square_basis_over_the_memory_budget_is_refused_before_rendering() {
         start.elapsed()
     );
     assert!(
-        err.contains("a 4096×4096 basis of 64 terms needs 12.2")
+        err.contains("a 4096×4096 basis of 64 terms needs 12.4")
             && err.contains("GiB, over the budget of 8 GiB"),
         "{err}"
     );
