@@ -1,0 +1,526 @@
+#!/usr/bin/env python3
+"""Cross-check relight against Mitsuba 3 on the same scene.
+
+    python3 tools/mitsuba_check.py SCENE.toml [--spp N] [--relight-spp M] [--relight BINARY] [-o DIR]
+    python3 tools/mitsuba_check.py --all [--spp N] ...      # every scene in tools/mitsuba_scenes/
+
+Reads a relight scene TOML, builds the equivalent Mitsuba 3 scene (`mi.load_dict`), renders it
+twice (two seeds, for the noise floor), runs `relight direct` on the same scene, writes
+`mitsuba.exr`, `mitsuba_seed1.exr`, `relight.exr`, sRGB previews and a signed `diff.png` into DIR,
+and prints relative RMSE, max abs error, mean ratio and the noise floor.
+
+Not needed by `cargo test`; needs `pip install -r tools/requirements.txt`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parent.parent
+SCENES_DIR = Path(__file__).resolve().parent / "mitsuba_scenes"
+
+mi = None  # imported lazily, so that --help works without mitsuba
+
+
+class Unsupported(Exception):
+    """The scene uses something Mitsuba 3 cannot reproduce exactly."""
+
+
+def init_mitsuba(variant: str):
+    global mi
+    if mi is None:
+        import mitsuba
+
+        mi = mitsuba
+        mi.set_variant(variant)
+    return mi
+
+
+# ---------------------------------------------------------------------------------------------
+# relight TOML -> Mitsuba dict
+
+
+def _vec(v, what):
+    if not (isinstance(v, list) and len(v) == 3):
+        raise Unsupported(f"{what}: expected a list of 3 numbers, got {v!r}")
+    return [float(x) for x in v]
+
+
+def _rgb(v):
+    return {"type": "rgb", "value": [float(x) for x in v]}
+
+
+def _sub(a, b):
+    return [x - y for x, y in zip(a, b)]
+
+
+def _cross(a, b):
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+
+
+def _norm(a):
+    return math.sqrt(sum(x * x for x in a))
+
+
+def quad_to_world(corner, u, v):
+    """The affine map taking Mitsuba's `rectangle` ([-1,1]² in z = 0, normal +z) onto the
+    parallelogram corner + a·u + b·v, (a, b) ∈ [0,1]²: (-1,-1) → corner, the +x edge → u, the +y
+    edge → v, and z → normalize(u × v). Its determinant is positive, and normals transform by the
+    inverse transpose, so Mitsuba's normal is normalize(u × v) — relight's quad normal."""
+    n = _cross(u, v)
+    ln = _norm(n)
+    n = [x / ln for x in n]
+    t = [corner[i] + 0.5 * u[i] + 0.5 * v[i] for i in range(3)]
+    m = [[0.5 * u[i], 0.5 * v[i], n[i], t[i]] for i in range(3)] + [[0.0, 0.0, 0.0, 1.0]]
+    return mi.ScalarTransform4f(m)
+
+
+def material_dict(m: dict, twosided: bool) -> dict:
+    kind = m.get("type")
+    name = m.get("name", "?")
+    if kind == "lambert":
+        bsdf = {"type": "diffuse", "reflectance": _rgb(m["albedo"])}
+    elif kind == "torrance_sparrow":
+        dist = m.get("distribution", "beckmann")
+        if dist not in ("beckmann", "ggx"):
+            raise Unsupported(f"material '{name}': distribution '{dist}' (Mitsuba: beckmann, ggx)")
+        masking = m.get("masking", "smith")
+        if masking != "smith":
+            raise Unsupported(
+                f"material '{name}': masking '{masking}' has no Mitsuba equivalent "
+                "(Mitsuba's microfacet BSDFs use Smith masking only)"
+            )
+        alpha = float(m["alpha"])
+        if "eta" in m or "k" in m:
+            if "ior" in m or "diffuse_reflectance" in m:
+                raise Unsupported(f"material '{name}': both conductor (eta, k) and dielectric keys")
+            bsdf = {
+                "type": "roughconductor",
+                "distribution": dist,
+                "alpha": alpha,
+                "eta": _rgb(m["eta"]),
+                "k": _rgb(m["k"]),
+            }
+            if "specular_reflectance" in m:
+                bsdf["specular_reflectance"] = _rgb(m["specular_reflectance"])
+        elif "ior" in m:
+            bsdf = {
+                "type": "roughplastic",
+                "distribution": dist,
+                "alpha": alpha,
+                "int_ior": float(m["ior"]),
+                "ext_ior": 1.0,
+                "diffuse_reflectance": _rgb(m.get("diffuse_reflectance", [0.0, 0.0, 0.0])),
+                "nonlinear": False,
+            }
+            if "specular_reflectance" in m:
+                bsdf["specular_reflectance"] = _rgb(m["specular_reflectance"])
+        else:
+            raise Unsupported(
+                f"material '{name}': torrance_sparrow needs either eta + k (conductor) or ior"
+            )
+    elif kind in ("phong", "blinn_phong", "measured"):
+        raise Unsupported(
+            f"material '{name}': type '{kind}' has no exact Mitsuba 3 equivalent "
+            "(Mitsuba's `phong` plugin was removed in Mitsuba 3)"
+        )
+    else:
+        raise Unsupported(f"material '{name}': unknown type '{kind}'")
+    if twosided:
+        bsdf = {"type": "twosided", "material": bsdf}
+    return bsdf
+
+
+def build_mitsuba_dict(scene: dict, base: Path, twosided: bool = False):
+    """The Mitsuba scene dict and a list of warnings. Raises Unsupported."""
+    warnings = []
+    r = scene.get("render", {})
+    width, height = int(r.get("width", 256)), int(r.get("height", 256))
+    bounces = int(r.get("max_bounces", 1))
+    if r.get("sampler", "sobol") == "center":
+        warnings.append(
+            "render.sampler = 'center': relight samples pixel centres only, Mitsuba box-filters "
+            "the whole pixel; edges will differ"
+        )
+    if "ambient" in scene:
+        raise Unsupported(
+            "[ambient]: relight's ambient term is unshadowed albedo (i = aλ), which no Mitsuba "
+            "integrator reproduces; remove it to cross-check"
+        )
+
+    c = scene["camera"]
+    sensor = {
+        "type": "perspective",
+        "fov_axis": "y",
+        "fov": float(c["fov_y"]),
+        "near_clip": 1e-3,
+        "far_clip": 1e6,
+        "to_world": mi.ScalarTransform4f().look_at(
+            origin=_vec(c["position"], "camera.position"),
+            target=_vec(c["look_at"], "camera.look_at"),
+            up=_vec(c.get("up", [0.0, 1.0, 0.0]), "camera.up"),
+        ),
+        "film": {
+            "type": "hdrfilm",
+            "width": width,
+            "height": height,
+            "rfilter": {"type": "box"},
+            "pixel_format": "rgb",
+        },
+        "sampler": {"type": "independent", "sample_count": 1},
+    }
+
+    d = {"type": "scene", "sensor": sensor}
+    materials = {}
+    for m in scene.get("material", []):
+        materials[m["name"]] = material_dict(m, twosided)
+    for name, bsdf in materials.items():
+        d[f"bsdf_{name}"] = dict(bsdf, id=f"bsdf_{name}")
+
+    for i, s in enumerate(scene.get("shape", [])):
+        ref = {"type": "ref", "id": f"bsdf_{s['material']}"}
+        kind = s["type"]
+        if kind == "sphere":
+            d[f"shape_{i}"] = {
+                "type": "sphere",
+                "center": _vec(s["center"], "center"),
+                "radius": float(s["radius"]),
+                "bsdf": ref,
+            }
+        elif kind == "quad":
+            corner, u, v = (_vec(s[k], k) for k in ("corner", "u", "v"))
+            d[f"shape_{i}"] = {
+                "type": "rectangle",
+                "to_world": quad_to_world(corner, u, v),
+                "bsdf": ref,
+            }
+        elif kind == "mesh":
+            shading = s.get("shading", "phong")
+            if shading == "gouraud":
+                raise Unsupported(
+                    f"shape[{i}]: shading 'gouraud' (BRDF evaluated at the vertices and "
+                    "interpolated) has no Mitsuba equivalent; use flat or phong"
+                )
+            path = base / s["file"]
+            if path.suffix.lower() != ".obj":
+                raise Unsupported(f"shape[{i}]: mesh file {path} is not an OBJ")
+            d[f"shape_{i}"] = {
+                "type": "obj",
+                "filename": str(path),
+                "face_normals": shading == "flat",
+                "bsdf": ref,
+            }
+            if shading == "phong":
+                warnings.append(
+                    f"shape[{i}]: smooth mesh; relight starts shadow rays on Hanika's lifted "
+                    "surface, Mitsuba does not, so terminators of coarse meshes differ slightly"
+                )
+        else:
+            raise Unsupported(f"shape[{i}]: unknown type '{kind}'")
+
+    n_lights = 0
+    for i, l in enumerate(scene.get("light", [])):
+        color = [float(x) for x in l.get("color", [1.0, 1.0, 1.0])]
+        kind = l["type"]
+        if kind == "point":
+            att = [float(x) for x in l.get("attenuation", [0.0, 0.0, 1.0])]
+            if att != [0.0, 0.0, 1.0]:
+                raise Unsupported(
+                    f"light '{l['name']}': attenuation {att} — Mitsuba's point light is "
+                    "physical inverse-square only ([0, 0, 1])"
+                )
+            d[f"light_{l['name']}"] = {
+                "type": "point",
+                "position": _vec(l["position"], "position"),
+                "intensity": _rgb([float(l["intensity"]) * c_ for c_ in color]),
+            }
+        elif kind == "directional":
+            # relight's `direction` is the direction the light travels; so is Mitsuba's.
+            d[f"light_{l['name']}"] = {
+                "type": "directional",
+                "direction": _vec(l["direction"], "direction"),
+                "irradiance": _rgb([float(l["irradiance"]) * c_ for c_ in color]),
+            }
+        else:
+            raise Unsupported(f"light '{l.get('name')}': unknown type '{kind}'")
+        n_lights += 1
+
+    has_env = False
+    if "environment" in scene:
+        e = scene["environment"]
+        if "file" not in e or "sh" in e or e.get("type") is not None:
+            raise Unsupported(
+                "[environment]: only `file` maps can be cross-checked (not inline `sh` or "
+                "type = 'sky')"
+            )
+        if e.get("shadows", True) is not True:
+            raise Unsupported("[environment] shadows = false has no Mitsuba equivalent")
+        if e.get("enabled", True) is not True:
+            pass
+        else:
+            env = {
+                "type": "envmap",
+                "filename": str(base / e["file"]),
+                "scale": float(e.get("scale", 1.0)),
+            }
+            rot = e.get("rotation")
+            if rot is not None:
+                env["to_world"] = mi.ScalarTransform4f().rotate(
+                    axis=_vec(rot["axis"], "rotation.axis"), angle=float(rot["degrees"])
+                )
+            d["environment"] = env
+            has_env = True
+            warnings.append(
+                "[environment]: Mitsuba's envmap interpolates texels bilinearly; relight's "
+                "`direct` samples the map as piecewise constant — expect small differences"
+            )
+        n_lights += 1
+
+    if bounces == 1:
+        # Direct lighting only. One emitter sample per light on average; BSDF samples only
+        # help with an environment (delta lights are never hit by them).
+        d["integrator"] = {
+            "type": "direct",
+            "emitter_samples": max(1, n_lights),
+            "bsdf_samples": 1 if has_env else 0,
+        }
+    else:
+        d["integrator"] = {"type": "path", "max_depth": bounces + 1, "rr_depth": 1000}
+    return d, warnings
+
+
+# ---------------------------------------------------------------------------------------------
+# rendering
+
+
+def render_mitsuba(scene_dict, spp: int, seed: int):
+    scene = mi.load_dict(scene_dict)
+    t = time.perf_counter()
+    img = mi.render(scene, spp=spp, seed=seed)
+    a = np.array(img, dtype=np.float32)
+    return a[..., :3], time.perf_counter() - t
+
+
+def find_relight(explicit: str | None) -> Path:
+    if explicit:
+        return Path(explicit)
+    p = REPO / "target" / "release" / "relight"
+    if not p.exists():
+        print("building relight (cargo build --release) ...", file=sys.stderr)
+        subprocess.run(["cargo", "build", "--release"], cwd=REPO, check=True)
+    return p
+
+
+class RelightFailed(Exception):
+    pass
+
+
+def run_relight(binary: Path, scene_path: Path, spp: int, out_exr: Path):
+    t = time.perf_counter()
+    p = subprocess.run(
+        [str(binary), "direct", str(scene_path), "--spp", str(spp), "-o", str(out_exr)],
+        capture_output=True,
+        text=True,
+    )
+    dt = time.perf_counter() - t
+    if p.returncode != 0:
+        msg = p.stderr.strip().splitlines()[-1] if p.stderr.strip() else f"exit {p.returncode}"
+        if "unknown material type" in msg or "unknown field" in msg:
+            msg += (
+                "\n  (this relight build does not know this material yet — expected until the "
+                "torrance_sparrow branch is merged; the Mitsuba side rendered fine)"
+            )
+        raise RelightFailed(msg)
+    return read_exr(out_exr), dt
+
+
+def read_exr(path: Path):
+    bmp = mi.Bitmap(str(path))
+    names = bmp.struct_().__repr__() if False else None  # noqa: F841 (kept simple)
+    a = np.array(bmp, dtype=np.float32)
+    if a.ndim == 2:
+        a = a[..., None].repeat(3, axis=2)
+    return a[..., :3]
+
+
+def write_exr(path: Path, a):
+    mi.Bitmap(np.ascontiguousarray(a, dtype=np.float32), mi.Bitmap.PixelFormat.RGB).write(str(path))
+
+
+def _srgb8(a):
+    a = np.clip(a, 0.0, 1.0)
+    s = np.where(a <= 0.0031308, 12.92 * a, 1.055 * np.power(a, 1.0 / 2.4) - 0.055)
+    return np.ascontiguousarray((s * 255.0 + 0.5).astype(np.uint8))
+
+
+def write_png(path: Path, rgb8):
+    mi.Bitmap(rgb8, mi.Bitmap.PixelFormat.RGB).write(str(path))
+
+
+def write_diff_png(path: Path, relight, mitsuba, scale):
+    """Signed difference (relight − Mitsuba), averaged over channels: red where relight is
+    brighter, blue where darker; full colour at |diff| = scale."""
+    d = (relight - mitsuba).mean(axis=2) / scale
+    pos, neg = np.clip(d, 0, 1), np.clip(-d, 0, 1)
+    img = np.stack([pos, np.zeros_like(d), neg], axis=2)
+    # a dim grey of the reference underneath, to see where things are
+    base = 0.25 * np.clip(mitsuba.mean(axis=2, keepdims=True) / max(np.percentile(mitsuba, 99), 1e-12), 0, 1)
+    write_png(path, _srgb8(np.clip(img + base, 0, 1)))
+
+
+def rel_rmse(a, b, mask):
+    den = np.sum(b[mask] ** 2)
+    return math.sqrt(np.sum((a[mask] - b[mask]) ** 2) / den) if den > 0 else float("nan")
+
+
+def metrics(relight, mitsuba, mitsuba2):
+    mask = np.any(relight != 0, axis=2) | np.any(mitsuba != 0, axis=2)
+    ref = 0.5 * (mitsuba + mitsuba2)  # both seeds: half the Mitsuba noise variance
+    m = {
+        "pixels": int(mask.sum()),
+        "rmse": rel_rmse(relight, mitsuba, mask),
+        "rmse_both": rel_rmse(relight, ref, mask),
+        "max_abs": float(np.max(np.abs(relight - mitsuba))),
+        "peak": float(np.max(mitsuba)),
+        "ratio": float(relight[mask].sum() / max(mitsuba[mask].sum(), 1e-30)),
+        "ratio_rgb": [
+            float(relight[mask][:, c].sum() / max(mitsuba[mask][:, c].sum(), 1e-30)) for c in range(3)
+        ],
+        # RMSE between two independent Mitsuba renders is √2 × the noise of one.
+        "seeds": rel_rmse(mitsuba2, mitsuba, mask),
+    }
+    m["floor"] = m["seeds"] / math.sqrt(2.0)
+    m["floor_both"] = m["seeds"] / 2.0
+    return m
+
+
+def check_scene(scene_path: Path, args, out_dir: Path):
+    """Returns a result row (dict); raises Unsupported / RelightFailed."""
+    with open(scene_path, "rb") as f:
+        scene = tomllib.load(f)
+    d, warnings = build_mitsuba_dict(scene, scene_path.parent, twosided=args.twosided)
+    for w in warnings:
+        print(f"  warning: {w}")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    r = scene.get("render", {})
+    w, h = int(r.get("width", 256)), int(r.get("height", 256))
+    relight_spp = args.relight_spp or 4 * args.spp
+
+    print(f"  mitsuba {mi.variant()}: {w}×{h}, {args.spp} spp × 2 seeds ...", flush=True)
+    m1, t1 = render_mitsuba(d, args.spp, seed=args.seed)
+    m2, t2 = render_mitsuba(d, args.spp, seed=args.seed + 1)
+    write_exr(out_dir / "mitsuba.exr", m1)
+    write_exr(out_dir / "mitsuba_seed1.exr", m2)
+    print(f"    {t1:.1f} s + {t2:.1f} s")
+
+    row = {
+        "scene": scene_path.name, "size": f"{w}×{h}", "spp_mitsuba": args.spp,
+        "spp_relight": relight_spp, "t_mitsuba": t1, "t_relight": float("nan"),
+    }
+    print(f"  relight direct: {relight_spp} spp ...", flush=True)
+    try:
+        rl, tr = run_relight(args.binary, scene_path, relight_spp, out_dir / "relight.exr")
+    except RelightFailed as e:
+        row["error"] = "relight: " + str(e).splitlines()[0]
+        print(f"  relight failed: {e}")
+        return row
+    row["t_relight"] = tr
+    print(f"    {tr:.1f} s")
+    if rl.shape != m1.shape:
+        raise RelightFailed(f"image sizes differ: relight {rl.shape}, mitsuba {m1.shape}")
+
+    mt = metrics(rl, m1, m2)
+    row.update(mt)
+    exposure = 2.0 ** args.exposure
+    write_png(out_dir / "mitsuba.png", _srgb8(m1 * exposure))
+    write_png(out_dir / "relight.png", _srgb8(rl * exposure))
+    scale = args.diff_scale * max(float(np.percentile(m1[np.any(m1 != 0, axis=2)], 99)) if np.any(m1) else 1.0, 1e-12)
+    write_diff_png(out_dir / "diff.png", rl, m1, scale)
+
+    print(f"  pixels compared (either image nonzero): {mt['pixels']}")
+    print(f"  relative RMSE relight vs mitsuba      : {mt['rmse']:.4e}")
+    print(f"  relative RMSE relight vs mean of seeds: {mt['rmse_both']:.4e}")
+    print(f"  noise floor (mitsuba seed 0 vs 1)     : {mt['seeds']:.4e}  "
+          f"→ expected RMSE vs a converged image {mt['floor']:.4e} (one seed), "
+          f"{mt['floor_both']:.4e} (mean of seeds)")
+    print(f"  max abs error                         : {mt['max_abs']:.4e}  (peak {mt['peak']:.4e})")
+    print(f"  mean ratio relight/mitsuba            : {mt['ratio']:.5f}  "
+          f"(R G B: {' '.join(f'{x:.5f}' for x in mt['ratio_rgb'])})")
+    print(f"  wrote {out_dir}/{{mitsuba,mitsuba_seed1,relight}}.exr, "
+          f"{{mitsuba,relight}}.png, diff.png (full colour at |diff| = {scale:.3e})")
+    return row
+
+
+def print_table(rows):
+    print()
+    print("| scene | size | spp Mitsuba / relight | relative RMSE | noise floor (1 seed) | "
+          "mean ratio | max abs | time Mitsuba / relight |")
+    print("|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        if "error" in r:
+            print(f"| {r['scene']} | {r.get('size', '')} | {r.get('spp_mitsuba', '')} / "
+                  f"{r.get('spp_relight', '')} | — | — | — | — | {r['error']} |")
+            continue
+        print(f"| {r['scene']} | {r['size']} | {r['spp_mitsuba']} / {r['spp_relight']} | "
+              f"{r['rmse']:.2e} | {r['floor']:.2e} | {r['ratio']:.4f} | {r['max_abs']:.2e} | "
+              f"{r['t_mitsuba']:.1f} s / {r['t_relight']:.1f} s |")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("scene", nargs="?", type=Path, help="relight scene TOML")
+    ap.add_argument("--all", action="store_true", help=f"every scene in {SCENES_DIR}")
+    ap.add_argument("--spp", type=int, default=256,
+                    help="Mitsuba samples per pixel, per seed (default 256)")
+    ap.add_argument("--relight-spp", type=int, default=None,
+                    help="relight samples per pixel (default 4 × --spp)")
+    ap.add_argument("--relight", dest="binary", default=None,
+                    help="relight binary (default: target/release/relight, built if missing)")
+    ap.add_argument("-o", "--out", type=Path, default=Path("mitsuba-check"),
+                    help="output directory (with --all: one subdirectory per scene)")
+    ap.add_argument("--variant", default="scalar_rgb",
+                    help="Mitsuba variant (default scalar_rgb; llvm_ad_rgb is faster if libLLVM works)")
+    ap.add_argument("--seed", type=int, default=0, help="Mitsuba seed of the first render")
+    ap.add_argument("--twosided", action="store_true",
+                    help="wrap every BSDF in Mitsuba's `twosided` (relight shades both sides of "
+                         "quads and meshes; the default one-sided BSDFs expose orientation errors)")
+    ap.add_argument("--exposure", type=float, default=0.0, help="EV for the PNG previews")
+    ap.add_argument("--diff-scale", type=float, default=0.1,
+                    help="diff.png saturates at this fraction of the reference's 99th percentile")
+    args = ap.parse_args(argv)
+    if args.all == (args.scene is not None):
+        ap.error("give either SCENE.toml or --all")
+
+    init_mitsuba(args.variant)
+    args.binary = find_relight(args.binary)
+    scenes = sorted(SCENES_DIR.glob("*.toml")) if args.all else [args.scene]
+    rows, failed = [], False
+    for s in scenes:
+        print(f"{s}:")
+        out = args.out / s.stem if args.all else args.out
+        try:
+            rows.append(check_scene(s, args, out))
+        except Unsupported as e:
+            print(f"  cannot cross-check: {e}")
+            rows.append({"scene": s.name, "error": f"unsupported: {e}"})
+        if "error" in rows[-1]:
+            failed = True
+    if args.all or len(rows) > 1:
+        print_table(rows)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
