@@ -229,7 +229,7 @@ def build_mitsuba_dict(scene: dict, base: Path, twosided: bool = False):
         else:
             raise Unsupported(f"shape[{i}]: unknown type '{kind}'")
 
-    n_lights = 0
+    emitters = []  # (key in the Mitsuba dict, relight light name or None for the environment)
     for i, l in enumerate(scene.get("light", [])):
         color = [float(x) for x in l.get("color", [1.0, 1.0, 1.0])]
         kind = l["type"]
@@ -240,6 +240,7 @@ def build_mitsuba_dict(scene: dict, base: Path, twosided: bool = False):
                     f"light '{l['name']}': attenuation {att} — Mitsuba's point light is "
                     "physical inverse-square only ([0, 0, 1])"
                 )
+            emitters.append((f"light_{l['name']}", l["name"]))
             d[f"light_{l['name']}"] = {
                 "type": "point",
                 "position": _vec(l["position"], "position"),
@@ -247,6 +248,7 @@ def build_mitsuba_dict(scene: dict, base: Path, twosided: bool = False):
             }
         elif kind == "directional":
             # relight's `direction` is the direction the light travels; so is Mitsuba's.
+            emitters.append((f"light_{l['name']}", l["name"]))
             d[f"light_{l['name']}"] = {
                 "type": "directional",
                 "direction": _vec(l["direction"], "direction"),
@@ -254,7 +256,6 @@ def build_mitsuba_dict(scene: dict, base: Path, twosided: bool = False):
             }
         else:
             raise Unsupported(f"light '{l.get('name')}': unknown type '{kind}'")
-        n_lights += 1
 
     has_env = False
     if "environment" in scene:
@@ -280,24 +281,27 @@ def build_mitsuba_dict(scene: dict, base: Path, twosided: bool = False):
                     axis=_vec(rot["axis"], "rotation.axis"), angle=float(rot["degrees"])
                 )
             d["environment"] = env
+            emitters.append(("environment", None))
             has_env = True
             warnings.append(
                 "[environment]: Mitsuba's envmap interpolates texels bilinearly; relight's "
                 "`direct` samples the map as piecewise constant — expect small differences"
             )
-        n_lights += 1
 
     if bounces == 1:
-        # Direct lighting only. One emitter sample per light on average; BSDF samples only
-        # help with an environment (delta lights are never hit by them).
+        # Direct lighting only. emitter_samples must stay 1: Mitsuba's `direct` divides
+        # emitter samples by their count except for delta emitters (point, directional), which
+        # it weights 1 each, so emitter_samples = N makes every delta light N times too bright
+        # (measured: exactly 2× at N = 2, Mitsuba 3.9.1). BSDF samples only help with an
+        # environment (delta lights are never hit by them).
         d["integrator"] = {
             "type": "direct",
-            "emitter_samples": max(1, n_lights),
+            "emitter_samples": 1,
             "bsdf_samples": 1 if has_env else 0,
         }
     else:
         d["integrator"] = {"type": "path", "max_depth": bounces + 1, "rr_depth": 1000}
-    return d, warnings
+    return d, emitters, warnings
 
 
 # ---------------------------------------------------------------------------------------------
@@ -326,13 +330,13 @@ class RelightFailed(Exception):
     pass
 
 
-def run_relight(binary: Path, scene_path: Path, spp: int, out_exr: Path):
+def run_relight(binary: Path, scene_path: Path, spp: int, out_exr: Path, lighting: Path | None = None):
+    cmd = [str(binary), "direct", str(scene_path)]
+    if lighting is not None:
+        cmd.append(str(lighting))
+    cmd += ["--spp", str(spp), "-o", str(out_exr)]
     t = time.perf_counter()
-    p = subprocess.run(
-        [str(binary), "direct", str(scene_path), "--spp", str(spp), "-o", str(out_exr)],
-        capture_output=True,
-        text=True,
-    )
+    p = subprocess.run(cmd, capture_output=True, text=True)
     dt = time.perf_counter() - t
     if p.returncode != 0:
         msg = p.stderr.strip().splitlines()[-1] if p.stderr.strip() else f"exit {p.returncode}"
@@ -405,60 +409,107 @@ def metrics(relight, mitsuba, mitsuba2):
     return m
 
 
+def only_lighting(emitters, keep: str, path: Path):
+    """A relight lighting file that disables every emitter but `keep` (a Mitsuba dict key)."""
+    lines = []
+    for key, name in emitters:
+        if key == keep:
+            continue
+        lines.append("[environment]" if name is None else f"[light.{name}]")
+        lines.append("enabled = false\n")
+    path.write_text("\n".join(lines))
+    return path
+
+
+def print_metrics(mt, indent="  "):
+    print(f"{indent}pixels compared (either image nonzero): {mt['pixels']}")
+    print(f"{indent}relative RMSE relight vs mitsuba      : {mt['rmse']:.4e}")
+    print(f"{indent}relative RMSE relight vs mean of seeds: {mt['rmse_both']:.4e}")
+    print(f"{indent}noise floor (mitsuba seed 0 vs 1)     : {mt['seeds']:.4e}  "
+          f"→ expected RMSE vs a converged image {mt['floor']:.4e} (one seed), "
+          f"{mt['floor_both']:.4e} (mean of seeds)")
+    excess = math.sqrt(max(0.0, mt["rmse_both"] ** 2 - mt["floor_both"] ** 2))
+    print(f"{indent}excess over the noise (mean of seeds) : {excess:.4e}  "
+          "(relight's own noise + any systematic difference)")
+    print(f"{indent}max abs error                         : {mt['max_abs']:.4e}  (peak {mt['peak']:.4e})")
+    print(f"{indent}mean ratio relight/mitsuba            : {mt['ratio']:.5f}  "
+          f"(R G B: {' '.join(f'{x:.5f}' for x in mt['ratio_rgb'])})")
+
+
 def check_scene(scene_path: Path, args, out_dir: Path):
-    """Returns a result row (dict); raises Unsupported / RelightFailed."""
+    """Returns a result row (dict); raises Unsupported."""
     with open(scene_path, "rb") as f:
         scene = tomllib.load(f)
-    d, warnings = build_mitsuba_dict(scene, scene_path.parent, twosided=args.twosided)
+    d, emitters, warnings = build_mitsuba_dict(scene, scene_path.parent, twosided=args.twosided)
     for w in warnings:
         print(f"  warning: {w}")
     out_dir.mkdir(parents=True, exist_ok=True)
     r = scene.get("render", {})
     w, h = int(r.get("width", 256)), int(r.get("height", 256))
     relight_spp = args.relight_spp or 4 * args.spp
-
-    print(f"  mitsuba {mi.variant()}: {w}×{h}, {args.spp} spp × 2 seeds ...", flush=True)
-    m1, t1 = render_mitsuba(d, args.spp, seed=args.seed)
-    m2, t2 = render_mitsuba(d, args.spp, seed=args.seed + 1)
-    write_exr(out_dir / "mitsuba.exr", m1)
-    write_exr(out_dir / "mitsuba_seed1.exr", m2)
-    print(f"    {t1:.1f} s + {t2:.1f} s")
-
+    keys = [k for k, _ in emitters]
+    # Light is linear: render each emitter alone on both sides and sum. Mitsuba then never
+    # picks one light at random per sample, so its noise is only the pixel-area integration
+    # (and the environment's), and each light is compared on its own too.
+    groups = [[k] for k in keys] if (not args.joint and len(keys) > 1) else [keys]
     row = {
         "scene": scene_path.name, "size": f"{w}×{h}", "spp_mitsuba": args.spp,
-        "spp_relight": relight_spp, "t_mitsuba": t1, "t_relight": float("nan"),
+        "spp_relight": relight_spp, "t_mitsuba": 0.0, "t_relight": 0.0, "lights": len(keys),
     }
-    print(f"  relight direct: {relight_spp} spp ...", flush=True)
-    try:
-        rl, tr = run_relight(args.binary, scene_path, relight_spp, out_dir / "relight.exr")
-    except RelightFailed as e:
-        row["error"] = "relight: " + str(e).splitlines()[0]
-        print(f"  relight failed: {e}")
-        return row
-    row["t_relight"] = tr
-    print(f"    {tr:.1f} s")
-    if rl.shape != m1.shape:
-        raise RelightFailed(f"image sizes differ: relight {rl.shape}, mitsuba {m1.shape}")
+    print(f"  mitsuba {mi.variant()}: {w}×{h}, {args.spp} spp × 2 seeds"
+          f"{' per emitter' if len(groups) > 1 else ''}; relight direct: {relight_spp} spp",
+          flush=True)
+    totals = None
+    per = []
+    for group in groups:
+        dd = {k: v for k, v in d.items() if k not in keys or k in group}
+        m1, t1 = render_mitsuba(dd, args.spp, seed=args.seed)
+        m2, t2 = render_mitsuba(dd, args.spp, seed=args.seed + 1)
+        row["t_mitsuba"] += t1
+        label = "all" if len(groups) == 1 else group[0]
+        if len(groups) > 1:
+            lighting = only_lighting(emitters, group[0], out_dir / f"only_{label}.toml")
+            exr = out_dir / f"relight.{label}.exr"
+            write_exr(out_dir / f"mitsuba.{label}.exr", m1)
+        else:
+            lighting, exr = None, out_dir / "relight.exr"
+        try:
+            rl, tr = run_relight(args.binary, scene_path, relight_spp, exr, lighting)
+        except RelightFailed as e:
+            write_exr(out_dir / "mitsuba.exr", m1)
+            row["error"] = "relight: " + str(e).splitlines()[0]
+            print(f"  mitsuba rendered ({t1:.1f} s, wrote {out_dir}/mitsuba.exr); relight failed: {e}")
+            return row
+        row["t_relight"] += tr
+        if rl.shape != m1.shape:
+            raise Unsupported(f"image sizes differ: relight {rl.shape}, mitsuba {m1.shape}")
+        if len(groups) > 1:
+            mt = metrics(rl, m1, m2)
+            per.append((label, mt))
+            print(f"    {label:<20} RMSE {mt['rmse']:.3e}  floor {mt['floor']:.3e}  "
+                  f"ratio {mt['ratio']:.5f}  max abs {mt['max_abs']:.3e}  "
+                  f"({t1:.1f} s + {t2:.1f} s Mitsuba, {tr:.1f} s relight)", flush=True)
+        parts = (m1, m2, rl)
+        totals = parts if totals is None else tuple(x + y for x, y in zip(totals, parts))
+    m1, m2, rl = totals
+    write_exr(out_dir / "mitsuba.exr", m1)
+    write_exr(out_dir / "mitsuba_seed1.exr", m2)
+    if len(groups) > 1:
+        write_exr(out_dir / "relight.exr", rl)
 
     mt = metrics(rl, m1, m2)
     row.update(mt)
+    row["per_light"] = per
     exposure = 2.0 ** args.exposure
     write_png(out_dir / "mitsuba.png", _srgb8(m1 * exposure))
     write_png(out_dir / "relight.png", _srgb8(rl * exposure))
-    scale = args.diff_scale * max(float(np.percentile(m1[np.any(m1 != 0, axis=2)], 99)) if np.any(m1) else 1.0, 1e-12)
+    nz = np.any(m1 != 0, axis=2)
+    scale = args.diff_scale * max(float(np.percentile(m1[nz], 99)) if nz.any() else 1.0, 1e-12)
     write_diff_png(out_dir / "diff.png", rl, m1, scale)
-
-    print(f"  pixels compared (either image nonzero): {mt['pixels']}")
-    print(f"  relative RMSE relight vs mitsuba      : {mt['rmse']:.4e}")
-    print(f"  relative RMSE relight vs mean of seeds: {mt['rmse_both']:.4e}")
-    print(f"  noise floor (mitsuba seed 0 vs 1)     : {mt['seeds']:.4e}  "
-          f"→ expected RMSE vs a converged image {mt['floor']:.4e} (one seed), "
-          f"{mt['floor_both']:.4e} (mean of seeds)")
-    print(f"  max abs error                         : {mt['max_abs']:.4e}  (peak {mt['peak']:.4e})")
-    print(f"  mean ratio relight/mitsuba            : {mt['ratio']:.5f}  "
-          f"(R G B: {' '.join(f'{x:.5f}' for x in mt['ratio_rgb'])})")
-    print(f"  wrote {out_dir}/{{mitsuba,mitsuba_seed1,relight}}.exr, "
-          f"{{mitsuba,relight}}.png, diff.png (full colour at |diff| = {scale:.3e})")
+    print(f"  total ({row['t_mitsuba']:.1f} s Mitsuba per seed, {row['t_relight']:.1f} s relight):")
+    print_metrics(mt)
+    print(f"  wrote {out_dir}/: mitsuba.exr, mitsuba_seed1.exr, relight.exr, mitsuba.png, "
+          f"relight.png, diff.png (full colour at |diff| = {scale:.3e})")
     return row
 
 
@@ -482,8 +533,8 @@ def main(argv=None):
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("scene", nargs="?", type=Path, help="relight scene TOML")
     ap.add_argument("--all", action="store_true", help=f"every scene in {SCENES_DIR}")
-    ap.add_argument("--spp", type=int, default=256,
-                    help="Mitsuba samples per pixel, per seed (default 256)")
+    ap.add_argument("--spp", type=int, default=1024,
+                    help="Mitsuba samples per pixel, per seed and emitter (default 1024)")
     ap.add_argument("--relight-spp", type=int, default=None,
                     help="relight samples per pixel (default 4 × --spp)")
     ap.add_argument("--relight", dest="binary", default=None,
@@ -492,6 +543,9 @@ def main(argv=None):
                     help="output directory (with --all: one subdirectory per scene)")
     ap.add_argument("--variant", default="scalar_rgb",
                     help="Mitsuba variant (default scalar_rgb; llvm_ad_rgb is faster if libLLVM works)")
+    ap.add_argument("--joint", action="store_true",
+                    help="render all emitters together (Mitsuba then samples one light at random "
+                         "per sample: noisier); default: each emitter alone, then summed")
     ap.add_argument("--seed", type=int, default=0, help="Mitsuba seed of the first render")
     ap.add_argument("--twosided", action="store_true",
                     help="wrap every BSDF in Mitsuba's `twosided` (relight shades both sides of "
