@@ -446,7 +446,7 @@ def check_scene(scene_path: Path, args, out_dir: Path):
     out_dir.mkdir(parents=True, exist_ok=True)
     r = scene.get("render", {})
     w, h = int(r.get("width", 256)), int(r.get("height", 256))
-    relight_spp = args.relight_spp or 4 * args.spp
+    relight_spp = args.relight_spp or 2 * args.spp
     keys = [k for k, _ in emitters]
     # Light is linear: render each emitter alone on both sides and sum. Mitsuba then never
     # picks one light at random per sample, so its noise is only the pixel-area integration
@@ -533,10 +533,10 @@ def main(argv=None):
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("scene", nargs="?", type=Path, help="relight scene TOML")
     ap.add_argument("--all", action="store_true", help=f"every scene in {SCENES_DIR}")
-    ap.add_argument("--spp", type=int, default=1024,
-                    help="Mitsuba samples per pixel, per seed and emitter (default 1024)")
+    ap.add_argument("--spp", type=int, default=512,
+                    help="Mitsuba samples per pixel, per seed and emitter (default 512)")
     ap.add_argument("--relight-spp", type=int, default=None,
-                    help="relight samples per pixel (default 4 × --spp)")
+                    help="relight samples per pixel (default 2 × --spp; relight uses Sobol points)")
     ap.add_argument("--relight", dest="binary", default=None,
                     help="relight binary (default: target/release/relight, built if missing)")
     ap.add_argument("-o", "--out", type=Path, default=Path("mitsuba-check"),
