@@ -131,10 +131,9 @@ def material_dict(m: dict, twosided: bool) -> dict:
                 f"material '{name}': torrance_sparrow needs either eta + k (conductor) or ior"
             )
     elif kind in ("phong", "blinn_phong", "measured"):
-        raise Unsupported(
-            f"material '{name}': type '{kind}' has no exact Mitsuba 3 equivalent "
-            "(Mitsuba's `phong` plugin was removed in Mitsuba 3)"
-        )
+        why = ("Mitsuba 3 has no Phong-family BSDF" if kind != "measured" else
+               "Mitsuba's `measured` plugin reads its own RGL format; no mapping is written")
+        raise Unsupported(f"material '{name}': type '{kind}' has no exact Mitsuba 3 equivalent ({why})")
     else:
         raise Unsupported(f"material '{name}': unknown type '{kind}'")
     if twosided:
@@ -464,7 +463,6 @@ def check_scene(scene_path: Path, args, out_dir: Path):
     for group in groups:
         dd = {k: v for k, v in d.items() if k not in keys or k in group}
         m1, t1 = render_mitsuba(dd, args.spp, seed=args.seed)
-        m2, t2 = render_mitsuba(dd, args.spp, seed=args.seed + 1)
         row["t_mitsuba"] += t1
         label = "all" if len(groups) == 1 else group[0]
         if len(groups) > 1:
@@ -477,10 +475,15 @@ def check_scene(scene_path: Path, args, out_dir: Path):
             rl, tr = run_relight(args.binary, scene_path, relight_spp, exr, lighting)
         except RelightFailed as e:
             write_exr(out_dir / "mitsuba.exr", m1)
-            row["error"] = "relight: " + str(e).splitlines()[0]
-            print(f"  mitsuba rendered ({t1:.1f} s, wrote {out_dir}/mitsuba.exr); relight failed: {e}")
+            write_png(out_dir / "mitsuba.png", _srgb8(m1 * 2.0 ** args.exposure))
+            row["error"] = ("relight refused the scene (material not in this build?)"
+                            if "this relight build" in str(e) else
+                            "relight failed: " + str(e).splitlines()[0][:80])
+            print(f"  mitsuba rendered ({t1:.1f} s, wrote {out_dir}/mitsuba.exr, .png); "
+                  f"relight failed: {e}")
             return row
         row["t_relight"] += tr
+        m2, t2 = render_mitsuba(dd, args.spp, seed=args.seed + 1)  # the noise floor
         if rl.shape != m1.shape:
             raise Unsupported(f"image sizes differ: relight {rl.shape}, mitsuba {m1.shape}")
         if len(groups) > 1:
@@ -516,7 +519,7 @@ def check_scene(scene_path: Path, args, out_dir: Path):
 def print_table(rows):
     print()
     print("| scene | size | spp Mitsuba / relight | relative RMSE | noise floor (1 seed) | "
-          "mean ratio | max abs | time Mitsuba / relight |")
+          "mean ratio | max abs | time Mitsuba (1 seed) / relight |")
     print("|---|---|---|---|---|---|---|---|")
     for r in rows:
         if "error" in r:
