@@ -141,7 +141,25 @@ def material_dict(m: dict, twosided: bool) -> dict:
     return bsdf
 
 
-def build_mitsuba_dict(scene: dict, base: Path, twosided: bool = False):
+def relight_envmap_bitmap(path: Path, k: int):
+    """The lat-long map as relight reads it (texel (i, j) constant over
+    u ∈ [i/W, (i+1)/W), v ∈ [j/H, (j+1)/H), θ = πv), resampled for Mitsuba's `envmap`, which
+    puts texel (i', j') of a W'×H' bitmap at u = (i'+½)/W', θ = π·j'/(H'−1) (rows from pole to
+    pole; measured on Mitsuba 3.9.1: its lookups at those directions return the texel exactly)
+    and interpolates bilinearly. With W' = kW, H' = kH, each Mitsuba texel takes the relight
+    texel its centre lies in, so the two maps differ only within ~1/k texel of relight's texel
+    edges."""
+    a = np.array(mi.Bitmap(str(path)), dtype=np.float32)[..., :3]
+    h, w = a.shape[:2]
+    W, H = k * w, k * h
+    cols = np.minimum(((np.arange(W) + 0.5) / W * w).astype(np.int64), w - 1)
+    v = np.arange(H) / (H - 1)
+    rows = np.minimum((v * h).astype(np.int64), h - 1)
+    out = np.ascontiguousarray(a[rows][:, cols])
+    return mi.Bitmap(out, mi.Bitmap.PixelFormat.RGB)
+
+
+def build_mitsuba_dict(scene: dict, base: Path, twosided: bool = False, env_upsample: int = 8):
     """The Mitsuba scene dict and a list of warnings. Raises Unsupported."""
     warnings = []
     r = scene.get("render", {})
@@ -269,11 +287,22 @@ def build_mitsuba_dict(scene: dict, base: Path, twosided: bool = False):
         if e.get("enabled", True) is not True:
             pass
         else:
-            env = {
-                "type": "envmap",
-                "filename": str(base / e["file"]),
-                "scale": float(e.get("scale", 1.0)),
-            }
+            path = base / e["file"]
+            if env_upsample > 0:
+                env = {"type": "envmap", "bitmap": relight_envmap_bitmap(path, env_upsample)}
+                warnings.append(
+                    f"[environment]: Mitsuba gets the map upsampled {env_upsample}× with "
+                    "relight's texel centres (see relight_envmap_bitmap); --env-upsample 0 "
+                    "passes the file itself"
+                )
+            else:
+                env = {"type": "envmap", "filename": str(path)}
+                warnings.append(
+                    "[environment]: the file as Mitsuba's envmap: Mitsuba puts texel row j at "
+                    "θ = π·j/(H−1) and interpolates bilinearly, relight at θ = π(j+½)/H, "
+                    "piecewise constant — backgrounds differ by up to half a texel"
+                )
+            env["scale"] = float(e.get("scale", 1.0))
             rot = e.get("rotation")
             if rot is not None:
                 env["to_world"] = mi.ScalarTransform4f().rotate(
@@ -282,10 +311,6 @@ def build_mitsuba_dict(scene: dict, base: Path, twosided: bool = False):
             d["environment"] = env
             emitters.append(("environment", None))
             has_env = True
-            warnings.append(
-                "[environment]: Mitsuba's envmap interpolates texels bilinearly; relight's "
-                "`direct` samples the map as piecewise constant — expect small differences"
-            )
 
     if bounces == 1:
         # Direct lighting only. emitter_samples must stay 1: Mitsuba's `direct` divides
@@ -439,7 +464,8 @@ def check_scene(scene_path: Path, args, out_dir: Path):
     """Returns a result row (dict); raises Unsupported."""
     with open(scene_path, "rb") as f:
         scene = tomllib.load(f)
-    d, emitters, warnings = build_mitsuba_dict(scene, scene_path.parent, twosided=args.twosided)
+    d, emitters, warnings = build_mitsuba_dict(scene, scene_path.parent, twosided=args.twosided,
+                                               env_upsample=args.env_upsample)
     for w in warnings:
         print(f"  warning: {w}")
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -553,6 +579,10 @@ def main(argv=None):
     ap.add_argument("--twosided", action="store_true",
                     help="wrap every BSDF in Mitsuba's `twosided` (relight shades both sides of "
                          "quads and meshes; the default one-sided BSDFs expose orientation errors)")
+    ap.add_argument("--env-upsample", type=int, default=8,
+                    help="give Mitsuba the environment map upsampled k× with relight's texel "
+                         "placement (default 8); 0 passes the file (texel rows then differ by up "
+                         "to half a texel)")
     ap.add_argument("--exposure", type=float, default=0.0, help="EV for the PNG previews")
     ap.add_argument("--diff-scale", type=float, default=0.1,
                     help="diff.png saturates at this fraction of the reference's 99th percentile")
