@@ -4,10 +4,16 @@
     python3 tools/mitsuba_check.py SCENE.toml [--spp N] [--relight-spp M] [--relight BINARY] [-o DIR]
     python3 tools/mitsuba_check.py --all [--spp N] ...      # every scene in tools/mitsuba_scenes/
 
-Reads a relight scene TOML, builds the equivalent Mitsuba 3 scene (`mi.load_dict`), renders it
-twice (two seeds, for the noise floor), runs `relight direct` on the same scene, writes
-`mitsuba.exr`, `mitsuba_seed1.exr`, `relight.exr`, sRGB previews and a signed `diff.png` into DIR,
-and prints relative RMSE, max abs error, mean ratio and the noise floor.
+Reads a relight scene TOML, builds the equivalent Mitsuba 3 scene (`mi.load_dict`), and renders
+each emitter alone on both sides (Mitsuba: twice, two seeds, for the noise floor; relight:
+`relight direct` with a lighting file that disables the others), then sums them — light is
+linear, and Mitsuba then never picks one light at random per sample. Writes `mitsuba.exr`,
+`mitsuba_seed1.exr`, `relight.exr` (the sums, and `*.<light>.exr` per light), sRGB previews and a
+signed `diff.png` into DIR, and prints, per light and in total, relative RMSE
+sqrt(Σ(relight − mitsuba)² / Σ mitsuba²) over pixels where either image is nonzero, max abs
+error, mean ratio Σrelight / Σmitsuba, and the noise floor (the RMSE between the two Mitsuba
+seeds, / √2 for one render against a converged image). Exit status 1 if any scene could not be
+compared.
 
 Not needed by `cargo test`; needs `pip install -r tools/requirements.txt`.
 """
@@ -16,11 +22,8 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
-import shutil
 import subprocess
 import sys
-import tempfile
 import time
 import tomllib
 from pathlib import Path
@@ -375,7 +378,6 @@ def run_relight(binary: Path, scene_path: Path, spp: int, out_exr: Path, lightin
 
 def read_exr(path: Path):
     bmp = mi.Bitmap(str(path))
-    names = bmp.struct_().__repr__() if False else None  # noqa: F841 (kept simple)
     a = np.array(bmp, dtype=np.float32)
     if a.ndim == 2:
         a = a[..., None].repeat(3, axis=2)
@@ -481,6 +483,24 @@ def check_scene(scene_path: Path, args, out_dir: Path):
         "scene": scene_path.name, "size": f"{w}×{h}", "spp_mitsuba": args.spp,
         "spp_relight": relight_spp, "t_mitsuba": 0.0, "t_relight": 0.0, "lights": len(keys),
     }
+    # Does this relight build load the scene at all? (`relight info` only parses and plans.)
+    p = subprocess.run([str(args.binary), "info", str(scene_path)], capture_output=True, text=True)
+    if p.returncode != 0:
+        msg = p.stderr.strip().splitlines()[-1] if p.stderr.strip() else f"exit {p.returncode}"
+        known = "unknown material type" in msg or "unknown field" in msg
+        spp = min(args.spp, 64)
+        m1, t1 = render_mitsuba(d, spp, seed=args.seed)
+        write_exr(out_dir / "mitsuba.exr", m1)
+        write_png(out_dir / "mitsuba.png", _srgb8(m1 * 2.0 ** args.exposure))
+        print(f"  relight cannot load this scene: {msg}")
+        if known:
+            print("  (expected until relight's torrance_sparrow material is merged: this build "
+                  "does not know the material's keys)")
+        print(f"  the Mitsuba side loads and renders: {spp} spp in {t1:.1f} s, wrote "
+              f"{out_dir}/mitsuba.exr, mitsuba.png")
+        row["error"] = ("relight cannot load it (material not in this build)" if known
+                        else "relight cannot load it: " + msg[:80])
+        return row
     print(f"  mitsuba {mi.variant()}: {w}×{h}, {args.spp} spp × 2 seeds"
           f"{' per emitter' if len(groups) > 1 else ''}; relight direct: {relight_spp} spp",
           flush=True)
@@ -571,7 +591,7 @@ def main(argv=None):
     ap.add_argument("-o", "--out", type=Path, default=Path("mitsuba-check"),
                     help="output directory (with --all: one subdirectory per scene)")
     ap.add_argument("--variant", default="scalar_rgb",
-                    help="Mitsuba variant (default scalar_rgb; llvm_ad_rgb is faster if libLLVM works)")
+                    help="Mitsuba variant (default scalar_rgb; llvm_ad_rgb also loads here, needs libLLVM)")
     ap.add_argument("--joint", action="store_true",
                     help="render all emitters together (Mitsuba then samples one light at random "
                          "per sample: noisier); default: each emitter alone, then summed")
