@@ -61,6 +61,9 @@ def _vec(v, what):
 
 
 def _rgb(v):
+    """An RGB list, or a scalar (then grey), as a Mitsuba spectrum."""
+    if isinstance(v, (int, float)):
+        return float(v)
     return {"type": "rgb", "value": [float(x) for x in v]}
 
 
@@ -183,7 +186,7 @@ def build_mitsuba_dict(scene: dict, base: Path, twosided: bool = False, env_upsa
     sensor = {
         "type": "perspective",
         "fov_axis": "y",
-        "fov": float(c["fov_y"]),
+        "fov": float(c.get("fov_y", 40.0)),  # relight's default
         "near_clip": 1e-3,
         "far_clip": 1e6,
         "to_world": mi.ScalarTransform4f().look_at(
@@ -466,8 +469,11 @@ def check_scene(scene_path: Path, args, out_dir: Path):
     """Returns a result row (dict); raises Unsupported."""
     with open(scene_path, "rb") as f:
         scene = tomllib.load(f)
-    d, emitters, warnings = build_mitsuba_dict(scene, scene_path.parent, twosided=args.twosided,
-                                               env_upsample=args.env_upsample)
+    try:
+        d, emitters, warnings = build_mitsuba_dict(scene, scene_path.parent, twosided=args.twosided,
+                                                   env_upsample=args.env_upsample)
+    except KeyError as e:
+        raise Unsupported(f"missing key {e}") from None
     for w in warnings:
         print(f"  warning: {w}")
     out_dir.mkdir(parents=True, exist_ok=True)
