@@ -368,21 +368,10 @@ fn mirror_brdf_is_a_delta() {
 }
 
 #[test]
-fn max_bounces_above_one_needs_a_mirror() {
-    let text = two_spheres(8, 6, 1).replace("spp =", "max_bounces = 2\nspp =");
+fn max_bounces_is_bounded() {
+    let text = two_spheres(8, 6, 1).replace("spp =", "max_bounces = 17\nspp =");
     let e = Scene::from_toml(&text, "s.toml", ".")
         .unwrap_err()
         .to_string();
-    assert!(
-        e.contains("render.max_bounces") && e.contains("no shape here is a mirror"),
-        "{e}"
-    );
-    let e = Scene::from_toml(
-        &text.replace("max_bounces = 2", "max_bounces = 17"),
-        "s.toml",
-        ".",
-    )
-    .unwrap_err()
-    .to_string();
-    assert!(e.contains("render.max_bounces"), "{e}");
+    assert!(e.contains("render.max_bounces") && e.contains("16"), "{e}");
 }

@@ -4,13 +4,14 @@
 //! bit-identical whatever the number of threads.
 
 use super::estimate::{ShTransfer, ShadeContext};
+use super::path::{trace_path, PathEvent, SampleId};
 use super::{pixel_offset, stream_sample, Plan, Progress, Stream, TILE};
 use crate::basis::{Background, BasisMeta, BasisSet};
 use crate::error::{Error, Result};
-use crate::geometry::{offset_origin, SceneGeometry, SurfaceHit};
-use crate::material::Material;
+use crate::geometry::SceneGeometry;
 use crate::relight::Rig;
 use crate::scene::Scene;
+use crate::sh::eval_into;
 use glam::{DVec3, Vec3};
 use ndarray::{Array3, Array4};
 use rayon::prelude::*;
@@ -54,31 +55,56 @@ pub fn render_basis(scene: &Scene, plan: &Plan, progress: &dyn Progress) -> Resu
         let mut sh = vec![Vec3::ZERO; sh_range.len()];
         let mut scratch = vec![0.0f32; sh_range.len()];
         let (mut escaped, mut escaped_direction) = (DVec3::ZERO, Vec3::ZERO);
-        for_each_sample(&context, x, y, |sample| {
-            let t = sample.throughput;
-            let Some(hit) = &sample.hit else {
-                escaped += t.as_dvec3();
-                escaped_direction += sample.direction * t.element_sum();
-                return;
-            };
-            let wo = -sample.direction;
-            for (sum, &estimator) in sums.iter_mut().zip(&simple) {
-                add(sum, t * context.estimate(estimator, hit, wo));
-            }
-            if let Some(transfer) = &transfer {
-                sh.fill(Vec3::ZERO);
-                let u = stream_sample(
-                    scene.render.sampler,
-                    scene.render.seed,
-                    sample.pixel,
-                    sample.index,
-                    Stream::ShTransfer,
-                );
-                context.estimate_sh(transfer, hit, wo, u, &mut scratch, &mut sh);
-                for (sum, v) in sums[sh_range.clone()].iter_mut().zip(&sh) {
-                    add(sum, t * *v);
+        for_each_sample(&context, x, y, |id, origin, direction| {
+            trace_path(&context, id, origin, direction, |event| match event {
+                PathEvent::Escape {
+                    direction,
+                    throughput,
+                    direct_view: true,
+                } => {
+                    escaped += throughput.as_dvec3();
+                    escaped_direction += direction * throughput.element_sum();
                 }
-            }
+                PathEvent::Escape {
+                    direction,
+                    throughput,
+                    direct_view: false,
+                } => {
+                    // The environment through a mirror, seen from a shaded vertex: its SH
+                    // series in that direction.
+                    if let Some(transfer) = &transfer {
+                        eval_into(transfer.order, direction, &mut scratch);
+                        for (sum, &y) in sums[sh_range.clone()].iter_mut().zip(&scratch) {
+                            add(sum, throughput * y);
+                        }
+                    }
+                }
+                PathEvent::Vertex {
+                    hit,
+                    wo,
+                    throughput,
+                    depth,
+                } => {
+                    for (sum, &estimator) in sums.iter_mut().zip(&simple) {
+                        add(sum, throughput * context.estimate(estimator, hit, wo));
+                    }
+                    if let Some(transfer) = &transfer {
+                        sh.fill(Vec3::ZERO);
+                        let u = stream_sample(
+                            scene.render.sampler,
+                            scene.render.seed,
+                            id.pixel,
+                            id.index,
+                            Stream::ShTransfer,
+                            depth,
+                        );
+                        context.estimate_sh(transfer, hit, wo, u, &mut scratch, &mut sh);
+                        for (sum, v) in sums[sh_range.clone()].iter_mut().zip(&sh) {
+                            add(sum, throughput * *v);
+                        }
+                    }
+                }
+            });
         });
         let spp = scene.render.spp as f64;
         for (o, s) in out.chunks_exact_mut(3).zip(&sums) {
@@ -140,8 +166,9 @@ pub fn render_basis(scene: &Scene, plan: &Plan, progress: &dyn Progress) -> Resu
     })
 }
 
+/// `sum += v`, in f64.
 #[inline]
-fn add(sum: &mut [f64; 3], v: Vec3) {
+pub(super) fn add(sum: &mut [f64; 3], v: Vec3) {
     for c in 0..3 {
         sum[c] += v[c] as f64;
     }
@@ -189,26 +216,13 @@ where
         .collect()
 }
 
-/// One camera sample of a pixel: its ray and what it hit, after any mirrors on the way.
-pub(super) struct CameraSample {
-    pub pixel: u32,
-    pub index: u32,
-    /// Unit direction of the ray's last segment (the camera ray itself without mirrors).
-    pub direction: Vec3,
-    /// The first non-mirror surface the ray reaches, or `None` where it escapes (or the chain
-    /// is longer than `max_bounces` allows, when `throughput` is zero).
-    pub hit: Option<SurfaceHit>,
-    /// The product of the reflectances of the mirrors on the way (1 without mirrors).
-    pub throughput: Vec3,
-}
-
-/// Calls `shade` for each of the pixel's `spp` camera samples.
+/// Calls `shade(id, origin, direction)` for each of the pixel's `spp` camera rays.
 #[inline]
 pub(super) fn for_each_sample(
     context: &ShadeContext,
     x: u32,
     y: u32,
-    mut shade: impl FnMut(&CameraSample),
+    mut shade: impl FnMut(SampleId, Vec3, Vec3),
 ) {
     let settings = &context.scene.render;
     let camera = &context.scene.camera;
@@ -221,46 +235,6 @@ pub(super) fn for_each_sample(
             settings.width,
             settings.height,
         );
-        let hit = context.geometry.closest(camera.position, direction);
-        let (direction, hit, throughput) = follow_mirrors(context, direction, hit);
-        shade(&CameraSample {
-            pixel,
-            index,
-            direction,
-            hit,
-            throughput,
-        });
+        shade(SampleId { pixel, index }, camera.position, direction);
     }
-}
-
-/// Reflects a camera ray on through perfect mirrors. A chain of n mirrors then a surface is a
-/// path of n + 1 bounces; a chain of n mirrors then the environment, n bounces: longer paths
-/// than `max_bounces` carry nothing (zero throughput). A reflection that would leave below the
-/// geometric surface (possible where shading normals are interpolated) also ends the path.
-#[inline]
-fn follow_mirrors(
-    context: &ShadeContext,
-    mut direction: Vec3,
-    mut hit: Option<SurfaceHit>,
-) -> (Vec3, Option<SurfaceHit>, Vec3) {
-    let max_bounces = context.scene.render.max_bounces;
-    let (mut throughput, mut mirrors) = (Vec3::ONE, 0);
-    while let Some(h) = &hit {
-        let Material::Mirror(mirror) = &context.scene.materials[h.material].model else {
-            break;
-        };
-        mirrors += 1;
-        let n = h.shading_normal;
-        direction = (direction - 2.0 * direction.dot(n) * n).normalize_or_zero();
-        if mirrors > max_bounces || direction.dot(h.geometric_normal) <= 0.0 {
-            return (direction, None, Vec3::ZERO);
-        }
-        throughput *= mirror.reflectance;
-        let origin = offset_origin(h.position, h.geometric_normal, h.error_scale);
-        hit = context.geometry.closest(origin, direction);
-    }
-    if hit.is_some() && mirrors + 1 > max_bounces {
-        return (direction, None, Vec3::ZERO);
-    }
-    (direction, hit, throughput)
 }

@@ -6,8 +6,9 @@
 //! `tests/linearity.rs`). The environment is not projected to SH here: `direct` importance-samples
 //! the full map (one direction per camera sample), so it is the ground truth for SH truncation.
 
-use super::basis_render::{for_each_sample, render_tiles};
+use super::basis_render::{add, for_each_sample, render_tiles};
 use super::estimate::{EnvironmentLight, ShadeContext};
+use super::path::{trace_path, PathEvent};
 use super::{stream_sample, Estimator, Plan, Progress, Stream};
 use crate::environment::MapSampler;
 use crate::error::Result;
@@ -58,37 +59,47 @@ pub fn render_direct(
     let shadows = plan.environment.as_ref().is_some_and(|e| e.shadows);
     let tiles = render_tiles(scene, 3, progress, |x, y, out| {
         let mut sum = [0.0f64; 3];
-        for_each_sample(&context, x, y, |sample| {
-            let t = sample.throughput;
-            let Some(hit) = &sample.hit else {
-                if let Some(env) = &environment {
-                    let l = t * env.setting.radiance(sample.direction);
-                    for c in 0..3 {
-                        sum[c] += l[c] as f64;
+        for_each_sample(&context, x, y, |id, origin, direction| {
+            trace_path(&context, id, origin, direction, |event| match event {
+                // Seen directly or through mirrors: the map itself, in both cases.
+                PathEvent::Escape {
+                    direction,
+                    throughput,
+                    ..
+                } => {
+                    if let Some(env) = &environment {
+                        add(&mut sum, throughput * env.setting.radiance(direction));
                     }
                 }
-                return;
-            };
-            let wo = -sample.direction;
-            for &(estimator, weight) in &lit {
-                let v = t * context.estimate(estimator, hit, wo);
-                for c in 0..3 {
-                    sum[c] += weight[c] as f64 * v[c] as f64;
+                PathEvent::Vertex {
+                    hit,
+                    wo,
+                    throughput,
+                    depth,
+                } => {
+                    for &(estimator, weight) in &lit {
+                        // The weight multiplies in f64, as the relight's sum is compared with it.
+                        let v = throughput * context.estimate(estimator, hit, wo);
+                        for c in 0..3 {
+                            sum[c] += weight[c] as f64 * v[c] as f64;
+                        }
+                    }
+                    if let Some(env) = &environment {
+                        let u = stream_sample(
+                            scene.render.sampler,
+                            scene.render.seed,
+                            id.pixel,
+                            id.index,
+                            Stream::EnvironmentLight,
+                            depth,
+                        );
+                        add(
+                            &mut sum,
+                            throughput * context.estimate_environment(env, shadows, hit, wo, u),
+                        );
+                    }
                 }
-            }
-            if let Some(env) = &environment {
-                let u = stream_sample(
-                    scene.render.sampler,
-                    scene.render.seed,
-                    sample.pixel,
-                    sample.index,
-                    Stream::EnvironmentLight,
-                );
-                let v = t * context.estimate_environment(env, shadows, hit, wo, u);
-                for c in 0..3 {
-                    sum[c] += v[c] as f64;
-                }
-            }
+            });
         });
         for c in 0..3 {
             out[c] = (sum[c] / scene.render.spp as f64) as f32;

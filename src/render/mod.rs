@@ -4,6 +4,7 @@
 mod basis_render;
 mod direct;
 mod estimate;
+mod path;
 mod plan;
 mod progress;
 mod sampler;

@@ -66,6 +66,8 @@ pub struct Plan {
     pub terms: Vec<TermPlan>,
     pub environment: Option<EnvironmentPlan>,
     pub features: Features,
+    /// `[render] max_bounces`: 1 is direct lighting; more continues paths (see `render/path.rs`).
+    pub max_bounces: u32,
 }
 
 impl Plan {
@@ -121,6 +123,7 @@ impl Plan {
             terms,
             environment,
             features: Features::of(scene),
+            max_bounces: scene.render.max_bounces,
         }
     }
 
@@ -255,6 +258,13 @@ impl fmt::Display for Plan {
                 .map(|s| format!("{s:?}").to_lowercase())
                 .collect();
             writeln!(f, "mesh shading: {}", modes.join(", "))?;
+        }
+        match self.max_bounces {
+            1 => writeln!(f, "paths: direct lighting only (max_bounces = 1); mirrors show the environment")?,
+            n => writeln!(
+                f,
+                "paths: up to {n} bounces; each shaded vertex adds every term, then the path continues by the material's importance sampling; mirrors reflect paths on"
+            )?,
         }
         write!(f, "primitives: {}", self.features.primitives)
     }

@@ -33,10 +33,13 @@ pub enum Stream {
     ShTransfer = 1,
     /// Directions sampled from the environment map (`direct`'s ground truth).
     EnvironmentLight = 2,
+    /// The direction a path continues in from a shaded vertex (interreflection).
+    Continue = 3,
 }
 
-/// A 2D point in [0, 1)² for sample `sample` of pixel `pixel` in estimator stream `stream`,
-/// seeded from (scene seed, pixel, stream): Owen-scrambled Sobol, or independent uniform points
+/// A 2D point in [0, 1)² for sample `sample` of pixel `pixel` in estimator stream `stream` at
+/// path vertex `depth` (0: where the camera ray lands), seeded from (scene seed, pixel, stream,
+/// depth): Owen-scrambled Sobol, or independent uniform points
 /// when the scene's sampler is [`PixelSampler::Random`] (so that a convergence comparison
 /// changes every stream, not only the sub-pixel positions).
 #[inline]
@@ -46,8 +49,9 @@ pub fn stream_sample(
     pixel: u32,
     sample: u32,
     stream: Stream,
+    depth: u32,
 ) -> (f32, f32) {
-    let s = hash(pixel_seed(seed, pixel) ^ hash(stream as u32));
+    let s = hash(pixel_seed(seed, pixel) ^ hash(stream as u32 + (depth << 8)));
     match sampler {
         PixelSampler::Random => (
             unit_float(hash(s ^ hash(sample.wrapping_mul(2)))),

@@ -47,22 +47,6 @@ pub(super) fn load(source: &Source, base: &Path) -> Result<Scene> {
         .enumerate()
         .map(|(i, s)| check.shape(s, i, &materials, base))
         .collect::<Result<Vec<_>>>()?;
-    if let Some(v) = raw
-        .render
-        .as_ref()
-        .and_then(|r| r.get_ref().max_bounces.as_ref())
-    {
-        let mirrors = shapes
-            .iter()
-            .any(|s| matches!(materials[s.material].model, Material::Mirror(_)));
-        if render.max_bounces > 1 && !mirrors {
-            return Err(check.error(
-                &v.span(),
-                "render.max_bounces",
-                "max_bounces > 1 adds the paths through mirrors only (interreflection between other surfaces is not implemented), and no shape here is a mirror",
-            ));
-        }
-    }
     let mut lights: Vec<Light> = Vec::new();
     for (i, l) in raw.light.iter().enumerate() {
         let light = check.light(l, i)?;

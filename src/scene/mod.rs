@@ -62,7 +62,7 @@ impl Default for RenderSettings {
     }
 }
 
-/// The largest `max_bounces` accepted: the longest mirror chain a camera ray follows is one less.
+/// The largest `max_bounces` accepted (each bounce past the first multiplies the render's cost).
 pub const MAX_BOUNCES: u32 = 16;
 
 /// The largest `spp` the Sobol sampler supports (2¹⁶ points per sequence).
