@@ -4,14 +4,28 @@
 //! Convention for every model: directions are in the local shading frame (z = shading normal),
 //! both pointing away from the surface, and `eval` returns the BRDF value **without** the cosine
 //! of the incident angle; the estimator multiplies by `cos θi`.
+//!
+//! The models: [`Lambert`], [`Phong`], [`BlinnPhong`], [`TorranceSparrow`] (microfacets: Beckmann
+//! or GGX, Smith or V-groove masking, conductor or dielectric Fresnel, optional diffuse base) and
+//! [`Measured`] (MERL tables). Each file opens with its formula, parameters and paper.
 
+mod blinn_phong;
 mod frame;
+pub mod fresnel;
 mod lambert;
+mod measured;
+pub mod microfacet;
 mod phong;
+mod torrance_sparrow;
 
+pub use blinn_phong::BlinnPhong;
 pub use frame::Frame;
+pub use fresnel::Fresnel;
 pub use lambert::Lambert;
+pub use measured::{write_merl, Measured, MERL_DIMENSIONS, MERL_FILE_BYTES, MERL_SCALE};
+pub use microfacet::{Distribution, Masking};
 pub use phong::Phong;
+pub use torrance_sparrow::{TorranceSparrow, TorranceSparrowParams, MIN_ALPHA};
 
 use glam::Vec3;
 
@@ -38,6 +52,12 @@ pub fn sample_cosine(u: (f32, f32)) -> Vec3 {
     Vec3::new(r * phi.cos(), r * phi.sin(), (1.0 - u.0).max(0.0).sqrt())
 }
 
+/// Rec.709 luminance of a linear RGB colour (the share a mixture sampler gives each lobe).
+#[inline]
+pub fn luminance(c: Vec3) -> f32 {
+    c.dot(Vec3::new(0.2126, 0.7152, 0.0722))
+}
+
 /// A named material of the scene.
 #[derive(Clone, Debug, PartialEq)]
 pub struct NamedMaterial {
@@ -50,6 +70,23 @@ pub struct NamedMaterial {
 pub enum Material {
     Lambert(Lambert),
     Phong(Phong),
+    BlinnPhong(BlinnPhong),
+    TorranceSparrow(TorranceSparrow),
+    Measured(Measured),
+}
+
+/// Applies `$body` to the model inside any [`Material`]: the one place that lists the variants
+/// for forwarding.
+macro_rules! each_model {
+    ($material:expr, $m:ident => $body:expr) => {
+        match $material {
+            Material::Lambert($m) => $body,
+            Material::Phong($m) => $body,
+            Material::BlinnPhong($m) => $body,
+            Material::TorranceSparrow($m) => $body,
+            Material::Measured($m) => $body,
+        }
+    };
 }
 
 impl Material {
@@ -58,6 +95,9 @@ impl Material {
         match self {
             Material::Lambert(_) => "lambert",
             Material::Phong(_) => "phong",
+            Material::BlinnPhong(_) => "blinn_phong",
+            Material::TorranceSparrow(_) => "torrance_sparrow",
+            Material::Measured(_) => "measured",
         }
     }
 }
@@ -65,34 +105,19 @@ impl Material {
 impl Brdf for Material {
     #[inline]
     fn eval(&self, wo: Vec3, wi: Vec3) -> Vec3 {
-        match self {
-            Material::Lambert(m) => m.eval(wo, wi),
-            Material::Phong(m) => m.eval(wo, wi),
-        }
+        each_model!(self, m => m.eval(wo, wi))
     }
     fn ambient_albedo(&self) -> Vec3 {
-        match self {
-            Material::Lambert(m) => m.ambient_albedo(),
-            Material::Phong(m) => m.ambient_albedo(),
-        }
+        each_model!(self, m => m.ambient_albedo())
     }
     fn has_specular(&self) -> bool {
-        match self {
-            Material::Lambert(m) => m.has_specular(),
-            Material::Phong(m) => m.has_specular(),
-        }
+        each_model!(self, m => m.has_specular())
     }
     #[inline]
     fn sample(&self, wo: Vec3, u: (f32, f32)) -> Option<(Vec3, Vec3)> {
-        match self {
-            Material::Lambert(m) => m.sample(wo, u),
-            Material::Phong(m) => m.sample(wo, u),
-        }
+        each_model!(self, m => m.sample(wo, u))
     }
     fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
-        match self {
-            Material::Lambert(m) => m.pdf(wo, wi),
-            Material::Phong(m) => m.pdf(wo, wi),
-        }
+        each_model!(self, m => m.pdf(wo, wi))
     }
 }

@@ -8,7 +8,7 @@
 //! keeps the albedo ≤ 1), `exponent` n ≥ 0 (large n approaches a mirror; 1e6 stays finite since
 //! `cos α ≤ 1`). The specular colour is that of the source ("good model for plastic").
 
-use super::{sample_cosine, Brdf, Frame};
+use super::{luminance, sample_cosine, Brdf, Frame};
 use glam::Vec3;
 use std::f32::consts::{FRAC_1_PI, PI};
 
@@ -35,7 +35,6 @@ impl Phong {
     /// The probability of sampling the specular lobe rather than the cosine: the lobe's share
     /// of the luminance of kd + ks.
     fn specular_probability(&self) -> f32 {
-        let luminance = |c: Vec3| c.dot(Vec3::new(0.2126, 0.7152, 0.0722));
         let (d, s) = (luminance(self.diffuse), luminance(self.specular));
         if s > 0.0 {
             s / (d + s)

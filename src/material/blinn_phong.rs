@@ -1,0 +1,120 @@
+//! Normalised Blinn–Phong (Blinn 1977, "Models of light reflection for computer synthesized
+//! pictures"; the energy normalisation of Akenine-Möller et al., *Real-Time Rendering*): a
+//! Lambertian base plus a lobe around the normal in the half vector,
+//!
+//! `f(wo, wi) = kd/π + ks · (n + 8)/(8π) · cosⁿθh`, with `h = (wo + wi)/|wo + wi|`, `cosθh = h·n`.
+//!
+//! Symmetric in `wo` and `wi` by construction (`h` is computed from `wo + wi`, which is exactly
+//! `wi + wo` in floating point). Parameters as for `phong`: `diffuse` kd and `specular` ks (RGB,
+//! ≥ 0; kd + ks ≤ 1 keeps the albedo ≤ 1 up to the ≈ 1% the approximate normalisation
+//! overshoots at moderate n), `exponent` n ≥ 0 (n = 1e6 stays finite since `cosθh ≤ 1`; the peak
+//! is (n + 8)/(8π)·ks). The lobe alone reflects, at normal incidence,
+//! `(n + 8)·[2/(n+4) − 1/(n+2) − 2^(1−(n+4)/2)/(n+4) + 2^(−(n+2)/2)/(n+2)]` (→ 1 as n → ∞, = 1 at
+//! n = 0); `tests/materials.rs` checks it. A Blinn–Phong exponent n is close to a Phong exponent n/4
+//! (`cosⁿ(α/2) ≈ exp(−nα²/8)`).
+//!
+//! Sampling: a mixture of cosine sampling and the half-vector lobe `pdf_h = (n + 1)/(2π)·cosⁿθh`
+//! (`cosθh = u^(1/(n+1))`), reflected about `h` and converted by the Jacobian `1/(4 wo·h)`; the
+//! lobe is picked with the share of ks in the luminance of kd + ks. Reflected directions below
+//! the surface are dropped, so the pdf integrates to ≤ 1 over the upper hemisphere.
+
+use super::{luminance, sample_cosine, Brdf};
+use glam::Vec3;
+use std::f32::consts::{FRAC_1_PI, PI};
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BlinnPhong {
+    pub diffuse: Vec3,
+    pub specular: Vec3,
+    pub exponent: f32,
+}
+
+/// `cosθh` of the half vector of `wo` and `wi` and `wo·h`, both from `s = wo + wi` so that they
+/// are exactly symmetric in the two directions; `None` when `s` vanishes (opposite directions).
+#[inline]
+pub(crate) fn half_vector(wo: Vec3, wi: Vec3) -> Option<(Vec3, f32)> {
+    let s = wo + wi;
+    let length = s.length();
+    (length > 0.0).then(|| (s / length, 0.5 * length))
+}
+
+impl BlinnPhong {
+    /// The scalar lobe `(n + 8)/(8π) · cosⁿθh` (no horizon test).
+    #[inline]
+    pub fn lobe(&self, wo: Vec3, wi: Vec3) -> f32 {
+        match half_vector(wo, wi) {
+            Some((h, _)) if h.z > 0.0 => {
+                (self.exponent + 8.0) / (8.0 * PI) * h.z.min(1.0).powf(self.exponent)
+            }
+            _ => 0.0,
+        }
+    }
+
+    fn specular_probability(&self) -> f32 {
+        let (d, s) = (luminance(self.diffuse), luminance(self.specular));
+        if s > 0.0 {
+            s / (d + s)
+        } else {
+            0.0
+        }
+    }
+
+    /// The density of the lobe sampler in `wi`: `(n + 1)/(2π)·cosⁿθh / (4 wo·h)`.
+    fn lobe_pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        match half_vector(wo, wi) {
+            Some((h, wo_dot_h)) if h.z > 0.0 => {
+                (self.exponent + 1.0) / (2.0 * PI) * h.z.min(1.0).powf(self.exponent)
+                    / (4.0 * wo_dot_h)
+            }
+            _ => 0.0,
+        }
+    }
+}
+
+impl Brdf for BlinnPhong {
+    #[inline]
+    fn eval(&self, wo: Vec3, wi: Vec3) -> Vec3 {
+        if wo.z <= 0.0 || wi.z <= 0.0 {
+            return Vec3::ZERO;
+        }
+        self.diffuse * FRAC_1_PI + self.specular * self.lobe(wo, wi)
+    }
+    fn ambient_albedo(&self) -> Vec3 {
+        self.diffuse
+    }
+    fn has_specular(&self) -> bool {
+        self.specular != Vec3::ZERO
+    }
+    fn sample(&self, wo: Vec3, u: (f32, f32)) -> Option<(Vec3, Vec3)> {
+        if wo.z <= 0.0 {
+            return None;
+        }
+        let p = self.specular_probability();
+        let wi = if u.0 < p {
+            let cos_h = (u.0 / p).powf(1.0 / (self.exponent + 1.0));
+            let sin_h = (1.0 - cos_h * cos_h).max(0.0).sqrt();
+            let phi = 2.0 * PI * u.1;
+            let h = Vec3::new(sin_h * phi.cos(), sin_h * phi.sin(), cos_h);
+            // A facet facing away from wo would reflect through it: not a sample of the lobe.
+            let wo_dot_h = wo.dot(h);
+            if wo_dot_h <= 0.0 {
+                return None;
+            }
+            2.0 * wo_dot_h * h - wo
+        } else {
+            sample_cosine(((u.0 - p) / (1.0 - p), u.1))
+        };
+        if wi.z <= 0.0 {
+            return None;
+        }
+        let pdf = self.pdf(wo, wi);
+        (pdf > 0.0).then(|| (wi, self.eval(wo, wi) * (wi.z / pdf)))
+    }
+    fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        if wi.z <= 0.0 || wo.z <= 0.0 {
+            return 0.0;
+        }
+        let p = self.specular_probability();
+        p * self.lobe_pdf(wo, wi) + (1.0 - p) * wi.z * FRAC_1_PI
+    }
+}
