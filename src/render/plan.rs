@@ -141,32 +141,65 @@ impl Plan {
 
 /// The SH order of a scene's environment and the reason for it. `"auto"` keeps the bands a
 /// material can reflect: 2 for Lambertian surfaces (the clamped cosine keeps 99% of its energy
-/// in l ≤ 2, Ramamoorthi–Hanrahan 2001); for Phong lobes of exponent n, whose band attenuation is
-/// about exp(−l²/2n), the l where it falls below 5%: ⌈√(2n ln 20)⌉ ≈ 2.45√n, at most 16.
+/// in l ≤ 2, Ramamoorthi–Hanrahan 2001); the largest order any glossy lobe needs otherwise
+/// (see [`lobe_order`]).
 pub fn sh_order(scene: &Scene) -> (u32, String) {
     match scene.render.sh_order {
         ShOrder::Fixed(l) => (l, format!("sh_order = {l}")),
-        ShOrder::Auto => {
-            let exponent = scene
-                .materials
-                .iter()
-                .filter_map(|m| match &m.model {
-                    Material::Phong(p) if p.has_specular() => Some(p.exponent),
-                    _ => None,
-                })
-                .fold(None, |a: Option<f32>, n| Some(a.map_or(n, |a| a.max(n))));
-            match exponent {
-                None => (
-                    2,
-                    "auto: Lambertian transfer is 99% in bands l ≤ 2".to_string(),
-                ),
-                Some(n) => {
-                    let l = ((2.0 * n as f64 * 20f64.ln()).sqrt().ceil() as u32).clamp(2, 16);
-                    (l, format!("auto: a phong lobe of exponent {n} attenuates band l by ≈ exp(−l²/2n), below 5% from l = {l} (capped at 16)"))
-                }
-            }
-        }
+        ShOrder::Auto => scene
+            .materials
+            .iter()
+            .filter_map(|m| lobe_order(&m.model))
+            .max_by_key(|(l, _)| *l)
+            .unwrap_or((
+                2,
+                "auto: Lambertian transfer is 99% in bands l ≤ 2".to_string(),
+            )),
     }
+}
+
+/// The order a material's glossy lobe needs, or `None` for a diffuse one. A Phong lobe of
+/// exponent n attenuates band l by about exp(−l²/2n): below 5% from l = ⌈√(2n ln 20)⌉ ≈ 2.45√n,
+/// kept in 2..=16. Other lobes map to an equivalent Phong exponent: Blinn–Phong n → n/4
+/// (cosⁿ(α/2) ≈ exp(−nα²/8)); a microfacet α → (2/α² − 2)/4 (Walter et al. 2007: Beckmann α
+/// matches a half-vector exponent 2/α² − 2, then /4 as for Blinn–Phong). A measured table has
+/// no exponent: order 8, which keeps a Phong lobe up to n ≈ 10 (set `sh_order` for shinier data).
+fn lobe_order(model: &Material) -> Option<(u32, String)> {
+    let (n, what) =
+        match model {
+            Material::Lambert(_) => return None,
+            Material::Measured(_) => return Some((
+                8,
+                "auto: a measured BRDF has no exponent; order 8 keeps a Phong lobe up to n ≈ 10"
+                    .to_string(),
+            )),
+            Material::Phong(p) if p.has_specular() => (
+                p.exponent as f64,
+                format!("a phong lobe of exponent {}", p.exponent),
+            ),
+            Material::BlinnPhong(b) if b.has_specular() => (
+                b.exponent as f64 / 4.0,
+                format!(
+                    "a blinn_phong lobe of exponent {} (≈ phong n/4)",
+                    b.exponent
+                ),
+            ),
+            Material::TorranceSparrow(t) => {
+                let alpha = t.params.alpha as f64;
+                (
+                    (2.0 / (alpha * alpha) - 2.0).max(0.0) / 4.0,
+                    format!("a microfacet lobe of alpha {alpha} (≈ phong (2/α² − 2)/4)"),
+                )
+            }
+            Material::Phong(_) | Material::BlinnPhong(_) => return None,
+        };
+    let l = ((2.0 * n * 20f64.ln()).sqrt().ceil().min(16.0) as u32).max(2);
+    Some((
+        l,
+        format!(
+            "auto: {what} attenuates band l by ≈ exp(−l²/2n), below 5% from l = {l} (capped at 16)"
+        ),
+    ))
 }
 
 impl Features {

@@ -1,12 +1,12 @@
 //! Raw scene → validated [`Scene`]: every check that can name a file, a line and a key.
 
 use super::check::{present, Check};
-use super::raw::{RawAmbient, RawCamera, RawLight, RawMaterial, RawRender, RawScene, RawShape, S};
+use super::raw::{RawAmbient, RawCamera, RawLight, RawRender, RawScene, RawShape, S};
 use super::{PixelSampler, RenderSettings, Scene, ShOrder, Source, MAX_SH_ORDER, MAX_SPP};
 use crate::error::Result;
 use crate::geometry::{load_obj, Camera, Shading, Shape, ShapeGeometry};
 use crate::light::{Ambient, Light, LightKind};
-use crate::material::{Lambert, Material, NamedMaterial, Phong};
+use crate::material::NamedMaterial;
 use glam::Vec3;
 use std::path::Path;
 use std::sync::Arc;
@@ -29,7 +29,7 @@ pub(super) fn load(source: &Source, base: &Path) -> Result<Scene> {
     };
     let mut materials: Vec<NamedMaterial> = Vec::new();
     for (i, m) in raw.material.iter().enumerate() {
-        let material = check.material(m, i)?;
+        let material = check.material(m, i, base)?;
         if materials.iter().any(|other| other.name == material.name) {
             return Err(check.error(
                 &m.span(),
@@ -158,73 +158,6 @@ impl Check<'_> {
                 "the view direction must be non-zero and not parallel to `up`",
             )
         })
-    }
-
-    fn material(&self, m: &S<RawMaterial>, i: usize) -> Result<NamedMaterial> {
-        let (span, m) = (m.span(), m.get_ref());
-        let prefix = format!("material[{i}]");
-        let key = |k: &str| format!("{prefix}.{k}");
-        let name = self
-            .required(&m.name, &span, &key("name"))?
-            .get_ref()
-            .clone();
-        let kind = self.required(&m.kind, &span, &key("type"))?;
-        let keys = [
-            present("name", &m.name),
-            present("type", &m.kind),
-            present("albedo", &m.albedo),
-            present("diffuse", &m.diffuse),
-            present("specular", &m.specular),
-            present("exponent", &m.exponent),
-        ];
-        let model = match kind.get_ref().as_str() {
-            "lambert" => {
-                self.only(
-                    &prefix,
-                    &keys,
-                    &["name", "type", "albedo"],
-                    "a lambert material",
-                )?;
-                let albedo = self.color(
-                    self.required(&m.albedo, &span, &key("albedo"))?,
-                    &key("albedo"),
-                )?;
-                Material::Lambert(Lambert { albedo })
-            }
-            "phong" => {
-                self.only(
-                    &prefix,
-                    &keys,
-                    &["name", "type", "diffuse", "specular", "exponent"],
-                    "a phong material",
-                )?;
-                let diffuse = self.color(
-                    self.required(&m.diffuse, &span, &key("diffuse"))?,
-                    &key("diffuse"),
-                )?;
-                let specular = self.color(
-                    self.required(&m.specular, &span, &key("specular"))?,
-                    &key("specular"),
-                )?;
-                let exponent = self.non_negative(
-                    self.required(&m.exponent, &span, &key("exponent"))?,
-                    &key("exponent"),
-                )?;
-                Material::Phong(Phong {
-                    diffuse,
-                    specular,
-                    exponent,
-                })
-            }
-            other => {
-                return Err(self.error(
-                    &kind.span(),
-                    &key("type"),
-                    format!("unknown material type '{other}' (lambert, phong)"),
-                ))
-            }
-        };
-        Ok(NamedMaterial { name, model })
     }
 
     fn shape(

@@ -4,6 +4,7 @@
 pub(crate) mod check;
 mod environment;
 mod load;
+mod material;
 pub(crate) mod raw;
 mod source;
 

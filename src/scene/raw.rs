@@ -55,6 +55,17 @@ pub struct RawMaterial {
     pub diffuse: Option<S<Vec3Raw>>,
     pub specular: Option<S<Vec3Raw>>,
     pub exponent: Option<S<f64>>,
+    // torrance_sparrow
+    pub distribution: Option<S<String>>,
+    pub alpha: Option<S<f64>>,
+    pub masking: Option<S<String>>,
+    pub eta: Option<S<Vec3Raw>>,
+    pub k: Option<S<Vec3Raw>>,
+    pub ior: Option<S<f64>>,
+    pub specular_reflectance: Option<S<Vec3Raw>>,
+    pub diffuse_reflectance: Option<S<Vec3Raw>>,
+    // measured
+    pub file: Option<S<String>>,
 }
 
 #[derive(Deserialize)]
