@@ -196,7 +196,7 @@ impl Brdf for TorranceSparrow {
             return None;
         }
         let (wi64, pdf) = (wi.as_dvec3(), self.pdf_f64(wo64, wi.as_dvec3()));
-        if !(pdf > 0.0) {
+        if pdf.is_nan() || pdf <= 0.0 {
             return None;
         }
         let weight = self.eval_f64(wo64, wi64) * (wi64.z / pdf);

@@ -154,3 +154,64 @@ fn negative_entries_are_missing_data() {
     assert_eq!(m.eval(at(0.5, 0.0), at(0.7, 2.0)), Vec3::ZERO);
     assert_eq!(m.ambient_albedo(), Vec3::ZERO);
 }
+
+/// `(θd, φd)` of a pair as `measured.rs` defines them (h → z by −φh about z, −θh about y).
+fn difference_angles(wo: Vec3, wi: Vec3) -> (f64, f64) {
+    let (o, i) = (wo.as_dvec3(), wi.as_dvec3());
+    let h = (o + i).normalize();
+    let (theta_h, phi_h) = ((h.x * h.x + h.y * h.y).sqrt().atan2(h.z), h.y.atan2(h.x));
+    let (s, c) = phi_h.sin_cos();
+    let v = DVec3::new(i.x * c + i.y * s, i.y * c - i.x * s, i.z);
+    let (s, c) = theta_h.sin_cos();
+    let d = DVec3::new(v.x * c - v.z * s, v.y, v.x * s + v.z * c);
+    ((d.x * d.x + d.y * d.y).sqrt().atan2(d.z), d.y.atan2(d.x))
+}
+
+/// The pair at `(θh, θd, φd)` with φh = `phi_h`.
+fn pair(theta_h: f64, theta_d: f64, phi_d: f64, phi_h: f64) -> (Vec3, Vec3) {
+    let d = DVec3::new(
+        theta_d.sin() * phi_d.cos(),
+        theta_d.sin() * phi_d.sin(),
+        theta_d.cos(),
+    );
+    let (s, c) = theta_h.sin_cos();
+    let wi = DVec3::new(d.x * c + d.z * s, d.y, -d.x * s + d.z * c);
+    let h = DVec3::new(s, 0.0, c);
+    let wo = 2.0 * wi.dot(h) * h - wi;
+    let (s, c) = phi_h.sin_cos();
+    let rotate = |v: DVec3| DVec3::new(v.x * c - v.y * s, v.x * s + v.y * c, v.z).as_vec3();
+    (rotate(wo), rotate(wi))
+}
+
+#[test]
+fn phi_d_interpolates_across_its_wrap() {
+    // g = 1 + ½ sin 2φd has period π (reciprocal) but no mirror symmetry, so its slope at
+    // φd = π is 1: holding the last cell instead of wrapping to φd = 0 would err by up to 1°
+    // = 0.017. Trilinear interpolation of g errs by ≤ Δφ²/8·|g''| = 0.01745²/8·2 = 7.6e-5
+    // (θh, θd do not enter), plus f32 rounding: 1e-4.
+    let g = |phi_d: f64| 1.0 + 0.5 * (2.0 * phi_d).sin();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("phi.binary");
+    write_merl(&path, |wo, wi| {
+        Vec3::splat(g(difference_angles(wo, wi).1) as f32)
+    })
+    .unwrap();
+    let m = Measured::load(&path).unwrap();
+    let mut rng = Rng(11);
+    for i in 0..2000 {
+        // Half the points in the last φd cell [179°, 180°) (and its reciprocal twin near 0).
+        let phi_d = if i % 2 == 0 {
+            (179.0 + rng.next_f32() as f64) / 180.0 * PI
+        } else {
+            rng.next_f32() as f64 * 2.0 * PI
+        };
+        let (wo, wi) = pair(0.3, 0.5, phi_d, rng.next_f32() as f64 * 6.0);
+        let (got, want) = (m.eval(wo, wi).x as f64, g(difference_angles(wo, wi).1));
+        assert!((got - want).abs() <= 1e-4, "φd = {phi_d}: {got} vs {want}");
+        let back = m.eval(wi, wo).x as f64;
+        assert!(
+            (back - want).abs() <= 1e-4,
+            "swapped, φd = {phi_d}: {back} vs {want}"
+        );
+    }
+}
