@@ -203,7 +203,7 @@ fn from_half_diff(theta_h: f64, theta_d: f64, phi_d: f64) -> (DVec3, DVec3) {
 /// (θh + θd > 90°): a function that continues smoothly there keeps the interpolation near the
 /// horizon exact; one that returns 0 there darkens the last cells' neighbours.
 pub fn write_merl(path: &Path, f: impl Fn(Vec3, Vec3) -> Vec3) -> Result<()> {
-    let mut channels = vec![Vec::with_capacity(CELLS); 3];
+    let mut channels: Vec<Vec<f64>> = (0..3).map(|_| Vec::with_capacity(CELLS)).collect();
     for h in 0..90 {
         let theta_h = (h as f64 / 90.0).powi(2) * FRAC_PI_2;
         for d in 0..90 {

@@ -67,7 +67,8 @@ fn tabulated_phong_reads_back_within_the_interpolation_bound() {
     // 2δ), and |d²/dα² cosⁿα| ≤ n², |d/dα cosⁿα| ≤ n, |∂²α/∂x²| ≤ 4, so
     // |∂²f/∂x²| ≤ ks (n+2)/(2π) (4n² + 4n) = 80.2 for n = 5, ks = 0.6. Spacings: θh ≤ 0.0347 rad
     // (the square-root mapping's last step), θd and φd 0.01745 rad:
-    // (0.0347² + 2·0.01745²)/8 · 80.2 = 0.0182 absolute (the peak f is 0.73).
+    // (0.0347² + 2·0.01745²)/8 · 80.2 = 0.0182 absolute (the peak f is 0.73). Measured: 6.3e-4
+    // (the bound takes every second derivative at its maximum at once).
     let bound = 0.0182;
     let mut worst: f32 = 0.0;
     let mut checked = 0;
