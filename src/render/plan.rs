@@ -141,8 +141,9 @@ impl Plan {
 
 /// The SH order of a scene's environment and the reason for it. `"auto"` keeps the bands a
 /// material can reflect: 2 for Lambertian surfaces (the clamped cosine keeps 99% of its energy
-/// in l ≤ 2, Ramamoorthi–Hanrahan 2001); the largest order any glossy lobe needs otherwise
-/// (see [`lobe_order`]).
+/// in l ≤ 2, Ramamoorthi–Hanrahan 2001); otherwise the largest order any glossy lobe needs:
+/// Phong n → ⌈√(2n ln 20)⌉ in 2..=16, Blinn–Phong n as Phong n/4, microfacet α as Phong
+/// (2/α² − 2)/4, a measured table 8.
 pub fn sh_order(scene: &Scene) -> (u32, String) {
     match scene.render.sh_order {
         ShOrder::Fixed(l) => (l, format!("sh_order = {l}")),
