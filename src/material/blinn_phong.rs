@@ -8,7 +8,8 @@
 //! `wi + wo` in floating point). Parameters as for `phong`: `diffuse` kd and `specular` ks (RGB,
 //! ≥ 0; the (n + 8)/(8π) normalisation is approximate and the lobe reflects up to 7.5% more than
 //! it receives, worst near n = 10, so kd + 1.075·ks ≤ 1 keeps the albedo ≤ 1), `exponent`
-//! n ≥ 0 (n = 1e6 stays finite since `cosθh ≤ 1`; the peak is (n + 8)/(8π)·ks). The lobe alone reflects, at normal incidence,
+//! n ≥ 0 (n = 1e6 stays finite since `cosθh ≤ 1`; the peak is (n + 8)/(8π)·ks). The lobe
+//! alone reflects, at normal incidence,
 //! `(n + 8)·[2/(n+4) − 1/(n+2) − 2^(1−(n+4)/2)/(n+4) + 2^(−(n+2)/2)/(n+2)]` (→ 1 as n → ∞, = 1 at
 //! n = 0); `tests/materials.rs` checks it. A Blinn–Phong exponent n is close to a Phong exponent n/4
 //! (`cosⁿ(α/2) ≈ exp(−nα²/8)`).
