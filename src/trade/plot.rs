@@ -15,11 +15,19 @@ pub const PLOT_SIZE: (u32, u32) = (1200, 900);
 /// needs no system fonts.
 static FONT: &[u8] = include_bytes!("DejaVuSans.ttf");
 
-/// One panel: its title, the x-axis label, and series of (label, colour, points).
+/// A series: its legend label, colour, points and, for labelled series, each point's value.
+struct Series {
+    label: &'static str,
+    colour: RGBColor,
+    points: Vec<(f64, f64)>,
+    values: Option<Vec<String>>,
+}
+
+/// One panel: its title, the x-axis label, and its series.
 struct Panel {
     title: &'static str,
     x_label: &'static str,
-    series: Vec<(&'static str, RGBColor, Vec<(f64, f64)>)>,
+    series: Vec<Series>,
     floor: f64,
 }
 
@@ -45,13 +53,14 @@ pub fn plot(trade: &Trade, path: &Path) -> Result<()> {
 }
 
 fn panels(trade: &Trade) -> Vec<Panel> {
-    let points = |knob: Knob, x: fn(&TradeRow) -> f64| -> Vec<(f64, f64)> {
-        trade
-            .rows
-            .iter()
-            .filter(|r| r.knob == knob)
-            .map(|r| (x(r), r.error.relative_rmse))
-            .collect()
+    let series = |knob: Knob, x: fn(&TradeRow) -> f64, label, colour, labelled: bool| {
+        let rows: Vec<&TradeRow> = trade.rows.iter().filter(|r| r.knob == knob).collect();
+        Series {
+            label,
+            colour,
+            points: rows.iter().map(|r| (x(r), r.error.relative_rmse)).collect(),
+            values: labelled.then(|| rows.iter().map(|r| r.value.clone()).collect()),
+        }
     };
     let render = |r: &TradeRow| r.render_seconds;
     let relight = |r: &TradeRow| r.relight_seconds;
@@ -61,9 +70,9 @@ fn panels(trade: &Trade) -> Vec<Panel> {
         title: "samples per pixel",
         x_label: "basis render time (s)",
         series: vec![
-            ("QMC (Sobol)", blue, points(Knob::Spp, render)),
-            ("random", red, points(Knob::SppRandom, render)),
-            ("direct re-render", BLACK, points(Knob::Direct, render)),
+            series(Knob::Spp, render, "QMC (Sobol)", blue, true),
+            series(Knob::SppRandom, render, "random", red, false),
+            series(Knob::Direct, render, "direct re-render", BLACK, false),
         ],
         floor: trade.reference_error,
     }];
@@ -76,18 +85,18 @@ fn panels(trade: &Trade) -> Vec<Panel> {
         ),
         (
             Knob::Precision,
-            "basis precision (f32, f16)",
+            "basis precision",
             "relight time (s)",
             relight,
         ),
         (Knob::Rank, "compression rank", "relight time (s)", relight),
     ] {
-        let p = points(knob, x);
-        if !p.is_empty() {
+        let s = series(knob, x, knob.name(), blue, true);
+        if !s.points.is_empty() {
             panels.push(Panel {
                 title,
                 x_label,
-                series: vec![(knob.name(), blue, p)],
+                series: vec![s],
                 floor: trade.reference_error,
             });
         }
@@ -117,7 +126,7 @@ fn draw_panel(
     let all: Vec<(f64, f64)> = panel
         .series
         .iter()
-        .flat_map(|s| s.2.iter().copied())
+        .flat_map(|s| s.points.iter().copied())
         .filter(|(x, y)| *x > 0.0 && *y > 0.0 && x.is_finite() && y.is_finite())
         .collect();
     if all.is_empty() {
@@ -148,8 +157,8 @@ fn draw_panel(
         .configure_mesh()
         .x_desc(panel.x_label)
         .y_desc("relative RMSE vs reference")
-        .x_label_formatter(&|v| format!("{v:.0e}"))
-        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .x_label_formatter(&log_label)
+        .y_label_formatter(&log_label)
         .draw()?;
     if panel.floor > 0.0 {
         let grey = RGBColor(150, 150, 150);
@@ -161,20 +170,23 @@ fn draw_panel(
             .label("reference's own error")
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], grey));
     }
-    for (label, colour, points) in &panel.series {
-        let colour = *colour;
-        let points: Vec<(f64, f64)> = points
-            .iter()
-            .copied()
-            .filter(|(x, y)| *x > 0.0 && *y > 0.0)
-            .collect();
+    for series in &panel.series {
+        let colour = series.colour;
+        let keep = |(x, y): &(f64, f64)| *x > 0.0 && *y > 0.0;
+        let points: Vec<(f64, f64)> = series.points.iter().copied().filter(keep).collect();
         chart
             .draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))?
-            .label(*label)
+            .label(series.label)
             .legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
             });
         chart.draw_series(points.iter().map(|p| Circle::new(*p, 4, colour.filled())))?;
+        if let Some(values) = &series.values {
+            let labelled = series.points.iter().zip(values).filter(|(p, _)| keep(p));
+            chart.draw_series(labelled.map(|(p, v)| {
+                EmptyElement::at(*p) + Text::new(v.clone(), (6, 4), ("sans-serif", 14))
+            }))?;
+        }
     }
     chart
         .configure_series_labels()
@@ -183,4 +195,17 @@ fn draw_panel(
         .position(SeriesLabelPosition::UpperRight)
         .draw()?;
     Ok(())
+}
+
+/// Labels a log axis at 1, 2 and 5 times each power of ten only, so that labels never crowd.
+fn log_label(v: &f64) -> String {
+    let mantissa = v / 10f64.powf(v.log10().floor());
+    if [1.0, 2.0, 5.0]
+        .iter()
+        .any(|m| (mantissa - m).abs() < 1e-3 * m)
+    {
+        format!("{v:.0e}")
+    } else {
+        String::new()
+    }
 }

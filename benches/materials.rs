@@ -1,0 +1,133 @@
+//! Basis render cost of each material relative to Lambertian, on one scene: two spheres of the
+//! material under test on a Lambertian floor, a point light, a sun, ambient and the city map
+//! (SH order 4, shadowed transfer), 240×180 at 16 spp. Also the cost of interreflection
+//! (`max_bounces` 2 and 3) on the Lambertian scene. The median of 5 renders per row; prints a
+//! table. Run with `cargo bench --bench materials`.
+
+use relight::material::write_merl;
+use relight::material::{Brdf, Phong};
+use relight::{render_basis, NoProgress, Plan, Scene};
+use std::time::Instant;
+
+fn scene(material: &str, max_bounces: u32, base: &std::path::Path) -> Scene {
+    let text = format!(
+        r#"
+[render]
+width = 240
+height = 180
+spp = 16
+sh_order = 4
+max_bounces = {max_bounces}
+
+[camera]
+position = [0.0, 2.2, 5.0]
+look_at = [0.0, 0.0, 0.0]
+fov_y = 40.0
+
+[[material]]
+name = "m"
+{material}
+
+[[material]]
+name = "floor"
+type = "lambert"
+albedo = [0.6, 0.6, 0.6]
+
+[[shape]]
+type = "sphere"
+center = [-0.9, 0.0, 0.0]
+radius = 0.9
+material = "m"
+
+[[shape]]
+type = "sphere"
+center = [1.0, -0.35, 0.5]
+radius = 0.55
+material = "m"
+
+[[shape]]
+type = "quad"
+corner = [-8.0, -0.9, 8.0]
+u = [16.0, 0.0, 0.0]
+v = [0.0, 0.0, -16.0]
+material = "floor"
+
+[[light]]
+name = "key"
+type = "point"
+position = [2.0, 3.0, 2.0]
+intensity = 20.0
+
+[[light]]
+name = "sun"
+type = "directional"
+direction = [-0.3, -1.0, -0.4]
+irradiance = 1.0
+
+[ambient]
+color = [0.05, 0.05, 0.05]
+
+[environment]
+file = "{city}"
+shadows = true
+"#,
+        city = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/env/city.exr"),
+    );
+    Scene::from_toml(&text, "bench.toml", base).expect("bench scene")
+}
+
+fn median_seconds(scene: &Scene) -> f64 {
+    let plan = Plan::new(scene);
+    render_basis(scene, &plan, &NoProgress).expect("warm-up render");
+    let mut times: Vec<f64> = (0..5)
+        .map(|_| {
+            let start = Instant::now();
+            std::hint::black_box(render_basis(scene, &plan, &NoProgress).expect("render"));
+            start.elapsed().as_secs_f64()
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    times[2]
+}
+
+fn main() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    // A MERL table of a Phong (n = 20) plastic, tabulated by the library's own writer.
+    let phong = Phong {
+        diffuse: glam::Vec3::new(0.4, 0.2, 0.1),
+        specular: glam::Vec3::splat(0.3),
+        exponent: 20.0,
+    };
+    write_merl(&dir.path().join("phong.binary"), |wo, wi| {
+        phong.eval(wo, wi)
+    })
+    .expect("MERL file");
+    let rows: [(&str, &str, u32); 11] = [
+        ("lambert", "type = \"lambert\"\nalbedo = [0.7, 0.6, 0.5]", 1),
+        ("phong n = 50", "type = \"phong\"\ndiffuse = [0.5, 0.1, 0.1]\nspecular = [0.4, 0.4, 0.4]\nexponent = 50.0", 1),
+        ("blinn_phong n = 200", "type = \"blinn_phong\"\ndiffuse = [0.5, 0.1, 0.1]\nspecular = [0.4, 0.4, 0.4]\nexponent = 200.0", 1),
+        ("roughconductor beckmann α = 0.2", "type = \"torrance_sparrow\"\ndistribution = \"beckmann\"\nalpha = 0.2\neta = [0.2, 0.92, 1.1]\nk = [3.9, 2.45, 2.14]", 1),
+        ("roughconductor ggx α = 0.2", "type = \"torrance_sparrow\"\ndistribution = \"ggx\"\nalpha = 0.2\neta = [0.2, 0.92, 1.1]\nk = [3.9, 2.45, 2.14]", 1),
+        ("roughplastic ggx α = 0.2", "type = \"torrance_sparrow\"\ndistribution = \"ggx\"\nalpha = 0.2\nior = 1.5\ndiffuse_reflectance = [0.5, 0.1, 0.1]", 1),
+        ("v-groove beckmann α = 0.2", "type = \"torrance_sparrow\"\nmasking = \"v_groove\"\nalpha = 0.2\nior = 1.5\ndiffuse_reflectance = [0.5, 0.1, 0.1]", 1),
+        ("measured (MERL, tabulated phong)", "type = \"measured\"\nfile = \"phong.binary\"", 1),
+        ("mirror", "type = \"mirror\"\nreflectance = [0.9, 0.9, 0.9]", 1),
+        ("lambert, max_bounces = 2", "type = \"lambert\"\nalbedo = [0.7, 0.6, 0.5]", 2),
+        ("lambert, max_bounces = 3", "type = \"lambert\"\nalbedo = [0.7, 0.6, 0.5]", 3),
+    ];
+    println!(
+        "Basis render, 240×180, 16 spp, 2 lights + ambient + SH order 4 (25 terms), median of 5:\n"
+    );
+    println!("| material of the two spheres | basis render | relative to lambert |");
+    println!("|---|---|---|");
+    let mut lambert = None;
+    for (name, material, bounces) in rows {
+        let seconds = median_seconds(&scene(material, bounces, dir.path()));
+        let base = *lambert.get_or_insert(seconds);
+        println!(
+            "| {name} | {:.0} ms | {:.2}× |",
+            seconds * 1e3,
+            seconds / base
+        );
+    }
+}
