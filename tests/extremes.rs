@@ -6,7 +6,8 @@
 //! - `scale.rs`: intensities and weights from 1e-30 to 1e30, EXR round trips, overflow → error,
 //!   f16 overflow → error.
 //! - `near_light.rs`: a point light 1e-6 above a surface, on it, at the shadow-ray origin.
-//! - `materials.rs`: Phong exponents 0 and 1e6, grazing incidence cosθ = 1e-7.
+//! - `materials.rs`: Phong exponents 0 and 1e6, grazing incidence cosθ = 1e-7, microfacet
+//!   roughness 1e-6 and 1 (Beckmann and GGX) at the closed-form peak.
 //! - `sh_order.rs`: SH orders 20 and 30 under a sun 1e6× the sky, ringing with and without a window.
 //! - `degenerate.rs`: zero-area and coincident-vertex triangles, zero-length normals, a camera
 //!   inside a sphere, 1×1 images, the memory budget of a 4096² basis.

@@ -1,4 +1,5 @@
-//! Phong exponents 0 and 1e6, and grazing incidence cosθ = 1e-7, against the closed form.
+//! Phong exponents 0 and 1e6, grazing incidence cosθ = 1e-7 and microfacet roughness 1e-6 and 1,
+//! against the closed form.
 
 use super::*;
 use std::f64::consts::PI;
@@ -124,6 +125,43 @@ fn grazing_incidence_of_1e_minus_7_matches_the_closed_form() {
                     }
                 }
             }
+        }
+    }
+}
+
+/// `ks·F(1)/(4πα²) + kd/π·(1 − F(1))²`: a microfacet surface seen and lit straight down along
+/// its normal, where h = n, D = 1/(πα²) for Beckmann and GGX alike and Smith's G = 1.
+fn microfacet_peak(alpha: f64, fresnel_at_normal: f64, kd: f64) -> f64 {
+    fresnel_at_normal / (4.0 * PI * alpha * alpha) + kd / PI * (1.0 - fresnel_at_normal).powi(2)
+}
+
+#[test]
+fn microfacet_roughness_1e_minus_6_and_1_match_the_peak_closed_form() {
+    let sun = directional("sun", [0.0, -1.0, 0.0], 1.0, [1.0; 3]);
+    // Dielectric ior 1.5: F(1) = (0.5/2.5)² = 0.04 exactly in f64.
+    let f_plastic = 0.04;
+    for distribution in ["beckmann", "ggx"] {
+        for alpha in [1e-6f64, 1.0] {
+            let material = format!(
+                "[[material]]\nname = \"g\"\ntype = \"torrance_sparrow\"\ndistribution = \"{distribution}\"\nalpha = {alpha:?}\nior = 1.5\ndiffuse_reflectance = [0.5, 0.5, 0.5]\n\n"
+            );
+            let scene = ground_scene(&material, &sun, 0.5);
+            let basis = basis(&scene);
+            let what = format!("{distribution}, α = {alpha}");
+            assert_finite(basis.data.iter(), &what);
+            assert!(
+                basis.data.iter().all(|v| *v >= 0.0),
+                "{what}: negative values"
+            );
+            // The centre pixel's ray is exactly −y (pixel 4.5 of 9 maps to the image centre),
+            // so h = n exactly. The model is evaluated in f64 and rounded once to f32, times
+            // cosθ·E = 1: 2u relative, 4u with margin.
+            assert_rel(
+                basis.data[[0, 4, 4, 0]] as f64,
+                microfacet_peak(alpha, f_plastic, 0.5),
+                4.0 * U,
+                &what,
+            );
         }
     }
 }
