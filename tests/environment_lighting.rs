@@ -486,3 +486,71 @@ fn the_plan_takes_the_closed_form_only_where_it_holds() {
         .to_string()
         .contains("closed form"));
 }
+
+/// `direct` combines map and BRDF sampling (MIS), so a sharp lobe under a broad sky converges:
+/// a Phong sphere of exponent 2000 under a band-limited sky (bands ≤ 2, so the SH basis at
+/// order 2 is exact up to its own sampling noise). Per-pixel noise σ of each renderer is
+/// measured from two seeds; the two must agree within the combined noise (unbiased), and
+/// `direct`'s noise must be small. The bound on it: the BRDF sample lands within ~1/√n = 0.02 rad
+/// of the mirror direction, over which this sky changes by ≲ 2% relative, averaged over 16
+/// samples → ≲ 0.5%; allow 2%. Sampling the map alone would hit the lobe's ~1/(2n) of the
+/// sphere with probability ~1/4000 per sample: relative noise ~ √(4000/16) ≈ 16.
+#[test]
+fn direct_converges_on_sharp_lobes_by_multiple_importance_sampling() {
+    let sky = [
+        Vec3::new(1.5, 1.6, 1.9),
+        Vec3::new(0.2, 0.1, 0.0),
+        Vec3::new(0.6, 0.7, 0.9),
+        Vec3::new(-0.1, 0.1, 0.2),
+        Vec3::new(0.1, 0.0, -0.1),
+        Vec3::new(0.0, 0.05, 0.1),
+        Vec3::new(0.2, 0.2, 0.1),
+        Vec3::new(-0.05, 0.0, 0.05),
+        Vec3::new(0.1, -0.1, 0.0),
+    ];
+    let material = phong("m", [0.0; 3], [0.8; 3], 2000.0);
+    let render = |seed: u32| {
+        let mut s = sphere_scene(&material, &inline_sh(&sky, false), 16, 2);
+        s.render.seed = seed as u64;
+        let basis = basis(&s);
+        let relit = basis.relight_rig(&basis.rig).unwrap();
+        let direct = render_direct(
+            &s,
+            &Plan::new(&s),
+            &relight::Rig::from_scene(&s),
+            &NoProgress,
+        )
+        .unwrap();
+        (relit, direct, covered(&basis))
+    };
+    let ((relit_a, direct_a, pixels), (relit_b, direct_b, _)) = (render(1), render(2));
+    let rms = |a: &relight::Image, b: &relight::Image| {
+        let (mut num, mut den) = (0.0f64, 0.0f64);
+        for &(x, y) in &pixels {
+            for c in 0..3 {
+                let (p, q) = (
+                    a.pixel(x as u32, y as u32)[c] as f64,
+                    b.pixel(x as u32, y as u32)[c] as f64,
+                );
+                num += (p - q).powi(2);
+                den += q * q;
+            }
+        }
+        (num / den).sqrt()
+    };
+    // Relative noise of one render of each kind: the two seeds differ by √2 σ.
+    let sigma_direct = rms(&direct_a, &direct_b) / 2f64.sqrt();
+    let sigma_relit = rms(&relit_a, &relit_b) / 2f64.sqrt();
+    assert!(
+        sigma_direct < 0.02,
+        "direct's relative noise {sigma_direct}"
+    );
+    // Independent unbiased estimates differ by √(σd² + σr²) in RMS; 3× that for the spread of
+    // an RMS over a few hundred pixels.
+    let difference = rms(&direct_a, &relit_a);
+    let bound = 3.0 * (sigma_direct.powi(2) + sigma_relit.powi(2)).sqrt();
+    assert!(
+        difference <= bound,
+        "direct vs relit {difference}, noise bound {bound} (σ {sigma_direct}, {sigma_relit})"
+    );
+}

@@ -3,8 +3,9 @@
 //! as the basis renderer. For lights and ambient it and the relit basis therefore differ only by
 //! floating-point rounding: the basis rounds each term's mean to f32 and the relight sums K f32
 //! products, so `|relit − direct| ≤ (K + 3)·2⁻²⁴ · Σ_k |w_k|·B_k` per channel (see
-//! `tests/linearity.rs`). The environment is not projected to SH here: `direct` importance-samples
-//! the full map (one direction per camera sample), so it is the ground truth for SH truncation.
+//! `tests/linearity.rs`). The environment is not projected to SH here: `direct` samples the full
+//! map and the BRDF (one direction each per camera sample, combined by multiple importance
+//! sampling), so it is the ground truth for SH truncation.
 
 use super::basis_render::{add, for_each_sample, render_tiles};
 use super::estimate::{EnvironmentLight, ShadeContext};
@@ -85,18 +86,21 @@ pub fn render_direct(
                         }
                     }
                     if let Some(env) = &environment {
-                        let u = stream_sample(
-                            scene.render.sampler,
-                            scene.render.seed,
-                            id.pixel,
-                            id.index,
-                            Stream::EnvironmentLight,
-                            depth,
-                        );
-                        add(
-                            &mut sum,
-                            throughput * context.estimate_environment(env, shadows, hit, wo, u),
-                        );
+                        let u = |stream| {
+                            stream_sample(
+                                scene.render.sampler,
+                                scene.render.seed,
+                                id.pixel,
+                                id.index,
+                                stream,
+                                depth,
+                            )
+                        };
+                        let (u_light, u_brdf) =
+                            (u(Stream::EnvironmentLight), u(Stream::EnvironmentBrdf));
+                        let v =
+                            context.estimate_environment(env, shadows, hit, wo, u_light, u_brdf);
+                        add(&mut sum, throughput * v);
                     }
                 }
             });

@@ -227,40 +227,58 @@ impl ShadeContext<'_> {
         });
     }
 
-    /// One sample of the environment's reflected radiance at a hit, by importance sampling the
-    /// full map (no SH): `f cosθ V L / pdf`, for `direct`.
+    /// One sample of the environment's reflected radiance at a hit, `∫ f cosθ V L dω`, for
+    /// `direct`: one direction from the full map's importance sampler (`u_light`) and one from
+    /// the BRDF's (`u_brdf`), combined by the balance heuristic (Veach 1997, §9.2), so that
+    /// sharp lobes under a broad sky and broad lobes under a sharp sun both converge. No SH.
     pub fn estimate_environment(
         &self,
         light: &EnvironmentLight,
         shadows: bool,
         hit: &SurfaceHit,
         wo: Vec3,
-        u: (f32, f32),
+        u_light: (f32, f32),
+        u_brdf: (f32, f32),
     ) -> Vec3 {
         let material = &self.scene.materials[hit.material].model;
-        let (local_direction, pdf, radiance) = light.sampler.sample(u.0, u.1);
-        if pdf <= 0.0 {
-            return Vec3::ZERO;
-        }
-        let wi = light.setting.rotation * local_direction;
-        let radiance = radiance * light.setting.scale;
+        let rotation = light.setting.rotation;
+        let light_pdf = |wi: Vec3| light.sampler.pdf(rotation.transpose() * wi);
+        let (local_direction, map_pdf, map_radiance) = light.sampler.sample(u_light.0, u_light.1);
         let mut sum = Vec3::ZERO;
         self.for_each_point(hit, wo, |point, weight| {
-            let cos_theta = wi.dot(point.shading_normal);
-            if cos_theta <= 0.0 {
-                return;
-            }
-            let Some(origin) = point.shadow_origin(wi) else {
-                return;
-            };
             let frame = Frame::from_normal(point.shading_normal);
-            let f = material.eval(frame.local_from_world(point.wo), frame.local_from_world(wi));
-            if f == Vec3::ZERO || (shadows && !self.geometry.unoccluded(origin, wi, f32::INFINITY))
-            {
-                return;
+            let wo_local = frame.local_from_world(point.wo);
+            // The light's sample, weighted p_light / (p_light + p_brdf).
+            if map_pdf > 0.0 {
+                let wi = rotation * local_direction;
+                let wi_local = frame.local_from_world(wi);
+                let f = material.eval(wo_local, wi_local);
+                if wi_local.z > 0.0 && f != Vec3::ZERO && self.reaches(point, wi, shadows) {
+                    let mis = map_pdf / (map_pdf + material.pdf(wo_local, wi_local));
+                    let radiance = map_radiance * light.setting.scale;
+                    sum += f * radiance * (wi_local.z / map_pdf * mis * weight);
+                }
             }
-            sum += f * radiance * (cos_theta / pdf * weight);
+            // The BRDF's sample, weighted p_brdf / (p_light + p_brdf).
+            if let Some((wi_local, throughput)) = material.sample(wo_local, u_brdf) {
+                let wi = frame.world_from_local(wi_local);
+                let brdf_pdf = material.pdf(wo_local, wi_local);
+                if brdf_pdf > 0.0 && self.reaches(point, wi, shadows) {
+                    let mis = brdf_pdf / (brdf_pdf + light_pdf(wi));
+                    sum += throughput * light.setting.radiance(wi) * (mis * weight);
+                }
+            }
         });
         sum
+    }
+
+    /// Whether environment light arriving along `wi` reaches `point`: from above its geometric
+    /// surface and, with `shadows`, unoccluded.
+    #[inline]
+    fn reaches(&self, point: &ShadingPoint, wi: Vec3, shadows: bool) -> bool {
+        match point.shadow_origin(wi) {
+            None => false,
+            Some(origin) => !shadows || self.geometry.unoccluded(origin, wi, f32::INFINITY),
+        }
     }
 }

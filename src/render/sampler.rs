@@ -35,6 +35,8 @@ pub enum Stream {
     EnvironmentLight = 2,
     /// The direction a path continues in from a shaded vertex (interreflection).
     Continue = 3,
+    /// BRDF-sampled directions for `direct`'s environment estimate (MIS with the map's).
+    EnvironmentBrdf = 4,
 }
 
 /// A 2D point in [0, 1)² for sample `sample` of pixel `pixel` in estimator stream `stream` at
