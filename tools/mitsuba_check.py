@@ -136,6 +136,11 @@ def material_dict(m: dict, twosided: bool) -> dict:
             raise Unsupported(
                 f"material '{name}': torrance_sparrow needs either eta + k (conductor) or ior"
             )
+    elif kind == "mirror":
+        # A perfect mirror: Mitsuba's smooth conductor with material "none" reflects 100%,
+        # scaled by specular_reflectance.
+        bsdf = {"type": "conductor", "material": "none",
+                "specular_reflectance": _rgb(m["reflectance"])}
     elif kind in ("phong", "blinn_phong", "measured"):
         why = ("Mitsuba 3 has no Phong-family BSDF" if kind != "measured" else
                "Mitsuba's `measured` plugin reads its own RGL format; no mapping is written")
