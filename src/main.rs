@@ -243,7 +243,7 @@ fn run(command: Command) -> Result<()> {
             io::save_image(&image, &output, exposure)?;
             println!("wrote {}", output.display());
         }
-        Command::Info { file } => info(&file)?,
+        Command::Info { file } => commands::info::info(&file)?,
         Command::Sweep {
             basis,
             sweep,
@@ -367,47 +367,6 @@ fn lit_rig(rig: &Rig, lighting: Option<&Path>) -> Result<Rig> {
         Some(path) => Ok(Lighting::load(path)?.apply(rig)?),
         None => Ok(rig.clone()),
     }
-}
-
-fn info(path: &Path) -> Result<()> {
-    let is_scene = path.extension().is_some_and(|e| e == "toml");
-    if is_scene {
-        let scene = Scene::load(path)?;
-        let r = &scene.render;
-        println!(
-            "scene {}: {}×{}, {} spp, seed {}, sampler {:?}",
-            scene.name, r.width, r.height, r.spp, r.seed, r.sampler
-        );
-        println!("{}", Plan::new(&scene));
-        return Ok(());
-    }
-    // The hint goes after the error so the line still starts with the path (`error: PATH: …`).
-    let basis = BasisSet::load(path)
-        .map_err(|e| anyhow::anyhow!("{e} (info reads a basis .exr or a scene .toml)"))?;
-    let m = &basis.meta;
-    println!(
-        "basis {}: {}×{}, {} spp, seed {}, {} terms",
-        path.display(),
-        m.width,
-        m.height,
-        m.spp,
-        m.seed,
-        basis.terms.len()
-    );
-    if let Some(mixing) = &basis.mixing {
-        println!(
-            "compressed: rank {} of {} terms ({} component images pc.0…pc.{}), truncation error {:.3e}",
-            mixing.rank,
-            mixing.terms(),
-            mixing.rank,
-            mixing.rank - 1,
-            mixing.truncation_error()
-        );
-    }
-    for (name, w) in basis.layer_names().iter().zip(basis.default_weights()) {
-        println!("  {name:<24} default weight [{}, {}, {}]", w[0], w[1], w[2]);
-    }
-    Ok(())
 }
 
 /// A progress bar on stderr; indicatif draws nothing when stderr is not a terminal.
