@@ -66,10 +66,7 @@ impl Judge<'_> {
             knob,
             value,
             spp: scene.render.spp,
-            sh_order: scene
-                .environment
-                .as_ref()
-                .map(|_| Plan::new(scene).environment.unwrap().order),
+            sh_order: Plan::new(scene).environment.map(|e| e.order),
             seeds: seeds.max(1),
             render_seconds,
             relight_seconds,

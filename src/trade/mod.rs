@@ -169,86 +169,28 @@ const SMOOTH_TOLERANCE: f64 = 0.05;
 /// Measures the trade of `scene`; `status` receives a line per stage.
 pub fn run(scene: &Scene, options: &TradeOptions, status: &mut dyn FnMut(&str)) -> Result<Trade> {
     let scene = &scaled(scene, options)?;
-    let reference_spp = options.reference_spp;
     status(&format!(
-        "reference: 2 × {reference_spp} spp at {}×{}",
-        scene.render.width, scene.render.height
+        "reference: 2 × {} spp at {}×{}",
+        options.reference_spp, scene.render.width, scene.render.height
     ));
-    let mut reference_seconds = 0.0;
-    let mut references = Vec::new();
-    for r in 0..2 {
-        let mut s = scene.clone();
-        s.render.spp = reference_spp;
-        s.render.seed = scene.render.seed + REFERENCE_SEED_OFFSET + r;
-        let start = Instant::now();
-        references.push(render_direct(
-            &s,
-            &Plan::new(&s),
-            &Rig::from_scene(&s),
-            &NoProgress,
-        )?);
-        reference_seconds += start.elapsed().as_secs_f64() / 2.0;
-    }
-    let reference = mean_image(&references[0], &references[1]);
-    let smooth = smooth_mask(&reference, SMOOTH_TOLERANCE);
-    let between = ErrorMetrics::measure(&references[0], &references[1], None);
-    let smooth_between = ErrorMetrics::measure(&references[0], &references[1], Some(&smooth));
+    let references = References::render(scene, options.reference_spp)?;
     let judge = Judge {
-        reference: &reference,
-        smooth: &smooth,
+        reference: &references.mean,
+        smooth: &references.smooth,
     };
-    let order = scene
-        .environment
-        .as_ref()
-        .map(|_| Plan::new(scene).environment.unwrap().order);
-    let mut rows = vec![TradeRow {
-        knob: Knob::Reference,
-        value: reference_spp.to_string(),
-        spp: reference_spp,
-        sh_order: None,
-        seeds: 2,
-        render_seconds: reference_seconds,
-        relight_seconds: 0.0,
-        basis_bytes: 0,
-        error: between,
-        smooth_relative_rmse: smooth_between.relative_rmse,
-        versus_full: None,
-    }];
-
+    let mut rows = vec![references.row(options.reference_spp)];
     status(&format!(
         "direct: the scene's lighting at {} spp",
         scene.render.spp
     ));
-    let start = Instant::now();
-    let direct = render_direct(
-        scene,
-        &Plan::new(scene),
-        &Rig::from_scene(scene),
-        &NoProgress,
-    )?;
-    let (error, smooth_rmse) = judge.measure(&[direct]);
-    rows.push(TradeRow {
-        knob: Knob::Direct,
-        value: scene.render.spp.to_string(),
-        spp: scene.render.spp,
-        sh_order: order,
-        seeds: 1,
-        render_seconds: start.elapsed().as_secs_f64(),
-        relight_seconds: 0.0,
-        basis_bytes: 0,
-        error,
-        smooth_relative_rmse: smooth_rmse,
-        versus_full: None,
-    });
-
+    rows.push(direct_row(scene, &judge)?);
     for (knob, sampler) in [
         (Knob::Spp, scene.render.sampler),
         (Knob::SppRandom, PixelSampler::Random),
     ] {
-        let spps: Vec<u32> = (0..=16)
+        let spps = (0..=16)
             .map(|i| 1u32 << i)
-            .take_while(|s| *s <= options.max_spp)
-            .collect();
+            .take_while(|s| *s <= options.max_spp);
         for spp in spps {
             status(&format!("{}: {spp}", knob.name()));
             let mut s = scene.clone();
@@ -265,76 +207,173 @@ pub fn run(scene: &Scene, options: &TradeOptions, status: &mut dyn FnMut(&str)) 
             rows.push(judge.seeded_row(&s, Knob::ShOrder, l.to_string(), options.seeds)?);
         }
     }
-
     status("precision and rank");
+    rows.extend(precision_and_rank_rows(scene, &judge)?);
+    let reference_error = references.between.relative_rmse / 2.0;
+    let smooth_reference_error = references.smooth_between / 2.0;
+    let slopes = slopes(&rows, reference_error, smooth_reference_error);
+    Ok(Trade {
+        scene: scene.name.clone(),
+        width: scene.render.width,
+        height: scene.render.height,
+        reference_spp: options.reference_spp,
+        seeds: options.seeds,
+        reference_error,
+        smooth_reference_error,
+        rows,
+        slopes,
+    })
+}
+
+/// The two reference renders, their mean, its smooth pixels and their difference.
+struct References {
+    mean: Image,
+    smooth: Vec<bool>,
+    between: ErrorMetrics,
+    smooth_between: f64,
+    seconds: f64,
+}
+
+impl References {
+    fn render(scene: &Scene, spp: u32) -> Result<References> {
+        let (mut images, mut seconds) = (Vec::new(), 0.0);
+        for r in 0..2 {
+            let mut s = scene.clone();
+            s.render.spp = spp;
+            s.render.seed = scene.render.seed + REFERENCE_SEED_OFFSET + r;
+            let start = Instant::now();
+            images.push(render_direct(
+                &s,
+                &Plan::new(&s),
+                &Rig::from_scene(&s),
+                &NoProgress,
+            )?);
+            seconds += start.elapsed().as_secs_f64() / 2.0;
+        }
+        let mean = mean_image(&images[0], &images[1]);
+        let smooth = smooth_mask(&mean, SMOOTH_TOLERANCE);
+        let between = ErrorMetrics::measure(&images[0], &images[1], None);
+        let smooth_between =
+            ErrorMetrics::measure(&images[0], &images[1], Some(&smooth)).relative_rmse;
+        Ok(References {
+            mean,
+            smooth,
+            between,
+            smooth_between,
+            seconds,
+        })
+    }
+
+    /// The `reference` row: the two renders against each other.
+    fn row(&self, spp: u32) -> TradeRow {
+        TradeRow {
+            knob: Knob::Reference,
+            value: spp.to_string(),
+            spp,
+            sh_order: None,
+            seeds: 2,
+            render_seconds: self.seconds,
+            relight_seconds: 0.0,
+            basis_bytes: 0,
+            error: self.between,
+            smooth_relative_rmse: self.smooth_between,
+            versus_full: None,
+        }
+    }
+}
+
+/// The SH order the plan of `scene` renders, if it has an environment.
+fn order_of(scene: &Scene) -> Option<u32> {
+    Plan::new(scene).environment.map(|e| e.order)
+}
+
+/// The `direct` row: one ordinary render of the scene's lighting at its spp.
+fn direct_row(scene: &Scene, judge: &Judge) -> Result<TradeRow> {
+    let start = Instant::now();
+    let image = render_direct(
+        scene,
+        &Plan::new(scene),
+        &Rig::from_scene(scene),
+        &NoProgress,
+    )?;
+    let render_seconds = start.elapsed().as_secs_f64();
+    let (error, smooth_relative_rmse) = judge.measure(&[image]);
+    Ok(TradeRow {
+        knob: Knob::Direct,
+        value: scene.render.spp.to_string(),
+        spp: scene.render.spp,
+        sh_order: order_of(scene),
+        seeds: 1,
+        render_seconds,
+        relight_seconds: 0.0,
+        basis_bytes: 0,
+        error,
+        smooth_relative_rmse,
+        versus_full: None,
+    })
+}
+
+/// The precision and rank rows, all from one basis at the scene's settings.
+fn precision_and_rank_rows(scene: &Scene, judge: &Judge) -> Result<Vec<TradeRow>> {
     let start = Instant::now();
     let basis = render_basis(scene, &Plan::new(scene), &NoProgress)?;
     let render_seconds = start.elapsed().as_secs_f64();
     let rig = Rig::from_scene(scene);
-    let mut full = Image::new(scene.render.width, scene.render.height);
+    let new_image = || Image::new(scene.render.width, scene.render.height);
+    let mut full = new_image();
     basis.relight_rig_into(&rig, &mut full)?;
-    let fixed_row = |knob, value: String, relight_seconds, basis_bytes, image: &Image| {
-        let (error, smooth_rmse) = judge.measure(std::slice::from_ref(image));
+    let row = |knob, value: String, relight_seconds, basis_bytes, image: &Image| {
+        let (error, smooth_relative_rmse) = judge.measure(std::slice::from_ref(image));
         TradeRow {
             knob,
             value,
             spp: scene.render.spp,
-            sh_order: order,
+            sh_order: order_of(scene),
             seeds: 1,
             render_seconds,
             relight_seconds,
             basis_bytes,
             error,
-            smooth_relative_rmse: smooth_rmse,
+            smooth_relative_rmse,
             versus_full: Some(ErrorMetrics::measure(image, &full, None).relative_rmse),
         }
     };
-    for precision in [Precision::F32, Precision::F16] {
+    let mut rows = Vec::new();
+    for (precision, name) in [(Precision::F32, "f32"), (Precision::F16, "f16")] {
         let relighter = Relighter::new(&basis, precision)?;
-        let mut image = Image::new(scene.render.width, scene.render.height);
+        let mut image = new_image();
         let seconds = median_seconds(|| relighter.relight_into(&rig, &mut image))?;
         let bytes = basis.data.len() as u64 * precision_bytes(precision);
-        let name = match precision {
-            Precision::F32 => "f32",
-            Precision::F16 => "f16",
-        };
-        rows.push(fixed_row(
-            Knob::Precision,
-            name.into(),
-            seconds,
-            bytes,
-            &image,
-        ));
+        rows.push(row(Knob::Precision, name.into(), seconds, bytes, &image));
     }
     if basis.terms.len() > 1 {
         let decomposition = Decomposition::new(&basis)?;
         for r in ranks(basis.terms.len()) {
             let compressed = decomposition.compress(&basis, r)?;
-            let mut image = Image::new(scene.render.width, scene.render.height);
+            let mut image = new_image();
             let seconds = median_seconds(|| compressed.relight_rig_into(&rig, &mut image))?;
             let bytes = compressed.data.len() as u64 * 4;
-            rows.push(fixed_row(Knob::Rank, r.to_string(), seconds, bytes, &image));
+            rows.push(row(Knob::Rank, r.to_string(), seconds, bytes, &image));
         }
     }
+    Ok(rows)
+}
 
-    let reference_error = between.relative_rmse / 2.0;
-    let smooth_reference_error = smooth_between.relative_rmse / 2.0;
+/// The fitted convergence rates of the spp rows, on all and on smooth pixels, over the rows at
+/// least 4× above the reference's own error there.
+fn slopes(rows: &[TradeRow], reference_error: f64, smooth_reference_error: f64) -> Vec<Slope> {
+    let all = |r: &TradeRow| r.error.relative_rmse;
+    let smooth = |r: &TradeRow| r.smooth_relative_rmse;
     let mut slopes = Vec::new();
     for knob in [Knob::Spp, Knob::SppRandom] {
-        for (pixels, floor, pick) in [
-            (
-                "all",
-                reference_error,
-                (|r: &TradeRow| r.error.relative_rmse) as fn(&TradeRow) -> f64,
-            ),
-            ("smooth", smooth_reference_error, |r: &TradeRow| {
-                r.smooth_relative_rmse
-            }),
+        for (pixels, floor, error) in [
+            ("all", reference_error, all as fn(&TradeRow) -> f64),
+            ("smooth", smooth_reference_error, smooth),
         ] {
             let points: Vec<(u32, f64)> = rows
                 .iter()
-                .filter(|r| r.knob == knob && pick(r) >= 4.0 * floor)
-                .map(|r| (r.spp, pick(r)))
+                .filter(|r| r.knob == knob && error(r) >= 4.0 * floor)
+                .map(|r| (r.spp, error(r)))
                 .collect();
             let fit: Vec<(f64, f64)> = points.iter().map(|(s, e)| (*s as f64, *e)).collect();
             if let Some(slope) = log_log_slope(&fit) {
@@ -347,17 +386,7 @@ pub fn run(scene: &Scene, options: &TradeOptions, status: &mut dyn FnMut(&str)) 
             }
         }
     }
-    Ok(Trade {
-        scene: scene.name.clone(),
-        width: scene.render.width,
-        height: scene.render.height,
-        reference_spp,
-        seeds: options.seeds,
-        reference_error,
-        smooth_reference_error,
-        rows,
-        slopes,
-    })
+    slopes
 }
 
 #[cfg(test)]
