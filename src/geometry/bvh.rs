@@ -90,7 +90,7 @@ impl SceneGeometry {
         }
         let placed = &self.primitives[hit.primitive_id as usize];
         let local = placed.primitive.local_hit(origin, direction, hit.t);
-        Some(self.surface_hit(placed, &local, -direction))
+        Some(self.surface_hit(placed, &local, origin, -direction))
     }
 
     /// Whether the segment from `origin` along unit `direction` up to `distance` is free.
@@ -103,7 +103,7 @@ impl SceneGeometry {
         }
     }
 
-    fn surface_hit(&self, placed: &Placed, local: &LocalHit, wo: Vec3) -> SurfaceHit {
+    fn surface_hit(&self, placed: &Placed, local: &LocalHit, origin: Vec3, wo: Vec3) -> SurfaceHit {
         let shape = &self.shapes[placed.shape as usize];
         let side = if local.normal.dot(wo) < 0.0 {
             -1.0
@@ -150,6 +150,7 @@ impl SceneGeometry {
                         positions: vertices.map(|i| mesh.positions[i]),
                         normals,
                         weights: local.barycentric,
+                        viewer: origin,
                     })
                 }
             }

@@ -43,6 +43,9 @@ pub struct GouraudVertices {
     /// Unit vertex normals, on the viewer's side of the triangle.
     pub normals: [Vec3; 3],
     pub weights: [f32; 3],
+    /// Where the ray came from (the camera, or the previous vertex of a path): each vertex is
+    /// shaded as seen from here.
+    pub viewer: Vec3,
 }
 
 /// What a camera ray found: the shading point and its frame.

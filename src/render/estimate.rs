@@ -114,7 +114,7 @@ impl ShadeContext<'_> {
                         smooth: false,
                         geometric_normal: g.normals[i],
                         shading_normal: g.normals[i],
-                        wo: (self.scene.camera.position - g.positions[i]).normalize_or_zero(),
+                        wo: (g.viewer - g.positions[i]).normalize_or_zero(),
                         error_scale: hit.error_scale,
                     };
                     shade(&point, g.weights[i]);
