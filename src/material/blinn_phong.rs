@@ -19,7 +19,7 @@
 //! lobe is picked with the share of ks in the luminance of kd + ks. Reflected directions below
 //! the surface are dropped, so the pdf integrates to ≤ 1 over the upper hemisphere.
 
-use super::{luminance, sample_cosine, Brdf};
+use super::{luminance, sample_cosine, sample_power_cosine, Brdf};
 use glam::Vec3;
 use std::f32::consts::{FRAC_1_PI, PI};
 
@@ -92,10 +92,7 @@ impl Brdf for BlinnPhong {
         }
         let p = self.specular_probability();
         let wi = if u.0 < p {
-            let cos_h = (u.0 / p).powf(1.0 / (self.exponent + 1.0));
-            let sin_h = (1.0 - cos_h * cos_h).max(0.0).sqrt();
-            let phi = 2.0 * PI * u.1;
-            let h = Vec3::new(sin_h * phi.cos(), sin_h * phi.sin(), cos_h);
+            let h = sample_power_cosine(self.exponent, (u.0 / p, u.1));
             // A facet facing away from wo would reflect through it: not a sample of the lobe.
             let wo_dot_h = wo.dot(h);
             if wo_dot_h <= 0.0 {

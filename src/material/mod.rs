@@ -61,6 +61,16 @@ pub fn luminance(c: Vec3) -> f32 {
     c.dot(Vec3::new(0.2126, 0.7152, 0.0722))
 }
 
+/// A direction about +z distributed as `cosⁿθ` (the Phong and Blinn–Phong lobe samplers):
+/// `cos θ = u₀^(1/(n+1))`, so pdf = `(n + 1)/(2π)·cosⁿθ`.
+#[inline]
+pub fn sample_power_cosine(exponent: f32, u: (f32, f32)) -> Vec3 {
+    let cos = u.0.powf(1.0 / (exponent + 1.0));
+    let sin = (1.0 - cos * cos).max(0.0).sqrt();
+    let phi = 2.0 * std::f32::consts::PI * u.1;
+    Vec3::new(sin * phi.cos(), sin * phi.sin(), cos)
+}
+
 /// A named material of the scene.
 #[derive(Clone, Debug, PartialEq)]
 pub struct NamedMaterial {

@@ -8,7 +8,7 @@
 //! keeps the albedo ≤ 1), `exponent` n ≥ 0 (large n approaches a mirror; 1e6 stays finite since
 //! `cos α ≤ 1`). The specular colour is that of the source ("good model for plastic").
 
-use super::{luminance, sample_cosine, Brdf, Frame};
+use super::{luminance, sample_cosine, sample_power_cosine, Brdf, Frame};
 use glam::Vec3;
 use std::f32::consts::{FRAC_1_PI, PI};
 
@@ -75,16 +75,9 @@ impl Brdf for Phong {
         }
         let p = self.specular_probability();
         let wi = if u.0 < p {
-            let u0 = u.0 / p;
-            let cos_alpha = u0.powf(1.0 / (self.exponent + 1.0));
-            let sin_alpha = (1.0 - cos_alpha * cos_alpha).max(0.0).sqrt();
-            let phi = 2.0 * PI * u.1;
             let mirror = Vec3::new(-wo.x, -wo.y, wo.z);
-            Frame::from_normal(mirror).world_from_local(Vec3::new(
-                sin_alpha * phi.cos(),
-                sin_alpha * phi.sin(),
-                cos_alpha,
-            ))
+            Frame::from_normal(mirror)
+                .world_from_local(sample_power_cosine(self.exponent, (u.0 / p, u.1)))
         } else {
             sample_cosine(((u.0 - p) / (1.0 - p), u.1))
         };
