@@ -4,6 +4,8 @@
 //! importance-sampled, no SH), over the pixels that see a surface; and the relight time with and
 //! without the exact direction term. Prints a table; run with `cargo bench --bench environment`.
 
+mod common;
+
 use relight::{render_basis, render_direct, Image, NoProgress, Plan, Rig, Scene};
 use std::time::Instant;
 
@@ -11,53 +13,8 @@ const REFERENCE_SPP: u32 = 2048;
 const BASIS_SPP: u32 = 64;
 
 fn scene(material: &str, order: u32, spp: u32, window: &str) -> Scene {
-    let text = format!(
-        r#"
-[render]
-width = 160
-height = 120
-spp = {spp}
-sh_order = {order}
-
-[camera]
-position = [0.0, 2.2, 5.0]
-look_at = [0.0, 0.0, 0.0]
-fov_y = 40.0
-
-{material}
-
-[[material]]
-name = "floor"
-type = "lambert"
-albedo = [0.6, 0.6, 0.6]
-
-[[shape]]
-type = "sphere"
-center = [-0.9, 0.0, 0.0]
-radius = 0.9
-material = "m"
-
-[[shape]]
-type = "sphere"
-center = [1.0, -0.35, 0.5]
-radius = 0.55
-material = "m"
-
-[[shape]]
-type = "quad"
-corner = [-8.0, -0.9, 8.0]
-u = [16.0, 0.0, 0.0]
-v = [0.0, 0.0, -16.0]
-material = "floor"
-
-[environment]
-file = "env/city.exr"
-shadows = true
-window = "{window}"
-"#
-    );
-    let base = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes");
-    Scene::from_toml(&text, "bench.toml", base).expect("bench scene")
+    let render = format!("width = 160\nheight = 120\nspp = {spp}\nsh_order = {order}");
+    common::two_spheres_under_city(&render, material, "", window)
 }
 
 const LAMBERT: &str = "[[material]]\nname = \"m\"\ntype = \"lambert\"\nalbedo = [0.8, 0.8, 0.8]";

@@ -4,54 +4,15 @@
 //! (`max_bounces` 2 and 3) on the Lambertian scene. The median of 5 renders per row; prints a
 //! table. Run with `cargo bench --bench materials`.
 
+mod common;
+
 use relight::material::write_merl;
 use relight::material::{Brdf, Phong};
 use relight::{render_basis, NoProgress, Plan, Scene};
 use std::time::Instant;
 
-fn scene(material: &str, max_bounces: u32, base: &std::path::Path) -> Scene {
-    let text = format!(
-        r#"
-[render]
-width = 240
-height = 180
-spp = 16
-sh_order = 4
-max_bounces = {max_bounces}
-
-[camera]
-position = [0.0, 2.2, 5.0]
-look_at = [0.0, 0.0, 0.0]
-fov_y = 40.0
-
-[[material]]
-name = "m"
-{material}
-
-[[material]]
-name = "floor"
-type = "lambert"
-albedo = [0.6, 0.6, 0.6]
-
-[[shape]]
-type = "sphere"
-center = [-0.9, 0.0, 0.0]
-radius = 0.9
-material = "m"
-
-[[shape]]
-type = "sphere"
-center = [1.0, -0.35, 0.5]
-radius = 0.55
-material = "m"
-
-[[shape]]
-type = "quad"
-corner = [-8.0, -0.9, 8.0]
-u = [16.0, 0.0, 0.0]
-v = [0.0, 0.0, -16.0]
-material = "floor"
-
+/// Lights and ambient on top of the shared scene.
+const LIGHTS: &str = r#"
 [[light]]
 name = "key"
 type = "point"
@@ -66,14 +27,15 @@ irradiance = 1.0
 
 [ambient]
 color = [0.05, 0.05, 0.05]
+"#;
 
-[environment]
-file = "{city}"
-shadows = true
-"#,
-        city = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/env/city.exr"),
-    );
-    Scene::from_toml(&text, "bench.toml", base).expect("bench scene")
+/// Material "m" from `body`; a relative `file` (the MERL table) resolves against `base`.
+fn scene(body: &str, max_bounces: u32, base: &std::path::Path) -> Scene {
+    let render =
+        format!("width = 240\nheight = 180\nspp = 16\nsh_order = 4\nmax_bounces = {max_bounces}");
+    let body = body.replace("file = \"", &format!("file = \"{}/", base.display()));
+    let material = format!("[[material]]\nname = \"m\"\n{body}");
+    common::two_spheres_under_city(&render, &material, LIGHTS, "none")
 }
 
 fn median_seconds(scene: &Scene) -> f64 {
