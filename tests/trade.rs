@@ -50,8 +50,7 @@ fn trade_rows_are_consistent() {
     );
     // More samples, less error. Owen-scrambled Sobol converges at least as N^(−3/4) even on
     // pixels crossed by edges, 2^0.75 = 1.68× per doubling; requiring 1.3× (N^(−0.38)) leaves
-    // room for the seed-to-seed spread of 2 seeds, and is still more than random's 1.41× would
-    // guarantee with that spread.
+    // room for the seed-to-seed spread of the 2 pooled seeds.
     for w in spp.windows(2) {
         assert!(
             w[1].error.relative_rmse < w[0].error.relative_rmse / 1.3,
