@@ -55,7 +55,7 @@ fn main() {
             render_direct(
                 &reference_scene,
                 &Plan::new(&reference_scene),
-                &Rig::from_scene(&reference_scene),
+                &reference_scene.rig(),
                 &NoProgress,
             )
             .unwrap()

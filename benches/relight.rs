@@ -13,7 +13,8 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use rayon::prelude::*;
 use relight::basis::{BasisMeta, Rank};
-use relight::relight::{LightSetting, LightType, Relighter, Rig, Weight};
+use relight::lighting::{LightSetting, LightType, Rig, Weight};
+use relight::Relighter;
 use relight::{BasisSet, Image, Precision, TermId};
 use std::hint::black_box;
 use std::time::Duration;
@@ -153,7 +154,7 @@ fn bench_relight(c: &mut Criterion) {
             group.bench_function(BenchmarkId::from_parameter(name), |b| {
                 b.iter(|| {
                     relighter
-                        .relight_weights_into(black_box(&weights), &mut image)
+                        .relight_into(black_box(&weights), &mut image)
                         .unwrap();
                     black_box(&mut image);
                 })

@@ -19,7 +19,7 @@ fn demo_scene(size: Option<(u32, u32, u32)>) -> Scene {
 fn bench_render(c: &mut Criterion) {
     let small = demo_scene(Some((160, 120, 4)));
     let small_plan = Plan::new(&small);
-    let small_rig = Rig::from_scene(&small);
+    let small_rig = small.rig();
     {
         let mut group = c.benchmark_group("render/demo_160x120_spp4");
         group

@@ -3,6 +3,8 @@
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
+use relight::basis::Layout;
+use relight::sh::Window;
 use relight::{io, render_direct, BasisSet, Lighting, Plan, Precision, Rig, Scene};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -42,14 +44,18 @@ enum Command {
         f16: bool,
         /// Pick spp and SH order for a target error: draft (10%), preview (3%), final (1%)
         /// relative RMSE, from a measured trade (a quick pilot unless --trade is given).
-        #[arg(long)]
-        quality: Option<String>,
+        #[arg(long, value_enum)]
+        quality: Option<relight::trade::Quality>,
         /// Pick spp and SH order for this relative RMSE (0 < e < 1), like --quality.
         #[arg(long)]
         target_error: Option<f64>,
         /// A trade.csv written by `relight trade` for --quality / --target-error to pick from.
         #[arg(long)]
         trade: Option<PathBuf>,
+        /// single: one part, channels <layer>.R/G/B (every compositor); multipart: one part
+        /// per layer (reads a subset of terms faster).
+        #[arg(long, value_enum, default_value_t = Layout::Single)]
+        layout: Layout,
     },
     /// Measure the speed/accuracy trade of a scene's knobs (spp, SH order, precision, rank)
     /// against a high-spp reference; write trade.csv, trade.png and trade.md.
@@ -112,6 +118,9 @@ enum Command {
         /// Store the components as half floats (f16) instead of f32.
         #[arg(long)]
         f16: bool,
+        /// single: one part, channels <layer>.R/G/B; multipart: one part per layer.
+        #[arg(long, value_enum, default_value_t = Layout::Single)]
+        layout: Layout,
     },
     /// Relight a basis for every frame of a sweep (a light fading, a colour ramp, an
     /// environment turntable), writing numbered frames into a folder.
@@ -143,9 +152,9 @@ enum ShCommand {
         map: PathBuf,
         #[arg(long)]
         order: usize,
-        /// Ringing window applied to the coefficients: none, hanning or lanczos.
-        #[arg(long, default_value = "none")]
-        window: String,
+        /// Ringing window applied to the coefficients.
+        #[arg(long, value_enum, default_value_t = Window::None)]
+        window: Window,
         /// Also write the map reconstructed from the coefficients (the truncation) as EXR.
         #[arg(short, long)]
         output: Option<PathBuf>,
@@ -153,7 +162,18 @@ enum ShCommand {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if !e.use_stderr() => {
+            // --help and --version: clap's own output, on stdout.
+            let _ = e.print();
+            return ExitCode::SUCCESS;
+        }
+        Err(e) => {
+            eprintln!("error: {}", usage_error(&e));
+            return ExitCode::from(2);
+        }
+    };
     if let Some(n) = cli.threads {
         if let Err(e) = rayon::ThreadPoolBuilder::new()
             .num_threads(n)
@@ -183,6 +203,7 @@ fn run(command: Command) -> Result<()> {
             quality,
             target_error,
             trade,
+            layout,
         } => commands::render::run(
             &mut Scene::load(&scene)?,
             &commands::render::RenderArgs {
@@ -190,9 +211,10 @@ fn run(command: Command) -> Result<()> {
                 spp,
                 sh_order,
                 f16,
-                quality: quality.as_deref(),
+                quality,
                 target_error,
                 trade: trade.as_deref(),
+                layout,
             },
             &Bar::new("render"),
         )?,
@@ -238,7 +260,7 @@ fn run(command: Command) -> Result<()> {
             io::OutputFormat::from_path(&output)?;
             let scene = load_scene(&scene, spp)?;
             let plan = Plan::new(&scene);
-            let rig = lit_rig(&Rig::from_scene(&scene), lighting.as_deref())?;
+            let rig = lit_rig(&scene.rig(), lighting.as_deref())?;
             let image = render_direct(&scene, &plan, &rig, &Bar::new("direct"))?;
             io::save_image(&image, &output, exposure)?;
             println!("wrote {}", output.display());
@@ -256,7 +278,8 @@ fn run(command: Command) -> Result<()> {
             max_error,
             output,
             f16,
-        } => commands::compress::compress(&basis, rank, max_error, &output, f16)?,
+            layout,
+        } => commands::compress::compress(&basis, rank, max_error, &output, f16, layout)?,
         Command::Sh {
             command:
                 ShCommand::Project {
@@ -265,7 +288,7 @@ fn run(command: Command) -> Result<()> {
                     window,
                     output,
                 },
-        } => sh_project(&map, order, &window, output.as_deref())?,
+        } => sh_project(&map, order, window, output.as_deref())?,
         Command::Demo { output } => {
             let start = Instant::now();
             let report = relight::demo::run(&output, &Bar::new("demo"))?;
@@ -287,7 +310,7 @@ fn run(command: Command) -> Result<()> {
 }
 
 fn sweep_frames(basis: &Path, sweep: &Path, dir: &Path, f16: bool) -> Result<()> {
-    let file = relight::relight::SweepFile::load(sweep)?;
+    let file = relight::scene::SweepFile::load(sweep)?;
     let basis = BasisSet::load(basis)?;
     std::fs::create_dir_all(dir)
         .map_err(|e| relight::Error::file(dir, format!("cannot create output folder: {e}")))?;
@@ -303,7 +326,7 @@ fn sweep_frames(basis: &Path, sweep: &Path, dir: &Path, f16: bool) -> Result<()>
     for (i, rig) in file.sweep.rigs(&basis.rig).enumerate() {
         let t = Instant::now();
         let rig = rig.map_err(|e| anyhow::anyhow!("{}: {e}", sweep.display()))?;
-        relighter.relight_into(&rig, &mut image)?;
+        relighter.relight_rig_into(&rig, &mut image)?;
         relighting += t.elapsed();
         io::save_image(
             &image,
@@ -324,11 +347,9 @@ fn sweep_frames(basis: &Path, sweep: &Path, dir: &Path, f16: bool) -> Result<()>
     Ok(())
 }
 
-fn sh_project(path: &Path, order: usize, window: &str, output: Option<&Path>) -> Result<()> {
+fn sh_project(path: &Path, order: usize, window: Window, output: Option<&Path>) -> Result<()> {
     let max = relight::scene::MAX_SH_ORDER as usize;
     anyhow::ensure!(order <= max, "--order must be at most {max}");
-    let window = relight::light::parse_window(window)
-        .ok_or_else(|| anyhow::anyhow!("unknown --window '{window}' (none, hanning, lanczos)"))?;
     let map = relight::environment::load_map(path)?;
     let sh = relight::sh::ShRgb::project(&map, order).windowed(window);
     println!(
@@ -347,6 +368,26 @@ fn sh_project(path: &Path, order: usize, window: &str, output: Option<&Path>) ->
         eprintln!("wrote {} (the map as the truncated series)", out.display());
     }
     Ok(())
+}
+
+/// clap's message for bad arguments as one line: what is wrong and the accepted values,
+/// without the usage block and the pointer to --help.
+fn usage_error(e: &clap::Error) -> String {
+    let text = e.render().to_string();
+    let lines: Vec<&str> = text
+        .lines()
+        .map(str::trim)
+        .filter(|l| {
+            !l.is_empty() && !l.starts_with("Usage:") && !l.starts_with("For more information")
+        })
+        .map(|l| l.strip_prefix("error: ").unwrap_or(l))
+        .collect();
+    let joined = lines.join(" ");
+    let joined = joined.replace("[possible values: ", "(possible values: ");
+    match joined.strip_suffix(']') {
+        Some(head) if joined.contains("(possible values: ") => format!("{head})"),
+        _ => joined,
+    }
 }
 
 fn load_scene(path: &Path, spp: Option<u32>) -> Result<Scene> {

@@ -75,3 +75,190 @@ fn a_disabled_default_survives_the_file() {
     assert_eq!(back.default_weights()[1], [0.0; 3]);
     assert_eq!(back.rig, basis.rig);
 }
+
+// ---- Layouts: one part with `<layer>.R/G/B` channels by default, one part per layer on request.
+
+use relight::basis::{Layout, Rank};
+use std::path::{Path, PathBuf};
+
+/// The basis files and relit images written by the release before the single-part layout.
+fn data(name: &str) -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data")).join(name)
+}
+
+/// The fixtures' scene (the demo, small, under the courtyard map), rendered now.
+fn map_basis() -> BasisSet {
+    let path = data("old_basis.toml");
+    basis(&relight::Scene::load(&path).unwrap())
+}
+
+/// (part name, its size, its channel names) of every part of an EXR file, as the exr crate
+/// reads it without relight's own reader.
+fn parts(path: &Path) -> Vec<(String, (usize, usize), Vec<String>)> {
+    let image = exr::prelude::read_all_data_from_file(path).unwrap();
+    image
+        .layer_data
+        .iter()
+        .map(|l| {
+            (
+                l.attributes
+                    .layer_name
+                    .as_ref()
+                    .map(|n| n.to_string())
+                    .unwrap_or_default(),
+                (l.size.width(), l.size.height()),
+                l.channel_data
+                    .list
+                    .iter()
+                    .map(|c| c.name.to_string())
+                    .collect(),
+            )
+        })
+        .collect()
+}
+
+fn bits(b: &BasisSet) -> Vec<u32> {
+    b.data.iter().map(|v| v.to_bits()).collect()
+}
+
+#[test]
+fn default_layout_is_one_part_whose_channels_are_prefixed_by_the_layer() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("b.exr");
+    small_basis().save(&path, Precision::F32).unwrap();
+    let parts = parts(&path);
+    assert_eq!(parts.len(), 1, "{parts:?}");
+    let (_, size, channels) = &parts[0];
+    assert_eq!(*size, (21, 11));
+    let mut expected: Vec<String> = ["light.key", "light.sun", "ambient"]
+        .iter()
+        .flat_map(|l| ["R", "G", "B"].map(|c| format!("{l}.{c}")))
+        .collect();
+    expected.sort();
+    assert_eq!(*channels, expected);
+}
+
+#[test]
+fn an_environment_map_goes_to_a_second_part_of_its_own_size() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("b.exr");
+    let basis = map_basis();
+    basis.save(&path, Precision::F32).unwrap();
+    let parts = parts(&path);
+    assert_eq!(parts.len(), 2, "{parts:?}");
+    let channels = &parts[0].2;
+    for layer in [
+        "light.key",
+        "ambient",
+        "sh.1.-1",
+        "env.direction",
+        "env.throughput",
+    ] {
+        for c in ["R", "G", "B"] {
+            let name = format!("{layer}.{c}");
+            assert!(channels.contains(&name), "{name} not in {channels:?}");
+        }
+    }
+    assert!(channels.iter().all(|c| c.contains('.')), "{channels:?}");
+    assert_eq!(parts[1].0, "env.map");
+    assert_eq!(parts[1].1, (256, 128), "the courtyard_256 map's own size");
+    assert_eq!(parts[1].2, ["B", "G", "R"]);
+}
+
+#[test]
+fn both_layouts_read_back_bit_exactly_compressed_or_not() {
+    let dir = tempfile::tempdir().unwrap();
+    let full = map_basis();
+    let low = full.compress(Rank::Fixed(3)).unwrap();
+    for (what, basis) in [("full", &full), ("rank 3", &low)] {
+        for layout in [Layout::Single, Layout::Multipart] {
+            for precision in [Precision::F32, Precision::F16] {
+                let path = dir.path().join("b.exr");
+                basis.save_as(&path, precision, layout).unwrap();
+                let back = BasisSet::load(&path).unwrap();
+                let case = format!("{what}, {layout:?}, {precision:?}");
+                assert_eq!(back.terms, basis.terms, "{case}");
+                assert_eq!(back.rig, basis.rig, "{case}");
+                assert_eq!(back.meta, basis.meta, "{case}");
+                assert_eq!(back.mixing, basis.mixing, "{case}");
+                assert_eq!(back.background.is_some(), basis.background.is_some());
+                match precision {
+                    Precision::F32 => assert_eq!(bits(&back), bits(basis), "{case}"),
+                    // f16 rounds once: saving what was read gives the same bits again.
+                    Precision::F16 => {
+                        back.save_as(&path, precision, layout).unwrap();
+                        let again = BasisSet::load(&path).unwrap();
+                        assert_eq!(bits(&again), bits(&back), "{case}");
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn multipart_layout_keeps_one_part_per_layer() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("b.exr");
+    map_basis()
+        .save_as(&path, Precision::F32, Layout::Multipart)
+        .unwrap();
+    let parts = parts(&path);
+    let names: Vec<&str> = parts.iter().map(|p| p.0.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "light.key",
+            "light.fill",
+            "light.sun",
+            "ambient",
+            "sh.0.0",
+            "sh.1.-1",
+            "sh.1.0",
+            "sh.1.1",
+            "env.direction",
+            "env.throughput",
+            "env.map"
+        ]
+    );
+    assert!(parts.iter().all(|p| p.2 == ["B", "G", "R"]), "{parts:?}");
+}
+
+#[test]
+fn bases_written_by_the_release_before_still_load_and_relight_as_they_did() {
+    // `tests/data/*_default.exr` are `relight apply` of each basis by that release: the same
+    // file must give the same image, bit for bit (same terms, weights and kernel order).
+    for (basis, image, compressed) in [
+        (
+            "basis_v1_multipart.exr",
+            "basis_v1_multipart_default.exr",
+            false,
+        ),
+        (
+            "basis_v2_multipart_rank2.exr",
+            "basis_v2_multipart_rank2_default.exr",
+            true,
+        ),
+    ] {
+        let basis = BasisSet::load(&data(basis)).unwrap();
+        assert_eq!(basis.mixing.is_some(), compressed);
+        assert_eq!(
+            basis.layer_names(),
+            [
+                "light.key",
+                "light.fill",
+                "light.sun",
+                "ambient",
+                "sh.0.0",
+                "sh.1.-1",
+                "sh.1.0",
+                "sh.1.1"
+            ]
+        );
+        let relit = basis.relight_rig(&basis.rig).unwrap();
+        let before = relight::io::read_exr_rgb(&data(image)).unwrap();
+        let bits =
+            |i: &relight::Image| i.as_slice().iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&relit), bits(&before), "{image}");
+    }
+}

@@ -21,7 +21,7 @@ mod common;
 use common::*;
 use proptest::prelude::*;
 use relight::basis::{relative_rmse, Decomposition, Rank};
-use relight::relight::Weight;
+use relight::lighting::Weight;
 use relight::{BasisSet, Precision, Scene};
 use std::path::Path;
 use std::process::Command;
@@ -762,7 +762,7 @@ fn gram_route_vs_thin_svd() {
     }
 }
 
-/// The README's table: error against rank for the demo (640×480, 16 spp, K = 4) under its four
+/// The table in docs/performance.md: error against rank for the demo (640×480, 16 spp, K = 4) under its four
 /// lightings, and for `scenes/city.toml` (K = 81, at 16 spp) under its own sky, the sky rotated
 /// and another map (`scenes/env/courtyard_256.exr`);
 /// lighting-scaled (the default) and raw SVD of A. Relative RMSE of the term sum.

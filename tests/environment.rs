@@ -1,7 +1,7 @@
 //! Environment maps: files (OpenEXR, Radiance, errors), the procedural sky, importance sampling.
 //!
-//! The four CC0 maps are read from `../shared/env/` (beside the clone, as in CI); the tests that
-//! must not depend on it use `scenes/env/courtyard_256.exr`, a copy kept in the repository.
+//! The four CC0 maps live in `scenes/env/` (see its README), with `courtyard_256.exr`, a 4×
+//! downsampled courtyard for tests that want a small map.
 
 use glam::{DVec3, Vec3};
 use relight::environment::load_map;
@@ -17,17 +17,12 @@ mod sampling;
 #[path = "environment/sky.rs"]
 mod sky;
 
-/// The real maps shipped in `shared/env/` (see its README).
+/// The real maps kept in `scenes/env/` (see its README).
 pub const REAL_MAPS: [&str; 4] = ["city", "courtyard", "forest", "studio"];
 
-/// `shared/env/<name>.exr`, beside the repository.
-/// `city.exr` is read from the repository's unchanged copy (`scenes/env/city.exr`), so the
-/// sampler tests that use it do not depend on `shared/`.
-pub fn shared_map(name: &str) -> PathBuf {
-    if name == "city" {
-        return PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/env/city.exr"));
-    }
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/env")).join(format!("{name}.exr"))
+/// `scenes/env/<name>.exr`, one of [`REAL_MAPS`].
+pub fn real_map(name: &str) -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/env")).join(format!("{name}.exr"))
 }
 
 /// The 256×128 courtyard kept in the repository.

@@ -6,7 +6,7 @@ mod common;
 use common::*;
 use glam::Vec3;
 use relight::environment::LatLong;
-use relight::relight::EnvironmentSetting;
+use relight::lighting::EnvironmentSetting;
 use relight::sh::ShRgb;
 use relight::{render_direct, BasisSet, Lighting, NoProgress, Plan, Precision, Scene};
 use std::f32::consts::PI;
@@ -233,7 +233,7 @@ fn error_falls_as_the_order_rises() {
     let reference = render_direct(
         &reference_scene,
         &Plan::new(&reference_scene),
-        &relight::Rig::from_scene(&reference_scene),
+        &reference_scene.rig(),
         &NoProgress,
     )
     .unwrap();
@@ -514,13 +514,7 @@ fn direct_converges_on_sharp_lobes_by_multiple_importance_sampling() {
         s.render.seed = seed as u64;
         let basis = basis(&s);
         let relit = basis.relight_rig(&basis.rig).unwrap();
-        let direct = render_direct(
-            &s,
-            &Plan::new(&s),
-            &relight::Rig::from_scene(&s),
-            &NoProgress,
-        )
-        .unwrap();
+        let direct = render_direct(&s, &Plan::new(&s), &s.rig(), &NoProgress).unwrap();
         (relit, direct, covered(&basis))
     };
     let ((relit_a, direct_a, pixels), (relit_b, direct_b, _)) = (render(1), render(2));

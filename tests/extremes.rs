@@ -1,4 +1,4 @@
-//! Extremes to survive (`../shared/DESIGN.md`): every case gives finite values that match a
+//! Extremes to survive (docs/accuracy.md): every case gives finite values that match a
 //! closed form or a rescaled ordinary case, or a clear one-line error — never NaN, Inf, a panic
 //! or silently wrong pixels. Every tolerance is argued beside its assertion; `U` is the f32 unit
 //! roundoff 2⁻²⁴ and `γ_n = n·u/(1 − n·u) ≤ 1.01·n·u` (Higham, *Accuracy and Stability*, §3.1).
@@ -15,7 +15,7 @@
 mod common;
 use common::*;
 use glam::DVec3;
-use relight::relight::Weight;
+use relight::lighting::Weight;
 use relight::{BasisSet, Image, Scene};
 
 #[path = "extremes/degenerate.rs"]

@@ -12,7 +12,7 @@
 mod common;
 
 use common::*;
-use relight::{render_direct, NoProgress, Plan, Rig, Scene};
+use relight::{render_direct, NoProgress, Plan, Scene};
 use std::f64::consts::PI;
 
 const RHO: f32 = 0.6;
@@ -94,13 +94,7 @@ fn direct_and_relit_agree_with_interreflection() {
     let basis = basis(&scene);
     let weights = basis.default_weights();
     let relit = basis.relight(&weights).unwrap();
-    let direct = render_direct(
-        &scene,
-        &Plan::new(&scene),
-        &Rig::from_scene(&scene),
-        &NoProgress,
-    )
-    .unwrap();
+    let direct = render_direct(&scene, &Plan::new(&scene), &scene.rig(), &NoProgress).unwrap();
     let k = weights.len();
     for p in 0..(32 * 24) {
         let (x, y) = (p % 32, p / 32);

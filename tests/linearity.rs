@@ -6,7 +6,7 @@ mod common;
 use common::*;
 use ndarray::Axis;
 use proptest::prelude::*;
-use relight::relight::Weight;
+use relight::lighting::Weight;
 use relight::{render_direct, BasisSet, NoProgress, Plan, Scene};
 
 #[derive(Clone, Debug)]

@@ -7,7 +7,7 @@ mod common;
 use common::*;
 use glam::Vec3;
 use relight::material::{Brdf, Mirror, Phong};
-use relight::{render_direct, NoProgress, Plan, Rig, Scene};
+use relight::{render_direct, NoProgress, Plan, Scene};
 use std::f32::consts::FRAC_1_PI;
 
 const W: u32 = 48;
@@ -172,13 +172,7 @@ fn direct_agrees_with_the_relit_mirror_basis() {
     let scene = floor_scene(2);
     let basis = basis(&scene);
     let relit = basis.relight(&basis.default_weights()).unwrap();
-    let direct = render_direct(
-        &scene,
-        &Plan::new(&scene),
-        &Rig::from_scene(&scene),
-        &NoProgress,
-    )
-    .unwrap();
+    let direct = render_direct(&scene, &Plan::new(&scene), &scene.rig(), &NoProgress).unwrap();
     for (a, b) in relit.as_slice().iter().zip(direct.as_slice()) {
         // One term: the basis rounds its mean to f32, the relight multiplies by the weight 1.
         assert!((a - b).abs() <= 4.0 * f32::EPSILON * b.abs(), "{a} vs {b}");

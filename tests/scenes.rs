@@ -31,13 +31,13 @@ fn shipped_lighting_applies_to_the_demo_scene() {
     let scene = Scene::load(&dir.join("demo.toml")).unwrap();
     let builtin = Scene::from_toml(relight::demo::SCENE, "demo", ".").unwrap();
     assert_eq!(
-        relight::Rig::from_scene(&scene),
-        relight::Rig::from_scene(&builtin),
+        scene.rig(),
+        builtin.rig(),
         "scenes/demo.toml is the built-in demo"
     );
     let rig = Lighting::load(&dir.join("lighting/sunset.toml"))
         .unwrap()
-        .apply(&relight::Rig::from_scene(&scene))
+        .apply(&scene.rig())
         .unwrap();
     assert_eq!(rig.lights[2].intensity, 2.5);
 }

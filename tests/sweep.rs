@@ -4,10 +4,11 @@
 mod common;
 use common::*;
 use proptest::prelude::*;
-use relight::relight::{
-    relight_into, Lighting, Relighter, Sweep, SweepFile, SweepParameter, Weight,
-};
+use relight::basis::relight_into;
+use relight::lighting::{Sweep, SweepParameter, Weight};
+use relight::scene::SweepFile;
 use relight::{BasisSet, Precision};
+use relight::{Lighting, Relighter};
 
 fn small_basis(with_environment: bool) -> BasisSet {
     let mut text = two_spheres(19, 13, 2);
@@ -96,8 +97,8 @@ fn f16_relighting_errs_by_the_f16_rounding_only() {
     );
     let mut a = relight::Image::new(basis.meta.width, basis.meta.height);
     let mut b = a.clone();
-    full.relight_weights_into(&weights, &mut a).unwrap();
-    half.relight_weights_into(&weights, &mut b).unwrap();
+    full.relight_into(&weights, &mut a).unwrap();
+    half.relight_into(&weights, &mut b).unwrap();
     let n = a.as_slice().len();
     let data = basis.data.as_slice().unwrap();
     let (mut worst, mut sum_sq, mut ref_sq) = (0f64, 0f64, 0f64);

@@ -264,7 +264,7 @@ fn quality_preset_runs_a_pilot_and_says_what_it_picked() {
     for (args, needle) in [
         (
             vec!["--quality", "best"],
-            "unknown --quality 'best' (draft, preview, final)",
+            "invalid value 'best' for '--quality <QUALITY>' (possible values: draft, preview, final)",
         ),
         (
             vec!["--quality", "final", "--spp", "4"],

@@ -23,7 +23,7 @@
 //! For one weight vector the error is exactly [`Decomposition::predicted_error`], from the SVD
 //! and per-channel Gram matrices (for weights equal in R, G and B it is
 //! `sqrt(Σ_{j>r} σ_j² (v_jᵀD⁻¹w)²)` relative to the same sum over all j). Measured
-//! (`tests/compress.rs`, README "Low-rank bases"): on `scenes/city.toml` (K = 81) the scaled
+//! (`tests/compress.rs`, docs/performance.md "Low-rank bases"): on `scenes/city.toml` (K = 81) the scaled
 //! basis at rank 25 errs by 2.4% on the scene's sky, 2.2% on it rotated 90° and 4.8% under
 //! another map; the SVD of A itself by 12%, 5.4% and 32%.
 //!
@@ -70,9 +70,10 @@
 //! over the components; `term_image(k)` reconstructs term k as `Σ_j M[k][j]·C_j` (f64, rounded
 //! once), `stored_image(j)` is component j. The file format is in `exr_io.rs`.
 
-use super::{BasisSet, TermId};
+use super::BasisSet;
 use crate::error::{Error, Result};
-use crate::relight::Weight;
+use crate::lighting::TermId;
+use crate::lighting::Weight;
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatRef, Par, Side};
 use ndarray::Array4;

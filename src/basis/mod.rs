@@ -1,29 +1,27 @@
 //! The basis: one image per term, with what is needed to relight it ([`Rig`] defaults and the
-//! render settings), stored as a multi-layer OpenEXR file (`exr_io.rs`); optionally compressed to
-//! fewer component images and a mixing matrix (`compress.rs`).
+//! render settings), stored as an OpenEXR file with one named layer per term (`file/`);
+//! optionally compressed to fewer component images and a mixing matrix (`compress.rs`); relit by
+//! the weighted-sum kernel (`kernel.rs`).
 
 mod compress;
-mod exr_io;
-mod term;
+mod file;
+mod kernel;
 
 pub use compress::{
     compress, lighting_scales, relative_rmse, truncation_error, Decomposition, Mixing, Rank,
 };
-pub use exr_io::Precision;
-pub use term::TermId;
+pub use file::{
+    Layout, Precision, MULTIPART_COMPRESSED_VERSION, MULTIPART_VERSION, SINGLE_PART_VERSION,
+};
+pub use kernel::{relight_into, BasisValue};
 
 use crate::error::{Error, Result};
 use crate::image::Image;
-use crate::relight::{relight_into, Rig, Weight};
+use crate::lighting::{Rig, TermId, Weight};
 use ndarray::{s, Array3, Array4, ArrayView3, CowArray, Ix3};
 use rayon::prelude::*;
 use std::borrow::Cow;
 use std::path::Path;
-
-/// The basis-file format version written to the `relight.version` header attribute.
-pub const FORMAT_VERSION: i32 = 1;
-/// The format version of a compressed (low-rank) basis file: components and a term table.
-pub const COMPRESSED_FORMAT_VERSION: i32 = 2;
 
 /// Settings the basis was rendered with.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -275,13 +273,19 @@ impl BasisSet {
         Ok(out)
     }
 
-    /// Writes the basis as a multi-layer EXR (atomically: a failure leaves no file).
+    /// Writes the basis as an EXR in the default single-part layout (atomically: a failure
+    /// leaves no file).
     pub fn save(&self, path: &Path, precision: Precision) -> Result<()> {
-        exr_io::save(self, path, precision)
+        file::save(self, path, precision, Layout::Single)
     }
 
-    /// Reads a basis file written by [`BasisSet::save`].
+    /// Writes the basis as an EXR in `layout` (atomically: a failure leaves no file).
+    pub fn save_as(&self, path: &Path, precision: Precision, layout: Layout) -> Result<()> {
+        file::save(self, path, precision, layout)
+    }
+
+    /// Reads a basis file of either layout, also one written by an earlier release.
     pub fn load(path: &Path) -> Result<BasisSet> {
-        exr_io::load(path)
+        file::load(path)
     }
 }

@@ -1,6 +1,7 @@
 //! `relight compress`: a truncated SVD of a basis, with the error it predicts and measures.
 
 use anyhow::Result;
+use relight::basis::Layout;
 use relight::{BasisSet, Precision};
 use std::path::Path;
 use std::time::Instant;
@@ -11,6 +12,7 @@ pub fn compress(
     max_error: Option<f64>,
     output: &Path,
     f16: bool,
+    layout: Layout,
 ) -> Result<()> {
     use relight::basis::{relative_rmse, Decomposition, Rank};
     if !output
@@ -19,7 +21,7 @@ pub fn compress(
     {
         return Err(relight::Error::file(
             output,
-            "a basis is a multi-layer OpenEXR: the output must end in .exr",
+            "a basis is an OpenEXR file: the output must end in .exr",
         )
         .into());
     }
@@ -51,7 +53,8 @@ pub fn compress(
     let weights = basis.default_weights();
     let (full, low) = (basis.relight(&weights)?, compressed.relight(&weights)?);
     let measured = relative_rmse(low.as_slice(), full.as_slice());
-    compressed.save(output, if f16 { Precision::F16 } else { Precision::F32 })?;
+    let precision = if f16 { Precision::F16 } else { Precision::F32 };
+    compressed.save_as(output, precision, layout)?;
     let sigma = &decomposition.singular_values;
     let relative: Vec<String> = sigma
         .iter()

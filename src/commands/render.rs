@@ -2,6 +2,7 @@
 //! by `--quality` / `--target-error`.
 
 use anyhow::Result;
+use relight::basis::Layout;
 use relight::scene::{ShOrder, MAX_SH_ORDER};
 use relight::trade::{self, Quality, TradeOptions};
 use relight::{render_basis, Plan, Precision, Scene};
@@ -14,9 +15,10 @@ pub struct RenderArgs<'a> {
     pub spp: Option<u32>,
     pub sh_order: Option<u32>,
     pub f16: bool,
-    pub quality: Option<&'a str>,
+    pub quality: Option<Quality>,
     pub target_error: Option<f64>,
     pub trade: Option<&'a Path>,
+    pub layout: Layout,
 }
 
 /// The pilot trade `--quality` runs when no `--trade` file is given: small, few seeds, quick.
@@ -39,7 +41,7 @@ pub fn run(scene: &mut Scene, args: &RenderArgs, progress: &dyn relight::Progres
     {
         return Err(relight::Error::file(
             args.output,
-            "a basis is a multi-layer OpenEXR: the output must end in .exr",
+            "a basis is an OpenEXR file: the output must end in .exr",
         )
         .into());
     }
@@ -96,14 +98,12 @@ pub fn run(scene: &mut Scene, args: &RenderArgs, progress: &dyn relight::Progres
     let start = Instant::now();
     let basis = render_basis(scene, &plan, progress)?;
     let elapsed = start.elapsed();
-    basis.save(
-        args.output,
-        if args.f16 {
-            Precision::F16
-        } else {
-            Precision::F32
-        },
-    )?;
+    let precision = if args.f16 {
+        Precision::F16
+    } else {
+        Precision::F32
+    };
+    basis.save_as(args.output, precision, args.layout)?;
     println!(
         "wrote {} ({} terms, {}×{}, {} spp) in {:.2} s",
         args.output.display(),
@@ -120,10 +120,7 @@ pub fn run(scene: &mut Scene, args: &RenderArgs, progress: &dyn relight::Progres
 fn target(args: &RenderArgs) -> Result<Option<f64>> {
     match (args.quality, args.target_error) {
         (Some(_), Some(_)) => anyhow::bail!("give --quality or --target-error, not both"),
-        (Some(q), None) => match Quality::parse(q) {
-            Some(q) => Ok(Some(q.target_error())),
-            None => anyhow::bail!("unknown --quality '{q}' (draft, preview, final)"),
-        },
+        (Some(q), None) => Ok(Some(q.target_error())),
         (None, Some(e)) => {
             anyhow::ensure!(
                 e > 0.0 && e < 1.0,

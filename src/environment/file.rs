@@ -1,7 +1,7 @@
 //! Environment map files: lat-long OpenEXR (through `exr`) and Radiance `.hdr` (through `image`),
 //! chosen by extension, decoded into a [`LatLong`] of linear RGB radiance (W·sr⁻¹·m⁻²).
 //!
-//! Conventions (SCENE_FORMAT.md): row 0 of the file is the top row of the map (+y), column 0 is
+//! Conventions (docs/format.md): row 0 of the file is the top row of the map (+y), column 0 is
 //! u = 0 (−z); the map must be exactly twice as wide as it is tall. OpenEXR: the first layer with
 //! R, G and B channels (any of f16, f32, u32; alpha and other channels are ignored), at its
 //! largest resolution level, in any compression `exr` 1.74 decodes (NONE, RLE, ZIPS, ZIP, PIZ,

@@ -1,4 +1,4 @@
-//! Equirectangular (lat-long) radiance maps, oriented as SCENE_FORMAT.md and Mitsuba 3's
+//! Equirectangular (lat-long) radiance maps, oriented as docs/format.md and Mitsuba 3's
 //! `envmap`: texel (i, j) of a W×H map, row 0 at the top, has its centre at u = (i + ½)/W,
 //! v = (j + ½)/H, φ = 2πu, θ = πv, and holds the radiance arriving from
 //! `(sin φ sin θ, cos θ, −cos φ sin θ)`: u = 0 faces −z, u = ¼ faces +x, the top row faces +y.

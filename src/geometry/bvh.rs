@@ -1,7 +1,7 @@
 //! One obvhs `Bvh2` over every primitive of the scene, shared read-only by all render threads.
 //!
 //! `Bvh2` rather than `CwBvh`: obvhs 0.4.0's `CwBvh` misses rays whose direction has a `-0.0`
-//! component and its node tests ignore `ray.tmin` (see DEPENDENCIES.md); `tests/geometry.rs`
+//! component and its node tests ignore `ray.tmin` (ARCHITECTURE.md, "Decisions"); `tests/geometry.rs`
 //! checks that the wrapper handles those rays.
 
 use super::primitive::{LocalHit, Placed, Primitive};

@@ -19,7 +19,7 @@
 //! lobe is picked with the share of ks in the luminance of kd + ks. Reflected directions below
 //! the surface are dropped, so the pdf integrates to ≤ 1 over the upper hemisphere.
 
-use super::{luminance, sample_cosine, sample_power_cosine, Brdf};
+use super::{luminance, sample_cosine, sample_power_cosine, Brdf, LobeWidth};
 use glam::Vec3;
 use std::f32::consts::{FRAC_1_PI, PI};
 
@@ -85,6 +85,19 @@ impl Brdf for BlinnPhong {
     }
     fn has_specular(&self) -> bool {
         self.specular != Vec3::ZERO
+    }
+    /// `cosⁿ(α/2) ≈ exp(−nα²/8)`: a Blinn–Phong n is about as wide as a Phong n/4.
+    fn lobe_width(&self) -> LobeWidth {
+        if !self.has_specular() {
+            return LobeWidth::Diffuse;
+        }
+        LobeWidth::PhongEquivalent {
+            exponent: self.exponent as f64 / 4.0,
+            what: format!(
+                "a blinn_phong lobe of exponent {} (≈ phong n/4)",
+                self.exponent
+            ),
+        }
     }
     fn sample(&self, wo: Vec3, u: (f32, f32)) -> Option<(Vec3, Vec3)> {
         if wo.z <= 0.0 {

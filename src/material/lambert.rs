@@ -28,6 +28,9 @@ impl Brdf for Lambert {
     fn has_specular(&self) -> bool {
         false
     }
+    fn closed_form_sh_transfer(&self) -> bool {
+        true
+    }
     /// Cosine sampling: `f·cosθ/pdf = albedo` exactly.
     #[inline]
     fn sample(&self, wo: Vec3, u: (f32, f32)) -> Option<(Vec3, Vec3)> {

@@ -23,7 +23,7 @@
 //! rule at load. Sampling is cosine-weighted (the simple choice: robust for any table, but noisy
 //! for shiny materials). [`write_merl`] tabulates any function into this layout.
 
-use super::{sample_cosine, Brdf};
+use super::{sample_cosine, Brdf, LobeWidth};
 use crate::error::{Error, Result};
 use glam::{DVec3, Vec3};
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -243,6 +243,14 @@ impl Brdf for Measured {
     }
     fn has_specular(&self) -> bool {
         true
+    }
+    /// A table has no exponent: order 8, which keeps a Phong lobe up to n ≈ 10.
+    fn lobe_width(&self) -> LobeWidth {
+        LobeWidth::Order {
+            order: 8,
+            why: "auto: a measured BRDF has no exponent; order 8 keeps a Phong lobe up to n ≈ 10"
+                .to_string(),
+        }
     }
     /// Cosine sampling: `f·cosθ/pdf = π·f`.
     fn sample(&self, wo: Vec3, u: (f32, f32)) -> Option<(Vec3, Vec3)> {

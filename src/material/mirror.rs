@@ -45,6 +45,9 @@ impl Brdf for Mirror {
     fn has_specular(&self) -> bool {
         true
     }
+    fn delta_reflectance(&self) -> Option<Vec3> {
+        Some(self.reflectance)
+    }
     /// The mirror direction, with weight `f·cosθi/pdf = reflectance` exactly.
     fn sample(&self, wo: Vec3, _u: (f32, f32)) -> Option<(Vec3, Vec3)> {
         (wo.z > 0.0).then(|| (Self::reflect(wo), self.reflectance))

@@ -45,6 +45,32 @@ pub trait Brdf {
     fn sample(&self, wo: Vec3, u: (f32, f32)) -> Option<(Vec3, Vec3)>;
     /// The density (per steradian) with which [`Brdf::sample`] picks `wi` for `wo`.
     fn pdf(&self, wo: Vec3, wi: Vec3) -> f32;
+    /// For a perfect specular reflector (a delta lobe, never shaded), its reflectance: paths
+    /// reflect on about the shading normal with this throughput. `None` for every other model.
+    fn delta_reflectance(&self) -> Option<Vec3> {
+        None
+    }
+    /// How wide the view-dependent lobe is, for choosing an SH order (`sh_order = "auto"`).
+    fn lobe_width(&self) -> LobeWidth {
+        LobeWidth::Diffuse
+    }
+    /// Whether an unoccluded surface's SH transfer has the closed form `albedo/π · A_l · Y_lm(n)`
+    /// (Ramamoorthi–Hanrahan), which holds for a Lambertian BRDF only.
+    fn closed_form_sh_transfer(&self) -> bool {
+        false
+    }
+}
+
+/// The width of a model's view-dependent lobe, as far as SH lighting is concerned.
+#[derive(Clone, Debug, PartialEq)]
+pub enum LobeWidth {
+    /// No lobe that SH must carry: a diffuse model, or a delta that is never shaded (what a
+    /// mirror shows of the environment is the exact direction term).
+    Diffuse,
+    /// As wide as a Phong lobe of this exponent; `what` names the model's own parameter.
+    PhongEquivalent { exponent: f64, what: String },
+    /// A lobe of unknown width (a measured table) that needs this order, for the reason given.
+    Order { order: u32, why: String },
 }
 
 /// A cosine-distributed direction about +z (Malley's method): pdf = cosθ/π.
@@ -135,5 +161,14 @@ impl Brdf for Material {
     }
     fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
         each_model!(self, m => m.pdf(wo, wi))
+    }
+    fn delta_reflectance(&self) -> Option<Vec3> {
+        each_model!(self, m => m.delta_reflectance())
+    }
+    fn lobe_width(&self) -> LobeWidth {
+        each_model!(self, m => m.lobe_width())
+    }
+    fn closed_form_sh_transfer(&self) -> bool {
+        each_model!(self, m => m.closed_form_sh_transfer())
     }
 }

@@ -8,7 +8,7 @@
 //! keeps the albedo ≤ 1), `exponent` n ≥ 0 (large n approaches a mirror; 1e6 stays finite since
 //! `cos α ≤ 1`). The specular colour is that of the source ("good model for plastic").
 
-use super::{luminance, sample_cosine, sample_power_cosine, Brdf, Frame};
+use super::{luminance, sample_cosine, sample_power_cosine, Brdf, Frame, LobeWidth};
 use glam::Vec3;
 use std::f32::consts::{FRAC_1_PI, PI};
 
@@ -66,6 +66,15 @@ impl Brdf for Phong {
     }
     fn has_specular(&self) -> bool {
         self.specular != Vec3::ZERO
+    }
+    fn lobe_width(&self) -> LobeWidth {
+        if !self.has_specular() {
+            return LobeWidth::Diffuse;
+        }
+        LobeWidth::PhongEquivalent {
+            exponent: self.exponent as f64,
+            what: format!("a phong lobe of exponent {}", self.exponent),
+        }
     }
     /// A mixture of cosine sampling and the lobe `cos α = u^(1/(n+1))` about the mirror direction,
     /// chosen by the lobe's share of the luminance of kd + ks; the weight uses the mixture's pdf.

@@ -38,7 +38,7 @@
 
 use super::fresnel::{dielectric, dielectric_average, Fresnel};
 use super::microfacet::{Distribution, Masking};
-use super::{luminance, sample_cosine, Brdf};
+use super::{luminance, sample_cosine, Brdf, LobeWidth};
 use glam::{DVec3, Vec3};
 use std::f64::consts::FRAC_1_PI;
 
@@ -170,6 +170,15 @@ impl Brdf for TorranceSparrow {
     }
     fn has_specular(&self) -> bool {
         true
+    }
+    /// Walter et al. 2007: a Beckmann α matches a half-vector exponent 2/α² − 2, then /4 as for
+    /// Blinn–Phong.
+    fn lobe_width(&self) -> LobeWidth {
+        let alpha = self.params.alpha as f64;
+        LobeWidth::PhongEquivalent {
+            exponent: (2.0 / (alpha * alpha) - 2.0).max(0.0) / 4.0,
+            what: format!("a microfacet lobe of alpha {alpha} (≈ phong (2/α² − 2)/4)"),
+        }
     }
     fn sample(&self, wo: Vec3, u: (f32, f32)) -> Option<(Vec3, Vec3)> {
         if wo.z <= 0.0 {

@@ -1,14 +1,7 @@
-//! Relighting: weights from a rig (`rig.rs`), lighting files that change the rig
-//! (`lighting.rs`), and the weighted-sum kernel (`kernel.rs`).
+//! Relighting a rendered basis over and over: a [`Relighter`] holds the basis in the precision
+//! chosen for relighting and renders rigs, weights and whole sweeps into caller-owned images
+//! (`relighter.rs`); `frames.rs` writes a sweep's frames into a folder.
 
-mod kernel;
-mod lighting;
 mod relighter;
-mod rig;
-mod sweep;
 
-pub use kernel::relight_into;
-pub use lighting::Lighting;
 pub use relighter::Relighter;
-pub use rig::{AmbientSetting, EnvironmentSetting, LightSetting, LightType, Rig, Weight};
-pub use sweep::{Sweep, SweepFile, SweepParameter};

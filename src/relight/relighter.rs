@@ -3,10 +3,10 @@
 //! for any weights or rig; [`Relighter::sweep`] renders every frame of a [`Sweep`] into one
 //! reused buffer.
 
-use super::{kernel, Rig, Sweep, Weight};
-use crate::basis::{BasisSet, Precision};
+use crate::basis::{relight_into, BasisSet, Precision};
 use crate::error::{Error, Result};
 use crate::image::Image;
+use crate::lighting::{Rig, Sweep, Weight};
 use half::f16;
 
 /// A basis ready for repeated relighting.
@@ -15,7 +15,8 @@ use half::f16;
 /// # let scene = relight::Scene::from_toml(relight::demo::SCENE, "demo", ".")?;
 /// # let mut scene = scene; scene.render.width = 16; scene.render.height = 12; scene.render.spp = 1;
 /// # let basis = relight::render_basis(&scene, &relight::Plan::new(&scene), &relight::NoProgress)?;
-/// use relight::relight::{Relighter, Sweep, SweepParameter};
+/// use relight::lighting::{Sweep, SweepParameter};
+/// use relight::relight::Relighter;
 /// let relighter = Relighter::new(&basis, relight::Precision::F16)?;
 /// let fade = Sweep { parameter: SweepParameter::LightIntensity { light: "key".into() },
 ///                    from: glam::Vec3::ZERO, to: glam::Vec3::splat(50.0), frames: 10, endpoint: true };
@@ -64,21 +65,21 @@ impl<'a> Relighter<'a> {
     }
 
     /// `out = Σ_k weights[k] ⊙ term_k` (no direction term); allocation-free.
-    pub fn relight_weights_into(&self, weights: &[Weight], out: &mut Image) -> Result<()> {
+    pub fn relight_into(&self, weights: &[Weight], out: &mut Image) -> Result<()> {
         match &self.half {
             None => self.basis.relight_into(weights, out),
             Some(half) => {
                 self.basis.check_relight_sizes(weights, out)?;
                 let images = self.basis.image_weights(weights);
-                kernel::relight_into(half, &images, out.as_mut_slice());
+                relight_into(half, &images, out.as_mut_slice());
                 Ok(())
             }
         }
     }
 
     /// The image of `rig`: its weights, plus the environment's direction term.
-    pub fn relight_into(&self, rig: &Rig, out: &mut Image) -> Result<()> {
-        self.relight_weights_into(&rig.weights(&self.basis.terms), out)?;
+    pub fn relight_rig_into(&self, rig: &Rig, out: &mut Image) -> Result<()> {
+        self.relight_into(&rig.weights(&self.basis.terms), out)?;
         self.basis.add_background(rig, out)
     }
 
@@ -92,7 +93,7 @@ impl<'a> Relighter<'a> {
     ) -> Result<()> {
         let mut image = Image::new(self.basis.meta.width, self.basis.meta.height);
         for (i, rig) in sweep.rigs(base).enumerate() {
-            self.relight_into(&rig?, &mut image)?;
+            self.relight_rig_into(&rig?, &mut image)?;
             frame(i, &image)?;
         }
         Ok(())

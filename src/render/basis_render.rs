@@ -9,7 +9,6 @@ use super::{pixel_offset, stream_sample, Plan, Progress, Stream, TILE};
 use crate::basis::{Background, BasisMeta, BasisSet};
 use crate::error::{Error, Result};
 use crate::geometry::SceneGeometry;
-use crate::relight::Rig;
 use crate::scene::Scene;
 use crate::sh::eval_into;
 use glam::{DVec3, Vec3};
@@ -158,7 +157,7 @@ pub fn render_basis(scene: &Scene, plan: &Plan, progress: &dyn Progress) -> Resu
     });
     Ok(BasisSet {
         meta,
-        rig: Rig::from_scene(scene),
+        rig: scene.rig(),
         terms: plan.term_ids(),
         data,
         background,

@@ -15,13 +15,13 @@ use crate::environment::MapSampler;
 use crate::error::Result;
 use crate::geometry::SceneGeometry;
 use crate::image::Image;
-use crate::relight::Rig;
+use crate::lighting::Rig;
 use crate::scene::Scene;
 
 /// The resolution an inline-SH environment is reconstructed at for importance sampling.
 const SH_MAP_RESOLUTION: (usize, usize) = (256, 128);
 
-/// Renders `scene` lit by `rig` (e.g. [`Rig::from_scene`], changed by a lighting file). Terms
+/// Renders `scene` lit by `rig` (e.g. [`Scene::rig`], changed by a lighting file). Terms
 /// whose weight is zero are not evaluated.
 pub fn render_direct(
     scene: &Scene,

@@ -11,7 +11,7 @@ mod sampler;
 
 pub use basis_render::render_basis;
 pub use direct::render_direct;
-pub use plan::{sh_order, EnvironmentPlan, Estimator, Features, Plan, TermPlan, TransferPath};
+pub use plan::{EnvironmentPlan, Estimator, Features, Plan, TermPlan, TransferPath};
 pub use progress::{NoProgress, Progress};
 pub use sampler::{pixel_offset, stream_sample, Stream};
 

@@ -18,7 +18,7 @@
 use super::estimate::ShadeContext;
 use super::{stream_sample, Stream};
 use crate::geometry::{offset_origin, SurfaceHit};
-use crate::material::{Brdf, Frame, Material};
+use crate::material::{Brdf, Frame};
 use glam::Vec3;
 
 /// What a path meets, in order.
@@ -76,14 +76,14 @@ pub(super) fn trace_path(
             return;
         }
         let material = &context.scene.materials[h.material].model;
-        let next = match material {
-            Material::Mirror(mirror) => {
+        let next = match material.delta_reflectance() {
+            Some(reflectance) => {
                 since_shaded_mirrors += 1;
                 let n = h.shading_normal;
                 let reflected = (direction - 2.0 * direction.dot(n) * n).normalize_or_zero();
-                (mirror.reflectance, reflected)
+                (reflectance, reflected)
             }
-            _ => {
+            None => {
                 let wo = -direction;
                 visit(PathEvent::Vertex {
                     hit: &h,

@@ -3,10 +3,10 @@
 //! SH terms exist only with an environment (and take the closed form where the scene allows),
 //! and a specular lobe is evaluated only where a material has one.
 
-use crate::basis::TermId;
 use crate::geometry::{Shading, ShapeGeometry};
-use crate::material::{Brdf, Material};
-use crate::scene::{Scene, ShOrder};
+use crate::lighting::TermId;
+use crate::material::Brdf;
+use crate::scene::Scene;
 use std::fmt;
 
 /// How a term is estimated at a camera-ray hit.
@@ -82,13 +82,16 @@ impl Plan {
             ids.push((TermId::Ambient, Estimator::Ambient));
         }
         let environment = scene.environment.as_ref().map(|env| {
-            let (order, order_reason) = sh_order(scene);
+            let (order, order_reason) = scene.sh_order();
             let paths = scene
                 .materials
                 .iter()
-                .map(|m| match m.model {
-                    Material::Lambert(_) if !env.shadows => TransferPath::ClosedForm,
-                    _ => TransferPath::Sampled,
+                .map(|m| {
+                    if m.model.closed_form_sh_transfer() && !env.shadows {
+                        TransferPath::ClosedForm
+                    } else {
+                        TransferPath::Sampled
+                    }
                 })
                 .collect();
             EnvironmentPlan {
@@ -140,71 +143,6 @@ impl Plan {
             .unwrap_or(self.terms.len());
         start..self.terms.len()
     }
-}
-
-/// The SH order of a scene's environment and the reason for it. `"auto"` keeps the bands a
-/// material can reflect: 2 for Lambertian surfaces (the clamped cosine keeps 99% of its energy
-/// in l ≤ 2, Ramamoorthi–Hanrahan 2001); otherwise the largest order any glossy lobe needs:
-/// Phong n → ⌈√(2n ln 20)⌉ in 2..=16, Blinn–Phong n as Phong n/4, microfacet α as Phong
-/// (2/α² − 2)/4, a measured table 8.
-pub fn sh_order(scene: &Scene) -> (u32, String) {
-    match scene.render.sh_order {
-        ShOrder::Fixed(l) => (l, format!("sh_order = {l}")),
-        ShOrder::Auto => scene
-            .materials
-            .iter()
-            .filter_map(|m| lobe_order(&m.model))
-            .max_by_key(|(l, _)| *l)
-            .unwrap_or((
-                2,
-                "auto: Lambertian transfer is 99% in bands l ≤ 2".to_string(),
-            )),
-    }
-}
-
-/// The order a material's glossy lobe needs, or `None` for a diffuse one. A Phong lobe of
-/// exponent n attenuates band l by about exp(−l²/2n): below 5% from l = ⌈√(2n ln 20)⌉ ≈ 2.45√n,
-/// kept in 2..=16. Other lobes map to an equivalent Phong exponent: Blinn–Phong n → n/4
-/// (cosⁿ(α/2) ≈ exp(−nα²/8)); a microfacet α → (2/α² − 2)/4 (Walter et al. 2007: Beckmann α
-/// matches a half-vector exponent 2/α² − 2, then /4 as for Blinn–Phong). A measured table has
-/// no exponent: order 8, which keeps a Phong lobe up to n ≈ 10 (set `sh_order` for shinier data).
-fn lobe_order(model: &Material) -> Option<(u32, String)> {
-    let (n, what) =
-        match model {
-            // A mirror is never shaded: what it shows of the environment is the direction term.
-            Material::Lambert(_) | Material::Mirror(_) => return None,
-            Material::Measured(_) => return Some((
-                8,
-                "auto: a measured BRDF has no exponent; order 8 keeps a Phong lobe up to n ≈ 10"
-                    .to_string(),
-            )),
-            Material::Phong(p) if p.has_specular() => (
-                p.exponent as f64,
-                format!("a phong lobe of exponent {}", p.exponent),
-            ),
-            Material::BlinnPhong(b) if b.has_specular() => (
-                b.exponent as f64 / 4.0,
-                format!(
-                    "a blinn_phong lobe of exponent {} (≈ phong n/4)",
-                    b.exponent
-                ),
-            ),
-            Material::TorranceSparrow(t) => {
-                let alpha = t.params.alpha as f64;
-                (
-                    (2.0 / (alpha * alpha) - 2.0).max(0.0) / 4.0,
-                    format!("a microfacet lobe of alpha {alpha} (≈ phong (2/α² − 2)/4)"),
-                )
-            }
-            Material::Phong(_) | Material::BlinnPhong(_) => return None,
-        };
-    let l = ((2.0 * n * 20f64.ln()).sqrt().ceil().min(16.0) as u32).max(2);
-    Some((
-        l,
-        format!(
-            "auto: {what} attenuates band l by ≈ exp(−l²/2n), below 5% from l = {l} (capped at 16)"
-        ),
-    ))
 }
 
 impl Features {

@@ -1,14 +1,22 @@
-//! The scene: parsed from TOML (`raw.rs`), validated into typed values (`load.rs`).
-//! Every invalid input is an [`Error::Config`](crate::Error::Config) naming file, line and key.
+//! The input files: scenes (`raw.rs` mirrors the TOML, `load.rs` validates it), lighting files
+//! (`lighting.rs`) and sweep files (`sweep.rs`), all parsed with the same spanned raw types and
+//! value checks (`check.rs`), so every invalid input is an [`Error::Config`](crate::Error::Config)
+//! naming file, line and key. `rig.rs` turns a scene's lights into its default [`Rig`](crate::Rig).
 
-pub(crate) mod check;
+mod check;
 mod environment;
+mod lighting;
 mod load;
 mod material;
-pub(crate) mod raw;
+mod raw;
+mod rig;
 mod source;
+mod sweep;
 
+pub use lighting::Lighting;
+pub use rig::lobe_order;
 pub use source::Source;
+pub use sweep::SweepFile;
 
 use crate::geometry::{Camera, Shape};
 use crate::light::{Ambient, Environment, Light};

@@ -1,6 +1,6 @@
 //! Real spherical harmonics: evaluation, projection of environment maps, rotation, windows.
 //!
-//! The convention is a contract (SCENE_FORMAT.md, "Conventions"): real, orthonormal SH written
+//! The convention is a contract (docs/format.md, "Conventions"): real, orthonormal SH written
 //! as polynomials of the **world** direction (x, y, z), θ measured from +z, φ from +x towards
 //! +y, **no** Condon–Shortley phase, flattened by `index(l, m) = l² + l + m`:
 //!

@@ -31,6 +31,7 @@ use std::f64::consts::PI;
 
 /// A ringing-reduction window over the bands of one order (see the module docs).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Window {
     /// No attenuation: the plain truncated series.
     #[default]

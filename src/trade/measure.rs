@@ -5,7 +5,6 @@ use super::{ErrorMetrics, Knob, TradeOptions, TradeRow};
 use crate::basis::Precision;
 use crate::error::{Error, Result};
 use crate::image::Image;
-use crate::relight::Rig;
 use crate::render::{render_basis, NoProgress, Plan};
 use crate::scene::{Scene, MAX_SPP};
 use std::time::Instant;
@@ -51,7 +50,7 @@ impl Judge<'_> {
             let start = Instant::now();
             let basis = render_basis(&s, &plan, &NoProgress)?;
             render_seconds += start.elapsed().as_secs_f64() / seeds.max(1) as f64;
-            let rig = Rig::from_scene(&s);
+            let rig = s.rig();
             let mut image = Image::new(s.render.width, s.render.height);
             if i == 0 {
                 relight_seconds = median_seconds(|| basis.relight_rig_into(&rig, &mut image))?;

@@ -31,7 +31,7 @@ pub use select::{pick, Pick, Quality};
 use crate::basis::{Decomposition, Precision};
 use crate::error::Result;
 use crate::image::Image;
-use crate::relight::{Relighter, Rig};
+use crate::relight::Relighter;
 use crate::render::{render_basis, render_direct, NoProgress, Plan};
 use crate::scene::{PixelSampler, Scene, ShOrder};
 use measure::{mean_image, median_seconds, precision_bytes, ranks, scaled, Judge};
@@ -242,12 +242,7 @@ impl References {
             s.render.spp = spp;
             s.render.seed = scene.render.seed + REFERENCE_SEED_OFFSET + r;
             let start = Instant::now();
-            images.push(render_direct(
-                &s,
-                &Plan::new(&s),
-                &Rig::from_scene(&s),
-                &NoProgress,
-            )?);
+            images.push(render_direct(&s, &Plan::new(&s), &s.rig(), &NoProgress)?);
             seconds += start.elapsed().as_secs_f64() / 2.0;
         }
         let mean = mean_image(&images[0], &images[1]);
@@ -290,12 +285,7 @@ fn order_of(scene: &Scene) -> Option<u32> {
 /// The `direct` row: one ordinary render of the scene's lighting at its spp.
 fn direct_row(scene: &Scene, judge: &Judge) -> Result<TradeRow> {
     let start = Instant::now();
-    let image = render_direct(
-        scene,
-        &Plan::new(scene),
-        &Rig::from_scene(scene),
-        &NoProgress,
-    )?;
+    let image = render_direct(scene, &Plan::new(scene), &scene.rig(), &NoProgress)?;
     let render_seconds = start.elapsed().as_secs_f64();
     let (error, smooth_relative_rmse) = judge.measure(&[image]);
     Ok(TradeRow {
@@ -318,7 +308,7 @@ fn precision_and_rank_rows(scene: &Scene, judge: &Judge) -> Result<Vec<TradeRow>
     let start = Instant::now();
     let basis = render_basis(scene, &Plan::new(scene), &NoProgress)?;
     let render_seconds = start.elapsed().as_secs_f64();
-    let rig = Rig::from_scene(scene);
+    let rig = scene.rig();
     let new_image = || Image::new(scene.render.width, scene.render.height);
     let mut full = new_image();
     basis.relight_rig_into(&rig, &mut full)?;
@@ -342,7 +332,7 @@ fn precision_and_rank_rows(scene: &Scene, judge: &Judge) -> Result<Vec<TradeRow>
     for (precision, name) in [(Precision::F32, "f32"), (Precision::F16, "f16")] {
         let relighter = Relighter::new(&basis, precision)?;
         let mut image = new_image();
-        let seconds = median_seconds(|| relighter.relight_into(&rig, &mut image))?;
+        let seconds = median_seconds(|| relighter.relight_rig_into(&rig, &mut image))?;
         let bytes = basis.data.len() as u64 * precision_bytes(precision);
         rows.push(row(Knob::Precision, name.into(), seconds, bytes, &image));
     }

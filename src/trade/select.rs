@@ -6,6 +6,7 @@ use crate::scene::MAX_SPP;
 
 /// A named target error.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Quality {
     /// 10% relative RMSE: composition and lighting blocking.
     Draft,

@@ -3,7 +3,7 @@
 use super::*;
 use relight::environment::{direction_of, save_map};
 
-/// The direction of texel (i, j) written out from SCENE_FORMAT.md, independently of the crate.
+/// The direction of texel (i, j) written out from docs/format.md, independently of the crate.
 fn format_direction(width: usize, height: usize, i: usize, j: usize) -> Vec3 {
     let (u, v) = (
         (i as f64 + 0.5) / width as f64,
@@ -52,7 +52,7 @@ fn real_maps_load_with_the_figures_of_their_readme() {
         ("studio", 616.0, 0.55),
     ];
     for (name, max_readme, mean_readme) in readme {
-        let map = load_map(&shared_map(name)).unwrap();
+        let map = load_map(&real_map(name)).unwrap();
         assert_eq!((map.width, map.height), (1024, 512), "{name}");
         let (max, count_mean, solid_angle_mean) = statistics(&map);
         eprintln!("{name}: max {max}, mean by texel count {count_mean:.4}, by solid angle {solid_angle_mean:.4}");
@@ -71,7 +71,7 @@ fn real_maps_load_with_the_figures_of_their_readme() {
             "{name}"
         );
     }
-    let city = load_map(&shared_map("city")).unwrap();
+    let city = load_map(&real_map("city")).unwrap();
     assert_eq!(
         statistics(&city).0,
         35456.0,
@@ -190,10 +190,10 @@ fn dwaa_and_piz_are_readable() {
 }
 
 #[test]
-fn the_repository_courtyard_is_the_shared_one_downsampled() {
+fn the_small_courtyard_is_the_full_one_downsampled() {
     let small = load_map(&repo_courtyard()).unwrap();
     assert_eq!((small.width, small.height), (256, 128));
-    let full = load_map(&shared_map("courtyard")).unwrap();
+    let full = load_map(&real_map("courtyard")).unwrap();
     // Bit-exact: it was made by `downsampled(4)` of this file and saved as f32 (scenes/env/README.md),
     // and both steps are deterministic.
     assert_eq!(small, full.downsampled(4));

@@ -31,7 +31,7 @@ fn maps() -> Vec<(&'static str, LatLong)> {
     half_black.data[..64 * 16].fill(Vec3::ZERO); // the upper hemisphere black: zero rows
     half_black.data[64 * 20..64 * 20 + 7].fill(Vec3::ZERO); // zero texels within a row
     vec![
-        ("city", load_map(&shared_map("city")).unwrap()),
+        ("city", load_map(&real_map("city")).unwrap()),
         ("courtyard_256", load_map(&repo_courtyard()).unwrap()),
         ("sky", Sky::default().to_map(256, 128)),
         ("half_black", half_black),
@@ -146,7 +146,7 @@ fn directions_are_uniform_in_phi_and_cos_theta_within_the_texel() {
 
 #[test]
 fn importance_sampled_integral_of_city_matches_the_texel_sum() {
-    let map = load_map(&shared_map("city")).unwrap();
+    let map = load_map(&real_map("city")).unwrap();
     let sampler = MapSampler::new(&map);
     let exact = power(&map);
     let total = sampler.luminance_integral();

@@ -5,8 +5,8 @@
 
 use super::*;
 use relight::io::{read_exr_rgb, save_image};
-use relight::relight::{Lighting, Relighter};
 use relight::{render_direct, NoProgress, Plan, Precision};
+use relight::{Lighting, Relighter};
 use std::path::Path;
 
 /// The two-sphere scene (Lambert and Phong on a ground plane) with its point light, directional

@@ -4,7 +4,7 @@
 
 use super::*;
 use glam::{Mat3, Vec3};
-use relight::render::sh_order;
+
 use relight::sh::Window;
 
 /// A uniform sky of radiance 1 with a 3° sun of radiance 1e6 from the right and behind.
@@ -111,7 +111,7 @@ fn order_limits() {
     let scene = sky_scene(2, &phong("m", KD, KS, 1e6), 4, 1, SKY);
     let mut auto = scene.clone();
     auto.render.sh_order = relight::scene::ShOrder::Auto;
-    let (order, reason) = sh_order(&auto);
+    let (order, reason) = auto.sh_order();
     assert_eq!(order, 16);
     assert!(reason.contains("capped at 16"), "{reason}");
     // Beyond 30: a one-line error naming the key.

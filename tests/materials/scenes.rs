@@ -3,7 +3,7 @@
 //! errors for the new keys; `sh_order = "auto"` for the new lobes.
 
 use super::common::*;
-use relight::relight::Weight;
+use relight::lighting::Weight;
 use relight::{render_direct, BasisSet, NoProgress, Plan, Scene, TermId};
 use std::path::Path;
 
@@ -224,7 +224,7 @@ fn auto_sh_order_follows_the_new_lobes() {
         let text =
             sphere_scene(material).replacen("[render]\n", "[render]\nsh_order = \"auto\"\n", 1);
         let scene = scene_in(&text, base);
-        relight::render::sh_order(&scene)
+        scene.sh_order()
     };
     let here = Path::new(".");
     // Blinn–Phong n = 60 ≈ Phong 15: ⌈√(2·15·ln 20)⌉ = ⌈9.48⌉ = 10.

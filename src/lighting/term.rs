@@ -1,6 +1,6 @@
 //! Term identities. A term is one basis image; its layer name is derived here and only here.
 
-use crate::relight::Rig;
+use super::Rig;
 
 /// One basis term.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

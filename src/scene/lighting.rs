@@ -2,11 +2,11 @@
 //! value; a name the rig does not know is an error listing the known ones; a change that needs
 //! a re-render (position, direction, attenuation, type) is an error that says so.
 
-use super::{EnvironmentSetting, LightType, Rig};
+use super::check::Check;
+use super::raw::RawEnvironment;
+use super::Source;
 use crate::error::{Error, Result};
-use crate::scene::check::Check;
-use crate::scene::raw::RawEnvironment;
-use crate::scene::Source;
+use crate::lighting::{EnvironmentSetting, LightType, Rig};
 use glam::Vec3;
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -79,7 +79,7 @@ impl Lighting {
     /// The rig with this file's changes.
     ///
     /// ```
-    /// use relight::relight::{Lighting, Rig, LightSetting, LightType};
+    /// use relight::{lighting::{LightSetting, LightType}, Lighting, Rig};
     /// let rig = Rig {
     ///     lights: vec![LightSetting { name: "key".into(), kind: LightType::Point, intensity: 30.0, color: glam::Vec3::ONE, enabled: true }],
     ///     ambient: None,

@@ -14,7 +14,7 @@
 //! is widened to f32 exactly (F16C `vcvtph2ps`, 8 values per instruction), so the same holds for
 //! the stored f16 values; storing them rounds each basis value once by at most 2⁻¹¹ relative.
 
-use super::Weight;
+use crate::lighting::Weight;
 use half::f16;
 use rayon::prelude::*;
 

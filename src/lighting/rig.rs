@@ -1,10 +1,9 @@
 //! The lighting a basis can be relit with: every light's intensity, colour and on/off state, and
 //! the ambient colour. A term's weight is derived from the rig, per channel.
 
-use crate::basis::TermId;
+use super::TermId;
 use crate::environment::LatLong;
-use crate::light::{EnvironmentSource, LightKind};
-use crate::scene::Scene;
+use crate::light::EnvironmentSource;
 use crate::sh::{ShRgb, Window};
 use glam::{Mat3, Vec3};
 use std::sync::Arc;
@@ -130,39 +129,6 @@ pub struct Rig {
 pub type Weight = [f32; 3];
 
 impl Rig {
-    /// The scene's own lighting.
-    pub fn from_scene(scene: &Scene) -> Self {
-        let lights = scene
-            .lights
-            .iter()
-            .map(|l| LightSetting {
-                name: l.name.clone(),
-                kind: match l.kind {
-                    LightKind::Point { .. } => LightType::Point,
-                    LightKind::Directional { .. } => LightType::Directional,
-                },
-                intensity: l.intensity,
-                color: l.color,
-                enabled: true,
-            })
-            .collect();
-        let ambient = scene.ambient.map(|a| AmbientSetting {
-            color: a.color,
-            enabled: true,
-        });
-        let environment = scene.environment.as_ref().map(|e| EnvironmentSetting {
-            scale: e.scale,
-            rotation: e.rotation,
-            window: e.window,
-            ..EnvironmentSetting::new(&e.source, crate::render::sh_order(scene).0 as usize)
-        });
-        Rig {
-            lights,
-            ambient,
-            environment,
-        }
-    }
-
     /// The weight of `term`: intensity × colour per channel, or zero when disabled. For SH
     /// terms prefer [`Rig::weights`], which rotates the coefficients once for all of them.
     pub fn weight(&self, term: TermId) -> Weight {

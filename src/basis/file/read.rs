@@ -1,0 +1,333 @@
+//! Reading a basis file of either layout (see the module docs of `file`): the parts and
+//! channels are first gathered into named RGB layers, whatever the layout, then assembled.
+
+use super::attributes::{
+    is_compressed, key, read_environment, read_mixing, read_term, read_term_table, Attributes, Get,
+    Header,
+};
+use super::{MULTIPART_COMPRESSED_VERSION, MULTIPART_VERSION, SINGLE_PART_VERSION};
+use crate::basis::{Background, BasisSet, Mixing};
+use crate::environment::LatLong;
+use crate::error::{one_line, Error, Result};
+use crate::lighting::{Rig, TermId};
+use exr::prelude::*;
+use glam::Vec3;
+use ndarray::{Array3, Array4};
+use std::path::Path;
+
+type Part = Layer<AnyChannels<FlatSamples>>;
+
+/// One RGB layer of the file, from a part of its own or from the channels `<name>.R/G/B`.
+struct NamedLayer<'a> {
+    name: String,
+    rgb: Array3<f32>,
+    /// The attributes of the part it came from.
+    attributes: &'a Attributes,
+}
+
+/// The layers of a basis file sorted by role.
+#[derive(Default)]
+struct Roles<'a> {
+    /// Terms or components, in file order.
+    weighted: Vec<NamedLayer<'a>>,
+    map: Option<LatLong>,
+    directions: Option<Array3<f32>>,
+    throughput: Option<Array3<f32>>,
+}
+
+/// What the weighted layers turn into.
+struct Weighted {
+    terms: Vec<TermId>,
+    images: Vec<Array3<f32>>,
+    mixing: Option<Mixing>,
+}
+
+/// Reads a basis file written by [`save`](super::save) in either layout, or by an earlier release.
+pub fn load(path: &Path) -> Result<BasisSet> {
+    let bad = |message: String| Error::file(path, message);
+    let image = read_exr(path)?;
+    let first = image
+        .layer_data
+        .first()
+        .ok_or_else(|| bad("the EXR file has no layers".into()))?;
+    // Image attributes may come back on the image or on every part: look in both.
+    let global = |name: &str| {
+        image
+            .attributes
+            .other
+            .get(&key(name))
+            .or_else(|| first.attributes.other.get(&key(name)))
+    };
+    let supported = [
+        MULTIPART_VERSION,
+        MULTIPART_COMPRESSED_VERSION,
+        SINGLE_PART_VERSION,
+    ];
+    let header = Header::read(&global, &supported).map_err(bad)?;
+    let (width, height) = image
+        .layer_data
+        .iter()
+        .find(|p| !is_map_part(p))
+        .map(|p| (p.size.width(), p.size.height()))
+        .ok_or_else(|| bad("the EXR file has no full-resolution part".into()))?;
+    let roles = roles(named_layers(&image).map_err(bad)?, (width, height)).map_err(bad)?;
+    let mut rig = Rig {
+        lights: Vec::new(),
+        ambient: None,
+        environment: None,
+    };
+    let mut sh_defaults = Vec::new();
+    let weighted = match header.version {
+        MULTIPART_VERSION => per_layer_terms(roles.weighted, &mut rig, &mut sh_defaults),
+        MULTIPART_COMPRESSED_VERSION => {
+            let pc0 = roles.weighted.iter().find(|l| l.name == "pc.0");
+            let table = pc0
+                .ok_or_else(|| bad("a compressed basis needs a layer pc.0".into()))?
+                .attributes;
+            let get = |name: &str| table.get(&key(name));
+            tabled(&get, roles.weighted, &mut rig, &mut sh_defaults)
+        }
+        _ => {
+            let get = |name: &str| first.attributes.other.get(&key(name));
+            tabled(&get, roles.weighted, &mut rig, &mut sh_defaults)
+        }
+    }
+    .map_err(bad)?;
+    if !sh_defaults.is_empty() {
+        let env = read_environment(&global, sh_defaults, roles.map).map_err(bad)?;
+        rig.environment = Some(env);
+    }
+    let background = match (roles.directions, roles.throughput) {
+        (Some(directions), Some(throughput)) => Some(Background {
+            directions,
+            throughput,
+        }),
+        (None, None) => None,
+        _ => {
+            return Err(bad(
+                "env.direction and env.throughput must come together".into()
+            ))
+        }
+    };
+    let mut data = Array4::<f32>::zeros((weighted.images.len(), height, width, 3));
+    for (k, image) in weighted.images.into_iter().enumerate() {
+        data.slice_mut(ndarray::s![k, .., .., ..]).assign(&image);
+    }
+    Ok(BasisSet {
+        meta: header.meta(width, height),
+        rig,
+        terms: weighted.terms,
+        data,
+        background,
+        mixing: weighted.mixing,
+    })
+}
+
+fn read_exr(path: &Path) -> Result<Image<Layers<AnyChannels<FlatSamples>>>> {
+    let file = std::fs::File::open(path)
+        .map_err(|e| Error::file(path, format!("cannot open basis file: {e}")))?;
+    read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .all_layers()
+        .all_attributes()
+        .from_buffered(std::io::BufReader::new(file))
+        .map_err(|e| {
+            Error::file(
+                path,
+                format!(
+                    "not a readable OpenEXR basis file: {}",
+                    one_line(&e.to_string())
+                ),
+            )
+        })
+}
+
+fn is_map_part(part: &Part) -> bool {
+    part.attributes
+        .layer_name
+        .as_ref()
+        .is_some_and(|n| n.to_string() == "env.map")
+}
+
+/// Every RGB layer of the file: a part's bare `R, G, B` channels form the layer named by the
+/// part, channels `<name>.R/G/B` the layer `<name>`.
+fn named_layers(
+    image: &Image<Layers<AnyChannels<FlatSamples>>>,
+) -> std::result::Result<Vec<NamedLayer<'_>>, String> {
+    let mut layers: Vec<NamedLayer> = Vec::new();
+    for part in &image.layer_data {
+        let part_name = part
+            .attributes
+            .layer_name
+            .as_ref()
+            .map(Text::to_string)
+            .unwrap_or_default();
+        let mut groups: Vec<(String, [Option<&FlatSamples>; 3])> = Vec::new();
+        for channel in &part.channel_data.list {
+            let full = channel.name.to_string();
+            let (prefix, suffix) = match full.rsplit_once('.') {
+                Some((prefix, suffix)) => (prefix.to_string(), suffix),
+                None => (part_name.clone(), full.as_str()),
+            };
+            let c = ["R", "G", "B"]
+                .iter()
+                .position(|s| *s == suffix)
+                .ok_or_else(|| format!("channel '{full}' is not <layer>.R, .G or .B"))?;
+            let group = match groups.iter().position(|(name, _)| *name == prefix) {
+                Some(i) => &mut groups[i].1,
+                None => {
+                    groups.push((prefix.clone(), [None; 3]));
+                    &mut groups.last_mut().expect("just pushed").1
+                }
+            };
+            if group[c].replace(&channel.sample_data).is_some() {
+                return Err(format!("channel '{full}' appears twice"));
+            }
+        }
+        let size = (part.size.width(), part.size.height());
+        for (name, channels) in groups {
+            if name.is_empty() {
+                return Err("an unnamed part has bare R, G, B channels".into());
+            }
+            if layers.iter().any(|l| l.name == name) {
+                return Err(format!("layer '{name}' appears twice"));
+            }
+            let rgb = read_rgb(size, channels).map_err(|m| format!("layer '{name}': {m}"))?;
+            layers.push(NamedLayer {
+                name,
+                rgb,
+                attributes: &part.attributes.other,
+            });
+        }
+    }
+    Ok(layers)
+}
+
+/// The R, G, B channels of one layer as (height, width, 3); every value finite.
+fn read_rgb(
+    (width, height): (usize, usize),
+    channels: [Option<&FlatSamples>; 3],
+) -> std::result::Result<Array3<f32>, String> {
+    let mut out = Array3::<f32>::zeros((height, width, 3));
+    for (c, samples) in channels.into_iter().enumerate() {
+        let name = ["R", "G", "B"][c];
+        let samples = samples.ok_or_else(|| format!("has no {name} channel"))?;
+        if samples.len() != width * height {
+            return Err(format!(
+                "channel {name} has {} samples, expected {}",
+                samples.len(),
+                width * height
+            ));
+        }
+        for (t, v) in out
+            .slice_mut(ndarray::s![.., .., c])
+            .iter_mut()
+            .zip(samples.values_as_f32())
+        {
+            *t = v;
+        }
+    }
+    if let Some(v) = out.iter().find(|v| !v.is_finite()) {
+        return Err(format!("holds a non-finite value ({v})"));
+    }
+    Ok(out)
+}
+
+/// Sorts the layers by role; every layer but `env.map` must be `width × height`.
+fn roles(
+    layers: Vec<NamedLayer<'_>>,
+    (width, height): (usize, usize),
+) -> std::result::Result<Roles<'_>, String> {
+    let mut roles = Roles::default();
+    for layer in layers {
+        let (h, w, _) = layer.rgb.dim();
+        if layer.name == "env.map" {
+            let data = layer.rgb.as_slice().expect("standard layout");
+            let data = data.chunks_exact(3).map(Vec3::from_slice).collect();
+            roles.map = Some(LatLong {
+                width: w,
+                height: h,
+                data,
+            });
+            continue;
+        }
+        if (w, h) != (width, height) {
+            return Err(format!(
+                "layer '{}' is {w}×{h}, the basis {width}×{height}",
+                layer.name
+            ));
+        }
+        match layer.name.as_str() {
+            "env.direction" => roles.directions = Some(layer.rgb),
+            "env.throughput" => roles.throughput = Some(layer.rgb),
+            _ => roles.weighted.push(layer),
+        }
+    }
+    Ok(roles)
+}
+
+/// Version 1: each term layer carries its own default setting, in file order.
+fn per_layer_terms(
+    layers: Vec<NamedLayer>,
+    rig: &mut Rig,
+    sh_defaults: &mut Vec<(usize, Vec3)>,
+) -> std::result::Result<Weighted, String> {
+    let (mut terms, mut images) = (Vec::new(), Vec::new());
+    for layer in layers {
+        let get = |a: &str| layer.attributes.get(&key(a));
+        let at = |m: String| format!("layer '{}': {m}", layer.name);
+        let term = read_term(&layer.name, &get, rig, sh_defaults).map_err(at)?;
+        if terms.contains(&term) {
+            return Err(at("appears twice".into()));
+        }
+        terms.push(term);
+        images.push(layer.rgb);
+    }
+    Ok(Weighted {
+        terms,
+        images,
+        mixing: None,
+    })
+}
+
+/// A term table: the terms in table order, with either their own layers or, for a compressed
+/// basis, the components `pc.0` … `pc.<r−1>` and the mixing.
+fn tabled(
+    table: &Get,
+    mut layers: Vec<NamedLayer>,
+    rig: &mut Rig,
+    sh_defaults: &mut Vec<(usize, Vec3)>,
+) -> std::result::Result<Weighted, String> {
+    let terms = read_term_table(table, rig, sh_defaults)?;
+    let names = rig.light_names();
+    let (order, mixing): (Vec<String>, _) = if is_compressed(table) {
+        let mixing = read_mixing(table, terms.len())?;
+        (
+            (0..mixing.rank).map(|j| format!("pc.{j}")).collect(),
+            Some(mixing),
+        )
+    } else {
+        (terms.iter().map(|t| t.layer_name(&names)).collect(), None)
+    };
+    let mut images = Vec::with_capacity(order.len());
+    for name in &order {
+        let i = layers
+            .iter()
+            .position(|l| l.name == *name)
+            .ok_or_else(|| format!("the layer '{name}' is missing"))?;
+        images.push(layers.swap_remove(i).rgb);
+    }
+    if let Some(extra) = layers.first() {
+        return Err(format!(
+            "layer '{}' is neither a term of relight.terms nor a component",
+            extra.name
+        ));
+    }
+    Ok(Weighted {
+        terms,
+        images,
+        mixing,
+    })
+}

@@ -1,0 +1,78 @@
+//! What a scene's lighting is, as the relighter sees it: its [`Rig`] (the default weights of the
+//! basis) and the SH order its environment is rendered at.
+
+use super::{Scene, ShOrder};
+use crate::light::LightKind;
+use crate::lighting::{AmbientSetting, EnvironmentSetting, LightSetting, LightType, Rig};
+use crate::material::{Brdf, LobeWidth};
+
+impl Scene {
+    /// The scene's own lighting.
+    pub fn rig(&self) -> Rig {
+        let lights = self
+            .lights
+            .iter()
+            .map(|l| LightSetting {
+                name: l.name.clone(),
+                kind: match l.kind {
+                    LightKind::Point { .. } => LightType::Point,
+                    LightKind::Directional { .. } => LightType::Directional,
+                },
+                intensity: l.intensity,
+                color: l.color,
+                enabled: true,
+            })
+            .collect();
+        let ambient = self.ambient.map(|a| AmbientSetting {
+            color: a.color,
+            enabled: true,
+        });
+        let environment = self.environment.as_ref().map(|e| EnvironmentSetting {
+            scale: e.scale,
+            rotation: e.rotation,
+            window: e.window,
+            ..EnvironmentSetting::new(&e.source, self.sh_order().0 as usize)
+        });
+        Rig {
+            lights,
+            ambient,
+            environment,
+        }
+    }
+
+    /// The SH order of the environment and the reason for it. `"auto"` keeps the bands a
+    /// material can reflect: 2 for Lambertian surfaces (the clamped cosine keeps 99% of its
+    /// energy in l ≤ 2, Ramamoorthi–Hanrahan 2001); otherwise the largest order any lobe needs
+    /// ([`Brdf::lobe_width`], turned into an order by [`lobe_order`]).
+    pub fn sh_order(&self) -> (u32, String) {
+        match self.render.sh_order {
+            ShOrder::Fixed(l) => (l, format!("sh_order = {l}")),
+            ShOrder::Auto => self
+                .materials
+                .iter()
+                .filter_map(|m| lobe_order(m.model.lobe_width()))
+                .max_by_key(|(l, _)| *l)
+                .unwrap_or((
+                    2,
+                    "auto: Lambertian transfer is 99% in bands l ≤ 2".to_string(),
+                )),
+        }
+    }
+}
+
+/// The SH order a lobe needs, or `None` for a diffuse one. A Phong lobe of exponent n attenuates
+/// band l by about exp(−l²/2n): below 5% from l = ⌈√(2n ln 20)⌉ ≈ 2.45√n, kept in 2..=16.
+pub fn lobe_order(lobe: LobeWidth) -> Option<(u32, String)> {
+    let (n, what) = match lobe {
+        LobeWidth::Diffuse => return None,
+        LobeWidth::Order { order, why } => return Some((order, why)),
+        LobeWidth::PhongEquivalent { exponent, what } => (exponent, what),
+    };
+    let l = ((2.0 * n * 20f64.ln()).sqrt().ceil().min(16.0) as u32).max(2);
+    Some((
+        l,
+        format!(
+            "auto: {what} attenuates band l by ≈ exp(−l²/2n), below 5% from l = {l} (capped at 16)"
+        ),
+    ))
+}
