@@ -63,9 +63,34 @@ fn crate_paths(line: &str) -> Vec<&str> {
         .collect()
 }
 
+/// The crate root's re-exports (`pub use module::{A, B};` in lib.rs): item name → its module.
+fn root_reexports() -> Vec<(String, String)> {
+    let lib = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/src/lib.rs")).unwrap();
+    let mut out = Vec::new();
+    for line in lib.lines() {
+        let Some(rest) = line.strip_prefix("pub use ") else {
+            continue;
+        };
+        let (module, items) = rest.split_once("::").unwrap();
+        let items = items
+            .trim_end_matches(';')
+            .trim_matches(|c| c == '{' || c == '}');
+        for item in items.split(',') {
+            let name = item.trim().rsplit("::").next().unwrap().to_string();
+            out.push((name, module.to_string()));
+        }
+    }
+    out
+}
+
 #[test]
 fn no_module_uses_a_module_above_it() {
     let src = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/src"));
+    let reexports = root_reexports();
+    assert!(
+        reexports.iter().any(|(n, m)| n == "Rig" && m == "lighting"),
+        "{reexports:?}"
+    );
     let mut files = Vec::new();
     rust_files(&src, &mut files);
     files.sort();
@@ -80,6 +105,10 @@ fn no_module_uses_a_module_above_it() {
         for (n, line) in text.lines().enumerate() {
             for used in crate_paths(line) {
                 checked += 1;
+                let used = reexports
+                    .iter()
+                    .find(|(name, _)| name == used)
+                    .map_or(used, |(_, module)| module.as_str());
                 match level(used) {
                     Some(l) if l > own => upward.push(format!(
                         "{}:{}: `{module}` uses `{used}`, a layer above it",
@@ -96,7 +125,10 @@ fn no_module_uses_a_module_above_it() {
             }
         }
     }
-    assert!(checked > 100, "only {checked} crate paths found: is the scan broken?");
+    assert!(
+        checked > 100,
+        "only {checked} crate paths found: is the scan broken?"
+    );
     assert!(upward.is_empty(), "{}", upward.join("\n"));
 }
 
