@@ -34,23 +34,24 @@ enum Command {
         #[arg(short, long)]
         output: PathBuf,
         /// Override [render] spp.
-        #[arg(long)]
+        #[arg(long, value_parser = checked(relight::scene::check_spp))]
         spp: Option<u32>,
         /// Override [render] sh_order (no effect without an [environment]).
-        #[arg(long)]
+        #[arg(long, value_parser = checked(relight::scene::check_sh_order))]
         sh_order: Option<u32>,
         /// Store the basis as half floats (f16) instead of f32.
         #[arg(long)]
         f16: bool,
         /// Pick spp and SH order for a target error: draft (10%), preview (3%), final (1%)
         /// relative RMSE, from a measured trade (a quick pilot unless --trade is given).
-        #[arg(long, value_enum)]
+        #[arg(long, value_enum, group = "target", conflicts_with_all = ["spp", "sh_order"])]
         quality: Option<relight::trade::Quality>,
         /// Pick spp and SH order for this relative RMSE (0 < e < 1), like --quality.
-        #[arg(long)]
+        #[arg(long, group = "target", conflicts_with_all = ["spp", "sh_order"],
+              value_parser = checked(relight::trade::check_target_error))]
         target_error: Option<f64>,
         /// A trade.csv written by `relight trade` for --quality / --target-error to pick from.
-        #[arg(long)]
+        #[arg(long, requires = "target")]
         trade: Option<PathBuf>,
         /// single: one part, channels <layer>.R/G/B (every compositor); multipart: one part
         /// per layer (reads a subset of terms faster).
@@ -95,7 +96,8 @@ enum Command {
         lighting: Option<PathBuf>,
         #[arg(short, long)]
         output: PathBuf,
-        #[arg(long)]
+        /// Override [render] spp.
+        #[arg(long, value_parser = checked(relight::scene::check_spp))]
         spp: Option<u32>,
         #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
         exposure: f32,
@@ -150,8 +152,8 @@ enum ShCommand {
     /// Project a lat-long map (EXR or .hdr) onto SH bands 0..=L; print `[environment] sh = …`.
     Project {
         map: PathBuf,
-        #[arg(long)]
-        order: usize,
+        #[arg(long, value_parser = checked(relight::scene::check_sh_order))]
+        order: u32,
         /// Ringing window applied to the coefficients.
         #[arg(long, value_enum, default_value_t = Window::None)]
         window: Window,
@@ -210,14 +212,13 @@ fn run(command: Command) -> Result<()> {
                 output: &output,
                 spp,
                 sh_order,
-                f16,
-                quality,
-                target_error,
+                precision: precision(f16),
+                target: quality.map(|q| q.target_error()).or(target_error),
                 trade: trade.as_deref(),
                 layout,
             },
             &Bar::new("render"),
-        )?,
+        ),
         Command::Trade {
             scene,
             output,
@@ -236,42 +237,27 @@ fn run(command: Command) -> Result<()> {
                 max_order,
                 scale,
             },
-        )?,
+        ),
         Command::Apply {
             basis,
             lighting,
             output,
             exposure,
-        } => {
-            io::OutputFormat::from_path(&output)?;
-            let basis = BasisSet::load(&basis)?;
-            let rig = lit_rig(&basis.rig, lighting.as_deref())?;
-            let image = basis.relight_rig(&rig)?;
-            io::save_image(&image, &output, exposure)?;
-            println!("wrote {}", output.display());
-        }
+        } => apply(&basis, lighting.as_deref(), &output, exposure),
         Command::Direct {
             scene,
             lighting,
             output,
             spp,
             exposure,
-        } => {
-            io::OutputFormat::from_path(&output)?;
-            let scene = load_scene(&scene, spp)?;
-            let plan = Plan::new(&scene);
-            let rig = lit_rig(&scene.rig(), lighting.as_deref())?;
-            let image = render_direct(&scene, &plan, &rig, &Bar::new("direct"))?;
-            io::save_image(&image, &output, exposure)?;
-            println!("wrote {}", output.display());
-        }
-        Command::Info { file } => commands::info::info(&file)?,
+        } => direct(&scene, lighting.as_deref(), &output, spp, exposure),
+        Command::Info { file } => commands::info::info(&file),
         Command::Sweep {
             basis,
             sweep,
             output,
             f16,
-        } => sweep_frames(&basis, &sweep, &output, f16)?,
+        } => sweep_frames(&basis, &sweep, &output, precision(f16)),
         Command::Compress {
             basis,
             rank,
@@ -279,7 +265,13 @@ fn run(command: Command) -> Result<()> {
             output,
             f16,
             layout,
-        } => commands::compress::compress(&basis, rank, max_error, &output, f16, layout)?,
+        } => {
+            let rank = match (rank, max_error) {
+                (Some(r), _) => relight::basis::Rank::Fixed(r),
+                (None, e) => relight::basis::Rank::MaxError(e.expect("clap requires one")),
+            };
+            commands::compress::compress(&basis, rank, &output, precision(f16), layout)
+        }
         Command::Sh {
             command:
                 ShCommand::Project {
@@ -288,81 +280,107 @@ fn run(command: Command) -> Result<()> {
                     window,
                     output,
                 },
-        } => sh_project(&map, order, window, output.as_deref())?,
-        Command::Demo { output } => {
-            let start = Instant::now();
-            let report = relight::demo::run(&output, &Bar::new("demo"))?;
-            println!("terms: {}", report.terms.join(", "));
-            for f in &report.files {
-                println!("wrote {}", f.display());
-            }
-            println!(
-                "basis render {:.2} s; {} relights {:.2} ms in total; demo {:.2} s",
-                report.render_time.as_secs_f64(),
-                relight::demo::LIGHTINGS.len(),
-                report.relight_time.as_secs_f64() * 1e3,
-                start.elapsed().as_secs_f64()
-            );
-            println!("contact_sheet.png shows the basis images in the order of the terms above.");
-        }
+        } => sh_project(&map, order, window, output.as_deref()),
+        Command::Demo { output } => demo(&output),
     }
+}
+
+fn precision(f16: bool) -> Precision {
+    if f16 {
+        Precision::F16
+    } else {
+        Precision::F32
+    }
+}
+
+/// A clap value parser from a library check: parse, then check (the check is written once, in
+/// the library; clap names the option in the message).
+fn checked<T>(
+    check: fn(T) -> std::result::Result<T, String>,
+) -> impl Fn(&str) -> std::result::Result<T, String> + Clone + Send + Sync + 'static
+where
+    T: std::str::FromStr + 'static,
+    T::Err: std::fmt::Display,
+{
+    move |text: &str| text.parse::<T>().map_err(|e| e.to_string()).and_then(check)
+}
+
+fn apply(basis: &Path, lighting: Option<&Path>, output: &Path, exposure: f32) -> Result<()> {
+    io::OutputFormat::from_path(output)?;
+    let basis = BasisSet::load(basis)?;
+    let rig = lit_rig(&basis.rig, lighting)?;
+    let image = basis.relight_rig(&rig)?;
+    io::save_image(&image, output, exposure)?;
+    println!("wrote {}", output.display());
     Ok(())
 }
 
-fn sweep_frames(basis: &Path, sweep: &Path, dir: &Path, f16: bool) -> Result<()> {
+fn direct(
+    scene: &Path,
+    lighting: Option<&Path>,
+    output: &Path,
+    spp: Option<u32>,
+    exposure: f32,
+) -> Result<()> {
+    io::OutputFormat::from_path(output)?;
+    let mut scene = Scene::load(scene)?;
+    if let Some(spp) = spp {
+        scene.render.spp = spp;
+    }
+    let plan = Plan::new(&scene);
+    let rig = lit_rig(&scene.rig(), lighting)?;
+    let image = render_direct(&scene, &plan, &rig, &Bar::new("direct"))?;
+    io::save_image(&image, output, exposure)?;
+    println!("wrote {}", output.display());
+    Ok(())
+}
+
+fn demo(output: &Path) -> Result<()> {
+    let start = Instant::now();
+    let report = relight::demo::run(output, &Bar::new("demo"))?;
+    println!("terms: {}", report.terms.join(", "));
+    for f in &report.files {
+        println!("wrote {}", f.display());
+    }
+    println!(
+        "basis render {:.2} s; {} relights {:.2} ms in total; demo {:.2} s",
+        report.render_time.as_secs_f64(),
+        relight::demo::LIGHTINGS.len(),
+        report.relight_time.as_secs_f64() * 1e3,
+        start.elapsed().as_secs_f64()
+    );
+    println!("contact_sheet.png shows the basis images in the order of the terms above.");
+    Ok(())
+}
+
+fn sweep_frames(basis: &Path, sweep: &Path, dir: &Path, precision: Precision) -> Result<()> {
     let file = relight::scene::SweepFile::load(sweep)?;
     let basis = BasisSet::load(basis)?;
-    std::fs::create_dir_all(dir)
-        .map_err(|e| relight::Error::file(dir, format!("cannot create output folder: {e}")))?;
-    let relighter = relight::relight::Relighter::new(
-        &basis,
-        if f16 { Precision::F16 } else { Precision::F32 },
-    )?;
-    let frames = file.sweep.frames;
-    let bar = Bar::new("sweep");
-    relight::Progress::start(&bar, frames as u64);
-    let (start, mut relighting) = (Instant::now(), std::time::Duration::ZERO);
-    let mut image = relight::Image::new(basis.meta.width, basis.meta.height);
-    for (i, rig) in file.sweep.rigs(&basis.rig).enumerate() {
-        let t = Instant::now();
-        let rig = rig.map_err(|e| anyhow::anyhow!("{}: {e}", sweep.display()))?;
-        relighter.relight_rig_into(&rig, &mut image)?;
-        relighting += t.elapsed();
-        io::save_image(
-            &image,
-            &dir.join(format!("frame_{i:04}.{}", file.format)),
-            file.exposure,
-        )?;
-        relight::Progress::advance(&bar, 1);
-    }
-    drop(bar);
-    let total = start.elapsed().as_secs_f64();
+    let relighter = relight::Relighter::new(&basis, precision)?;
+    let written =
+        relight::relight::write_frames(&relighter, &basis.rig, &file, dir, &Bar::new("sweep"))
+            .map_err(|e| anyhow::anyhow!("{}: {e}", sweep.display()))?;
+    let frames = written.files.len() as f64;
     println!(
         "wrote {frames} frames to {}: {:.1} frames/s with file writing, {:.0} frames/s relighting alone ({:?})",
         dir.display(),
-        frames as f64 / total,
-        frames as f64 / relighting.as_secs_f64(),
-        relighter.precision()
+        frames / written.total.as_secs_f64(),
+        frames / written.relighting.as_secs_f64(),
+        written.precision
     );
     Ok(())
 }
 
-fn sh_project(path: &Path, order: usize, window: Window, output: Option<&Path>) -> Result<()> {
-    let max = relight::scene::MAX_SH_ORDER as usize;
-    anyhow::ensure!(order <= max, "--order must be at most {max}");
+fn sh_project(path: &Path, order: u32, window: Window, output: Option<&Path>) -> Result<()> {
     let map = relight::environment::load_map(path)?;
-    let sh = relight::sh::ShRgb::project(&map, order).windowed(window);
-    println!(
-        "# SH order {order} of {} ({}×{}), index l² + l + m",
+    let sh = relight::sh::ShRgb::project(&map, order as usize).windowed(window);
+    let comment = format!(
+        "SH order {order} of {} ({}×{}), index l² + l + m",
         path.display(),
         map.width,
         map.height
     );
-    println!("[environment]\nsh = [");
-    for c in &sh.coefficients {
-        println!("  [{:?}, {:?}, {:?}],", c.x, c.y, c.z);
-    }
-    println!("]");
+    print!("{}", relight::scene::sh_lighting_toml(&sh, &comment));
     if let Some(out) = output {
         relight::environment::save_map(&sh.reconstruct(map.width, map.height), out)?;
         eprintln!("wrote {} (the map as the truncated series)", out.display());
@@ -388,19 +406,6 @@ fn usage_error(e: &clap::Error) -> String {
         Some(head) if joined.contains("(possible values: ") => format!("{head})"),
         _ => joined,
     }
-}
-
-fn load_scene(path: &Path, spp: Option<u32>) -> Result<Scene> {
-    let mut scene = Scene::load(path)?;
-    if let Some(spp) = spp {
-        anyhow::ensure!(
-            (1..=relight::scene::MAX_SPP).contains(&spp),
-            "--spp must be between 1 and {}",
-            relight::scene::MAX_SPP
-        );
-        scene.render.spp = spp;
-    }
-    Ok(scene)
 }
 
 fn lit_rig(rig: &Rig, lighting: Option<&Path>) -> Result<Rig> {

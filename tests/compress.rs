@@ -664,27 +664,33 @@ fn cli_compress_info_apply_and_errors() {
     assert_eq!(written, low.relight_rig(&low.rig).unwrap());
 
     for (args, needle) in [
-        (vec!["--rank", "0"], "--rank must be at least 1"),
-        (vec!["--rank", "5"], "--rank 5 exceeds the basis' 4 terms"),
+        (
+            vec!["--rank", "0"],
+            "--rank: rank 0 is out of range: it must be between 1 and 4, the basis' number of terms",
+        ),
+        (
+            vec!["--rank", "5"],
+            "--rank: rank 5 is out of range: it must be between 1 and 4, the basis' number of terms",
+        ),
         (
             vec!["--max-error", "0"],
-            "--max-error must be strictly between 0 and 1",
+            "--max-error: max error 0 is out of range: it must be strictly between 0 and 1",
         ),
         (
             vec!["--max-error", "1"],
-            "--max-error must be strictly between 0 and 1",
+            "--max-error: max error 1 is out of range: it must be strictly between 0 and 1",
         ),
         (
             vec!["--max-error", "1.5"],
-            "--max-error must be strictly between 0 and 1",
+            "--max-error: max error 1.5 is out of range: it must be strictly between 0 and 1",
         ),
         (
             vec!["--max-error", "-0.1"],
-            "--max-error must be strictly between 0 and 1",
+            "--max-error: max error -0.1 is out of range: it must be strictly between 0 and 1",
         ),
         (
             vec!["--max-error", "nan"],
-            "--max-error must be strictly between 0 and 1",
+            "--max-error: max error NaN is out of range: it must be strictly between 0 and 1",
         ),
     ] {
         let mut all = vec!["compress", "basis.exr"];

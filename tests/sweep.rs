@@ -196,3 +196,35 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn write_frames_writes_every_frame_and_a_failure_says_how_many_it_wrote() {
+    use relight::relight::{frame_path, write_frames};
+    let basis = small_basis(false);
+    let file = SweepFile::from_toml(
+        "frames = 4\nparameter = \"light.key.intensity\"\nfrom = 0.0\nto = 30.0\nformat = \"exr\"\n",
+        "fade.toml",
+    )
+    .unwrap();
+    let relighter = Relighter::new(&basis, Precision::F32).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let written =
+        write_frames(&relighter, &basis.rig, &file, dir.path(), &relight::NoProgress).unwrap();
+    assert_eq!(written.files.len(), 4);
+    for (i, path) in written.files.iter().enumerate() {
+        assert_eq!(*path, frame_path(dir.path(), &file, i));
+        let rig = file.sweep.rig(&basis.rig, i).unwrap();
+        let read = relight::io::read_exr_rgb(path).unwrap();
+        assert_eq!(read, basis.relight_rig(&rig).unwrap(), "frame {i}");
+    }
+    // Frame 2 cannot be written (a folder stands in its place): frames 0 and 1 are there, and
+    // the error says so.
+    let blocked = tempfile::tempdir().unwrap();
+    std::fs::create_dir(frame_path(blocked.path(), &file, 2)).unwrap();
+    let err = write_frames(&relighter, &basis.rig, &file, blocked.path(), &relight::NoProgress)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("stopped after writing 2 of 4 frames"), "{err}");
+    assert!(frame_path(blocked.path(), &file, 1).exists());
+    assert!(!frame_path(blocked.path(), &file, 3).exists());
+}

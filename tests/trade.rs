@@ -268,10 +268,16 @@ fn quality_preset_runs_a_pilot_and_says_what_it_picked() {
         ),
         (
             vec!["--quality", "final", "--spp", "4"],
-            "do not give --spp",
+            "the argument '--quality <QUALITY>' cannot be used with '--spp <SPP>'",
         ),
-        (vec!["--target-error", "2"], "strictly between 0 and 1"),
-        (vec!["--trade", "x.csv"], "--trade needs --quality"),
+        (
+            vec!["--target-error", "2"],
+            "invalid value '2' for '--target-error <TARGET_ERROR>': must be strictly between 0 and 1",
+        ),
+        (
+            vec!["--trade", "x.csv"],
+            "required arguments were not provided: <--quality <QUALITY>|--target-error <TARGET_ERROR>>",
+        ),
     ] {
         let mut all = vec![
             "render",

@@ -11,7 +11,8 @@ pub use compress::{
     compress, lighting_scales, relative_rmse, truncation_error, Decomposition, Mixing, Rank,
 };
 pub use file::{
-    Layout, Precision, MULTIPART_COMPRESSED_VERSION, MULTIPART_VERSION, SINGLE_PART_VERSION,
+    check_basis_path, Layout, Precision, MULTIPART_COMPRESSED_VERSION, MULTIPART_VERSION,
+    SINGLE_PART_VERSION,
 };
 pub use kernel::{relight_into, BasisValue};
 

@@ -1,59 +1,36 @@
 //! `relight compress`: a truncated SVD of a basis, with the error it predicts and measures.
 
 use anyhow::Result;
-use relight::basis::Layout;
+use relight::basis::{relative_rmse, Decomposition, Layout, Rank};
 use relight::{BasisSet, Precision};
 use std::path::Path;
 use std::time::Instant;
 
 pub fn compress(
     input: &Path,
-    rank: Option<usize>,
-    max_error: Option<f64>,
+    rank: Rank,
     output: &Path,
-    f16: bool,
+    precision: Precision,
     layout: Layout,
 ) -> Result<()> {
-    use relight::basis::{relative_rmse, Decomposition, Rank};
-    if !output
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("exr"))
-    {
-        return Err(relight::Error::file(
-            output,
-            "a basis is an OpenEXR file: the output must end in .exr",
-        )
-        .into());
-    }
-    let rank = match (rank, max_error) {
-        (Some(r), _) => {
-            anyhow::ensure!(r >= 1, "--rank must be at least 1");
-            Rank::Fixed(r)
-        }
-        (None, Some(e)) => {
-            anyhow::ensure!(
-                e > 0.0 && e < 1.0,
-                "--max-error must be strictly between 0 and 1 (a relative error), not {e}"
-            );
-            Rank::MaxError(e)
-        }
-        (None, None) => anyhow::bail!("give --rank or --max-error"),
-    };
+    relight::basis::check_basis_path(output)?;
     let basis = BasisSet::load(input)?;
     let k = basis.terms.len();
-    if let (Rank::Fixed(r), None) = (rank, &basis.mixing) {
-        anyhow::ensure!(r <= k, "--rank {r} exceeds the basis' {k} terms");
-    }
     let start = Instant::now();
     let decomposition = Decomposition::new(&basis).map_err(|e| relight::Error::file(input, e))?;
     let decomposed = start.elapsed();
-    let r = decomposition.rank(rank)?;
+    let option = match rank {
+        Rank::Fixed(_) => "--rank",
+        Rank::MaxError(_) => "--max-error",
+    };
+    let r = decomposition
+        .rank(rank)
+        .map_err(|e| anyhow::anyhow!("{option}: {e}"))?;
     let compressed = decomposition.compress(&basis, r)?;
     let elapsed = start.elapsed();
     let weights = basis.default_weights();
     let (full, low) = (basis.relight(&weights)?, compressed.relight(&weights)?);
     let measured = relative_rmse(low.as_slice(), full.as_slice());
-    let precision = if f16 { Precision::F16 } else { Precision::F32 };
     compressed.save_as(output, precision, layout)?;
     let sigma = &decomposition.singular_values;
     let relative: Vec<String> = sigma

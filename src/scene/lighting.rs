@@ -241,3 +241,19 @@ fn color(source: &Source, value: &Spanned<[f64; 3]>, key: &str) -> Result<Vec3> 
     }
     Ok(Vec3::from(out))
 }
+
+/// SH coefficients as the `[environment]` table of a lighting file (`sh = [[r, g, b], …]`, in
+/// the index order l² + l + m), after a `#` comment line per line of `comment`; every value is
+/// printed in Rust's shortest round-trip form, so [`Lighting`] reads back the same f32s.
+pub fn sh_lighting_toml(sh: &crate::sh::ShRgb, comment: &str) -> String {
+    let mut out = String::new();
+    for line in comment.lines() {
+        out.push_str(&format!("# {line}\n"));
+    }
+    out.push_str("[environment]\nsh = [\n");
+    for c in &sh.coefficients {
+        out.push_str(&format!("  [{:?}, {:?}, {:?}],\n", c.x, c.y, c.z));
+    }
+    out.push_str("]\n");
+    out
+}

@@ -13,7 +13,7 @@ mod rig;
 mod source;
 mod sweep;
 
-pub use lighting::Lighting;
+pub use lighting::{sh_lighting_toml, Lighting};
 pub use rig::lobe_order;
 pub use source::Source;
 pub use sweep::SweepFile;
@@ -76,6 +76,25 @@ pub const MAX_BOUNCES: u32 = 16;
 
 /// The largest `spp` the Sobol sampler supports (2¹⁶ points per sequence).
 pub const MAX_SPP: u32 = 1 << 16;
+
+/// Checks a samples-per-pixel count given outside a scene file (an option, an API call):
+/// `1 ≤ spp ≤ MAX_SPP`, the range `[render] spp` has.
+pub fn check_spp(spp: u32) -> std::result::Result<u32, String> {
+    if (1..=MAX_SPP).contains(&spp) {
+        Ok(spp)
+    } else {
+        Err(format!("must be between 1 and {MAX_SPP}, not {spp}"))
+    }
+}
+
+/// Checks an SH order given outside a scene file: at most [`MAX_SH_ORDER`], as `[render] sh_order`.
+pub fn check_sh_order(order: u32) -> std::result::Result<u32, String> {
+    if order <= MAX_SH_ORDER {
+        Ok(order)
+    } else {
+        Err(format!("must be at most {MAX_SH_ORDER}, not {order}"))
+    }
+}
 
 /// A validated scene.
 #[derive(Clone, Debug)]

@@ -17,12 +17,14 @@
 //! relit image against the reference. A `direct` row records the cost of re-rendering one
 //! lighting change the ordinary way at the scene's spp, the baseline a relight replaces.
 
+mod choose;
 mod measure;
 mod metrics;
 mod plot;
 mod report;
 mod select;
 
+pub use choose::{check_target_error, choose, pilot_options};
 pub use metrics::{log_log_slope, smooth_mask, ErrorMetrics, RELATIVE_FLOOR};
 pub use plot::{plot, PLOT_SIZE};
 pub use report::{read_csv, table, write_csv, CSV_HEADER};

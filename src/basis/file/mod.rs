@@ -69,3 +69,19 @@ pub const MULTIPART_VERSION: i32 = 1;
 pub const MULTIPART_COMPRESSED_VERSION: i32 = 2;
 /// The format version of a single-part basis (compressed or not).
 pub const SINGLE_PART_VERSION: i32 = 3;
+
+/// Checks that `path` can name a basis file: it must end in `.exr` (a basis is an OpenEXR file;
+/// writing one under another extension would mislead every reader).
+pub fn check_basis_path(path: &std::path::Path) -> crate::Result<()> {
+    if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("exr"))
+    {
+        Ok(())
+    } else {
+        Err(crate::Error::file(
+            path,
+            "a basis is an OpenEXR file: the output must end in .exr",
+        ))
+    }
+}
