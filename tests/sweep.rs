@@ -208,8 +208,14 @@ fn write_frames_writes_every_frame_and_a_failure_says_how_many_it_wrote() {
     .unwrap();
     let relighter = Relighter::new(&basis, Precision::F32).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let written =
-        write_frames(&relighter, &basis.rig, &file, dir.path(), &relight::NoProgress).unwrap();
+    let written = write_frames(
+        &relighter,
+        &basis.rig,
+        &file,
+        dir.path(),
+        &relight::NoProgress,
+    )
+    .unwrap();
     assert_eq!(written.files.len(), 4);
     for (i, path) in written.files.iter().enumerate() {
         assert_eq!(*path, frame_path(dir.path(), &file, i));
@@ -221,9 +227,15 @@ fn write_frames_writes_every_frame_and_a_failure_says_how_many_it_wrote() {
     // the error says so.
     let blocked = tempfile::tempdir().unwrap();
     std::fs::create_dir(frame_path(blocked.path(), &file, 2)).unwrap();
-    let err = write_frames(&relighter, &basis.rig, &file, blocked.path(), &relight::NoProgress)
-        .unwrap_err()
-        .to_string();
+    let err = write_frames(
+        &relighter,
+        &basis.rig,
+        &file,
+        blocked.path(),
+        &relight::NoProgress,
+    )
+    .unwrap_err()
+    .to_string();
     assert!(err.contains("stopped after writing 2 of 4 frames"), "{err}");
     assert!(frame_path(blocked.path(), &file, 1).exists());
     assert!(!frame_path(blocked.path(), &file, 3).exists());

@@ -4,7 +4,7 @@ use anyhow::Result;
 use relight::{BasisSet, Plan, Scene};
 use std::path::Path;
 
-pub fn info(path: &Path) -> Result<()> {
+pub fn run(path: &Path) -> Result<()> {
     let is_scene = path.extension().is_some_and(|e| e == "toml");
     if is_scene {
         let scene = Scene::load(path)?;

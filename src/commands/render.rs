@@ -1,32 +1,62 @@
 //! `relight render`: the basis of a scene, at settings given, or picked from a measured trade
 //! by `--quality` / `--target-error` (`relight::trade::choose`).
 
+use super::{checked, precision, Bar};
 use anyhow::Result;
+use clap::Args;
 use relight::basis::Layout;
 use relight::scene::ShOrder;
-use relight::{render_basis, Plan, Precision, Scene};
-use std::path::Path;
+use relight::{render_basis, Plan, Scene};
+use std::path::PathBuf;
 use std::time::Instant;
 
-/// What `render` was asked for (clap has checked each value and their combinations).
-pub struct RenderArgs<'a> {
-    pub output: &'a Path,
+/// `relight render`: clap has checked each value and their combinations.
+#[derive(Args)]
+pub struct RenderArgs {
+    pub scene: PathBuf,
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Override [render] spp.
+    #[arg(long, value_parser = checked(relight::scene::check_spp))]
     pub spp: Option<u32>,
+    /// Override [render] sh_order (no effect without an [environment]).
+    #[arg(long, value_parser = checked(relight::scene::check_sh_order))]
     pub sh_order: Option<u32>,
-    pub precision: Precision,
-    /// The relative RMSE to pick settings for (`--quality` or `--target-error`).
-    pub target: Option<f64>,
-    pub trade: Option<&'a Path>,
+    /// Store the basis as half floats (f16) instead of f32.
+    #[arg(long)]
+    pub f16: bool,
+    /// Pick spp and SH order for a target error: draft (10%), preview (3%), final (1%)
+    /// relative RMSE, from a measured trade (a quick pilot unless --trade is given).
+    #[arg(long, value_enum, group = "target", conflicts_with_all = ["spp", "sh_order"])]
+    pub quality: Option<relight::trade::Quality>,
+    /// Pick spp and SH order for this relative RMSE (0 < e < 1), like --quality.
+    #[arg(long, group = "target", conflicts_with_all = ["spp", "sh_order"],
+          value_parser = checked(relight::trade::check_target_error))]
+    pub target_error: Option<f64>,
+    /// A trade.csv written by `relight trade` for --quality / --target-error to pick from.
+    #[arg(long, requires = "target")]
+    pub trade: Option<PathBuf>,
+    /// single: one part, channels <layer>.R/G/B (every compositor); multipart: one part
+    /// per layer (reads a subset of terms faster).
+    #[arg(long, value_enum, default_value_t = Layout::Single)]
     pub layout: Layout,
 }
 
-pub fn run(scene: &mut Scene, args: &RenderArgs, progress: &dyn relight::Progress) -> Result<()> {
-    relight::basis::check_basis_path(args.output)?;
-    if let Some(target) = args.target {
+impl RenderArgs {
+    /// The relative RMSE to pick settings for (`--quality` or `--target-error`).
+    fn target(&self) -> Option<f64> {
+        self.quality.map(|q| q.target_error()).or(self.target_error)
+    }
+}
+
+pub fn run(args: &RenderArgs) -> Result<()> {
+    relight::basis::check_basis_path(&args.output)?;
+    let scene = &mut Scene::load(&args.scene)?;
+    if let Some(target) = args.target() {
         if args.trade.is_none() {
             eprintln!("measuring a pilot trade (160 pixels wide, 2 seeds); give --trade trade.csv to use a full one");
         }
-        let pick = relight::trade::choose(scene, target, args.trade, &mut |_| {})?;
+        let pick = relight::trade::choose(scene, target, args.trade.as_deref(), &mut |_| {})?;
         pick.apply(scene);
         println!(
             "picked {} spp{} for a relative RMSE of {target} (predicted {:.3}): {}",
@@ -51,9 +81,9 @@ pub fn run(scene: &mut Scene, args: &RenderArgs, progress: &dyn relight::Progres
     }
     let plan = Plan::new(scene);
     let start = Instant::now();
-    let basis = render_basis(scene, &plan, progress)?;
+    let basis = render_basis(scene, &plan, &Bar::new("render"))?;
     let elapsed = start.elapsed();
-    basis.save_as(args.output, args.precision, args.layout)?;
+    basis.save_as(&args.output, precision(args.f16), args.layout)?;
     println!(
         "wrote {} ({} terms, {}×{}, {} spp) in {:.2} s",
         args.output.display(),

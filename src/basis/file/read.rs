@@ -77,38 +77,20 @@ pub fn load(path: &Path) -> Result<BasisSet> {
         environment: None,
     };
     let mut sh_defaults = Vec::new();
-    let weighted = match header.version {
-        MULTIPART_VERSION => per_layer_terms(roles.weighted, &mut rig, &mut sh_defaults),
-        MULTIPART_COMPRESSED_VERSION => {
-            let pc0 = roles.weighted.iter().find(|l| l.name == "pc.0");
-            let table = pc0
-                .ok_or_else(|| bad("a compressed basis needs a layer pc.0".into()))?
-                .attributes;
-            let get = |name: &str| table.get(&key(name));
-            tabled(&get, roles.weighted, &mut rig, &mut sh_defaults)
-        }
-        _ => {
-            let get = |name: &str| first.attributes.other.get(&key(name));
-            tabled(&get, roles.weighted, &mut rig, &mut sh_defaults)
-        }
-    }
+    let part0 = &first.attributes.other;
+    let weighted = weighted(
+        header.version,
+        roles.weighted,
+        part0,
+        &mut rig,
+        &mut sh_defaults,
+    )
     .map_err(bad)?;
     if !sh_defaults.is_empty() {
         let env = read_environment(&global, sh_defaults, roles.map).map_err(bad)?;
         rig.environment = Some(env);
     }
-    let background = match (roles.directions, roles.throughput) {
-        (Some(directions), Some(throughput)) => Some(Background {
-            directions,
-            throughput,
-        }),
-        (None, None) => None,
-        _ => {
-            return Err(bad(
-                "env.direction and env.throughput must come together".into()
-            ))
-        }
-    };
+    let background = background(roles.directions, roles.throughput).map_err(bad)?;
     let mut data = Array4::<f32>::zeros((weighted.images.len(), height, width, 3));
     for (k, image) in weighted.images.into_iter().enumerate() {
         data.slice_mut(ndarray::s![k, .., .., ..]).assign(&image);
@@ -121,6 +103,44 @@ pub fn load(path: &Path) -> Result<BasisSet> {
         background,
         mixing: weighted.mixing,
     })
+}
+
+/// The terms (or components) of the weighted layers, as the format `version` describes them:
+/// per-layer attributes (1), a term table on layer `pc.0` (2) or on part 0 (3).
+fn weighted(
+    version: i32,
+    layers: Vec<NamedLayer>,
+    part0: &Attributes,
+    rig: &mut Rig,
+    sh_defaults: &mut Vec<(usize, Vec3)>,
+) -> std::result::Result<Weighted, String> {
+    if version == MULTIPART_VERSION {
+        return per_layer_terms(layers, rig, sh_defaults);
+    }
+    let table = if version == MULTIPART_COMPRESSED_VERSION {
+        let pc0 = layers.iter().find(|l| l.name == "pc.0");
+        pc0.ok_or("a compressed basis needs a layer pc.0")?
+            .attributes
+    } else {
+        part0
+    };
+    let get = |name: &str| table.get(&key(name));
+    tabled(&get, layers, rig, sh_defaults)
+}
+
+/// The direction term from its two layers, which come together or not at all.
+fn background(
+    directions: Option<Array3<f32>>,
+    throughput: Option<Array3<f32>>,
+) -> std::result::Result<Option<Background>, String> {
+    match (directions, throughput) {
+        (Some(directions), Some(throughput)) => Ok(Some(Background {
+            directions,
+            throughput,
+        })),
+        (None, None) => Ok(None),
+        _ => Err("env.direction and env.throughput must come together".into()),
+    }
 }
 
 fn read_exr(path: &Path) -> Result<Image<Layers<AnyChannels<FlatSamples>>>> {
