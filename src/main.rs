@@ -20,7 +20,7 @@ mod commands;
 )]
 struct Cli {
     /// Worker threads (default: all cores). Results do not depend on it.
-    #[arg(long, global = true)]
+    #[arg(long, global = true, value_parser = commands::checked(relight::render::check_threads))]
     threads: Option<usize>,
     #[command(subcommand)]
     command: Command,
@@ -69,6 +69,10 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    if let Err(e) = relight::io::remove_temporaries_on_interrupt() {
+        eprintln!("error: {e}");
+        return ExitCode::FAILURE;
+    }
     if let Some(n) = cli.threads {
         if let Err(e) = rayon::ThreadPoolBuilder::new()
             .num_threads(n)

@@ -15,7 +15,8 @@ pub struct ApplyArgs {
     #[arg(short, long)]
     pub output: PathBuf,
     /// Exposure in stops, applied to PNG output only.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true,
+          value_parser = checked(relight::io::check_exposure))]
     pub exposure: f32,
 }
 
@@ -29,7 +30,8 @@ pub struct DirectArgs {
     /// Override [render] spp.
     #[arg(long, value_parser = checked(relight::scene::check_spp))]
     pub spp: Option<u32>,
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true,
+          value_parser = checked(relight::io::check_exposure))]
     pub exposure: f32,
 }
 

@@ -36,10 +36,11 @@ pub fn run(command: &ShCommand) -> Result<()> {
         map.width,
         map.height
     );
-    print!("{}", relight::scene::sh_lighting_toml(&sh, &comment));
+    // The map first: a bad output path fails before anything is printed.
     if let Some(out) = &args.output {
         relight::environment::save_map(&sh.reconstruct(map.width, map.height), out)?;
         eprintln!("wrote {} (the map as the truncated series)", out.display());
     }
+    print!("{}", relight::scene::sh_lighting_toml(&sh, &comment));
     Ok(())
 }

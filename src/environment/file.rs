@@ -48,8 +48,7 @@ pub fn load_map(path: &Path) -> Result<LatLong> {
             ));
         }
     };
-    let bytes = std::fs::read(path)
-        .map_err(|e| Error::file(path, format!("cannot read environment map: {e}")))?;
+    let bytes = crate::io::read_input(path, "environment map", crate::io::BINARY_CAP)?;
     let (width, height, mut data) = if is_exr {
         decode_exr(path, &bytes)?
     } else {
@@ -66,6 +65,15 @@ pub fn load_map(path: &Path) -> Result<LatLong> {
 /// Writes `map` as an f32 RGB OpenEXR (ZIP, lossless, tagged `envmap = latlong`), atomically:
 /// on failure no partial file is left. Non-finite radiance is refused.
 pub fn save_map(map: &LatLong, path: &Path) -> Result<()> {
+    if !path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("exr"))
+    {
+        return Err(Error::file(
+            path,
+            "a map is written as OpenEXR: the output must end in .exr",
+        ));
+    }
     if map.data.len() != map.width * map.height || map.width == 0 {
         return Err(Error::file(
             path,
@@ -115,6 +123,12 @@ fn decode_exr(path: &Path, bytes: &[u8]) -> Result<(usize, usize, Vec<Vec3>)> {
             path,
             "not an OpenEXR file (it does not start with the OpenEXR magic number)",
         ));
+    }
+    if let Ok(meta) = exr::meta::MetaData::read_from_buffered(bytes, false) {
+        for header in &meta.headers {
+            let size = header.layer_size;
+            check_map_budget(path, size.width(), size.height())?;
+        }
     }
     let image = exr::prelude::read()
         .no_deep_data()
@@ -214,6 +228,7 @@ fn decode_hdr(path: &Path, bytes: &[u8]) -> Result<(usize, usize, Vec<Vec3>)> {
         .map_err(|e| Error::file(path, format!("not a Radiance HDR file ({e})")))?;
     let (width, height) = decoder.dimensions();
     let (width, height) = (width as usize, height as usize);
+    check_map_budget(path, width, height)?;
     let mut raw = vec![0u8; decoder.total_bytes() as usize];
     decoder.read_image(&mut raw).map_err(|e| {
         Error::file(
@@ -231,13 +246,33 @@ fn decode_hdr(path: &Path, bytes: &[u8]) -> Result<(usize, usize, Vec<Vec3>)> {
     Ok((width, height, data))
 }
 
-/// Negative channels down to `−NEGATIVE_TOLERANCE ×` the map's mean radiance are noise (lossy
-/// compression, out-of-gamut colours converted to Rec.709) and are set to 0; the shipped maps
-/// reach −2.7·10⁻³ × their mean (forest.exr: −0.0022). Anything more negative is an error.
+/// The memory a decoded map of `width × height` takes (RGB f32 texels, twice: decoded and kept)
+/// must fit the budget; checked from the declared size, before anything is allocated.
+fn check_map_budget(path: &Path, width: usize, height: usize) -> Result<()> {
+    let bytes = width as u128 * height as u128 * 12 * 2;
+    crate::io::check_budget(
+        &path.display().to_string(),
+        &format!("a {width}×{height} environment map"),
+        bytes,
+    )
+}
+
+/// Negative channels down to `−NEGATIVE_TOLERANCE ×` the larger of the map's mean radiance and
+/// the texel's own brightest channel are noise (lossy compression, out-of-gamut colours
+/// converted to Rec.709: a camera-made night sky has texels like (0.31, 0.23, −0.0016) in a map
+/// of mean 0.02) and are set to 0, with a warning that counts them and the energy removed; the
+/// shipped maps reach −2.7·10⁻³ × their mean (forest.exr: −0.0022). Anything more negative is an
+/// error. Clamping rather than keeping them: `direct` importance-samples the map by luminance,
+/// which needs non-negative texels, and the energy removed is stated.
 pub const NEGATIVE_TOLERANCE: f32 = 1e-2;
 
-/// Checks the 2:1 shape and that every radiance is finite and non-negative (up to
-/// [`NEGATIVE_TOLERANCE`], whose noise is set to 0).
+/// The largest radiance a map texel may have: 1e30, the top of the intensity range the engine
+/// is built for. Beyond about 1e37 the SH coefficients (`Σ L·Y·ΔΩ`, |Y| up to 0.9 at order 30
+/// times 4π) and scaled weights would overflow f32 to infinity.
+pub const MAX_RADIANCE: f32 = 1e30;
+
+/// Checks the 2:1 shape and that every radiance is finite, at most [`MAX_RADIANCE`] and
+/// non-negative (up to [`NEGATIVE_TOLERANCE`], whose noise is set to 0 with a warning).
 fn validate(path: &Path, width: usize, height: usize, data: &mut [Vec3]) -> Result<()> {
     if width == 0 || height == 0 || width != 2 * height {
         let ratio = if width == 0 || height == 0 {
@@ -267,14 +302,37 @@ fn validate(path: &Path, width: usize, height: usize, data: &mut [Vec3]) -> Resu
     if let Some(k) = data.iter().position(|v| !v.is_finite()) {
         return Err(bad("non-finite", k, data[k]));
     }
+    if let Some(k) = data
+        .iter()
+        .position(|v| v.abs().max_element() > MAX_RADIANCE)
+    {
+        return Err(bad(
+            &format!("above the largest supported ({MAX_RADIANCE:e})"),
+            k,
+            data[k],
+        ));
+    }
     let mean =
         data.iter().map(|v| v.as_dvec3().element_sum()).sum::<f64>() / (3 * data.len()) as f64;
-    let floor = -(NEGATIVE_TOLERANCE as f64 * mean.max(0.0)) as f32;
+    let (mut clamped, mut removed, mut total) = (0usize, 0f64, 0f64);
     for (k, v) in data.iter_mut().enumerate() {
-        if v.min_element() < floor {
+        let scale = (mean as f32).max(v.max_element()).max(0.0);
+        if v.min_element() < -NEGATIVE_TOLERANCE * scale {
             return Err(bad("negative", k, *v));
         }
-        *v = v.max(Vec3::ZERO);
+        total += v.abs().as_dvec3().element_sum();
+        if v.min_element() < 0.0 {
+            clamped += 1;
+            removed += v.min(Vec3::ZERO).as_dvec3().element_sum();
+            *v = v.max(Vec3::ZERO);
+        }
+    }
+    if clamped > 0 {
+        crate::io::warn(&format!(
+            "{}: {clamped} texel(s) had small negative channels (noise); set to 0, which changes the map's summed radiance by {:.1e} of its total",
+            path.display(),
+            -removed / total.max(f64::MIN_POSITIVE)
+        ));
     }
     Ok(())
 }

@@ -92,8 +92,13 @@ pub fn load_obj(path: &Path) -> Result<TriangleMesh, String> {
         single_index: true,
         ..Default::default()
     };
-    let (models, _materials) = tobj::load_obj(path, &options)
-        .map_err(|e| format!("cannot load mesh '{}': {e}", path.display()))?;
+    let bytes =
+        crate::io::read_input(path, "mesh", crate::io::BINARY_CAP).map_err(|e| e.to_string())?;
+    // Materials come from the scene, not from the OBJ's .mtl: none are loaded.
+    let (models, _materials) = tobj::load_obj_buf(&mut bytes.as_slice(), &options, |_| {
+        Ok((Vec::new(), Default::default()))
+    })
+    .map_err(|e| format!("cannot load mesh '{}': {e}", path.display()))?;
     let (mut positions, mut normals, mut triangles) = (Vec::new(), Vec::new(), Vec::new());
     let mut all_have_normals = true;
     for model in &models {

@@ -1,10 +1,52 @@
 //! Atomic writes: write a temporary file beside the target, then rename it over the target.
-//! A failure at any point removes the temporary file, so no partial output is ever left.
+//! A failure at any point removes the temporary file, so no partial output is ever left; so does
+//! an interruption (SIGINT, SIGTERM, SIGHUP) once [`remove_temporaries_on_interrupt`] is set up:
+//! every temporary in flight is registered, and the handler removes them all before exiting.
 
 use crate::error::{Error, Result};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// The temporaries being written. A temporary is created and registered under this lock, and the
+/// interrupt handler holds it until the process exits, so none can appear after the clean-up.
+static IN_FLIGHT: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// The exit status after an interruption (128 + SIGINT, as shells report it).
+pub const INTERRUPTED_EXIT: i32 = 130;
+
+/// Installs a handler for SIGINT, SIGTERM and SIGHUP that removes every temporary file in flight,
+/// says so on stderr in one line and exits with [`INTERRUPTED_EXIT`]. Call once, early (the
+/// command line does); a second call is an error.
+pub fn remove_temporaries_on_interrupt() -> Result<()> {
+    ctrlc::set_handler(|| {
+        let in_flight = IN_FLIGHT.lock().unwrap_or_else(|e| e.into_inner());
+        for temp in in_flight.iter() {
+            let _ = std::fs::remove_file(temp);
+        }
+        eprintln!(
+            "error: interrupted; removed {} unfinished output file(s)",
+            in_flight.len()
+        );
+        std::process::exit(INTERRUPTED_EXIT);
+    })
+    .map_err(|e| Error::Invalid(format!("cannot install the interrupt handler: {e}")))
+}
+
+/// Creates and registers the temporary `temp` (see [`IN_FLIGHT`]).
+fn create_registered(temp: &Path, path: &Path) -> Result<File> {
+    let mut in_flight = IN_FLIGHT.lock().unwrap_or_else(|e| e.into_inner());
+    let file =
+        File::create(temp).map_err(|e| Error::file(path, format!("cannot create output: {e}")))?;
+    in_flight.push(temp.to_path_buf());
+    Ok(file)
+}
+
+fn unregister(temp: &Path) {
+    let mut in_flight = IN_FLIGHT.lock().unwrap_or_else(|e| e.into_inner());
+    in_flight.retain(|t| t != temp);
+}
 
 /// Writes `path` through `fill`, atomically.
 pub fn write_atomic(
@@ -13,8 +55,7 @@ pub fn write_atomic(
 ) -> Result<()> {
     let temp = temp_path(path)?;
     let result = (|| {
-        let file = File::create(&temp)
-            .map_err(|e| Error::file(path, format!("cannot create output: {e}")))?;
+        let file = create_registered(&temp, path)?;
         let mut writer = BufWriter::new(file);
         fill(&mut writer)?;
         writer
@@ -31,6 +72,7 @@ pub fn write_atomic(
     if result.is_err() {
         let _ = std::fs::remove_file(&temp);
     }
+    unregister(&temp);
     result
 }
 

@@ -1,8 +1,21 @@
-//! Output: atomic file writes, and images as linear EXR or sRGB PNG. Exposure, clamping and the
-//! sRGB curve live only here — never before the weighted sum.
+//! Files: bounded reading of every input (`input.rs`), atomic writes (`atomic.rs`), and images as
+//! linear EXR or sRGB PNG (`output.rs`). Exposure, clamping and the sRGB curve live only here —
+//! never before the weighted sum.
 
 mod atomic;
+mod input;
 mod output;
 
-pub use atomic::write_atomic;
-pub use output::{read_exr_rgb, save_image, srgb_encode, to_srgb8, OutputFormat};
+pub use atomic::{remove_temporaries_on_interrupt, write_atomic, INTERRUPTED_EXIT};
+pub use input::{
+    check_budget, open_input, read_input, read_text, size, BINARY_CAP, MEMORY_BUDGET, TEXT_CAP,
+};
+pub use output::{
+    check_exposure, read_exr_rgb, save_image, srgb_encode, to_srgb8, OutputFormat, MAX_EXPOSURE,
+};
+
+/// Prints a one-line warning on stderr: the one place the library speaks without being asked
+/// (an input it accepted after changing it, such as map noise set to 0).
+pub fn warn(message: &str) {
+    eprintln!("warning: {}", crate::error::one_line(message));
+}

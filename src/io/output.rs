@@ -32,10 +32,27 @@ impl OutputFormat {
     }
 }
 
+/// The largest exposure magnitude, in stops: `2^±64` keeps every f32 radiance a PNG can show
+/// finite and non-zero after scaling, and is far past any useful exposure.
+pub const MAX_EXPOSURE: f32 = 64.0;
+
+/// Checks an exposure (EV): finite and at most [`MAX_EXPOSURE`] stops either way (NaN would
+/// make every pixel black, ±inf every pixel black or white).
+pub fn check_exposure(ev: f32) -> std::result::Result<f32, String> {
+    if ev.is_finite() && ev.abs() <= MAX_EXPOSURE {
+        Ok(ev)
+    } else {
+        Err(format!(
+            "must be a finite number of stops between -{MAX_EXPOSURE} and {MAX_EXPOSURE}, not {ev}"
+        ))
+    }
+}
+
 /// Writes `image` to `path` (format from the extension), atomically. `exposure` (EV) applies to
 /// PNG only: EXR output is the linear radiance itself.
 pub fn save_image(image: &Image, path: &Path, exposure: f32) -> Result<()> {
     let format = OutputFormat::from_path(path)?;
+    check_exposure(exposure).map_err(|m| Error::file(path, format!("exposure {m}")))?;
     if let Some(v) = image.as_slice().iter().find(|v| !v.is_finite()) {
         return Err(Error::file(
             path,

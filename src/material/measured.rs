@@ -68,8 +68,8 @@ impl PartialEq for Measured {
 impl Measured {
     /// Reads a MERL `.binary` file; the error names the file and what is wrong with it.
     pub fn load(path: &Path) -> Result<Measured> {
-        let bytes = std::fs::read(path)
-            .map_err(|e| Error::file(path, format!("cannot read MERL BRDF: {e}")))?;
+        // A MERL table has a fixed size: anything longer is refused before it is read.
+        let bytes = crate::io::read_input(path, "MERL BRDF", MERL_FILE_BYTES as u64)?;
         if bytes.len() < 12 {
             return Err(Error::file(
                 path,

@@ -15,5 +15,18 @@ pub use plan::{EnvironmentPlan, Estimator, Features, Plan, TermPlan, TransferPat
 pub use progress::{NoProgress, Progress};
 pub use sampler::{pixel_offset, stream_sample, Stream};
 
+/// The most worker threads accepted: far more than any machine's cores (each thread is an OS
+/// thread with its own stack; 100000 of them exhaust the system before any work starts).
+pub const MAX_THREADS: usize = 1024;
+
+/// Checks a worker-thread count: 1 ≤ n ≤ [`MAX_THREADS`].
+pub fn check_threads(n: usize) -> std::result::Result<usize, String> {
+    if (1..=MAX_THREADS).contains(&n) {
+        Ok(n)
+    } else {
+        Err(format!("must be between 1 and {MAX_THREADS}, not {n}"))
+    }
+}
+
 /// Side of the square tiles the image is split into for rayon.
 pub const TILE: u32 = 16;

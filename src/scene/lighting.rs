@@ -5,7 +5,7 @@
 use super::check::Check;
 use super::raw::RawEnvironment;
 use super::Source;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::lighting::{EnvironmentSetting, LightType, Rig};
 use glam::Vec3;
 use serde::Deserialize;
@@ -55,8 +55,7 @@ pub struct Lighting {
 impl Lighting {
     /// Reads a lighting file.
     pub fn load(path: &Path) -> Result<Lighting> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Error::file(path, format!("cannot read lighting file: {e}")))?;
+        let text = crate::io::read_text(path, "lighting file")?;
         let mut lighting = Lighting::from_toml(&text, &path.display().to_string())?;
         lighting.base = path.parent().map(Path::to_path_buf).unwrap_or_default();
         Ok(lighting)

@@ -141,8 +141,7 @@ impl Scene {
     /// # Ok::<(), relight::Error>(())
     /// ```
     pub fn load(path: &Path) -> crate::Result<Scene> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| crate::Error::file(path, format!("cannot read scene: {e}")))?;
+        let text = crate::io::read_text(path, "scene")?;
         let base = path
             .parent()
             .map(Path::to_path_buf)

@@ -3,7 +3,7 @@
 use super::check::Check;
 use super::raw::S;
 use super::Source;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::lighting::{Sweep, SweepParameter};
 use glam::Vec3;
 use serde::Deserialize;
@@ -45,8 +45,7 @@ impl SweepFile {
     /// exposure = 0.0
     /// ```
     pub fn load(path: &Path) -> Result<SweepFile> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Error::file(path, format!("cannot read sweep file: {e}")))?;
+        let text = crate::io::read_text(path, "sweep file")?;
         SweepFile::from_toml(&text, &path.display().to_string())
     }
 

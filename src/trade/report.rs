@@ -45,8 +45,7 @@ pub fn write_csv(trade: &Trade, path: &Path) -> Result<()> {
 /// Reads the rows of a `trade.csv` back (for `render --trade`). Every malformed line is an
 /// error naming the file and line.
 pub fn read_csv(path: &Path) -> Result<Vec<TradeRow>> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| crate::Error::file(path, format!("cannot read: {e}")))?;
+    let text = crate::io::read_text(path, "trade table")?;
     let mut lines = text.lines().enumerate();
     match lines.next() {
         Some((_, header)) if header.trim() == CSV_HEADER => {}

@@ -144,8 +144,8 @@ fn background(
 }
 
 fn read_exr(path: &Path) -> Result<Image<Layers<AnyChannels<FlatSamples>>>> {
-    let file = std::fs::File::open(path)
-        .map_err(|e| Error::file(path, format!("cannot open basis file: {e}")))?;
+    let (file, _) = crate::io::open_input(path, "basis file", crate::io::BINARY_CAP)?;
+    check_declared_size(path)?;
     read()
         .no_deep_data()
         .largest_resolution_level()
@@ -162,6 +162,25 @@ fn read_exr(path: &Path) -> Result<Image<Layers<AnyChannels<FlatSamples>>>> {
                 ),
             )
         })
+}
+
+/// The memory the decoded parts take, from the sizes their headers declare: within the budget,
+/// checked before any pixel is allocated. (A file the header reader cannot parse is left to the
+/// full reader, which says what is wrong.)
+fn check_declared_size(path: &Path) -> Result<()> {
+    let Ok(meta) = exr::meta::MetaData::read_from_file(path, false) else {
+        return Ok(());
+    };
+    let bytes: u128 = meta
+        .headers
+        .iter()
+        .map(|h| h.layer_size.area() as u128 * h.channels.list.len() as u128 * 4)
+        .sum();
+    crate::io::check_budget(
+        &path.display().to_string(),
+        &format!("a basis of {} part(s)", meta.headers.len()),
+        bytes * 2, // decoded samples, then the basis array they are copied into
+    )
 }
 
 fn is_map_part(part: &Part) -> bool {
