@@ -34,6 +34,16 @@ impl Error {
     }
 }
 
+/// A number as a person reads it in a message: Rust's shortest round-trip form for ordinary
+/// magnitudes, scientific notation outside 1e-4 ≤ |x| < 1e16 (`1e308`, not 309 digits).
+pub fn short(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-4..1e16).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
 /// Collapses a multi-line message (serde and io errors can span lines) into one line.
 pub fn one_line(text: &str) -> String {
     text.split_whitespace().collect::<Vec<_>>().join(" ")

@@ -2,7 +2,7 @@
 
 use super::raw::{Vec3Raw, S};
 use super::Source;
-use crate::error::{Error, Result};
+use crate::error::{short, Error, Result};
 use glam::Vec3;
 use std::ops::Range;
 
@@ -64,14 +64,14 @@ impl Check<'_> {
             return Err(self.error(
                 &value.span(),
                 key,
-                format!("must be a finite number, got {v}"),
+                format!("must be a finite number, got {}", short(v)),
             ));
         }
         if v.abs() > f32::MAX as f64 {
             return Err(self.error(
                 &value.span(),
                 key,
-                format!("{v} is out of the f32 range (±3.4e38)"),
+                format!("{} is out of the f32 range (±3.4e38)", short(v)),
             ));
         }
         Ok(v as f32)
@@ -80,7 +80,11 @@ impl Check<'_> {
     pub(crate) fn non_negative(&self, value: &S<f64>, key: &str) -> Result<f32> {
         let v = self.finite(value, key)?;
         if v < 0.0 {
-            return Err(self.error(&value.span(), key, format!("must not be negative, got {v}")));
+            return Err(self.error(
+                &value.span(),
+                key,
+                format!("must not be negative, got {}", short(v as f64)),
+            ));
         }
         Ok(v)
     }
@@ -109,7 +113,12 @@ impl Check<'_> {
             return Err(self.error(
                 &value.span(),
                 key,
-                format!("{what} must not be negative, got {c}"),
+                format!(
+                    "{what} must not be negative, got [{}, {}, {}]",
+                    short(c.x as f64),
+                    short(c.y as f64),
+                    short(c.z as f64)
+                ),
             ));
         }
         Ok(c)

@@ -227,7 +227,10 @@ fn non_negative(source: &Source, value: &Spanned<f64>, key: &str) -> Result<f32>
         return Err(source.error(
             &value.span(),
             key,
-            format!("must be a finite, non-negative f32, got {v}"),
+            format!(
+                "must be a finite, non-negative f32, got {}",
+                crate::error::short(v)
+            ),
         ));
     }
     Ok(v as f32)
