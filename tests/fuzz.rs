@@ -1,0 +1,124 @@
+//! A bounded fuzz run over every loader (scene, lighting, sweep, OBJ, MERL, HDR and EXR maps,
+//! basis files): mutations of the repository's own files and arbitrary bytes, plus the corpus
+//! the long campaign keeps (`cargo bench --bench fuzz`, see `tests/fuzz/targets.rs`). Each input
+//! must be accepted or refused in one line; a panic fails the test, and an allocation over 1 GiB
+//! aborts it (the capped allocator below): sizes declared in files must be checked first.
+
+#[path = "fuzz/targets.rs"]
+mod targets;
+
+use proptest::prelude::*;
+use proptest::test_runner::{Config, TestRunner};
+use targets::{check, corpus_dir, mutate, targets, CappedAllocator, Mutation, Target, TOKENS};
+
+#[global_allocator]
+static ALLOCATOR: CappedAllocator = CappedAllocator;
+
+fn mutation() -> impl Strategy<Value = Mutation> {
+    let at = 0.0..1.0f64;
+    prop_oneof![
+        (at.clone(), any::<u8>()).prop_map(|(at, byte)| Mutation::Flip { at, byte }),
+        (at.clone(), 1..64usize).prop_map(|(at, len)| Mutation::Delete { at, len }),
+        (at.clone(), 0..TOKENS.len()).prop_map(|(at, token)| Mutation::Insert { at, token }),
+        at.clone().prop_map(|at| Mutation::Truncate { at }),
+        (at, 1..256usize, 1..8usize).prop_map(|(at, len, times)| Mutation::Repeat {
+            at,
+            len,
+            times
+        }),
+        (0..64usize, 0..8usize).prop_map(|(which, token)| Mutation::Number { which, token }),
+    ]
+}
+
+/// Mutated seeds (most cases) and arbitrary bytes.
+fn input(target: &Target) -> BoxedStrategy<Vec<u8>> {
+    let seeds = target.seeds.clone();
+    let mutated = (0..seeds.len(), prop::collection::vec(mutation(), 1..6))
+        .prop_map(move |(k, ms)| mutate(&seeds[k], &ms));
+    prop_oneof![
+        4 => mutated,
+        1 => prop::collection::vec(any::<u8>(), 0..512),
+    ]
+    .boxed()
+}
+
+/// Runs `cases` inputs of `target`; the failure names the target and shows the input.
+fn fuzz(target: &Target, cases: u32) {
+    let dir = tempfile::tempdir().unwrap();
+    let mut runner = TestRunner::new(Config {
+        cases,
+        failure_persistence: None,
+        ..Config::default()
+    });
+    let result = runner.run(&input(target), |bytes| {
+        check(target, &bytes, dir.path()).map_err(TestCaseError::fail)
+    });
+    if let Err(e) = result {
+        panic!("{}: {e}", target.name);
+    }
+}
+
+fn target(name: &str) -> Target {
+    targets().into_iter().find(|t| t.name == name).unwrap()
+}
+
+// Text loaders are fast: more cases. Binary ones decode up to a few hundred KiB per case.
+#[test]
+fn scene_files() {
+    fuzz(&target("scene"), 512);
+}
+
+#[test]
+fn lighting_files() {
+    fuzz(&target("lighting"), 512);
+}
+
+#[test]
+fn sweep_files() {
+    fuzz(&target("sweep"), 512);
+}
+
+#[test]
+fn obj_meshes() {
+    fuzz(&target("obj"), 256);
+}
+
+#[test]
+fn merl_tables() {
+    fuzz(&target("merl"), 128);
+}
+
+#[test]
+fn hdr_maps() {
+    fuzz(&target("hdr"), 256);
+}
+
+#[test]
+fn exr_maps() {
+    fuzz(&target("exr_map"), 96);
+}
+
+#[test]
+fn basis_files() {
+    fuzz(&target("basis"), 96);
+}
+
+#[test]
+fn the_kept_corpus_is_accepted_or_refused_in_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut replayed = 0;
+    for target in targets() {
+        let Ok(entries) = std::fs::read_dir(corpus_dir(&target)) else {
+            continue;
+        };
+        for entry in entries {
+            let path = entry.unwrap().path();
+            let bytes = std::fs::read(&path).unwrap();
+            if let Err(e) = check(&target, &bytes, dir.path()) {
+                panic!("{}: {e}", path.display());
+            }
+            replayed += 1;
+        }
+    }
+    eprintln!("replayed {replayed} corpus inputs");
+}
