@@ -17,11 +17,14 @@
 //! Sampling: a mixture of cosine sampling and the half-vector lobe `pdf_h = (n + 1)/(2π)·cosⁿθh`
 //! (`cosθh = u^(1/(n+1))`), reflected about `h` and converted by the Jacobian `1/(4 wo·h)`; the
 //! lobe is picked with the share of ks in the luminance of kd + ks. Reflected directions below
-//! the surface are dropped, so the pdf integrates to ≤ 1 over the upper hemisphere.
+//! the surface are dropped, so the pdf integrates to ≤ 1 over the upper hemisphere. The diffuse
+//! base and the mixture are shared with Phong (`diffuse_lobe.rs`); this file holds the lobe, its
+//! sampler and its density.
 
-use super::{luminance, sample_cosine, sample_power_cosine, Brdf, LobeWidth};
+use super::diffuse_lobe::{self, DiffusePlusLobe};
+use super::{sample_power_cosine, Brdf, LobeWidth};
 use glam::Vec3;
-use std::f32::consts::{FRAC_1_PI, PI};
+use std::f32::consts::PI;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BlinnPhong {
@@ -50,17 +53,32 @@ impl BlinnPhong {
             _ => 0.0,
         }
     }
+}
 
-    fn specular_probability(&self) -> f32 {
-        let (d, s) = (luminance(self.diffuse), luminance(self.specular));
-        if s > 0.0 {
-            s / (d + s)
-        } else {
-            0.0
-        }
+impl DiffusePlusLobe for BlinnPhong {
+    fn diffuse(&self) -> Vec3 {
+        self.diffuse
     }
-
+    fn specular(&self) -> Vec3 {
+        self.specular
+    }
+    #[inline]
+    fn lobe_value(&self, wo: Vec3, wi: Vec3) -> f32 {
+        self.lobe(wo, wi)
+    }
+    /// A half vector `cosθh = u^(1/(n+1))`, `wo` reflected about it.
+    #[inline]
+    fn sample_lobe(&self, wo: Vec3, u: (f32, f32)) -> Option<Vec3> {
+        let h = sample_power_cosine(self.exponent, u);
+        // A facet facing away from wo would reflect through it: not a sample of the lobe.
+        let wo_dot_h = wo.dot(h);
+        if wo_dot_h <= 0.0 {
+            return None;
+        }
+        Some(2.0 * wo_dot_h * h - wo)
+    }
     /// The density of the lobe sampler in `wi`: `(n + 1)/(2π)·cosⁿθh / (4 wo·h)`.
+    #[inline]
     fn lobe_pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
         match half_vector(wo, wi) {
             Some((h, wo_dot_h)) if h.z > 0.0 => {
@@ -75,16 +93,13 @@ impl BlinnPhong {
 impl Brdf for BlinnPhong {
     #[inline]
     fn eval(&self, wo: Vec3, wi: Vec3) -> Vec3 {
-        if wo.z <= 0.0 || wi.z <= 0.0 {
-            return Vec3::ZERO;
-        }
-        self.diffuse * FRAC_1_PI + self.specular * self.lobe(wo, wi)
+        diffuse_lobe::eval(self, wo, wi)
     }
     fn ambient_albedo(&self) -> Vec3 {
-        self.diffuse
+        diffuse_lobe::ambient_albedo(self)
     }
     fn has_specular(&self) -> bool {
-        self.specular != Vec3::ZERO
+        diffuse_lobe::has_specular(self)
     }
     /// `cosⁿ(α/2) ≈ exp(−nα²/8)`: a Blinn–Phong n is about as wide as a Phong n/4.
     fn lobe_width(&self) -> LobeWidth {
@@ -100,32 +115,13 @@ impl Brdf for BlinnPhong {
         }
     }
     fn sample(&self, wo: Vec3, u: (f32, f32)) -> Option<(Vec3, Vec3)> {
-        if wo.z <= 0.0 {
-            return None;
-        }
-        let p = self.specular_probability();
-        let wi = if u.0 < p {
-            let h = sample_power_cosine(self.exponent, (u.0 / p, u.1));
-            // A facet facing away from wo would reflect through it: not a sample of the lobe.
-            let wo_dot_h = wo.dot(h);
-            if wo_dot_h <= 0.0 {
-                return None;
-            }
-            2.0 * wo_dot_h * h - wo
-        } else {
-            sample_cosine(((u.0 - p) / (1.0 - p), u.1))
-        };
-        if wi.z <= 0.0 {
-            return None;
-        }
-        let pdf = self.pdf(wo, wi);
-        (pdf > 0.0).then(|| (wi, self.eval(wo, wi) * (wi.z / pdf)))
+        diffuse_lobe::sample(self, wo, u)
     }
+    /// The mixture's density; zero also for `wo` below the surface (unlike Phong's).
     fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
-        if wi.z <= 0.0 || wo.z <= 0.0 {
+        if wo.z <= 0.0 {
             return 0.0;
         }
-        let p = self.specular_probability();
-        p * self.lobe_pdf(wo, wi) + (1.0 - p) * wi.z * FRAC_1_PI
+        diffuse_lobe::pdf(self, wo, wi)
     }
 }

@@ -8,9 +8,11 @@
 //! The models: [`Lambert`], [`Phong`], [`BlinnPhong`], [`TorranceSparrow`] (microfacets: Beckmann
 //! or GGX, Smith or V-groove masking, conductor or dielectric Fresnel, optional diffuse base) and
 //! [`Measured`] (MERL tables), and the perfect [`Mirror`] (a delta: paths reflect on, see
-//! `render/path.rs`). Each file opens with its formula, parameters and paper.
+//! `render/path.rs`). Each file opens with its formula, parameters and paper. Phong and Blinn–Phong
+//! share their diffuse base and lobe-or-cosine mixture sampling (`diffuse_lobe.rs`).
 
 mod blinn_phong;
+mod diffuse_lobe;
 mod frame;
 pub mod fresnel;
 mod lambert;
