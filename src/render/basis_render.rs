@@ -5,15 +5,16 @@
 
 use super::estimate::{ShTransfer, ShadeContext};
 use super::path::{trace_path, PathEvent, SampleId};
-use super::{pixel_offset, stream_sample, Plan, Progress, Stream, TILE};
+use super::{pixel_offset, stream_sample, Estimator, Plan, Progress, Stream, TILE};
 use crate::basis::{Background, BasisMeta, BasisSet};
 use crate::error::{Error, Result};
-use crate::geometry::SceneGeometry;
+use crate::geometry::{SceneGeometry, SurfaceHit};
 use crate::scene::Scene;
 use crate::sh::eval_into;
 use glam::{DVec3, Vec3};
 use ndarray::{Array3, Array4};
 use rayon::prelude::*;
+use std::ops::Range;
 
 /// The most memory a basis may take (f32, all terms), checked before anything is allocated.
 pub const BASIS_MEMORY_BUDGET: u64 = 8 << 30;
@@ -25,136 +26,21 @@ const BACKGROUND_FLOATS: usize = 6;
 
 /// Renders every term of `plan` for `scene`.
 pub fn render_basis(scene: &Scene, plan: &Plan, progress: &dyn Progress) -> Result<BasisSet> {
-    let (width, height) = (scene.render.width, scene.render.height);
-    let k = plan.terms.len();
-    let background = plan.environment.is_some();
-    let floats = k * 3 + if background { BACKGROUND_FLOATS } else { 0 };
-    let bytes = width as u64 * height as u64 * 4 * floats as u64;
-    if bytes > BASIS_MEMORY_BUDGET {
-        return Err(Error::Invalid(format!(
-            "{}: a {width}×{height} basis of {k} terms needs {:.1} GiB, over the budget of {} GiB",
-            scene.name,
-            bytes as f64 / (1u64 << 30) as f64,
-            BASIS_MEMORY_BUDGET >> 30
-        )));
-    }
+    let layout = PixelLayout::new(plan);
+    check_memory_budget(scene, &layout)?;
     let geometry = SceneGeometry::build(&scene.shapes);
-    let context = ShadeContext {
-        scene,
-        geometry: &geometry,
-    };
-    let sh_range = plan.sh_terms();
-    let simple: Vec<_> = plan.terms[..sh_range.start]
-        .iter()
-        .map(|t| t.estimator)
-        .collect();
-    let transfer = plan.environment.as_ref().map(ShTransfer::new);
-    let tiles = render_tiles(scene, floats, progress, |x, y, out| {
-        let mut sums = vec![[0.0f64; 3]; k];
-        let mut sh = vec![Vec3::ZERO; sh_range.len()];
-        let mut scratch = vec![0.0f32; sh_range.len()];
-        let (mut escaped, mut escaped_direction) = (DVec3::ZERO, Vec3::ZERO);
-        for_each_sample(&context, x, y, |id, origin, direction| {
-            trace_path(&context, id, origin, direction, |event| match event {
-                PathEvent::Escape {
-                    direction,
-                    throughput,
-                    direct_view: true,
-                } => {
-                    escaped += throughput.as_dvec3();
-                    escaped_direction += direction * throughput.element_sum();
-                }
-                PathEvent::Escape {
-                    direction,
-                    throughput,
-                    direct_view: false,
-                } => {
-                    // The environment through a mirror, seen from a shaded vertex: its SH
-                    // series in that direction.
-                    if let Some(transfer) = &transfer {
-                        eval_into(transfer.order, direction, &mut scratch);
-                        for (sum, &y) in sums[sh_range.clone()].iter_mut().zip(&scratch) {
-                            add(sum, throughput * y);
-                        }
-                    }
-                }
-                PathEvent::Vertex {
-                    hit,
-                    wo,
-                    throughput,
-                    depth,
-                } => {
-                    for (sum, &estimator) in sums.iter_mut().zip(&simple) {
-                        add(sum, throughput * context.estimate(estimator, hit, wo));
-                    }
-                    if let Some(transfer) = &transfer {
-                        sh.fill(Vec3::ZERO);
-                        let u = stream_sample(
-                            scene.render.sampler,
-                            scene.render.seed,
-                            id.pixel,
-                            id.index,
-                            Stream::ShTransfer,
-                            depth,
-                        );
-                        context.estimate_sh(transfer, hit, wo, u, &mut scratch, &mut sh);
-                        for (sum, v) in sums[sh_range.clone()].iter_mut().zip(&sh) {
-                            add(sum, throughput * *v);
-                        }
-                    }
-                }
-            });
-        });
-        let spp = scene.render.spp as f64;
-        for (o, s) in out.chunks_exact_mut(3).zip(&sums) {
-            for c in 0..3 {
-                o[c] = (s[c] / spp) as f32;
-            }
-        }
-        if background {
-            let d = escaped_direction.normalize_or_zero();
-            let e = escaped / spp;
-            out[k * 3..].copy_from_slice(&[d.x, d.y, d.z, e.x as f32, e.y as f32, e.z as f32]);
-        }
+    let renderer = TermRenderer::new(scene, plan, &geometry, layout);
+    let tiles = render_tiles(scene, layout.floats, progress, |x, y, out| {
+        renderer.pixel(x, y, out)
     });
-    let mut data = Array4::<f32>::zeros((k, height as usize, width as usize, 3));
-    let mut directions = Array3::<f32>::zeros((height as usize, width as usize, 3));
-    let mut throughput = Array3::<f32>::zeros((height as usize, width as usize, 3));
-    for tile in tiles {
-        for (i, pixel) in tile.values.chunks_exact(floats).enumerate() {
-            let (x, y) = (
-                (tile.x0 + i as u32 % tile.width) as usize,
-                (tile.y0 + i as u32 / tile.width) as usize,
-            );
-            for (term, rgb) in pixel[..k * 3].chunks_exact(3).enumerate() {
-                for c in 0..3 {
-                    data[[term, y, x, c]] = rgb[c];
-                }
-            }
-            if background {
-                for c in 0..3 {
-                    directions[[y, x, c]] = pixel[k * 3 + c];
-                    throughput[[y, x, c]] = pixel[k * 3 + 3 + c];
-                }
-            }
-        }
-    }
-    if let Some(((k, y, x, _), v)) = data.indexed_iter().find(|(_, v)| !v.is_finite()) {
-        return Err(Error::Invalid(format!(
-            "{}: term `{}` is not finite at pixel ({x}, {y}) ({v}): a value beyond f32's 3.4e38 (a point light almost on a surface?)",
-            scene.name, plan.terms[k].layer
-        )));
-    }
+    let (data, background) = assemble(&tiles, &layout, scene);
+    check_finite(&data, scene, plan)?;
     let meta = BasisMeta {
-        width,
-        height,
+        width: scene.render.width,
+        height: scene.render.height,
         spp: scene.render.spp,
         seed: scene.render.seed,
     };
-    let background = background.then_some(Background {
-        directions,
-        throughput,
-    });
     Ok(BasisSet {
         meta,
         rig: scene.rig(),
@@ -163,6 +49,245 @@ pub fn render_basis(scene: &Scene, plan: &Plan, progress: &dyn Progress) -> Resu
         background,
         mixing: None,
     })
+}
+
+/// What a pixel's floats hold: `k` RGB terms, then the background floats if there is one.
+#[derive(Clone, Copy)]
+struct PixelLayout {
+    k: usize,
+    background: bool,
+    floats: usize,
+}
+
+impl PixelLayout {
+    /// The layout of `plan`: a background exactly when it has an environment.
+    fn new(plan: &Plan) -> Self {
+        let k = plan.terms.len();
+        let background = plan.environment.is_some();
+        let floats = k * 3 + if background { BACKGROUND_FLOATS } else { 0 };
+        PixelLayout {
+            k,
+            background,
+            floats,
+        }
+    }
+}
+
+/// An error if the basis would take more than [`BASIS_MEMORY_BUDGET`].
+fn check_memory_budget(scene: &Scene, layout: &PixelLayout) -> Result<()> {
+    let (width, height) = (scene.render.width, scene.render.height);
+    let bytes = width as u64 * height as u64 * 4 * layout.floats as u64;
+    if bytes > BASIS_MEMORY_BUDGET {
+        return Err(Error::Invalid(format!(
+            "{}: a {width}×{height} basis of {} terms needs {:.1} GiB, over the budget of {} GiB",
+            scene.name,
+            layout.k,
+            bytes as f64 / (1u64 << 30) as f64,
+            BASIS_MEMORY_BUDGET >> 30
+        )));
+    }
+    Ok(())
+}
+
+/// What every pixel reads, prepared once per render: the shading context, the estimators of
+/// the terms before the SH ones, and the SH range and transfer.
+struct TermRenderer<'a> {
+    context: ShadeContext<'a>,
+    layout: PixelLayout,
+    simple: Vec<Estimator>,
+    sh_range: Range<usize>,
+    transfer: Option<ShTransfer>,
+}
+
+/// One pixel's running sums (f64, per term) and the scratch the SH estimators write into:
+/// allocated once per pixel, so that the per-sample work allocates nothing.
+struct PixelSums {
+    sums: Vec<[f64; 3]>,
+    sh: Vec<Vec3>,
+    scratch: Vec<f32>,
+    escaped: DVec3,
+    escaped_direction: Vec3,
+}
+
+impl<'a> TermRenderer<'a> {
+    /// Prepares the per-render state of `plan` for `scene` and its BVH.
+    fn new(
+        scene: &'a Scene,
+        plan: &Plan,
+        geometry: &'a SceneGeometry,
+        layout: PixelLayout,
+    ) -> Self {
+        let sh_range = plan.sh_terms();
+        let simple = plan.terms[..sh_range.start]
+            .iter()
+            .map(|t| t.estimator)
+            .collect();
+        TermRenderer {
+            context: ShadeContext { scene, geometry },
+            layout,
+            simple,
+            sh_range,
+            transfer: plan.environment.as_ref().map(ShTransfer::new),
+        }
+    }
+
+    /// Renders pixel (x, y) into `out`: every sample's path, then the means.
+    fn pixel(&self, x: u32, y: u32, out: &mut [f32]) {
+        let sh_terms = self.sh_range.len();
+        let mut pixel = PixelSums {
+            sums: vec![[0.0f64; 3]; self.layout.k],
+            sh: vec![Vec3::ZERO; sh_terms],
+            scratch: vec![0.0f32; sh_terms],
+            escaped: DVec3::ZERO,
+            escaped_direction: Vec3::ZERO,
+        };
+        for_each_sample(&self.context, x, y, |id, origin, direction| {
+            trace_path(&self.context, id, origin, direction, |event| {
+                self.record(&mut pixel, id, event)
+            });
+        });
+        self.write_means(&pixel, out);
+    }
+
+    /// Adds what one path event contributes to the pixel's sums.
+    #[inline]
+    fn record(&self, pixel: &mut PixelSums, id: SampleId, event: PathEvent) {
+        match event {
+            PathEvent::Escape {
+                direction,
+                throughput,
+                direct_view: true,
+            } => {
+                pixel.escaped += throughput.as_dvec3();
+                pixel.escaped_direction += direction * throughput.element_sum();
+            }
+            PathEvent::Escape {
+                direction,
+                throughput,
+                direct_view: false,
+            } => self.escape_after_vertex(pixel, direction, throughput),
+            PathEvent::Vertex {
+                hit,
+                wo,
+                throughput,
+                depth,
+            } => {
+                for (sum, &estimator) in pixel.sums.iter_mut().zip(&self.simple) {
+                    add(sum, throughput * self.context.estimate(estimator, hit, wo));
+                }
+                self.sh_vertex(pixel, id, hit, wo, throughput, depth);
+            }
+        }
+    }
+
+    /// The environment through a mirror, seen from a shaded vertex: its SH series in that
+    /// direction, added to the SH terms.
+    #[inline]
+    fn escape_after_vertex(&self, pixel: &mut PixelSums, direction: Vec3, throughput: Vec3) {
+        if let Some(transfer) = &self.transfer {
+            eval_into(transfer.order, direction, &mut pixel.scratch);
+            for (sum, &y) in pixel.sums[self.sh_range.clone()]
+                .iter_mut()
+                .zip(&pixel.scratch)
+            {
+                add(sum, throughput * y);
+            }
+        }
+    }
+
+    /// The SH transfer at a shaded vertex, all bands from one direction, added to the SH terms.
+    #[inline]
+    fn sh_vertex(
+        &self,
+        pixel: &mut PixelSums,
+        id: SampleId,
+        hit: &SurfaceHit,
+        wo: Vec3,
+        throughput: Vec3,
+        depth: u32,
+    ) {
+        let Some(transfer) = &self.transfer else {
+            return;
+        };
+        let render = &self.context.scene.render;
+        pixel.sh.fill(Vec3::ZERO);
+        let u = stream_sample(
+            render.sampler,
+            render.seed,
+            id.pixel,
+            id.index,
+            Stream::ShTransfer,
+            depth,
+        );
+        self.context
+            .estimate_sh(transfer, hit, wo, u, &mut pixel.scratch, &mut pixel.sh);
+        for (sum, v) in pixel.sums[self.sh_range.clone()].iter_mut().zip(&pixel.sh) {
+            add(sum, throughput * *v);
+        }
+    }
+
+    /// Writes the pixel's means (sums / spp, rounded to f32 once) and its background floats.
+    fn write_means(&self, pixel: &PixelSums, out: &mut [f32]) {
+        let k = self.layout.k;
+        let spp = self.context.scene.render.spp as f64;
+        for (o, s) in out.chunks_exact_mut(3).zip(&pixel.sums) {
+            for c in 0..3 {
+                o[c] = (s[c] / spp) as f32;
+            }
+        }
+        if self.layout.background {
+            let d = pixel.escaped_direction.normalize_or_zero();
+            let e = pixel.escaped / spp;
+            out[k * 3..].copy_from_slice(&[d.x, d.y, d.z, e.x as f32, e.y as f32, e.z as f32]);
+        }
+    }
+}
+
+/// The tiles gathered into the term images and, with an environment, the background.
+fn assemble(
+    tiles: &[Tile],
+    layout: &PixelLayout,
+    scene: &Scene,
+) -> (Array4<f32>, Option<Background>) {
+    let (k, width, height) = (
+        layout.k,
+        scene.render.width as usize,
+        scene.render.height as usize,
+    );
+    let mut data = Array4::<f32>::zeros((k, height, width, 3));
+    let mut directions = Array3::<f32>::zeros((height, width, 3));
+    let mut throughput = Array3::<f32>::zeros((height, width, 3));
+    for tile in tiles {
+        for (x, y, pixel) in tile.pixels(layout.floats) {
+            for (term, rgb) in pixel[..k * 3].chunks_exact(3).enumerate() {
+                for c in 0..3 {
+                    data[[term, y, x, c]] = rgb[c];
+                }
+            }
+            if layout.background {
+                for c in 0..3 {
+                    directions[[y, x, c]] = pixel[k * 3 + c];
+                    throughput[[y, x, c]] = pixel[k * 3 + 3 + c];
+                }
+            }
+        }
+    }
+    let background = layout.background.then_some(Background {
+        directions,
+        throughput,
+    });
+    (data, background)
+}
+
+/// An error naming the first term and pixel that is not finite.
+fn check_finite(data: &Array4<f32>, scene: &Scene, plan: &Plan) -> Result<()> {
+    if let Some(((k, y, x, _), v)) = data.indexed_iter().find(|(_, v)| !v.is_finite()) {
+        return Err(Error::Invalid(format!(
+            "{}: term `{}` is not finite at pixel ({x}, {y}) ({v}): a value beyond f32's 3.4e38 (a point light almost on a surface?)",
+            scene.name, plan.terms[k].layer
+        )));
+    }
+    Ok(())
 }
 
 /// `sum += v`, in f64.
@@ -179,6 +304,20 @@ pub(super) struct Tile {
     pub y0: u32,
     pub width: u32,
     pub values: Vec<f32>,
+}
+
+impl Tile {
+    /// Each pixel's `floats_per_pixel` values with its image coordinates (x, y).
+    pub fn pixels(&self, floats_per_pixel: usize) -> impl Iterator<Item = (usize, usize, &[f32])> {
+        self.values
+            .chunks_exact(floats_per_pixel)
+            .enumerate()
+            .map(move |(i, values)| {
+                let x = (self.x0 + i as u32 % self.width) as usize;
+                let y = (self.y0 + i as u32 / self.width) as usize;
+                (x, y, values)
+            })
+    }
 }
 
 /// Runs `pixel(x, y, out)` for every pixel, in parallel over tiles.

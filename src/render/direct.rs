@@ -7,16 +7,17 @@
 //! map and the BRDF (one direction each per camera sample, combined by multiple importance
 //! sampling), so it is the ground truth for SH truncation.
 
-use super::basis_render::{add, for_each_sample, render_tiles};
+use super::basis_render::{add, for_each_sample, render_tiles, Tile};
 use super::estimate::{EnvironmentLight, ShadeContext};
-use super::path::{trace_path, PathEvent};
+use super::path::{trace_path, PathEvent, SampleId};
 use super::{stream_sample, Estimator, Plan, Progress, Stream};
 use crate::environment::MapSampler;
 use crate::error::Result;
-use crate::geometry::SceneGeometry;
+use crate::geometry::{SceneGeometry, SurfaceHit};
 use crate::image::Image;
 use crate::lighting::Rig;
 use crate::scene::Scene;
+use glam::Vec3;
 
 /// The resolution an inline-SH environment is reconstructed at for importance sampling.
 const SH_MAP_RESOLUTION: (usize, usize) = (256, 128);
@@ -30,20 +31,37 @@ pub fn render_direct(
     progress: &dyn Progress,
 ) -> Result<Image> {
     let geometry = SceneGeometry::build(&scene.shapes);
-    let context = ShadeContext {
-        scene,
-        geometry: &geometry,
+    let renderer = DirectRenderer {
+        context: ShadeContext {
+            scene,
+            geometry: &geometry,
+        },
+        lit: lit_terms(plan, rig),
+        environment: environment_light(plan, rig),
+        shadows: plan.environment.as_ref().is_some_and(|e| e.shadows),
     };
+    let tiles = render_tiles(scene, 3, progress, |x, y, out| renderer.pixel(x, y, out));
+    let image = assemble(&tiles, scene);
+    check_finite(&image, scene)?;
+    Ok(image)
+}
+
+/// The terms before the SH ones whose weight in `rig` is not zero, with their weights.
+fn lit_terms(plan: &Plan, rig: &Rig) -> Vec<(Estimator, [f32; 3])> {
     let sh_start = plan.sh_terms().start;
     let weights = rig.weights(&plan.term_ids()[..sh_start]);
-    let lit: Vec<(Estimator, [f32; 3])> = plan.terms[..sh_start]
+    plan.terms[..sh_start]
         .iter()
         .zip(weights)
         .filter(|(_, w)| *w != [0.0; 3])
         .map(|(t, w)| (t.estimator, w))
-        .collect();
-    let environment = rig
-        .environment
+        .collect()
+}
+
+/// The rig's environment, if enabled and planned, with an importance sampler of its map (an
+/// inline-SH environment reconstructed at [`SH_MAP_RESOLUTION`]).
+fn environment_light<'a>(plan: &Plan, rig: &'a Rig) -> Option<EnvironmentLight<'a>> {
+    rig.environment
         .as_ref()
         .filter(|e| e.enabled && plan.environment.is_some())
         .map(|setting| {
@@ -56,19 +74,30 @@ pub fn render_direct(
                 ),
             };
             EnvironmentLight { setting, sampler }
-        });
-    let shadows = plan.environment.as_ref().is_some_and(|e| e.shadows);
-    let tiles = render_tiles(scene, 3, progress, |x, y, out| {
+        })
+}
+
+/// What every pixel of `direct` reads: the shading context, the lit terms and the environment.
+struct DirectRenderer<'a> {
+    context: ShadeContext<'a>,
+    lit: Vec<(Estimator, [f32; 3])>,
+    environment: Option<EnvironmentLight<'a>>,
+    shadows: bool,
+}
+
+impl DirectRenderer<'_> {
+    /// Renders pixel (x, y) into `out`: every sample's path, then the mean.
+    fn pixel(&self, x: u32, y: u32, out: &mut [f32]) {
         let mut sum = [0.0f64; 3];
-        for_each_sample(&context, x, y, |id, origin, direction| {
-            trace_path(&context, id, origin, direction, |event| match event {
+        for_each_sample(&self.context, x, y, |id, origin, direction| {
+            trace_path(&self.context, id, origin, direction, |event| match event {
                 // Seen directly or through mirrors: the map itself, in both cases.
                 PathEvent::Escape {
                     direction,
                     throughput,
                     ..
                 } => {
-                    if let Some(env) = &environment {
+                    if let Some(env) = &self.environment {
                         add(&mut sum, throughput * env.setting.radiance(direction));
                     }
                 }
@@ -77,55 +106,74 @@ pub fn render_direct(
                     wo,
                     throughput,
                     depth,
-                } => {
-                    for &(estimator, weight) in &lit {
-                        // The weight multiplies in f64, as the relight's sum is compared with it.
-                        let v = throughput * context.estimate(estimator, hit, wo);
-                        for c in 0..3 {
-                            sum[c] += weight[c] as f64 * v[c] as f64;
-                        }
-                    }
-                    if let Some(env) = &environment {
-                        let u = |stream| {
-                            stream_sample(
-                                scene.render.sampler,
-                                scene.render.seed,
-                                id.pixel,
-                                id.index,
-                                stream,
-                                depth,
-                            )
-                        };
-                        let (u_light, u_brdf) =
-                            (u(Stream::EnvironmentLight), u(Stream::EnvironmentBrdf));
-                        let v =
-                            context.estimate_environment(env, shadows, hit, wo, u_light, u_brdf);
-                        add(&mut sum, throughput * v);
-                    }
-                }
+                } => self.vertex(&mut sum, id, hit, wo, throughput, depth),
             });
         });
         for c in 0..3 {
-            out[c] = (sum[c] / scene.render.spp as f64) as f32;
+            out[c] = (sum[c] / self.context.scene.render.spp as f64) as f32;
         }
-    });
+    }
+
+    /// Adds a shaded vertex's radiance: every lit term times its weight, and the environment
+    /// (one map and one BRDF direction, combined by MIS).
+    #[inline]
+    fn vertex(
+        &self,
+        sum: &mut [f64; 3],
+        id: SampleId,
+        hit: &SurfaceHit,
+        wo: Vec3,
+        throughput: Vec3,
+        depth: u32,
+    ) {
+        for &(estimator, weight) in &self.lit {
+            // The weight multiplies in f64, as the relight's sum is compared with it.
+            let v = throughput * self.context.estimate(estimator, hit, wo);
+            for c in 0..3 {
+                sum[c] += weight[c] as f64 * v[c] as f64;
+            }
+        }
+        if let Some(env) = &self.environment {
+            let render = &self.context.scene.render;
+            let u = |stream| {
+                stream_sample(
+                    render.sampler,
+                    render.seed,
+                    id.pixel,
+                    id.index,
+                    stream,
+                    depth,
+                )
+            };
+            let (u_light, u_brdf) = (u(Stream::EnvironmentLight), u(Stream::EnvironmentBrdf));
+            let v = self
+                .context
+                .estimate_environment(env, self.shadows, hit, wo, u_light, u_brdf);
+            add(sum, throughput * v);
+        }
+    }
+}
+
+/// The tiles gathered into one image.
+fn assemble(tiles: &[Tile], scene: &Scene) -> Image {
     let mut image = Image::new(scene.render.width, scene.render.height);
     for tile in tiles {
-        for (i, rgb) in tile.values.chunks_exact(3).enumerate() {
-            let (x, y) = (
-                (tile.x0 + i as u32 % tile.width) as usize,
-                (tile.y0 + i as u32 / tile.width) as usize,
-            );
+        for (x, y, rgb) in tile.pixels(3) {
             for c in 0..3 {
                 image.data[[y, x, c]] = rgb[c];
             }
         }
     }
+    image
+}
+
+/// An error naming the first pixel that is not finite.
+fn check_finite(image: &Image, scene: &Scene) -> Result<()> {
     if let Some(((y, x, _), v)) = image.data.indexed_iter().find(|(_, v)| !v.is_finite()) {
         return Err(crate::Error::Invalid(format!(
             "{}: pixel ({x}, {y}) is not finite ({v}): a value beyond f32's 3.4e38 (a point light almost on a surface?)",
             scene.name
         )));
     }
-    Ok(image)
+    Ok(())
 }

@@ -18,7 +18,7 @@
 use super::estimate::ShadeContext;
 use super::{stream_sample, Stream};
 use crate::geometry::{offset_origin, SurfaceHit};
-use crate::material::{Brdf, Frame};
+use crate::material::{Brdf, Frame, Material};
 use glam::Vec3;
 
 /// What a path meets, in order.
@@ -79,9 +79,7 @@ pub(super) fn trace_path(
         let next = match material.delta_reflectance() {
             Some(reflectance) => {
                 since_shaded_mirrors += 1;
-                let n = h.shading_normal;
-                let reflected = (direction - 2.0 * direction.dot(n) * n).normalize_or_zero();
-                (reflectance, reflected)
+                (reflectance, mirror(direction, h.shading_normal))
             }
             None => {
                 let wo = -direction;
@@ -94,21 +92,11 @@ pub(super) fn trace_path(
                 if bounces == render.max_bounces {
                     return;
                 }
-                let u = stream_sample(
-                    render.sampler,
-                    render.seed,
-                    id.pixel,
-                    id.index,
-                    Stream::Continue,
-                    depth,
-                );
-                depth += 1;
-                since_shaded_mirrors = 0;
-                let frame = Frame::from_normal(h.shading_normal);
-                let Some((wi, weight)) = material.sample(frame.local_from_world(wo), u) else {
+                let Some(next) = continuation(context, id, &h, material, wo, depth) else {
                     return;
                 };
-                (weight, frame.world_from_local(wi))
+                (depth, since_shaded_mirrors) = (depth + 1, 0);
+                next
             }
         };
         // A direction below the geometric surface (possible where shading normals are
@@ -121,4 +109,35 @@ pub(super) fn trace_path(
         let origin = offset_origin(h.position, h.geometric_normal, h.error_scale);
         hit = context.geometry.closest(origin, direction);
     }
+}
+
+/// `direction` reflected about the normal `n` (a perfect mirror).
+#[inline]
+fn mirror(direction: Vec3, n: Vec3) -> Vec3 {
+    (direction - 2.0 * direction.dot(n) * n).normalize_or_zero()
+}
+
+/// Where the path goes on from the shaded vertex `h` (its `depth`-th): the material's importance
+/// sample, as (`f·cosθ/pdf`, world direction), or `None` where the sample carries nothing.
+#[inline]
+fn continuation(
+    context: &ShadeContext,
+    id: SampleId,
+    h: &SurfaceHit,
+    material: &Material,
+    wo: Vec3,
+    depth: u32,
+) -> Option<(Vec3, Vec3)> {
+    let render = &context.scene.render;
+    let u = stream_sample(
+        render.sampler,
+        render.seed,
+        id.pixel,
+        id.index,
+        Stream::Continue,
+        depth,
+    );
+    let frame = Frame::from_normal(h.shading_normal);
+    let (wi, weight) = material.sample(frame.local_from_world(wo), u)?;
+    Some((weight, frame.world_from_local(wi)))
 }

@@ -170,6 +170,16 @@ impl Features {
 
 impl fmt::Display for Plan {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.fmt_terms(f)?;
+        self.fmt_materials(f)?;
+        self.fmt_paths(f)?;
+        write!(f, "primitives: {}", self.features.primitives)
+    }
+}
+
+impl Plan {
+    /// The term count, a line per light or ambient term and one for all SH terms.
+    fn fmt_terms(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(f, "terms: {}", self.terms.len())?;
         for t in self
             .terms
@@ -201,6 +211,11 @@ impl fmt::Display for Plan {
                 "    {occlusion}; camera rays that escape: exact direction term"
             )?;
         }
+        Ok(())
+    }
+
+    /// The materials and their lobes, how the SH transfer is computed, the mesh shading modes.
+    fn fmt_materials(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let lobes = if self.features.specular {
             "diffuse + specular"
         } else {
@@ -232,13 +247,17 @@ impl fmt::Display for Plan {
                 .collect();
             writeln!(f, "mesh shading: {}", modes.join(", "))?;
         }
+        Ok(())
+    }
+
+    /// How paths go on: direct lighting only, or up to `max_bounces` bounces.
+    fn fmt_paths(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self.max_bounces {
-            1 => writeln!(f, "paths: direct lighting only (max_bounces = 1); mirrors show the environment")?,
+            1 => writeln!(f, "paths: direct lighting only (max_bounces = 1); mirrors show the environment"),
             n => writeln!(
                 f,
                 "paths: up to {n} bounces; each shaded vertex adds every term, then the path continues by the material's importance sampling; mirrors reflect paths on"
-            )?,
+            ),
         }
-        write!(f, "primitives: {}", self.features.primitives)
     }
 }
