@@ -17,6 +17,30 @@ pub(crate) fn present<T>(key: &'static str, value: &Option<S<T>>) -> Option<Pres
     value.as_ref().map(|v| (key, v.span()))
 }
 
+/// One table of an array being checked (`[[material]]`, `[[shape]]`, `[[light]]`): its span,
+/// the `kind[i]` prefix of its keys and its raw fields.
+pub(crate) struct Table<'a, R> {
+    pub span: Range<usize>,
+    pub prefix: String,
+    pub raw: &'a R,
+}
+
+impl<'a, R> Table<'a, R> {
+    /// Table `raw`, its keys named `prefix.<key>`.
+    pub(crate) fn new(raw: &'a S<R>, prefix: String) -> Self {
+        Table {
+            span: raw.span(),
+            prefix,
+            raw: raw.get_ref(),
+        }
+    }
+
+    /// The full name of key `k` of this table.
+    pub(crate) fn key(&self, k: &str) -> String {
+        format!("{}.{k}", self.prefix)
+    }
+}
+
 impl Check<'_> {
     pub(crate) fn error(
         &self,

@@ -48,6 +48,21 @@ impl Check<'_> {
         raw: &RawEnvironment,
         base: &Path,
     ) -> Result<Option<EnvironmentSource>> {
+        self.check_source_keys(raw)?;
+        if let Some(file) = &raw.file {
+            return self.map_source(file, base).map(Some);
+        }
+        if let Some(sh) = &raw.sh {
+            return self.sh_source(sh).map(Some);
+        }
+        if let Some(kind) = &raw.kind {
+            return self.sky_source(kind, raw).map(Some);
+        }
+        Ok(None)
+    }
+
+    /// At most one of `file`, `sh` and `type`, and the sky's keys only with `type`.
+    fn check_source_keys(&self, raw: &RawEnvironment) -> Result<()> {
         let sky_keys = [
             present("zenith", &raw.zenith),
             present("horizon", &raw.horizon),
@@ -78,49 +93,56 @@ impl Check<'_> {
                 ));
             }
         }
-        if let Some(file) = &raw.file {
-            let path = base.join(file.get_ref());
-            let map = load_map(&path)
-                .map_err(|e| self.error(&file.span(), "environment.file", e.to_string()))?;
-            return Ok(Some(EnvironmentSource::Map {
-                map: Arc::new(map),
-                origin: file.get_ref().clone(),
-            }));
-        }
-        if let Some(sh) = &raw.sh {
-            let coefficients = sh
-                .get_ref()
-                .iter()
-                .map(|c| self.vec3(&S::new(sh.span(), *c), "environment.sh"))
-                .collect::<Result<Vec<_>>>()?;
-            let count = coefficients.len();
-            let sh = ShRgb::from_coefficients(coefficients).ok_or_else(|| {
-                self.error(
-                    &sh.span(),
-                    "environment.sh",
-                    format!("needs (L+1)² coefficients, got {count}"),
-                )
-            })?;
-            return Ok(Some(EnvironmentSource::Sh(sh)));
-        }
-        if let Some(kind) = &raw.kind {
-            if kind.get_ref() != "sky" {
-                return Err(self.error(
-                    &kind.span(),
-                    "environment.type",
-                    format!("unknown environment type '{}' (sky)", kind.get_ref()),
-                ));
-            }
-            let sky = self.sky(raw)?;
-            let map = sky.to_map(SKY_RESOLUTION.0, SKY_RESOLUTION.1);
-            return Ok(Some(EnvironmentSource::Map {
-                map: Arc::new(map),
-                origin: "sky".to_string(),
-            }));
-        }
-        Ok(None)
+        Ok(())
     }
 
+    /// `file`: an environment map read from `base`/`file`.
+    fn map_source(&self, file: &S<String>, base: &Path) -> Result<EnvironmentSource> {
+        let path = base.join(file.get_ref());
+        let map = load_map(&path)
+            .map_err(|e| self.error(&file.span(), "environment.file", e.to_string()))?;
+        Ok(EnvironmentSource::Map {
+            map: Arc::new(map),
+            origin: file.get_ref().clone(),
+        })
+    }
+
+    /// `sh`: (L+1)² inline RGB coefficients.
+    fn sh_source(&self, sh: &S<Vec<[f64; 3]>>) -> Result<EnvironmentSource> {
+        let coefficients = sh
+            .get_ref()
+            .iter()
+            .map(|c| self.vec3(&S::new(sh.span(), *c), "environment.sh"))
+            .collect::<Result<Vec<_>>>()?;
+        let count = coefficients.len();
+        let sh = ShRgb::from_coefficients(coefficients).ok_or_else(|| {
+            self.error(
+                &sh.span(),
+                "environment.sh",
+                format!("needs (L+1)² coefficients, got {count}"),
+            )
+        })?;
+        Ok(EnvironmentSource::Sh(sh))
+    }
+
+    /// `type = "sky"`: the procedural sky, rasterised at [`SKY_RESOLUTION`].
+    fn sky_source(&self, kind: &S<String>, raw: &RawEnvironment) -> Result<EnvironmentSource> {
+        if kind.get_ref() != "sky" {
+            return Err(self.error(
+                &kind.span(),
+                "environment.type",
+                format!("unknown environment type '{}' (sky)", kind.get_ref()),
+            ));
+        }
+        let sky = self.sky(raw)?;
+        let map = sky.to_map(SKY_RESOLUTION.0, SKY_RESOLUTION.1);
+        Ok(EnvironmentSource::Map {
+            map: Arc::new(map),
+            origin: "sky".to_string(),
+        })
+    }
+
+    /// The sky's colours, sun direction and sun radius, each defaulting to [`Sky::default`].
     fn sky(&self, raw: &RawEnvironment) -> Result<Sky> {
         let mut sky = Sky::default();
         let colour = |v: &Option<S<[f64; 3]>>, key: &str, into: &mut Vec3| -> Result<()> {

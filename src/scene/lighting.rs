@@ -6,7 +6,7 @@ use super::check::Check;
 use super::raw::RawEnvironment;
 use super::Source;
 use crate::error::{Error, Result};
-use crate::lighting::{EnvironmentSetting, LightType, Rig};
+use crate::lighting::{EnvironmentSetting, LightSetting, LightType, Rig};
 use glam::Vec3;
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -92,87 +92,27 @@ impl Lighting {
     /// ```
     pub fn apply(&self, rig: &Rig) -> Result<Rig> {
         let mut out = rig.clone();
-        let err =
-            |span: &Range<usize>, key: &str, message: String| self.source.error(span, key, message);
         if let Some(change) = &self.raw.environment {
             let setting = out.environment.as_mut().ok_or_else(|| {
-                err(
+                self.error(
                     &change.span(),
                     "environment",
-                    "this basis has no environment terms (render a scene with [environment])"
-                        .into(),
+                    "this basis has no environment terms (render a scene with [environment])",
                 )
             })?;
             self.apply_environment(change.get_ref(), setting)?;
         }
         for (name, change) in &self.raw.light {
-            let span = change.span();
-            let prefix = format!("light.{name}");
-            let index = rig.light_index(name).ok_or_else(|| {
-                let known: Vec<_> = rig.lights.iter().map(|l| l.name.as_str()).collect();
-                let known = if known.is_empty() {
-                    "none".to_string()
-                } else {
-                    known.join(", ")
-                };
-                err(
-                    &span,
-                    &prefix,
-                    format!("no light named '{name}' in the basis (known: {known})"),
-                )
-            })?;
-            let change = change.get_ref();
-            for (key, value) in [
-                ("position", &change.position),
-                ("direction", &change.direction),
-                ("attenuation", &change.attenuation),
-                ("type", &change.kind),
-            ] {
-                if let Some(v) = value {
-                    return Err(err(
-                        &v.span(),
-                        &format!("{prefix}.{key}"),
-                        format!("changing a light's {key} needs a re-render (`relight render`)"),
-                    ));
-                }
-            }
-            let light = &mut out.lights[index];
-            let (scale, other) = match light.kind {
-                LightType::Point => (&change.intensity, ("irradiance", &change.irradiance)),
-                LightType::Directional => (&change.irradiance, ("intensity", &change.intensity)),
-            };
-            if let Some(v) = other.1 {
-                return Err(err(
-                    &v.span(),
-                    &format!("{prefix}.{}", other.0),
-                    format!(
-                        "a {} light is scaled by `{}`",
-                        light.kind.name(),
-                        light.kind.scale_key()
-                    ),
-                ));
-            }
-            if let Some(v) = scale {
-                light.intensity = non_negative(
-                    &self.source,
-                    v,
-                    &format!("{prefix}.{}", light.kind.scale_key()),
-                )?;
-            }
-            if let Some(c) = &change.color {
-                light.color = color(&self.source, c, &format!("{prefix}.color"))?;
-            }
-            if let Some(e) = &change.enabled {
-                light.enabled = *e.get_ref();
-            }
+            let index = self.light_index(rig, name, &change.span())?;
+            self.apply_light(
+                change.get_ref(),
+                &format!("light.{name}"),
+                &mut out.lights[index],
+            )?;
         }
         if let Some(change) = &self.raw.ambient {
             let ambient = out.ambient.as_mut().ok_or_else(|| {
-                err(
-                    &change.span(),
-                    "ambient",
-                    "the basis has no ambient term".into(),
-                )
+                self.error(&change.span(), "ambient", "the basis has no ambient term")
             })?;
             let change = change.get_ref();
             if let Some(c) = &change.color {
@@ -187,6 +127,80 @@ impl Lighting {
 }
 
 impl Lighting {
+    /// An error at `span` of this file, naming `key`.
+    fn error(&self, span: &Range<usize>, key: &str, message: impl Into<String>) -> Error {
+        self.source.error(span, key, message)
+    }
+
+    /// The index of the light `name` in `rig`; an error listing the known lights.
+    fn light_index(&self, rig: &Rig, name: &str, span: &Range<usize>) -> Result<usize> {
+        rig.light_index(name).ok_or_else(|| {
+            let known: Vec<_> = rig.lights.iter().map(|l| l.name.as_str()).collect();
+            let known = if known.is_empty() {
+                "none".to_string()
+            } else {
+                known.join(", ")
+            };
+            self.error(
+                span,
+                &format!("light.{name}"),
+                format!("no light named '{name}' in the basis (known: {known})"),
+            )
+        })
+    }
+
+    /// Applies `[light.<name>]` (keys named `prefix.<key>`) to `light`: its scale key (by
+    /// type), colour and switch; keys that need a re-render are errors.
+    fn apply_light(
+        &self,
+        change: &RawLightChange,
+        prefix: &str,
+        light: &mut LightSetting,
+    ) -> Result<()> {
+        for (key, value) in [
+            ("position", &change.position),
+            ("direction", &change.direction),
+            ("attenuation", &change.attenuation),
+            ("type", &change.kind),
+        ] {
+            if let Some(v) = value {
+                return Err(self.error(
+                    &v.span(),
+                    &format!("{prefix}.{key}"),
+                    format!("changing a light's {key} needs a re-render (`relight render`)"),
+                ));
+            }
+        }
+        let (scale, other) = match light.kind {
+            LightType::Point => (&change.intensity, ("irradiance", &change.irradiance)),
+            LightType::Directional => (&change.irradiance, ("intensity", &change.intensity)),
+        };
+        if let Some(v) = other.1 {
+            return Err(self.error(
+                &v.span(),
+                &format!("{prefix}.{}", other.0),
+                format!(
+                    "a {} light is scaled by `{}`",
+                    light.kind.name(),
+                    light.kind.scale_key()
+                ),
+            ));
+        }
+        if let Some(v) = scale {
+            let key = format!("{prefix}.{}", light.kind.scale_key());
+            light.intensity = non_negative(&self.source, v, &key)?;
+        }
+        if let Some(c) = &change.color {
+            light.color = color(&self.source, c, &format!("{prefix}.color"))?;
+        }
+        if let Some(e) = &change.enabled {
+            light.enabled = *e.get_ref();
+        }
+        Ok(())
+    }
+
+    /// Applies `[environment]` to `setting`: source, scale, rotation, window and switch;
+    /// changing occlusion is an error (it needs a re-render).
     fn apply_environment(
         &self,
         raw: &RawEnvironment,

@@ -1,23 +1,21 @@
 //! Raw scene → validated [`Scene`]: every check that can name a file, a line and a key.
 
-use super::check::{present, Check};
-use super::raw::{RawAmbient, RawCamera, RawLight, RawRender, RawScene, RawShape, S};
+use super::check::Check;
+use super::raw::{RawCamera, RawRender, RawScene, S};
 use super::{
     PixelSampler, RenderSettings, Scene, ShOrder, Source, MAX_BOUNCES, MAX_SH_ORDER, MAX_SPP,
 };
 use crate::error::Result;
-use crate::geometry::{load_obj, Camera, Shading, Shape, ShapeGeometry};
-use crate::light::{Ambient, Light, LightKind};
-use crate::material::NamedMaterial;
+use crate::geometry::Camera;
 use glam::Vec3;
 use std::path::Path;
-use std::sync::Arc;
 
 const MAX_SH_ORDER_I64: i64 = MAX_SH_ORDER as i64;
 
 /// The largest image side accepted, so that a typo cannot ask for terabytes.
 pub const MAX_IMAGE_SIDE: i64 = 1 << 15;
 
+/// Validates the scene `source`; mesh, map and MERL paths are relative to `base`.
 pub(super) fn load(source: &Source, base: &Path) -> Result<Scene> {
     let raw: RawScene = source.parse()?;
     let check = Check { source };
@@ -29,36 +27,20 @@ pub(super) fn load(source: &Source, base: &Path) -> Result<Scene> {
         Some(c) => check.camera(c)?,
         None => return Err(check.error(&(0..0), "camera", "missing required table [camera]")),
     };
-    let mut materials: Vec<NamedMaterial> = Vec::new();
-    for (i, m) in raw.material.iter().enumerate() {
-        let material = check.material(m, i, base)?;
-        if materials.iter().any(|other| other.name == material.name) {
-            return Err(check.error(
-                &m.span(),
-                &format!("material[{i}].name"),
-                format!("duplicate material name '{}'", material.name),
-            ));
-        }
-        materials.push(material);
-    }
+    let materials = check.uniquely_named(
+        &raw.material,
+        "material",
+        |m, i| check.material(m, i, base),
+        |m| &m.name,
+    )?;
     let shapes = raw
         .shape
         .iter()
         .enumerate()
         .map(|(i, s)| check.shape(s, i, &materials, base))
         .collect::<Result<Vec<_>>>()?;
-    let mut lights: Vec<Light> = Vec::new();
-    for (i, l) in raw.light.iter().enumerate() {
-        let light = check.light(l, i)?;
-        if lights.iter().any(|other| other.name == light.name) {
-            return Err(check.error(
-                &l.span(),
-                &format!("light[{i}].name"),
-                format!("duplicate light name '{}'", light.name),
-            ));
-        }
-        lights.push(light);
-    }
+    let lights =
+        check.uniquely_named(&raw.light, "light", |l, i| check.light(l, i), |l| &l.name)?;
     let ambient = raw.ambient.as_ref().map(|a| check.ambient(a)).transpose()?;
     let environment = raw
         .environment
@@ -78,6 +60,31 @@ pub(super) fn load(source: &Source, base: &Path) -> Result<Scene> {
 }
 
 impl Check<'_> {
+    /// Checks every table of an array with `check_one`, in order; an error at the first whose
+    /// name (`kind[i].name`) an earlier one already has.
+    fn uniquely_named<R, T>(
+        &self,
+        tables: &[S<R>],
+        kind: &str,
+        check_one: impl Fn(&S<R>, usize) -> Result<T>,
+        name: fn(&T) -> &String,
+    ) -> Result<Vec<T>> {
+        let mut out: Vec<T> = Vec::new();
+        for (i, table) in tables.iter().enumerate() {
+            let item = check_one(table, i)?;
+            if out.iter().any(|other| name(other) == name(&item)) {
+                return Err(self.error(
+                    &table.span(),
+                    &format!("{kind}[{i}].name"),
+                    format!("duplicate {kind} name '{}'", name(&item)),
+                ));
+            }
+            out.push(item);
+        }
+        Ok(out)
+    }
+
+    /// `[render]`: each setting given, checked; the others keep their defaults.
     fn render(&self, r: &RawRender) -> Result<RenderSettings> {
         let mut s = RenderSettings::default();
         if let Some(v) = &r.width {
@@ -125,6 +132,7 @@ impl Check<'_> {
         Ok(s)
     }
 
+    /// `[camera]`: position, look-at point, up vector and vertical field of view.
     fn camera(&self, c: &S<RawCamera>) -> Result<Camera> {
         let (span, c) = (c.span(), c.get_ref());
         let position = self.vec3(
@@ -160,254 +168,5 @@ impl Check<'_> {
                 "the view direction must be non-zero and not parallel to `up`",
             )
         })
-    }
-
-    fn shape(
-        &self,
-        s: &S<RawShape>,
-        i: usize,
-        materials: &[NamedMaterial],
-        base: &Path,
-    ) -> Result<Shape> {
-        let (span, s) = (s.span(), s.get_ref());
-        let prefix = format!("shape[{i}]");
-        let key = |k: &str| format!("{prefix}.{k}");
-        let kind = self.required(&s.kind, &span, &key("type"))?;
-        let material_name = self.required(&s.material, &span, &key("material"))?;
-        let material = materials
-            .iter()
-            .position(|m| &m.name == material_name.get_ref())
-            .ok_or_else(|| {
-                let known: Vec<_> = materials.iter().map(|m| m.name.as_str()).collect();
-                self.error(
-                    &material_name.span(),
-                    &key("material"),
-                    format!(
-                        "no material named '{}' (known: {})",
-                        material_name.get_ref(),
-                        known.join(", ")
-                    ),
-                )
-            })?;
-        let keys = [
-            present("type", &s.kind),
-            present("material", &s.material),
-            present("center", &s.center),
-            present("radius", &s.radius),
-            present("corner", &s.corner),
-            present("u", &s.u),
-            present("v", &s.v),
-            present("file", &s.file),
-            present("shading", &s.shading),
-        ];
-        let geometry = match kind.get_ref().as_str() {
-            "sphere" => {
-                self.only(
-                    &prefix,
-                    &keys,
-                    &["type", "material", "center", "radius"],
-                    "a sphere",
-                )?;
-                let center = self.vec3(
-                    self.required(&s.center, &span, &key("center"))?,
-                    &key("center"),
-                )?;
-                let radius_raw = self.required(&s.radius, &span, &key("radius"))?;
-                let radius = self.finite(radius_raw, &key("radius"))?;
-                if radius <= 0.0 {
-                    return Err(self.error(
-                        &radius_raw.span(),
-                        &key("radius"),
-                        format!("must be positive, got {radius}"),
-                    ));
-                }
-                ShapeGeometry::Sphere { center, radius }
-            }
-            "quad" => {
-                self.only(
-                    &prefix,
-                    &keys,
-                    &["type", "material", "corner", "u", "v"],
-                    "a quad",
-                )?;
-                let corner = self.vec3(
-                    self.required(&s.corner, &span, &key("corner"))?,
-                    &key("corner"),
-                )?;
-                let u = self.nonzero(self.required(&s.u, &span, &key("u"))?, &key("u"))?;
-                let v_raw = self.required(&s.v, &span, &key("v"))?;
-                let v = self.nonzero(v_raw, &key("v"))?;
-                if u.cross(v).length_squared() == 0.0 {
-                    return Err(self.error(
-                        &v_raw.span(),
-                        &key("v"),
-                        "u and v are parallel: the quad has no area",
-                    ));
-                }
-                ShapeGeometry::Quad { corner, u, v }
-            }
-            "mesh" => {
-                self.only(
-                    &prefix,
-                    &keys,
-                    &["type", "material", "file", "shading"],
-                    "a mesh",
-                )?;
-                let file = self.required(&s.file, &span, &key("file"))?;
-                let shading = match &s.shading {
-                    Some(v) => Shading::parse(v.get_ref()).ok_or_else(|| {
-                        self.error(
-                            &v.span(),
-                            &key("shading"),
-                            format!("unknown shading '{}' (flat, gouraud, phong)", v.get_ref()),
-                        )
-                    })?,
-                    None => Shading::Phong,
-                };
-                let mesh = load_obj(&base.join(file.get_ref()))
-                    .map_err(|e| self.error(&file.span(), &key("file"), e))?;
-                ShapeGeometry::Mesh {
-                    mesh: Arc::new(mesh),
-                    shading,
-                }
-            }
-            other => {
-                return Err(self.error(
-                    &kind.span(),
-                    &key("type"),
-                    format!("unknown shape type '{other}' (sphere, quad, mesh)"),
-                ))
-            }
-        };
-        Ok(Shape { material, geometry })
-    }
-
-    fn light(&self, l: &S<RawLight>, i: usize) -> Result<Light> {
-        let (span, l) = (l.span(), l.get_ref());
-        let prefix = format!("light[{i}]");
-        let key = |k: &str| format!("{prefix}.{k}");
-        let name_raw = self.required(&l.name, &span, &key("name"))?;
-        let name = name_raw.get_ref().clone();
-        if name.is_empty()
-            || !name
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
-        {
-            return Err(self.error(&name_raw.span(), &key("name"), format!("'{name}' must be non-empty ASCII letters, digits, '_' or '-' (it names an EXR layer)")));
-        }
-        let kind_raw = self.required(&l.kind, &span, &key("type"))?;
-        let keys = [
-            present("name", &l.name),
-            present("type", &l.kind),
-            present("position", &l.position),
-            present("direction", &l.direction),
-            present("intensity", &l.intensity),
-            present("irradiance", &l.irradiance),
-            present("color", &l.color),
-            present("attenuation", &l.attenuation),
-        ];
-        let (kind, scale) = match kind_raw.get_ref().as_str() {
-            "point" => {
-                self.only(
-                    &prefix,
-                    &keys,
-                    &[
-                        "name",
-                        "type",
-                        "position",
-                        "intensity",
-                        "color",
-                        "attenuation",
-                    ],
-                    "a point light",
-                )?;
-                let position = self.vec3(
-                    self.required(&l.position, &span, &key("position"))?,
-                    &key("position"),
-                )?;
-                let attenuation = match &l.attenuation {
-                    Some(a) => {
-                        let att = self.non_negative_vec3(
-                            a,
-                            &key("attenuation"),
-                            "attenuation coefficients",
-                        )?;
-                        if att == Vec3::ZERO {
-                            return Err(self.error(
-                                &a.span(),
-                                &key("attenuation"),
-                                "all-zero attenuation [a0, a1, a2] divides by zero",
-                            ));
-                        }
-                        // At the light (d → 0) the factor is 1/a0: it must not overflow f32.
-                        if att.x > 0.0 && (1.0 / att.x).is_infinite() {
-                            return Err(self.error(
-                                &a.span(),
-                                &key("attenuation"),
-                                format!(
-                                    "a0 = {:e} makes 1/a0 overflow f32; use 0 or at least 1e-38",
-                                    att.x
-                                ),
-                            ));
-                        }
-                        att.to_array()
-                    }
-                    None => [0.0, 0.0, 1.0],
-                };
-                (
-                    LightKind::Point {
-                        position,
-                        attenuation,
-                    },
-                    &l.intensity,
-                )
-            }
-            "directional" => {
-                self.only(
-                    &prefix,
-                    &keys,
-                    &["name", "type", "direction", "irradiance", "color"],
-                    "a directional light",
-                )?;
-                let direction = self.nonzero(
-                    self.required(&l.direction, &span, &key("direction"))?,
-                    &key("direction"),
-                )?;
-                (
-                    LightKind::Directional {
-                        direction: direction.normalize(),
-                    },
-                    &l.irradiance,
-                )
-            }
-            other => {
-                return Err(self.error(
-                    &kind_raw.span(),
-                    &key("type"),
-                    format!("unknown light type '{other}' (point, directional)"),
-                ))
-            }
-        };
-        let scale_key = key(kind.scale_key());
-        let intensity = self.non_negative(self.required(scale, &span, &scale_key)?, &scale_key)?;
-        let color = match &l.color {
-            Some(c) => self.color(c, &key("color"))?,
-            None => Vec3::ONE,
-        };
-        Ok(Light {
-            name,
-            kind,
-            intensity,
-            color,
-        })
-    }
-
-    fn ambient(&self, a: &S<RawAmbient>) -> Result<Ambient> {
-        let (span, a) = (a.span(), a.get_ref());
-        let color = self.color(
-            self.required(&a.color, &span, "ambient.color")?,
-            "ambient.color",
-        )?;
-        Ok(Ambient { color })
     }
 }

@@ -1,6 +1,6 @@
 //! `[[material]]` tables → [`NamedMaterial`]: which keys each type takes and what each key must be.
 
-use super::check::{present, Check};
+use super::check::{present, Check, Present, Table};
 use super::raw::{RawMaterial, S};
 use crate::error::Result;
 use crate::material::{
@@ -8,7 +8,6 @@ use crate::material::{
     Phong, TorranceSparrow, TorranceSparrowParams, MIN_ALPHA,
 };
 use glam::Vec3;
-use std::ops::Range;
 use std::path::Path;
 
 /// The material types, for the `unknown material type` message.
@@ -17,194 +16,151 @@ const TYPES: &str = "lambert, phong, blinn_phong, torrance_sparrow, measured, mi
 /// Default `alpha` of a `torrance_sparrow` material (Mitsuba 3's default).
 const DEFAULT_ALPHA: f64 = 0.1;
 
-/// One table being checked: its span and the `material[i]` prefix of its keys.
-struct Table<'a> {
-    span: Range<usize>,
-    prefix: String,
-    raw: &'a RawMaterial,
+type MaterialTable<'a> = Table<'a, RawMaterial>;
+
+/// The keys present in a material table, for [`Check::only`].
+fn keys(m: &RawMaterial) -> [Option<Present>; 16] {
+    [
+        present("name", &m.name),
+        present("type", &m.kind),
+        present("albedo", &m.albedo),
+        present("diffuse", &m.diffuse),
+        present("specular", &m.specular),
+        present("exponent", &m.exponent),
+        present("distribution", &m.distribution),
+        present("alpha", &m.alpha),
+        present("masking", &m.masking),
+        present("eta", &m.eta),
+        present("k", &m.k),
+        present("ior", &m.ior),
+        present("specular_reflectance", &m.specular_reflectance),
+        present("diffuse_reflectance", &m.diffuse_reflectance),
+        present("file", &m.file),
+        present("reflectance", &m.reflectance),
+    ]
 }
 
-impl Table<'_> {
-    fn key(&self, k: &str) -> String {
-        format!("{}.{k}", self.prefix)
-    }
+/// The keys a material type takes besides `name` and `type`; `None` for an unknown type.
+fn type_keys(kind: &str) -> Option<&'static [&'static str]> {
+    Some(match kind {
+        "lambert" => &["albedo"],
+        "phong" | "blinn_phong" => &["diffuse", "specular", "exponent"],
+        "torrance_sparrow" => &[
+            "distribution",
+            "alpha",
+            "masking",
+            "eta",
+            "k",
+            "ior",
+            "specular_reflectance",
+            "diffuse_reflectance",
+        ],
+        "measured" => &["file"],
+        "mirror" => &["reflectance"],
+        _ => return None,
+    })
 }
 
 impl Check<'_> {
+    /// Material `i`: its name, its type, the keys that type takes and the model they make;
+    /// a MERL file is relative to `base`.
     pub(super) fn material(
         &self,
         m: &S<RawMaterial>,
         i: usize,
         base: &Path,
     ) -> Result<NamedMaterial> {
-        let t = Table {
-            span: m.span(),
-            prefix: format!("material[{i}]"),
-            raw: m.get_ref(),
-        };
-        let m = t.raw;
+        let t = Table::new(m, format!("material[{i}]"));
         let name = self
-            .required(&m.name, &t.span, &t.key("name"))?
+            .required(&t.raw.name, &t.span, &t.key("name"))?
             .get_ref()
             .clone();
-        let kind = self.required(&m.kind, &t.span, &t.key("type"))?;
-        let keys = [
-            present("name", &m.name),
-            present("type", &m.kind),
-            present("albedo", &m.albedo),
-            present("diffuse", &m.diffuse),
-            present("specular", &m.specular),
-            present("exponent", &m.exponent),
-            present("distribution", &m.distribution),
-            present("alpha", &m.alpha),
-            present("masking", &m.masking),
-            present("eta", &m.eta),
-            present("k", &m.k),
-            present("ior", &m.ior),
-            present("specular_reflectance", &m.specular_reflectance),
-            present("diffuse_reflectance", &m.diffuse_reflectance),
-            present("file", &m.file),
-            present("reflectance", &m.reflectance),
-        ];
+        let kind = self.required(&t.raw.kind, &t.span, &t.key("type"))?;
         let kind_name = kind.get_ref().as_str();
-        let allowed: &[&str] = match kind_name {
-            "lambert" => &["albedo"],
-            "phong" | "blinn_phong" => &["diffuse", "specular", "exponent"],
-            "torrance_sparrow" => &[
-                "distribution",
-                "alpha",
-                "masking",
-                "eta",
-                "k",
-                "ior",
-                "specular_reflectance",
-                "diffuse_reflectance",
-            ],
-            "measured" => &["file"],
-            "mirror" => &["reflectance"],
-            other => {
-                return Err(self.error(
-                    &kind.span(),
-                    &t.key("type"),
-                    format!("unknown material type '{other}' ({TYPES})"),
-                ))
-            }
+        let Some(type_keys) = type_keys(kind_name) else {
+            return Err(self.error(
+                &kind.span(),
+                &t.key("type"),
+                format!("unknown material type '{kind_name}' ({TYPES})"),
+            ));
         };
-        let allowed: Vec<&str> = ["name", "type"].iter().chain(allowed).copied().collect();
+        let allowed: Vec<&str> = ["name", "type"].iter().chain(type_keys).copied().collect();
         self.only(
             &t.prefix,
-            &keys,
+            &keys(t.raw),
             &allowed,
             &format!("a {kind_name} material"),
         )?;
-        let model = match kind_name {
-            "lambert" => Material::Lambert(Lambert {
-                albedo: self.required_color(&t, &m.albedo, "albedo")?,
-            }),
-            "phong" | "blinn_phong" => {
-                let diffuse = self.required_color(&t, &m.diffuse, "diffuse")?;
-                let specular = self.required_color(&t, &m.specular, "specular")?;
-                let exponent = self.non_negative(
-                    self.required(&m.exponent, &t.span, &t.key("exponent"))?,
-                    &t.key("exponent"),
-                )?;
-                if kind_name == "phong" {
-                    Material::Phong(Phong {
-                        diffuse,
-                        specular,
-                        exponent,
-                    })
-                } else {
-                    Material::BlinnPhong(BlinnPhong {
-                        diffuse,
-                        specular,
-                        exponent,
-                    })
-                }
-            }
-            "torrance_sparrow" => Material::TorranceSparrow(self.torrance_sparrow(&t)?),
-            "mirror" => Material::Mirror(Mirror {
-                reflectance: self.required_color(&t, &m.reflectance, "reflectance")?,
-            }),
-            _ => {
-                let file = self.required(&m.file, &t.span, &t.key("file"))?;
-                let measured = Measured::load(&base.join(file.get_ref()))
-                    .map_err(|e| self.error(&file.span(), &t.key("file"), e.to_string()))?;
-                Material::Measured(measured)
-            }
-        };
+        let model = self.model(&t, kind_name, base)?;
         Ok(NamedMaterial { name, model })
     }
 
-    fn required_color(&self, t: &Table, value: &Option<S<[f64; 3]>>, key: &str) -> Result<Vec3> {
+    /// The model of a material of the known type `kind_name`, from its keys.
+    fn model(&self, t: &MaterialTable, kind_name: &str, base: &Path) -> Result<Material> {
+        let m = t.raw;
+        Ok(match kind_name {
+            "lambert" => Material::Lambert(Lambert {
+                albedo: self.required_color(t, &m.albedo, "albedo")?,
+            }),
+            "phong" | "blinn_phong" => self.phong_like(t, kind_name == "phong")?,
+            "torrance_sparrow" => Material::TorranceSparrow(self.torrance_sparrow(t)?),
+            "mirror" => Material::Mirror(Mirror {
+                reflectance: self.required_color(t, &m.reflectance, "reflectance")?,
+            }),
+            _ => Material::Measured(self.measured(t, base)?),
+        })
+    }
+
+    /// `phong` (if `phong`) or `blinn_phong`: diffuse and specular colours and an exponent.
+    fn phong_like(&self, t: &MaterialTable, phong: bool) -> Result<Material> {
+        let m = t.raw;
+        let diffuse = self.required_color(t, &m.diffuse, "diffuse")?;
+        let specular = self.required_color(t, &m.specular, "specular")?;
+        let exponent = self.non_negative(
+            self.required(&m.exponent, &t.span, &t.key("exponent"))?,
+            &t.key("exponent"),
+        )?;
+        Ok(if phong {
+            Material::Phong(Phong {
+                diffuse,
+                specular,
+                exponent,
+            })
+        } else {
+            Material::BlinnPhong(BlinnPhong {
+                diffuse,
+                specular,
+                exponent,
+            })
+        })
+    }
+
+    /// `measured`: a MERL table read from `file` (relative to `base`).
+    fn measured(&self, t: &MaterialTable, base: &Path) -> Result<Measured> {
+        let file = self.required(&t.raw.file, &t.span, &t.key("file"))?;
+        Measured::load(&base.join(file.get_ref()))
+            .map_err(|e| self.error(&file.span(), &t.key("file"), e.to_string()))
+    }
+
+    /// A required colour key.
+    fn required_color(
+        &self,
+        t: &MaterialTable,
+        value: &Option<S<[f64; 3]>>,
+        key: &str,
+    ) -> Result<Vec3> {
         self.color(self.required(value, &t.span, &t.key(key))?, &t.key(key))
     }
 
-    fn torrance_sparrow(&self, t: &Table) -> Result<TorranceSparrow> {
-        let m = t.raw;
-        let distribution = match &m.distribution {
-            None => Distribution::Beckmann,
-            Some(v) => match v.get_ref().as_str() {
-                "beckmann" => Distribution::Beckmann,
-                "ggx" => Distribution::Ggx,
-                other => {
-                    return Err(self.error(
-                        &v.span(),
-                        &t.key("distribution"),
-                        format!("unknown distribution '{other}' (beckmann, ggx)"),
-                    ))
-                }
-            },
-        };
-        let masking = match &m.masking {
-            None => Masking::Smith,
-            Some(v) => match v.get_ref().as_str() {
-                "smith" => Masking::Smith,
-                "v_groove" => Masking::VGroove,
-                other => {
-                    return Err(self.error(
-                        &v.span(),
-                        &t.key("masking"),
-                        format!("unknown masking '{other}' (smith, v_groove)"),
-                    ))
-                }
-            },
-        };
-        let alpha = match &m.alpha {
-            None => DEFAULT_ALPHA as f32,
-            Some(v) => {
-                let a = self.finite(v, &t.key("alpha"))?;
-                if a <= 0.0 {
-                    return Err(self.error(
-                        &v.span(),
-                        &t.key("alpha"),
-                        format!("must be positive, got {a}"),
-                    ));
-                }
-                if a < MIN_ALPHA {
-                    return Err(self.error(
-                        &v.span(),
-                        &t.key("alpha"),
-                        format!("{a:e} is below the smallest roughness 1e-6 (its peak 1/(πα²) would overflow f32); use a mirror"),
-                    ));
-                }
-                a
-            }
-        };
+    /// `torrance_sparrow`: distribution, roughness, masking, Fresnel term and the two
+    /// reflectances, with their defaults.
+    fn torrance_sparrow(&self, t: &MaterialTable) -> Result<TorranceSparrow> {
+        let distribution = self.distribution(t)?;
+        let masking = self.masking(t)?;
+        let alpha = self.alpha(t)?;
         let fresnel = self.fresnel(t)?;
-        let diffuse_reflectance =
-            match (&m.diffuse_reflectance, fresnel) {
-                (None, _) => Vec3::ZERO,
-                (Some(v), Fresnel::Dielectric { .. }) => {
-                    self.color(v, &t.key("diffuse_reflectance"))?
-                }
-                (Some(v), Fresnel::Conductor { .. }) => return Err(self.error(
-                    &v.span(),
-                    &t.key("diffuse_reflectance"),
-                    "a diffuse base needs a dielectric coat (`ior`), not a conductor (`eta`, `k`)",
-                )),
-            };
-        let specular_reflectance = match &m.specular_reflectance {
+        let diffuse_reflectance = self.diffuse_reflectance(t, fresnel)?;
+        let specular_reflectance = match &t.raw.specular_reflectance {
             None => Vec3::ONE,
             Some(v) => self.color(v, &t.key("specular_reflectance"))?,
         };
@@ -218,8 +174,76 @@ impl Check<'_> {
         }))
     }
 
+    /// `distribution`: `beckmann` (the default) or `ggx`.
+    fn distribution(&self, t: &MaterialTable) -> Result<Distribution> {
+        let Some(v) = &t.raw.distribution else {
+            return Ok(Distribution::Beckmann);
+        };
+        match v.get_ref().as_str() {
+            "beckmann" => Ok(Distribution::Beckmann),
+            "ggx" => Ok(Distribution::Ggx),
+            other => Err(self.error(
+                &v.span(),
+                &t.key("distribution"),
+                format!("unknown distribution '{other}' (beckmann, ggx)"),
+            )),
+        }
+    }
+
+    /// `masking`: `smith` (the default) or `v_groove`.
+    fn masking(&self, t: &MaterialTable) -> Result<Masking> {
+        let Some(v) = &t.raw.masking else {
+            return Ok(Masking::Smith);
+        };
+        match v.get_ref().as_str() {
+            "smith" => Ok(Masking::Smith),
+            "v_groove" => Ok(Masking::VGroove),
+            other => Err(self.error(
+                &v.span(),
+                &t.key("masking"),
+                format!("unknown masking '{other}' (smith, v_groove)"),
+            )),
+        }
+    }
+
+    /// `alpha`: positive and at least [`MIN_ALPHA`]; [`DEFAULT_ALPHA`] if absent.
+    fn alpha(&self, t: &MaterialTable) -> Result<f32> {
+        let Some(v) = &t.raw.alpha else {
+            return Ok(DEFAULT_ALPHA as f32);
+        };
+        let a = self.finite(v, &t.key("alpha"))?;
+        if a <= 0.0 {
+            return Err(self.error(
+                &v.span(),
+                &t.key("alpha"),
+                format!("must be positive, got {a}"),
+            ));
+        }
+        if a < MIN_ALPHA {
+            return Err(self.error(
+                &v.span(),
+                &t.key("alpha"),
+                format!("{a:e} is below the smallest roughness 1e-6 (its peak 1/(πα²) would overflow f32); use a mirror"),
+            ));
+        }
+        Ok(a)
+    }
+
+    /// `diffuse_reflectance`: a colour under a dielectric coat only; black if absent.
+    fn diffuse_reflectance(&self, t: &MaterialTable, fresnel: Fresnel) -> Result<Vec3> {
+        match (&t.raw.diffuse_reflectance, fresnel) {
+            (None, _) => Ok(Vec3::ZERO),
+            (Some(v), Fresnel::Dielectric { .. }) => self.color(v, &t.key("diffuse_reflectance")),
+            (Some(v), Fresnel::Conductor { .. }) => Err(self.error(
+                &v.span(),
+                &t.key("diffuse_reflectance"),
+                "a diffuse base needs a dielectric coat (`ior`), not a conductor (`eta`, `k`)",
+            )),
+        }
+    }
+
     /// Exactly one of a conductor (`eta` and `k`) or a dielectric (`ior`).
-    fn fresnel(&self, t: &Table) -> Result<Fresnel> {
+    fn fresnel(&self, t: &MaterialTable) -> Result<Fresnel> {
         let m = t.raw;
         match (&m.eta, &m.k, &m.ior) {
             (Some(eta_raw), Some(k_raw), None) => {

@@ -1,15 +1,18 @@
-//! The input files: scenes (`raw.rs` mirrors the TOML, `load.rs` validates it), lighting files
+//! The input files: scenes (`raw.rs` mirrors the TOML, `load.rs` validates it, with the tables
+//! of `material.rs`, `shape.rs`, `light.rs` and `environment.rs`), lighting files
 //! (`lighting.rs`) and sweep files (`sweep.rs`), all parsed with the same spanned raw types and
 //! value checks (`check.rs`), so every invalid input is an [`Error::Config`](crate::Error::Config)
 //! naming file, line and key. `rig.rs` turns a scene's lights into its default [`Rig`](crate::Rig).
 
 mod check;
 mod environment;
+mod light;
 mod lighting;
 mod load;
 mod material;
 mod raw;
 mod rig;
+mod shape;
 mod source;
 mod sweep;
 

@@ -43,7 +43,7 @@ pub struct RawCamera {
     pub fov_y: Option<S<f64>>,
 }
 
-/// One struct for every material type: which keys a type accepts is checked in `load.rs`,
+/// One struct for every material type: which keys a type accepts is checked in `material.rs`,
 /// because serde's internally tagged enums lose the spans that errors need.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -50,6 +50,7 @@ impl SweepFile {
         SweepFile::from_toml(&text, &path.display().to_string())
     }
 
+    /// Parses sweep TOML `text`, reported as `name`.
     pub fn from_toml(text: &str, name: &str) -> Result<SweepFile> {
         let source = Source {
             name: name.to_string(),
@@ -58,89 +59,15 @@ impl SweepFile {
         let raw: RawSweep = source.parse()?;
         let check = Check { source: &source };
         let frames = check.count(&raw.frames, "frames", 1, 1_000_000)? as usize;
-        let name = raw.parameter.get_ref().as_str();
-        let parameter = if name == "environment.scale" {
-            SweepParameter::EnvironmentScale
-        } else if name == "environment.rotation" {
-            let axis = raw.axis.as_ref().ok_or_else(|| {
-                check.error(
-                    &raw.parameter.span(),
-                    "axis",
-                    "environment.rotation needs `axis`",
-                )
-            })?;
-            SweepParameter::EnvironmentRotation {
-                axis: check.nonzero(axis, "axis")?.normalize(),
-            }
-        } else if let Some(light) = name
-            .strip_prefix("light.")
-            .and_then(|l| l.strip_suffix(".color"))
-        {
-            SweepParameter::LightColor {
-                light: light.to_string(),
-            }
-        } else if let Some(light) = name.strip_prefix("light.").and_then(|l| {
-            l.strip_suffix(".intensity")
-                .or_else(|| l.strip_suffix(".irradiance"))
-        }) {
-            SweepParameter::LightIntensity {
-                light: light.to_string(),
-            }
-        } else {
-            return Err(check.error(&raw.parameter.span(), "parameter", format!("unknown parameter '{name}' (light.<name>.intensity, light.<name>.color, environment.scale, environment.rotation)")));
-        };
-        let colour = matches!(parameter, SweepParameter::LightColor { .. });
-        let value = |v: &S<toml::Value>, key: &str| -> Result<Vec3> {
-            let bad = || {
-                check.error(
-                    &v.span(),
-                    key,
-                    if colour {
-                        "must be an RGB triple [r, g, b]"
-                    } else {
-                        "must be a number"
-                    },
-                )
-            };
-            let number =
-                |x: &toml::Value| x.as_float().or_else(|| x.as_integer().map(|i| i as f64));
-            let out = match (v.get_ref(), colour) {
-                (toml::Value::Array(a), true) if a.len() == 3 => {
-                    let c: Option<Vec<f64>> = a.iter().map(number).collect();
-                    let c = c.ok_or_else(bad)?;
-                    Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32)
-                }
-                (x, false) => Vec3::splat(number(x).ok_or_else(bad)? as f32),
-                _ => return Err(bad()),
-            };
-            if !out.is_finite() || (name != "environment.rotation" && out.min_element() < 0.0) {
-                return Err(check.error(
-                    &v.span(),
-                    key,
-                    "must be finite and (but for a rotation angle) non-negative",
-                ));
-            }
-            Ok(out)
-        };
+        let parameter = check.sweep_parameter(&raw)?;
         let sweep = Sweep {
+            from: check.sweep_value(&raw.from, "from", &parameter)?,
+            to: check.sweep_value(&raw.to, "to", &parameter)?,
             parameter,
-            from: value(&raw.from, "from")?,
-            to: value(&raw.to, "to")?,
             frames,
             endpoint: raw.endpoint.as_ref().is_none_or(|e| *e.get_ref()),
         };
-        let format = raw
-            .format
-            .as_ref()
-            .map_or("png".to_string(), |f| f.get_ref().clone());
-        if format != "png" && format != "exr" {
-            let span = raw.format.as_ref().map(|f| f.span()).unwrap_or_default();
-            return Err(check.error(
-                &span,
-                "format",
-                format!("unknown format '{format}' (png, exr)"),
-            ));
-        }
+        let format = check.frame_format(&raw)?;
         let exposure = raw
             .exposure
             .as_ref()
@@ -152,5 +79,100 @@ impl SweepFile {
             format,
             exposure,
         })
+    }
+}
+
+impl Check<'_> {
+    /// `parameter` (with `axis` for a rotation): what the sweep changes.
+    fn sweep_parameter(&self, raw: &RawSweep) -> Result<SweepParameter> {
+        let name = raw.parameter.get_ref().as_str();
+        if name == "environment.scale" {
+            return Ok(SweepParameter::EnvironmentScale);
+        }
+        if name == "environment.rotation" {
+            let axis = raw.axis.as_ref().ok_or_else(|| {
+                self.error(
+                    &raw.parameter.span(),
+                    "axis",
+                    "environment.rotation needs `axis`",
+                )
+            })?;
+            return Ok(SweepParameter::EnvironmentRotation {
+                axis: self.nonzero(axis, "axis")?.normalize(),
+            });
+        }
+        let light = name.strip_prefix("light.");
+        if let Some(light) = light.and_then(|l| l.strip_suffix(".color")) {
+            return Ok(SweepParameter::LightColor {
+                light: light.to_string(),
+            });
+        }
+        if let Some(light) = light.and_then(|l| {
+            l.strip_suffix(".intensity")
+                .or_else(|| l.strip_suffix(".irradiance"))
+        }) {
+            return Ok(SweepParameter::LightIntensity {
+                light: light.to_string(),
+            });
+        }
+        Err(self.error(&raw.parameter.span(), "parameter", format!("unknown parameter '{name}' (light.<name>.intensity, light.<name>.color, environment.scale, environment.rotation)")))
+    }
+
+    /// `from` or `to`: an RGB triple for a colour, else a number (splatted); finite and, but
+    /// for a rotation angle, non-negative.
+    fn sweep_value(
+        &self,
+        v: &S<toml::Value>,
+        key: &str,
+        parameter: &SweepParameter,
+    ) -> Result<Vec3> {
+        let colour = matches!(parameter, SweepParameter::LightColor { .. });
+        let bad = || {
+            self.error(
+                &v.span(),
+                key,
+                if colour {
+                    "must be an RGB triple [r, g, b]"
+                } else {
+                    "must be a number"
+                },
+            )
+        };
+        let number = |x: &toml::Value| x.as_float().or_else(|| x.as_integer().map(|i| i as f64));
+        let out = match (v.get_ref(), colour) {
+            (toml::Value::Array(a), true) if a.len() == 3 => {
+                let c: Option<Vec<f64>> = a.iter().map(number).collect();
+                let c = c.ok_or_else(bad)?;
+                Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32)
+            }
+            (x, false) => Vec3::splat(number(x).ok_or_else(bad)? as f32),
+            _ => return Err(bad()),
+        };
+        let angle = matches!(parameter, SweepParameter::EnvironmentRotation { .. });
+        if !out.is_finite() || (!angle && out.min_element() < 0.0) {
+            return Err(self.error(
+                &v.span(),
+                key,
+                "must be finite and (but for a rotation angle) non-negative",
+            ));
+        }
+        Ok(out)
+    }
+
+    /// `format`: `png` (the default) or `exr`.
+    fn frame_format(&self, raw: &RawSweep) -> Result<String> {
+        let format = raw
+            .format
+            .as_ref()
+            .map_or("png".to_string(), |f| f.get_ref().clone());
+        if format != "png" && format != "exr" {
+            let span = raw.format.as_ref().map(|f| f.span()).unwrap_or_default();
+            return Err(self.error(
+                &span,
+                "format",
+                format!("unknown format '{format}' (png, exr)"),
+            ));
+        }
+        Ok(format)
     }
 }

@@ -1,0 +1,145 @@
+//! `[[light]]` tables → [`Light`] and `[ambient]` → [`Ambient`]: a light's name, which keys each
+//! type takes, and its scale and colour.
+
+use super::check::{present, Check, Present, Table};
+use super::raw::{RawAmbient, RawLight, S};
+use crate::error::Result;
+use crate::light::{Ambient, Light, LightKind};
+use glam::Vec3;
+
+type LightTable<'a> = Table<'a, RawLight>;
+
+/// The keys present in a light table, for [`Check::only`].
+fn keys(l: &RawLight) -> [Option<Present>; 8] {
+    [
+        present("name", &l.name),
+        present("type", &l.kind),
+        present("position", &l.position),
+        present("direction", &l.direction),
+        present("intensity", &l.intensity),
+        present("irradiance", &l.irradiance),
+        present("color", &l.color),
+        present("attenuation", &l.attenuation),
+    ]
+}
+
+impl Check<'_> {
+    /// Light `i`: its name, its type's keys, its scale (`intensity` or `irradiance`, by type)
+    /// and its colour.
+    pub(super) fn light(&self, l: &S<RawLight>, i: usize) -> Result<Light> {
+        let t = Table::new(l, format!("light[{i}]"));
+        let name = self.light_name(&t)?;
+        let kind_raw = self.required(&t.raw.kind, &t.span, &t.key("type"))?;
+        let (kind, scale) = match kind_raw.get_ref().as_str() {
+            "point" => (self.point_light(&t)?, &t.raw.intensity),
+            "directional" => (self.directional_light(&t)?, &t.raw.irradiance),
+            other => {
+                return Err(self.error(
+                    &kind_raw.span(),
+                    &t.key("type"),
+                    format!("unknown light type '{other}' (point, directional)"),
+                ))
+            }
+        };
+        let scale_key = t.key(kind.scale_key());
+        let intensity =
+            self.non_negative(self.required(scale, &t.span, &scale_key)?, &scale_key)?;
+        let color = match &t.raw.color {
+            Some(c) => self.color(c, &t.key("color"))?,
+            None => Vec3::ONE,
+        };
+        Ok(Light {
+            name,
+            kind,
+            intensity,
+            color,
+        })
+    }
+
+    /// The light's name: non-empty ASCII letters, digits, `_` or `-` (it names an EXR layer).
+    fn light_name(&self, t: &LightTable) -> Result<String> {
+        let name_raw = self.required(&t.raw.name, &t.span, &t.key("name"))?;
+        let name = name_raw.get_ref().clone();
+        if name.is_empty()
+            || !name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+        {
+            return Err(self.error(&name_raw.span(), &t.key("name"), format!("'{name}' must be non-empty ASCII letters, digits, '_' or '-' (it names an EXR layer)")));
+        }
+        Ok(name)
+    }
+
+    /// `type = "point"`: a position and an attenuation.
+    fn point_light(&self, t: &LightTable) -> Result<LightKind> {
+        let allowed = [
+            "name",
+            "type",
+            "position",
+            "intensity",
+            "color",
+            "attenuation",
+        ];
+        self.only(&t.prefix, &keys(t.raw), &allowed, "a point light")?;
+        let position = self.vec3(
+            self.required(&t.raw.position, &t.span, &t.key("position"))?,
+            &t.key("position"),
+        )?;
+        Ok(LightKind::Point {
+            position,
+            attenuation: self.attenuation(t)?,
+        })
+    }
+
+    /// A point light's `attenuation = [a0, a1, a2]` (default `[0, 0, 1]`, the inverse square):
+    /// non-negative, not all zero, and 1/a0 finite in f32.
+    fn attenuation(&self, t: &LightTable) -> Result<[f32; 3]> {
+        let Some(a) = &t.raw.attenuation else {
+            return Ok([0.0, 0.0, 1.0]);
+        };
+        let key = t.key("attenuation");
+        let att = self.non_negative_vec3(a, &key, "attenuation coefficients")?;
+        if att == Vec3::ZERO {
+            return Err(self.error(
+                &a.span(),
+                &key,
+                "all-zero attenuation [a0, a1, a2] divides by zero",
+            ));
+        }
+        // At the light (d → 0) the factor is 1/a0: it must not overflow f32.
+        if att.x > 0.0 && (1.0 / att.x).is_infinite() {
+            return Err(self.error(
+                &a.span(),
+                &key,
+                format!(
+                    "a0 = {:e} makes 1/a0 overflow f32; use 0 or at least 1e-38",
+                    att.x
+                ),
+            ));
+        }
+        Ok(att.to_array())
+    }
+
+    /// `type = "directional"`: a non-zero direction (normalised).
+    fn directional_light(&self, t: &LightTable) -> Result<LightKind> {
+        let allowed = ["name", "type", "direction", "irradiance", "color"];
+        self.only(&t.prefix, &keys(t.raw), &allowed, "a directional light")?;
+        let direction = self.nonzero(
+            self.required(&t.raw.direction, &t.span, &t.key("direction"))?,
+            &t.key("direction"),
+        )?;
+        Ok(LightKind::Directional {
+            direction: direction.normalize(),
+        })
+    }
+
+    /// `[ambient]`: its colour.
+    pub(super) fn ambient(&self, a: &S<RawAmbient>) -> Result<Ambient> {
+        let (span, a) = (a.span(), a.get_ref());
+        let color = self.color(
+            self.required(&a.color, &span, "ambient.color")?,
+            "ambient.color",
+        )?;
+        Ok(Ambient { color })
+    }
+}
