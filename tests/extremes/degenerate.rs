@@ -111,13 +111,23 @@ fn tiny_and_huge_normals_keep_their_direction() {
 }
 
 #[test]
-fn a_mesh_of_only_degenerate_faces_renders_black() {
+fn a_mesh_of_only_degenerate_faces_is_refused_naming_the_file() {
+    // Nothing of it can be seen: a scene that renders it would be silently black. (Degenerate
+    // faces among good ones are skipped; see the square tests above.)
     let dir = tempfile::tempdir().unwrap();
     let obj = "v 0 0 0\nv 1 0 0\nv 2 0 0\nv 1 0 0\nf 1 2 3\nf 2 4 1\nf 1 1 1\n";
-    let scene = mesh_scene(dir.path(), obj, "phong");
-    assert_eq!(SceneGeometry::build(&scene.shapes).primitive_count(), 0);
-    let basis = basis(&scene);
-    assert!(basis.data.iter().all(|&v| v == 0.0));
+    std::fs::write(dir.path().join("m.obj"), obj).unwrap();
+    let text = down_header(9, 9, 1, "center", [0.5, 2.0, -0.5])
+        + &lambert("m", ALBEDO)
+        + &mesh("m.obj", "phong", "m")
+        + &directional("sun", [0.0, -1.0, 0.0], 1.0, [1.0; 3]);
+    let err = relight::Scene::from_toml(&text, "test.toml", dir.path())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("`shape[0].file`") && err.contains("m.obj") && err.contains("degenerate"),
+        "{err}"
+    );
 }
 
 #[test]
