@@ -13,12 +13,22 @@ pub struct Camera {
     pub tan_half_fov: f32,
 }
 
+/// The smallest sine of the angle between the view direction and `up`: a normalised direction
+/// carries a rounding error of a few 2⁻²⁴, so an `up` parallel to the view (looking straight
+/// down with up = +y) leaves a cross product of that size pointing anywhere, whichever way the
+/// view is turned; 1e-5 is 100× above it and refuses only an `up` within 0.0006° of the view.
+pub const MIN_UP_SINE: f32 = 1e-5;
+
 impl Camera {
     /// A camera at `position` looking at `look_at`; `None` when the view direction is zero or
-    /// parallel to `up`.
+    /// parallel to `up`: when the sine of the angle between them is below [`MIN_UP_SINE`].
     pub fn look_at(position: Vec3, look_at: Vec3, up: Vec3, fov_y_degrees: f32) -> Option<Self> {
         let forward = (look_at - position).try_normalize()?;
-        let right = forward.cross(up).try_normalize()?;
+        let side = forward.cross(up.try_normalize()?);
+        if side.length() < MIN_UP_SINE {
+            return None;
+        }
+        let right = side.try_normalize()?;
         Some(Camera {
             position,
             forward,

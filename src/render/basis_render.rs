@@ -16,9 +16,6 @@ use ndarray::{Array3, Array4};
 use rayon::prelude::*;
 use std::ops::Range;
 
-/// The most memory a basis may take (f32, all terms), checked before anything is allocated.
-pub const BASIS_MEMORY_BUDGET: u64 = 8 << 30;
-
 /// Floats per pixel of the background (direction term): the mean escaped direction (weighted by
 /// throughput) and the RGB throughput of the escaping samples (their fraction, times the
 /// reflectances of any mirrors on the way).
@@ -74,19 +71,22 @@ impl PixelLayout {
 }
 
 /// An error if the basis would take more than [`BASIS_MEMORY_BUDGET`].
+/// A basis needs at least one term, and its images must fit the memory budget (checked before
+/// anything is allocated).
 fn check_memory_budget(scene: &Scene, layout: &PixelLayout) -> Result<()> {
-    let (width, height) = (scene.render.width, scene.render.height);
-    let bytes = width as u64 * height as u64 * 4 * layout.floats as u64;
-    if bytes > BASIS_MEMORY_BUDGET {
+    if layout.k == 0 {
         return Err(Error::Invalid(format!(
-            "{}: a {width}×{height} basis of {} terms needs {:.1} GiB, over the budget of {} GiB",
-            scene.name,
-            layout.k,
-            bytes as f64 / (1u64 << 30) as f64,
-            BASIS_MEMORY_BUDGET >> 30
+            "{}: the scene has no lights, no [ambient] and no [environment]: a basis would have no terms",
+            scene.name
         )));
     }
-    Ok(())
+    let (width, height) = (scene.render.width, scene.render.height);
+    let bytes = width as u128 * height as u128 * 4 * layout.floats as u128;
+    crate::io::check_budget(
+        &scene.name,
+        &format!("a {width}×{height} basis of {} terms", layout.k),
+        bytes,
+    )
 }
 
 /// What every pixel reads, prepared once per render: the shading context, the estimators of

@@ -30,6 +30,12 @@ pub fn render_direct(
     rig: &Rig,
     progress: &dyn Progress,
 ) -> Result<Image> {
+    let (width, height) = (scene.render.width as u128, scene.render.height as u128);
+    crate::io::check_budget(
+        &scene.name,
+        &format!("a {width}×{height} image"),
+        width * height * 12,
+    )?;
     let geometry = SceneGeometry::build(&scene.shapes);
     let renderer = DirectRenderer {
         context: ShadeContext {

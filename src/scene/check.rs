@@ -114,7 +114,7 @@ impl Check<'_> {
     }
 
     pub(crate) fn vec3(&self, value: &S<Vec3Raw>, key: &str) -> Result<Vec3> {
-        let [x, y, z] = *value.get_ref();
+        let [x, y, z] = value.get_ref().0;
         let mut out = [0.0f32; 3];
         for (o, v) in out.iter_mut().zip([x, y, z]) {
             *o = self.finite(&S::new(value.span(), v), key)?;

@@ -2,7 +2,7 @@
 //! (a map file, inline SH coefficients or the procedural sky), scale, rotation and window.
 
 use super::check::{present, Check};
-use super::raw::{RawEnvironment, RawRotation, S};
+use super::raw::{RawEnvironment, RawRotation, Vec3Raw, S};
 use crate::environment::{load_map, Sky};
 use crate::error::Result;
 use crate::light::{parse_window, Environment, EnvironmentSource};
@@ -108,7 +108,7 @@ impl Check<'_> {
     }
 
     /// `sh`: (L+1)² inline RGB coefficients.
-    fn sh_source(&self, sh: &S<Vec<[f64; 3]>>) -> Result<EnvironmentSource> {
+    fn sh_source(&self, sh: &S<Vec<Vec3Raw>>) -> Result<EnvironmentSource> {
         let coefficients = sh
             .get_ref()
             .iter()
@@ -145,7 +145,7 @@ impl Check<'_> {
     /// The sky's colours, sun direction and sun radius, each defaulting to [`Sky::default`].
     fn sky(&self, raw: &RawEnvironment) -> Result<Sky> {
         let mut sky = Sky::default();
-        let colour = |v: &Option<S<[f64; 3]>>, key: &str, into: &mut Vec3| -> Result<()> {
+        let colour = |v: &Option<S<Vec3Raw>>, key: &str, into: &mut Vec3| -> Result<()> {
             if let Some(v) = v {
                 *into = self.color(v, &format!("environment.{key}"))?;
             }

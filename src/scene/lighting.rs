@@ -3,11 +3,10 @@
 //! a re-render (position, direction, attenuation, type) is an error that says so.
 
 use super::check::Check;
-use super::raw::RawEnvironment;
+use super::raw::{RawEnvironment, Vec3Raw};
 use super::Source;
 use crate::error::{Error, Result};
 use crate::lighting::{EnvironmentSetting, LightSetting, LightType, Rig};
-use glam::Vec3;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::ops::Range;
@@ -28,7 +27,7 @@ struct RawLighting {
 struct RawLightChange {
     intensity: Option<Spanned<f64>>,
     irradiance: Option<Spanned<f64>>,
-    color: Option<Spanned<[f64; 3]>>,
+    color: Option<Spanned<Vec3Raw>>,
     enabled: Option<Spanned<bool>>,
     position: Option<Spanned<toml::Value>>,
     direction: Option<Spanned<toml::Value>>,
@@ -40,7 +39,7 @@ struct RawLightChange {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawAmbientChange {
-    color: Option<Spanned<[f64; 3]>>,
+    color: Option<Spanned<Vec3Raw>>,
     enabled: Option<Spanned<bool>>,
 }
 
@@ -115,7 +114,7 @@ impl Lighting {
             })?;
             let change = change.get_ref();
             if let Some(c) = &change.color {
-                ambient.color = color(&self.source, c, "ambient.color")?;
+                ambient.color = self.check().color(c, "ambient.color")?;
             }
             if let Some(e) = &change.enabled {
                 ambient.enabled = *e.get_ref();
@@ -126,6 +125,13 @@ impl Lighting {
 }
 
 impl Lighting {
+    /// The value checks every input file shares, reporting in this file.
+    fn check(&self) -> Check<'_> {
+        Check {
+            source: &self.source,
+        }
+    }
+
     /// An error at `span` of this file, naming `key`.
     fn error(&self, span: &Range<usize>, key: &str, message: impl Into<String>) -> Error {
         self.source.error(span, key, message)
@@ -187,10 +193,10 @@ impl Lighting {
         }
         if let Some(v) = scale {
             let key = format!("{prefix}.{}", light.kind.scale_key());
-            light.intensity = non_negative(&self.source, v, &key)?;
+            light.intensity = self.check().non_negative(v, &key)?;
         }
         if let Some(c) = &change.color {
-            light.color = color(&self.source, c, &format!("{prefix}.color"))?;
+            light.color = self.check().color(c, &format!("{prefix}.color"))?;
         }
         if let Some(e) = &change.enabled {
             light.enabled = *e.get_ref();
@@ -205,9 +211,7 @@ impl Lighting {
         raw: &RawEnvironment,
         setting: &mut EnvironmentSetting,
     ) -> Result<()> {
-        let check = Check {
-            source: &self.source,
-        };
+        let check = self.check();
         if let Some(v) = &raw.shadows {
             return Err(check.error(
                 &v.span(),
@@ -233,29 +237,6 @@ impl Lighting {
         }
         Ok(())
     }
-}
-
-fn non_negative(source: &Source, value: &Spanned<f64>, key: &str) -> Result<f32> {
-    let v = *value.get_ref();
-    if !v.is_finite() || v < 0.0 || v > f32::MAX as f64 {
-        return Err(source.error(
-            &value.span(),
-            key,
-            format!(
-                "must be a finite, non-negative f32, got {}",
-                crate::error::short(v)
-            ),
-        ));
-    }
-    Ok(v as f32)
-}
-
-fn color(source: &Source, value: &Spanned<[f64; 3]>, key: &str) -> Result<Vec3> {
-    let mut out = [0.0f32; 3];
-    for (o, &v) in out.iter_mut().zip(value.get_ref()) {
-        *o = non_negative(source, &Spanned::new(value.span(), v), key)?;
-    }
-    Ok(Vec3::from(out))
 }
 
 /// SH coefficients as the `[environment]` table of a lighting file (`sh = [[r, g, b], …]`, in

@@ -1,7 +1,7 @@
 //! `[[material]]` tables → [`NamedMaterial`]: which keys each type takes and what each key must be.
 
 use super::check::{present, Check, Present, Table};
-use super::raw::{RawMaterial, S};
+use super::raw::{RawMaterial, Vec3Raw, S};
 use crate::error::Result;
 use crate::material::{
     BlinnPhong, Distribution, Fresnel, Lambert, Masking, Material, Measured, Mirror, NamedMaterial,
@@ -146,7 +146,7 @@ impl Check<'_> {
     fn required_color(
         &self,
         t: &MaterialTable,
-        value: &Option<S<[f64; 3]>>,
+        value: &Option<S<Vec3Raw>>,
         key: &str,
     ) -> Result<Vec3> {
         self.color(self.required(value, &t.span, &t.key(key))?, &t.key(key))

@@ -5,7 +5,20 @@ use serde::Deserialize;
 use toml::Spanned;
 
 pub type S<T> = Spanned<T>;
-pub type Vec3Raw = [f64; 3];
+
+/// Exactly three numbers (`[x, y, z]`, `[r, g, b]`): a longer or shorter array is an error.
+/// (serde's `[f64; 3]` stops after three elements and drops the rest without a word.)
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Vec3Raw(pub [f64; 3]);
+
+impl<'de> Deserialize<'de> for Vec3Raw {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let values = Vec::<f64>::deserialize(deserializer)?;
+        <[f64; 3]>::try_from(values).map(Vec3Raw).map_err(|values| {
+            serde::de::Error::invalid_length(values.len(), &"an array of length 3")
+        })
+    }
+}
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]

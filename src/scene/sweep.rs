@@ -1,7 +1,7 @@
 //! Sweep files: a [`Sweep`] plus how its frames are written (see `docs/format.md`).
 
 use super::check::Check;
-use super::raw::S;
+use super::raw::{Vec3Raw, S};
 use super::Source;
 use crate::error::Result;
 use crate::lighting::{Sweep, SweepParameter};
@@ -25,7 +25,7 @@ struct RawSweep {
     parameter: S<String>,
     from: S<toml::Value>,
     to: S<toml::Value>,
-    axis: Option<S<[f64; 3]>>,
+    axis: Option<S<Vec3Raw>>,
     endpoint: Option<S<bool>>,
     format: Option<S<String>>,
     exposure: Option<S<f64>>,

@@ -98,6 +98,18 @@ pub(super) fn scaled(scene: &Scene, options: &TradeOptions) -> Result<Scene> {
     let mut s = scene.clone();
     s.render.width = ((scene.render.width as f64 * options.scale).round() as u32).max(1);
     s.render.height = ((scene.render.height as f64 * options.scale).round() as u32).max(1);
+    // The trade holds the basis and, beside it, a handful of images (two references, their
+    // mean, the relit and the compared ones): budget for the terms plus 8 images, RGB f32.
+    let terms = crate::render::Plan::new(&s).terms.len() as u128;
+    let pixels = s.render.width as u128 * s.render.height as u128;
+    crate::io::check_budget(
+        &s.name,
+        &format!(
+            "the trade at {}×{} ({terms} terms and 8 images)",
+            s.render.width, s.render.height
+        ),
+        pixels * 12 * (terms + 8),
+    )?;
     Ok(s)
 }
 

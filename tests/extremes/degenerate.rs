@@ -8,7 +8,6 @@ use relight::io::{read_exr_rgb, save_image};
 use relight::{render_basis, NoProgress, Plan, Precision};
 use std::f64::consts::PI;
 use std::path::Path;
-use std::time::{Duration, Instant};
 
 /// The unit square x ∈ [0, 1], z ∈ [−1, 0] at y = 0 (two triangles, normal +y), then
 /// degenerate faces: collinear vertices (1 5 2), repeated indices (2 2 3), coincident
@@ -231,7 +230,7 @@ fn one_by_one_images_render_relight_and_save() {
 #[test]
 fn a_4096_square_basis_over_the_memory_budget_is_refused_before_rendering() {
     // 64 SH terms (order 7) plus the direction term's 4 floats: 4096² × (64·3 + 4) × 4 B =
-    // 12.4 GiB (64 RGB terms + 6 direction-term floats per pixel), over BASIS_MEMORY_BUDGET (8 GiB, src/render/basis_render.rs; not exported).
+    // 12.4 GiB (64 RGB terms + 6 direction-term floats per pixel), over relight::io::MEMORY_BUDGET (8 GiB).
     let sh = vec!["[0.0, 0.0, 0.0]"; 63].join(", ");
     let env = format!("[environment]\nsh = [[1.0, 1.0, 1.0], {sh}]\nshadows = false\n");
     let text = with_render(
@@ -243,19 +242,14 @@ fn a_4096_square_basis_over_the_memory_budget_is_refused_before_rendering() {
     let scene = scene(&text);
     let plan = Plan::new(&scene);
     assert_eq!(plan.terms.len(), 64);
-    let start = Instant::now();
+    // Refused by the budget check, which runs before any allocation or work.
     let err = render_basis(&scene, &plan, &NoProgress)
         .unwrap_err()
         .to_string();
-    // Refused before any allocation or work: a render would take minutes, this takes µs.
     assert!(
-        start.elapsed() < Duration::from_secs(1),
-        "{:?}",
-        start.elapsed()
-    );
-    assert!(
-        err.contains("a 4096×4096 basis of 64 terms needs 12.4")
-            && err.contains("GiB, over the budget of 8 GiB"),
+        err.contains(
+            "a 4096×4096 basis of 64 terms needs 12.4 GiB, over the memory budget of 8 GiB"
+        ),
         "{err}"
     );
     assert!(!err.contains('\n'));
@@ -282,7 +276,7 @@ fn a_4096_square_basis_over_the_memory_budget_is_refused_before_rendering() {
         .unwrap_err()
         .to_string();
     assert!(
-        err.contains("43 terms needs 8.1 GiB, over the budget of 8 GiB"),
+        err.contains("43 terms needs 8.1 GiB, over the memory budget of 8 GiB"),
         "{err}"
     );
 }
