@@ -119,28 +119,20 @@ fn draw(panels: &[Panel], buffer: &mut [u8], size: (u32, u32)) -> DrawResult<()>
     Ok(())
 }
 
+/// The chart of one panel: log-log in both axes.
+type Chart<'a, 'b> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<LogCoord<f64>, LogCoord<f64>>>;
+
+/// Draws one panel: axes about its data, the reference's floor, each series, the legend.
 fn draw_panel(
     area: &DrawingArea<BitMapBackend, plotters::coord::Shift>,
     panel: &Panel,
 ) -> DrawResult<()> {
-    let all: Vec<(f64, f64)> = panel
-        .series
-        .iter()
-        .flat_map(|s| s.points.iter().copied())
-        .filter(|(x, y)| *x > 0.0 && *y > 0.0 && x.is_finite() && y.is_finite())
-        .collect();
+    let all = positive_points(panel);
     if all.is_empty() {
         return Ok(());
     }
-    let range = |values: &mut dyn Iterator<Item = f64>| {
-        let (lo, hi) = values.fold((f64::MAX, f64::MIN), |(lo, hi), v| (lo.min(v), hi.max(v)));
-        // At least 1.3 decades about the data, so that a log axis has a labelled tick in it.
-        let (lo, hi) = (lo / 1.5, hi * 1.5);
-        let widen = (20f64.sqrt() / (hi / lo).sqrt()).max(1.0);
-        (lo / widen)..(hi * widen)
-    };
-    let xs = range(&mut all.iter().map(|p| p.0));
-    let ys = range(
+    let xs = axis_range(&mut all.iter().map(|p| p.0));
+    let ys = axis_range(
         &mut all
             .iter()
             .map(|p| p.1)
@@ -161,32 +153,10 @@ fn draw_panel(
         .y_label_formatter(&log_label)
         .draw()?;
     if panel.floor > 0.0 {
-        let grey = RGBColor(150, 150, 150);
-        chart
-            .draw_series(LineSeries::new(
-                [(x0, panel.floor), (x1, panel.floor)],
-                grey,
-            ))?
-            .label("reference's own error")
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], grey));
+        draw_floor(&mut chart, panel.floor, (x0, x1))?;
     }
     for series in &panel.series {
-        let colour = series.colour;
-        let keep = |(x, y): &(f64, f64)| *x > 0.0 && *y > 0.0;
-        let points: Vec<(f64, f64)> = series.points.iter().copied().filter(keep).collect();
-        chart
-            .draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))?
-            .label(series.label)
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-            });
-        chart.draw_series(points.iter().map(|p| Circle::new(*p, 4, colour.filled())))?;
-        if let Some(values) = &series.values {
-            let labelled = series.points.iter().zip(values).filter(|(p, _)| keep(p));
-            chart.draw_series(labelled.map(|(p, v)| {
-                EmptyElement::at(*p) + Text::new(v.clone(), (6, 4), ("sans-serif", 14))
-            }))?;
-        }
+        draw_series(&mut chart, series)?;
     }
     chart
         .configure_series_labels()
@@ -194,6 +164,55 @@ fn draw_panel(
         .border_style(BLACK)
         .position(SeriesLabelPosition::UpperRight)
         .draw()?;
+    Ok(())
+}
+
+/// Every point of the panel that a log-log axis can show (finite, both coordinates positive).
+fn positive_points(panel: &Panel) -> Vec<(f64, f64)> {
+    panel
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter().copied())
+        .filter(|(x, y)| *x > 0.0 && *y > 0.0 && x.is_finite() && y.is_finite())
+        .collect()
+}
+
+/// A log axis about `values`: 1.5× beyond them each way, and at least 1.3 decades, so that it
+/// has a labelled tick in it.
+fn axis_range(values: &mut dyn Iterator<Item = f64>) -> std::ops::Range<f64> {
+    let (lo, hi) = values.fold((f64::MAX, f64::MIN), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    let (lo, hi) = (lo / 1.5, hi * 1.5);
+    let widen = (20f64.sqrt() / (hi / lo).sqrt()).max(1.0);
+    (lo / widen)..(hi * widen)
+}
+
+/// The reference's own error: a grey line at `floor` across `x0 .. x1`.
+fn draw_floor(chart: &mut Chart, floor: f64, (x0, x1): (f64, f64)) -> DrawResult<()> {
+    let grey = RGBColor(150, 150, 150);
+    chart
+        .draw_series(LineSeries::new([(x0, floor), (x1, floor)], grey))?
+        .label("reference's own error")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], grey));
+    Ok(())
+}
+
+/// One series: its line and points (those a log axis can show), and each point's value for a
+/// labelled series.
+fn draw_series(chart: &mut Chart, series: &Series) -> DrawResult<()> {
+    let colour = series.colour;
+    let keep = |(x, y): &(f64, f64)| *x > 0.0 && *y > 0.0;
+    let points: Vec<(f64, f64)> = series.points.iter().copied().filter(keep).collect();
+    chart
+        .draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))?
+        .label(series.label)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+    chart.draw_series(points.iter().map(|p| Circle::new(*p, 4, colour.filled())))?;
+    if let Some(values) = &series.values {
+        let labelled = series.points.iter().zip(values).filter(|(p, _)| keep(p));
+        chart.draw_series(labelled.map(|(p, v)| {
+            EmptyElement::at(*p) + Text::new(v.clone(), (6, 4), ("sans-serif", 14))
+        }))?;
+    }
     Ok(())
 }
 

@@ -56,25 +56,42 @@ pub struct Pick {
 ///   has stopped falling, the largest measured spp, and the reason says the target is out of
 ///   reach.
 pub fn pick(rows: &[TradeRow], target: f64) -> Pick {
-    let of = |knob: Knob| -> Vec<(u32, f64)> {
-        let mut v: Vec<(u32, f64)> = rows
-            .iter()
-            .filter(|r| r.knob == knob)
-            .map(|r| {
-                let x = if knob == Knob::ShOrder {
-                    r.value.parse().unwrap_or(0)
-                } else {
-                    r.spp
-                };
-                (x, r.error.relative_rmse)
-            })
-            .collect();
-        v.sort_by_key(|p| p.0);
-        v
-    };
-    let orders = of(Knob::ShOrder);
     let mut reasons = Vec::new();
-    let sh_order = (!orders.is_empty()).then(|| match orders.iter().find(|p| p.1 <= target) {
+    let sh_order = pick_order(&measured(rows, Knob::ShOrder), target, &mut reasons);
+    let (spp, predicted) = pick_spp(&measured(rows, Knob::Spp), target, &mut reasons);
+    Pick {
+        spp,
+        sh_order,
+        predicted_error: predicted,
+        reason: reasons.join("; "),
+    }
+}
+
+/// The (setting, relative RMSE) rows of `knob`, by setting: the SH order for
+/// [`Knob::ShOrder`], else the spp.
+fn measured(rows: &[TradeRow], knob: Knob) -> Vec<(u32, f64)> {
+    let mut v: Vec<(u32, f64)> = rows
+        .iter()
+        .filter(|r| r.knob == knob)
+        .map(|r| {
+            let x = if knob == Knob::ShOrder {
+                r.value.parse().unwrap_or(0)
+            } else {
+                r.spp
+            };
+            (x, r.error.relative_rmse)
+        })
+        .collect();
+    v.sort_by_key(|p| p.0);
+    v
+}
+
+/// The smallest order within `target`, else the order of least error; `None` without orders.
+fn pick_order(orders: &[(u32, f64)], target: f64, reasons: &mut Vec<String>) -> Option<u32> {
+    if orders.is_empty() {
+        return None;
+    }
+    Some(match orders.iter().find(|p| p.1 <= target) {
         Some(&(l, e)) => {
             reasons.push(format!(
                 "SH order {l}: the lowest measured at most {target} ({e:.3})"
@@ -91,9 +108,13 @@ pub fn pick(rows: &[TradeRow], target: f64) -> Pick {
             ));
             l
         }
-    });
-    let spps = of(Knob::Spp);
-    let (spp, predicted) = match (spps.iter().find(|p| p.1 <= target), spps.last()) {
+    })
+}
+
+/// The smallest measured spp within `target`, else an extrapolation; with the predicted error
+/// (NaN and spp 0 without spp rows).
+fn pick_spp(spps: &[(u32, f64)], target: f64, reasons: &mut Vec<String>) -> (u32, f64) {
+    match (spps.iter().find(|p| p.1 <= target), spps.last()) {
         (Some(&(s, e)), _) => {
             reasons.push(format!(
                 "{s} spp: the fewest measured at most {target} ({e:.3})"
@@ -104,35 +125,39 @@ pub fn pick(rows: &[TradeRow], target: f64) -> Pick {
             reasons.push("no spp rows measured: the scene's spp is kept".into());
             (0, f64::NAN)
         }
-        (None, Some(&(last, e_last))) => {
-            let tail: Vec<(f64, f64)> = spps[spps.len().saturating_sub(4)..]
-                .iter()
-                .map(|&(s, e)| (s as f64, e))
-                .collect();
-            match log_log_slope(&tail) {
-                Some(slope) if slope < -0.05 => {
-                    let need = last as f64 * (target / e_last).powf(1.0 / slope);
-                    let spp = (need.ceil() as u64).next_power_of_two().min(MAX_SPP as u64) as u32;
-                    let predicted = e_last * (spp as f64 / last as f64).powf(slope);
-                    reasons.push(format!(
-                        "{spp} spp: extrapolated from {last} spp ({e_last:.3}) along the measured slope {slope:.2}"
-                    ));
-                    (spp, predicted)
-                }
-                _ => {
-                    reasons.push(format!(
-                        "{last} spp: the error stopped falling at {e_last:.3}, above the target {target}"
-                    ));
-                    (last, e_last)
-                }
-            }
+        (None, Some(&(last, e_last))) => extrapolate_spp(spps, (last, e_last), target, reasons),
+    }
+}
+
+/// Beyond the measured range: the power of two (at most [`MAX_SPP`]) the fitted slope of the
+/// last four points predicts reaches `target`; the largest measured spp if the error has
+/// stopped falling.
+fn extrapolate_spp(
+    spps: &[(u32, f64)],
+    (last, e_last): (u32, f64),
+    target: f64,
+    reasons: &mut Vec<String>,
+) -> (u32, f64) {
+    let tail: Vec<(f64, f64)> = spps[spps.len().saturating_sub(4)..]
+        .iter()
+        .map(|&(s, e)| (s as f64, e))
+        .collect();
+    match log_log_slope(&tail) {
+        Some(slope) if slope < -0.05 => {
+            let need = last as f64 * (target / e_last).powf(1.0 / slope);
+            let spp = (need.ceil() as u64).next_power_of_two().min(MAX_SPP as u64) as u32;
+            let predicted = e_last * (spp as f64 / last as f64).powf(slope);
+            reasons.push(format!(
+                "{spp} spp: extrapolated from {last} spp ({e_last:.3}) along the measured slope {slope:.2}"
+            ));
+            (spp, predicted)
         }
-    };
-    Pick {
-        spp,
-        sh_order,
-        predicted_error: predicted,
-        reason: reasons.join("; "),
+        _ => {
+            reasons.push(format!(
+                "{last} spp: the error stopped falling at {e_last:.3}, above the target {target}"
+            ));
+            (last, e_last)
+        }
     }
 }
 
