@@ -138,3 +138,36 @@ pub fn two_spheres_scaled(width: u32, height: u32, spp: u32, s: f32) -> String {
         )
         + &directional("sun", [-1.0, -1.0, -1.0], 2.0 * s, [1.0, 1.0, 0.9])
 }
+
+/// Lambert and Phong spheres on a ground, two lights and ambient (if `lights`) and an inline SH
+/// environment of order `sh_order` with shadows, 48×36 at 4 spp: at order 3 with lights,
+/// 2 + 1 + 16 = 19 terms (`tests/compress.rs`; `benches/compress.rs` enlarges it).
+pub fn sh_scene_text(sh_order: u32, lights: bool) -> String {
+    let mut text = header(48, 36, 4, "sobol", [0.0, 1.5, 6.0], [0.0, 0.0, 0.0])
+        .replace("spp =", &format!("sh_order = {sh_order}\nspp ="))
+        + &lambert("chalk", [0.8, 0.75, 0.7])
+        + &phong("plastic", [0.4, 0.1, 0.08], [0.4, 0.4, 0.4], 30.0)
+        + &sphere([-0.9, 0.0, 0.0], 0.8, "chalk")
+        + &sphere([0.9, -0.2, 0.5], 0.6, "plastic")
+        + &ground(-0.8, "chalk");
+    if lights {
+        text += &point(
+            "key",
+            [2.0, 3.0, 2.0],
+            20.0,
+            [1.0, 0.9, 0.8],
+            [0.0, 0.0, 1.0],
+        );
+        text += &directional("sun", [-0.5, -1.0, -0.4], 1.5, [1.0, 0.95, 0.85]);
+        text += &ambient([0.03, 0.04, 0.05]);
+    }
+    let count = (sh_order + 1) * (sh_order + 1);
+    let sh: Vec<String> = (0..count)
+        .map(|i| {
+            let l = (i as f32).sqrt().floor();
+            let a = 0.6f32.powf(l) * if i % 2 == 0 { 1.0 } else { -0.5 };
+            v([a, 0.9 * a, 0.8 * a + 0.05 * (i % 3) as f32])
+        })
+        .collect();
+    text + &format!("[environment]\nsh = [{}]\nshadows = true\n", sh.join(", "))
+}
