@@ -6,7 +6,7 @@
 
 mod common;
 
-use relight::{render_basis, render_direct, Image, NoProgress, Plan, Rig, Scene};
+use relight::{render_basis, render_direct, Image, NoProgress, Plan, Scene};
 use std::time::Instant;
 
 const REFERENCE_SPP: u32 = 2048;

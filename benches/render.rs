@@ -2,7 +2,7 @@
 //! settings, and the direct (one-image) renderer at the reduced resolution for comparison.
 
 use criterion::{criterion_group, criterion_main, Criterion, SamplingMode};
-use relight::{render_basis, render_direct, NoProgress, Plan, Rig, Scene};
+use relight::{render_basis, render_direct, NoProgress, Plan, Scene};
 use std::hint::black_box;
 use std::time::Duration;
 
