@@ -229,7 +229,8 @@ fn intensities_beyond_f32_are_one_line_errors() {
     let lighting = Lighting::from_toml("[light.key]\nintensity = 1e39\n", "l.toml").unwrap();
     let err = lighting.apply(&basis.rig).unwrap_err().to_string();
     assert!(
-        err.contains("l.toml:2") && err.contains("finite, non-negative f32"),
+        // The same check, and message, as for the scene's own intensity.
+        err.contains("l.toml:2") && err.contains("1e39 is out of the f32 range"),
         "{err}"
     );
     let lighting = Lighting::from_toml("[light.key]\nintensity = 1e30\n", "l.toml").unwrap();

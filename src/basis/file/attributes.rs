@@ -387,8 +387,25 @@ pub(super) fn read_term(
     Ok(TermId::Light(rig.lights.len() - 1))
 }
 
-/// The f16 range check of everything a basis stores at `precision`.
+/// What a basis may store: finite pixels and finite default weights (a reader refuses anything
+/// else), and at f16 values within its range.
 pub(super) fn check_storable(basis: &BasisSet, path: &Path, precision: Precision) -> Result<()> {
+    let names = basis.rig.light_names();
+    let weights = basis.default_weights();
+    if let Some((term, w)) = basis
+        .terms
+        .iter()
+        .zip(&weights)
+        .find(|(_, w)| !w.iter().all(|v| v.is_finite()))
+    {
+        return Err(Error::file(
+            path,
+            format!(
+                "the default weight of {} is not finite ({w:?}): the scene's intensity × colour (or environment scale × coefficient) overflows f32",
+                term.layer_name(&names)
+            ),
+        ));
+    }
     if let Some(v) = basis.data.iter().find(|v| !v.is_finite()) {
         return Err(Error::file(
             path,
