@@ -13,7 +13,7 @@ use proptest::strategy::ValueTree;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 use std::collections::HashSet;
 use std::time::{Duration, Instant};
-use targets::{corpus_dir, mutate, targets, CappedAllocator, Mutation, Target, TOKENS};
+use targets::{corpus_dir, input, targets, CappedAllocator, Target};
 
 #[global_allocator]
 static ALLOCATOR: CappedAllocator = CappedAllocator;
@@ -23,33 +23,6 @@ const CORPUS_PER_TARGET: usize = 16;
 
 /// The largest input kept (the repository should not grow by whole mutated basis files).
 const CORPUS_MAX_BYTES: usize = 64 << 10;
-
-fn mutation() -> impl Strategy<Value = Mutation> {
-    let at = 0.0..1.0f64;
-    prop_oneof![
-        (at.clone(), any::<u8>()).prop_map(|(at, byte)| Mutation::Flip { at, byte }),
-        (at.clone(), 1..64usize).prop_map(|(at, len)| Mutation::Delete { at, len }),
-        (at.clone(), 0..TOKENS.len()).prop_map(|(at, token)| Mutation::Insert { at, token }),
-        at.clone().prop_map(|at| Mutation::Truncate { at }),
-        (at, 1..256usize, 1..8usize).prop_map(|(at, len, times)| Mutation::Repeat {
-            at,
-            len,
-            times
-        }),
-        (0..64usize, 0..8usize).prop_map(|(which, token)| Mutation::Number { which, token }),
-    ]
-}
-
-fn input(target: &Target) -> BoxedStrategy<Vec<u8>> {
-    let seeds = target.seeds.clone();
-    let mutated = (0..seeds.len(), prop::collection::vec(mutation(), 1..12))
-        .prop_map(move |(k, ms)| mutate(&seeds[k], &ms));
-    prop_oneof![
-        4 => mutated,
-        1 => prop::collection::vec(any::<u8>(), 0..4096),
-    ]
-    .boxed()
-}
 
 /// A refusal's kind: the message with digits and quoted or backticked parts blanked.
 fn kind(message: &str) -> String {
@@ -91,7 +64,7 @@ fn main() {
         Config::default(),
         TestRng::deterministic_rng(RngAlgorithm::ChaCha),
     );
-    let strategies: Vec<_> = targets.iter().map(input).collect();
+    let strategies: Vec<_> = targets.iter().map(|t| input(t, 12, 4096)).collect();
     let mut tallies: Vec<Tally> = targets
         .iter()
         .map(|t| {

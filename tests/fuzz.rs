@@ -9,38 +9,10 @@ mod targets;
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
-use targets::{check, corpus_dir, mutate, targets, CappedAllocator, Mutation, Target, TOKENS};
+use targets::{check, corpus_dir, input, targets, CappedAllocator, Target};
 
 #[global_allocator]
 static ALLOCATOR: CappedAllocator = CappedAllocator;
-
-fn mutation() -> impl Strategy<Value = Mutation> {
-    let at = 0.0..1.0f64;
-    prop_oneof![
-        (at.clone(), any::<u8>()).prop_map(|(at, byte)| Mutation::Flip { at, byte }),
-        (at.clone(), 1..64usize).prop_map(|(at, len)| Mutation::Delete { at, len }),
-        (at.clone(), 0..TOKENS.len()).prop_map(|(at, token)| Mutation::Insert { at, token }),
-        at.clone().prop_map(|at| Mutation::Truncate { at }),
-        (at, 1..256usize, 1..8usize).prop_map(|(at, len, times)| Mutation::Repeat {
-            at,
-            len,
-            times
-        }),
-        (0..64usize, 0..8usize).prop_map(|(which, token)| Mutation::Number { which, token }),
-    ]
-}
-
-/// Mutated seeds (most cases) and arbitrary bytes.
-fn input(target: &Target) -> BoxedStrategy<Vec<u8>> {
-    let seeds = target.seeds.clone();
-    let mutated = (0..seeds.len(), prop::collection::vec(mutation(), 1..6))
-        .prop_map(move |(k, ms)| mutate(&seeds[k], &ms));
-    prop_oneof![
-        4 => mutated,
-        1 => prop::collection::vec(any::<u8>(), 0..512),
-    ]
-    .boxed()
-}
 
 /// Runs `cases` inputs of `target`; the failure names the target and shows the input.
 fn fuzz(target: &Target, cases: u32) {
@@ -50,7 +22,7 @@ fn fuzz(target: &Target, cases: u32) {
         failure_persistence: None,
         ..Config::default()
     });
-    let result = runner.run(&input(target), |bytes| {
+    let result = runner.run(&input(target, 6, 512), |bytes| {
         check(target, &bytes, dir.path()).map_err(TestCaseError::fail)
     });
     if let Err(e) = result {

@@ -9,8 +9,9 @@
 //! itself depends on those units: in the demo scene it all but drops the key light (25 W/sr at
 //! 5.8 m makes a dim unit image), and rank 3 of 4 keeps all but 0.4% of A yet errs by 16% on the
 //! scene's own lighting. So the columns are first scaled to the scene's lighting, A·D with
-//! D = diag(d_k) from [`lighting_scales`] (each term's default weight, SH terms by band, rounded
-//! to powers of two so that scaling is exact). With A·D = U Σ Vᵀ (σ₁ ≥ … ≥ σ_K ≥ 0) the
+//! D = diag(d_k) from [`lighting_scales`] (each term's default weight, SH terms by band; scales
+//! given explicitly are rounded to powers of two, the scene's own are used as computed: the
+//! mixing M = D⁻¹·V_r undoes whichever D was used, so the relit error does not depend on it). With A·D = U Σ Vᵀ (σ₁ ≥ … ≥ σ_K ≥ 0) the
 //! components are C = A·D·V_r (N×r, column j = image `pc.<j>`) and the mixing matrix is
 //! M = D⁻¹·V_r. For term weights w_k[c],
 //!

@@ -6,6 +6,7 @@
 
 #![allow(dead_code)] // each driver uses a different part
 
+use proptest::prelude::*;
 use std::path::{Path, PathBuf};
 
 /// The largest single allocation a loader may make on fuzzed input: every size a file declares
@@ -317,4 +318,37 @@ unsafe impl std::alloc::GlobalAlloc for CappedAllocator {
         }
         unsafe { std::alloc::System.realloc(ptr, layout, new) }
     }
+}
+
+/// One random [`Mutation`].
+pub fn mutation() -> impl Strategy<Value = Mutation> {
+    let at = 0.0..1.0f64;
+    prop_oneof![
+        (at.clone(), any::<u8>()).prop_map(|(at, byte)| Mutation::Flip { at, byte }),
+        (at.clone(), 1..64usize).prop_map(|(at, len)| Mutation::Delete { at, len }),
+        (at.clone(), 0..TOKENS.len()).prop_map(|(at, token)| Mutation::Insert { at, token }),
+        at.clone().prop_map(|at| Mutation::Truncate { at }),
+        (at, 1..256usize, 1..8usize).prop_map(|(at, len, times)| Mutation::Repeat {
+            at,
+            len,
+            times
+        }),
+        (0..64usize, 0..8usize).prop_map(|(which, token)| Mutation::Number { which, token }),
+    ]
+}
+
+/// Inputs for `target`: four in five are a seed with up to `mutations` edits, one in five is
+/// up to `random_bytes` arbitrary bytes.
+pub fn input(target: &Target, mutations: usize, random_bytes: usize) -> BoxedStrategy<Vec<u8>> {
+    let seeds = target.seeds.clone();
+    let mutated = (
+        0..seeds.len(),
+        prop::collection::vec(mutation(), 1..mutations),
+    )
+        .prop_map(move |(k, ms)| mutate(&seeds[k], &ms));
+    prop_oneof![
+        4 => mutated,
+        1 => prop::collection::vec(any::<u8>(), 0..random_bytes),
+    ]
+    .boxed()
 }

@@ -1,5 +1,5 @@
 //! D, the scale of each term in the scene's own lighting (see the module docs of `compress.rs`
-//! for why), and the power-of-two rounding that keeps the scaling exact.
+//! for why), and the power-of-two rounding of scales given explicitly.
 
 use crate::basis::BasisSet;
 use crate::error::{Error, Result};
@@ -16,8 +16,7 @@ fn power_of_two(s: f64) -> f64 {
 /// the m of a band orthogonally, keeps its size in this metric. A term
 /// whose default contribution ‖B_k‖·d_k is zero (a zero SH coefficient, a black or zero-weight
 /// term) gets the geometric mean of the other terms' contributions instead, divided by its
-/// norm; an all-black term gets 1. `norms[k]` = ‖B_k‖. Unrounded (the decomposition rounds
-/// them to powers of two).
+/// norm; an all-black term gets 1. `norms[k]` = ‖B_k‖. Unrounded.
 /// Why: see the module docs (the SVD of A itself depends on each term's unit).
 pub fn lighting_scales(basis: &BasisSet, norms: &[f64]) -> Vec<f64> {
     let mut rig = basis.rig.clone();
@@ -72,8 +71,7 @@ pub fn lighting_scales(basis: &BasisSet, norms: &[f64]) -> Vec<f64> {
 
 /// D: the given term `scales`, each rounded to a power of two; for `None`, the scene's lighting
 /// ([`lighting_scales`] of the term norms on the diagonal of the Gram matrix `unscaled`), used
-/// unrounded. (The module docs and [`lighting_scales`] say the decomposition rounds these too;
-/// it never has, and this refactor leaves the numbers as they were.)
+/// unrounded (the mixing matrix undoes them, so they need not be exact).
 pub(super) fn term_scales(
     basis: &BasisSet,
     scales: Option<&[f64]>,
