@@ -289,16 +289,7 @@ fn validate(path: &Path, width: usize, height: usize, data: &mut [Vec3]) -> Resu
             ),
         ));
     }
-    let bad = |what: &str, k: usize, v: Vec3| {
-        let (i, j) = (k % width, k / width);
-        Error::file(
-            path,
-            format!(
-                "{what} radiance ({}, {}, {}) at texel i = {i}, j = {j} (column, row from the top)",
-                v.x, v.y, v.z
-            ),
-        )
-    };
+    let bad = |what: &str, k: usize, v: Vec3| texel_error(path, width, what, k, v);
     if let Some(k) = data.iter().position(|v| !v.is_finite()) {
         return Err(bad("non-finite", k, data[k]));
     }
@@ -312,13 +303,19 @@ fn validate(path: &Path, width: usize, height: usize, data: &mut [Vec3]) -> Resu
             data[k],
         ));
     }
+    clamp_negative_noise(path, width, data)
+}
+
+/// Sets small negative channels (noise, [`NEGATIVE_TOLERANCE`]) to 0 with one warning that
+/// counts them and the share of radiance removed; a larger negative is an error.
+fn clamp_negative_noise(path: &Path, width: usize, data: &mut [Vec3]) -> Result<()> {
     let mean =
         data.iter().map(|v| v.as_dvec3().element_sum()).sum::<f64>() / (3 * data.len()) as f64;
     let (mut clamped, mut removed, mut total) = (0usize, 0f64, 0f64);
     for (k, v) in data.iter_mut().enumerate() {
         let scale = (mean as f32).max(v.max_element()).max(0.0);
         if v.min_element() < -NEGATIVE_TOLERANCE * scale {
-            return Err(bad("negative", k, *v));
+            return Err(texel_error(path, width, "negative", k, *v));
         }
         total += v.abs().as_dvec3().element_sum();
         if v.min_element() < 0.0 {
@@ -335,6 +332,18 @@ fn validate(path: &Path, width: usize, height: usize, data: &mut [Vec3]) -> Resu
         ));
     }
     Ok(())
+}
+
+/// The error for texel `k` of a map `width` wide holding `what` radiance `v`.
+fn texel_error(path: &Path, width: usize, what: &str, k: usize, v: Vec3) -> Error {
+    let (i, j) = (k % width, k / width);
+    Error::file(
+        path,
+        format!(
+            "{what} radiance ({}, {}, {}) at texel i = {i}, j = {j} (column, row from the top)",
+            v.x, v.y, v.z
+        ),
+    )
 }
 
 fn gcd(a: usize, b: usize) -> usize {

@@ -100,37 +100,9 @@ pub fn load_obj(path: &Path) -> Result<TriangleMesh, String> {
         Ok((Vec::new(), Default::default()))
     })
     .map_err(|e| format!("cannot load mesh '{}': {e}", path.display()))?;
-    let (mut positions, mut normals, mut triangles) = (Vec::new(), Vec::new(), Vec::new());
-    let mut all_have_normals = true;
-    for model in &models {
-        let m = &model.mesh;
-        let base = positions.len() as u32;
-        let vertex_count = m.positions.len() / 3;
-        positions.extend(
-            m.positions
-                .chunks_exact(3)
-                .map(|p| Vec3::new(p[0], p[1], p[2])),
-        );
-        if m.normals.len() == m.positions.len() {
-            normals.extend(
-                m.normals
-                    .chunks_exact(3)
-                    .map(|n| Vec3::new(n[0], n[1], n[2])),
-            );
-        } else {
-            all_have_normals = false;
-            normals.extend(std::iter::repeat_n(Vec3::ZERO, vertex_count));
-        }
-        for t in m.indices.chunks_exact(3) {
-            if t.iter().any(|&i| i as usize >= vertex_count) {
-                return Err(format!(
-                    "mesh '{}' has a face index out of range",
-                    path.display()
-                ));
-            }
-            triangles.push([base + t[0], base + t[1], base + t[2]]);
-        }
-    }
+    let merged = merge_models(&models)
+        .ok_or_else(|| format!("mesh '{}' has a face index out of range", path.display()))?;
+    let (positions, normals, triangles, all_have_normals) = merged;
     if triangles.is_empty() {
         return Err(format!("mesh '{}' has no faces", path.display()));
     }
@@ -161,6 +133,41 @@ pub fn load_obj(path: &Path) -> Result<TriangleMesh, String> {
         all_have_normals.then_some(normals),
         triangles,
     ))
+}
+
+/// Every model's vertices, normals (zero where a model has none) and triangles in one list,
+/// and whether every model had normals; `None` when a face indexes past its model's vertices.
+#[allow(clippy::type_complexity)]
+fn merge_models(models: &[tobj::Model]) -> Option<(Vec<Vec3>, Vec<Vec3>, Vec<[u32; 3]>, bool)> {
+    let (mut positions, mut normals, mut triangles) = (Vec::new(), Vec::new(), Vec::new());
+    let mut all_have_normals = true;
+    for model in models {
+        let m = &model.mesh;
+        let base = positions.len() as u32;
+        let vertex_count = m.positions.len() / 3;
+        positions.extend(
+            m.positions
+                .chunks_exact(3)
+                .map(|p| Vec3::new(p[0], p[1], p[2])),
+        );
+        if m.normals.len() == m.positions.len() {
+            normals.extend(
+                m.normals
+                    .chunks_exact(3)
+                    .map(|n| Vec3::new(n[0], n[1], n[2])),
+            );
+        } else {
+            all_have_normals = false;
+            normals.extend(std::iter::repeat_n(Vec3::ZERO, vertex_count));
+        }
+        for t in m.indices.chunks_exact(3) {
+            if t.iter().any(|&i| i as usize >= vertex_count) {
+                return None;
+            }
+            triangles.push([base + t[0], base + t[1], base + t[2]]);
+        }
+    }
+    Some((positions, normals, triangles, all_have_normals))
 }
 
 #[cfg(test)]

@@ -7,7 +7,7 @@ mod mesh;
 mod primitive;
 
 pub use bvh::SceneGeometry;
-pub use camera::Camera;
+pub use camera::{Camera, MIN_UP_SINE};
 pub use mesh::{load_obj, Shading, TriangleMesh};
 pub use primitive::Primitive;
 
