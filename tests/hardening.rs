@@ -144,7 +144,23 @@ fn image_headers_declaring_huge_sizes_are_refused_before_allocating() {
         + 4;
     bytes[at + 8..at + 12].copy_from_slice(&199_999i32.to_le_bytes());
     bytes[at + 12..at + 16].copy_from_slice(&99_999i32.to_le_bytes());
-    write(dir.path(), "big.exr", bytes);
+    write(dir.path(), "big.exr", &bytes);
+    // The same window in a basis file's first part.
+    let mut basis = std::fs::read(root().join("tests/data/basis_v3_single.exr")).unwrap();
+    let at = basis
+        .windows(16)
+        .position(|w| w == b"dataWindow\0box2i")
+        .unwrap()
+        + 17
+        + 4;
+    basis[at + 8..at + 12].copy_from_slice(&199_999i32.to_le_bytes());
+    basis[at + 12..at + 16].copy_from_slice(&99_999i32.to_le_bytes());
+    write(dir.path(), "big_basis.exr", basis);
+    fails(
+        dir.path(),
+        &["info", "big_basis.exr"],
+        &["big_basis.exr", "needs", "over the memory budget of 8 GiB"],
+    );
     fails(
         dir.path(),
         &["sh", "project", "big.exr", "--order", "1"],
