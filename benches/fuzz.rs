@@ -57,6 +57,7 @@ fn main() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(60);
+    targets::limit_budget();
     let deadline = Instant::now() + Duration::from_secs(seconds);
     let targets = targets();
     let dir = tempfile::tempdir().unwrap();

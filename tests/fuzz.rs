@@ -16,6 +16,7 @@ static ALLOCATOR: CappedAllocator = CappedAllocator;
 
 /// Runs `cases` inputs of `target`; the failure names the target and shows the input.
 fn fuzz(target: &Target, cases: u32) {
+    targets::limit_budget();
     let dir = tempfile::tempdir().unwrap();
     let mut runner = TestRunner::new(Config {
         cases,
@@ -77,6 +78,7 @@ fn basis_files() {
 
 #[test]
 fn the_kept_corpus_is_accepted_or_refused_in_one_line() {
+    targets::limit_budget();
     let dir = tempfile::tempdir().unwrap();
     let mut replayed = 0;
     for target in targets() {

@@ -254,7 +254,9 @@ fn check_map_budget(path: &Path, width: usize, height: usize) -> Result<()> {
         &path.display().to_string(),
         &format!("a {width}×{height} environment map"),
         bytes,
-    )
+    )?;
+    // The shape too, before decoding: a header declaring 9000000 × 30 is refused at once.
+    check_shape(path, width, height)
 }
 
 /// Negative channels down to `−NEGATIVE_TOLERANCE ×` the larger of the map's mean radiance and
@@ -274,21 +276,7 @@ pub const MAX_RADIANCE: f32 = 1e30;
 /// Checks the 2:1 shape and that every radiance is finite, at most [`MAX_RADIANCE`] and
 /// non-negative (up to [`NEGATIVE_TOLERANCE`], whose noise is set to 0 with a warning).
 fn validate(path: &Path, width: usize, height: usize, data: &mut [Vec3]) -> Result<()> {
-    if width == 0 || height == 0 || width != 2 * height {
-        let ratio = if width == 0 || height == 0 {
-            "empty".to_owned()
-        } else {
-            let g = gcd(width, height);
-            format!("{}:{}", width / g, height / g)
-        };
-        return Err(Error::file(
-            path,
-            format!(
-                "a lat-long environment map must be twice as wide as it is tall (2:1); \
-                 this one is {width}×{height} ({ratio})"
-            ),
-        ));
-    }
+    check_shape(path, width, height)?;
     let bad = |what: &str, k: usize, v: Vec3| texel_error(path, width, what, k, v);
     if let Some(k) = data.iter().position(|v| !v.is_finite()) {
         return Err(bad("non-finite", k, data[k]));
@@ -344,6 +332,26 @@ fn texel_error(path: &Path, width: usize, what: &str, k: usize, v: Vec3) -> Erro
             v.x, v.y, v.z
         ),
     )
+}
+
+/// A lat-long map is twice as wide as it is tall.
+fn check_shape(path: &Path, width: usize, height: usize) -> Result<()> {
+    if width == 0 || height == 0 || width != 2 * height {
+        let ratio = if width == 0 || height == 0 {
+            "empty".to_owned()
+        } else {
+            let g = gcd(width, height);
+            format!("{}:{}", width / g, height / g)
+        };
+        return Err(Error::file(
+            path,
+            format!(
+                "a lat-long environment map must be twice as wide as it is tall (2:1); \
+                 this one is {width}×{height} ({ratio})"
+            ),
+        ));
+    }
+    Ok(())
 }
 
 fn gcd(a: usize, b: usize) -> usize {

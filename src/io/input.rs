@@ -1,7 +1,7 @@
 //! Reading input files, bounded. Every file the engine reads goes through here or through
 //! [`open_input`]: only regular files (a FIFO would block forever, `/dev/zero` never ends), at
 //! most a stated size, said in the error. Sizes declared inside a file (an image's width and
-//! height) are checked against [`MEMORY_BUDGET`] with [`check_budget`] before anything is
+//! height) are checked against the [`memory_budget`] with [`check_budget`] before anything is
 //! allocated for them.
 
 use crate::error::{Error, Result};
@@ -9,8 +9,45 @@ use std::fs::File;
 use std::io::Read;
 use std::path::Path;
 
-/// The most memory one allocation driven by an input may take: a basis, a map, a mesh.
+/// The default [`memory_budget`]: 8 GiB.
 pub const MEMORY_BUDGET: u64 = 8 << 30;
+
+/// The most memory one allocation driven by an input may take (a basis, a map, an image):
+/// `RELIGHT_MEMORY_BUDGET` when it is set to a size (bytes, or a number with a `K`, `M` or `G`
+/// suffix, binary units), else [`MEMORY_BUDGET`]. Read once per process.
+pub fn memory_budget() -> u64 {
+    *BUDGET.get_or_init(|| match std::env::var("RELIGHT_MEMORY_BUDGET") {
+        Err(_) => MEMORY_BUDGET,
+        Ok(text) => parse_size(&text).unwrap_or_else(|| {
+            super::warn(&format!(
+                "RELIGHT_MEMORY_BUDGET '{text}' is not a size (e.g. 2G, 512M): using {}",
+                size(MEMORY_BUDGET)
+            ));
+            MEMORY_BUDGET
+        }),
+    })
+}
+
+static BUDGET: std::sync::OnceLock<u64> = std::sync::OnceLock::new();
+
+/// Sets the [`memory_budget`] for this process, if nothing has read it yet; returns whether it
+/// took effect. (The fuzz drivers lower it below what their allocator allows.)
+pub fn set_memory_budget(bytes: u64) -> bool {
+    BUDGET.set(bytes).is_ok()
+}
+
+/// `512M`, `2G`, `4096`: a positive size in bytes.
+fn parse_size(text: &str) -> Option<u64> {
+    let text = text.trim();
+    let (number, shift) = match text.char_indices().last()? {
+        (i, 'K' | 'k') => (&text[..i], 10),
+        (i, 'M' | 'm') => (&text[..i], 20),
+        (i, 'G' | 'g') => (&text[..i], 30),
+        _ => (text, 0),
+    };
+    let n: u64 = number.trim().parse().ok()?;
+    (n > 0).then(|| n.checked_mul(1 << shift)).flatten()
+}
 
 /// The largest text input (scene, lighting, sweep, trade CSV): far beyond any hand-written file.
 pub const TEXT_CAP: u64 = 64 << 20;
@@ -81,13 +118,14 @@ pub fn read_text(path: &Path, what: &str) -> Result<String> {
 }
 
 /// Checks that `bytes` for `what` (which names the sizes, e.g. "a 200000×100000 map") fit in
-/// [`MEMORY_BUDGET`].
+/// the [`memory_budget`].
 pub fn check_budget(origin: &str, what: &str, bytes: u128) -> Result<()> {
-    if bytes > MEMORY_BUDGET as u128 {
+    let budget = memory_budget();
+    if bytes > budget as u128 {
         return Err(Error::Invalid(format!(
             "{origin}: {what} needs {}, over the memory budget of {}",
             size(bytes),
-            size(MEMORY_BUDGET as u128)
+            size(budget)
         )));
     }
     Ok(())
@@ -122,5 +160,10 @@ mod tests {
         assert_eq!(size(64u64 << 20), "64 MiB");
         assert_eq!(size(3u64 << 29), "1.5 GiB");
         assert_eq!(size(1u128 << 70), "1 ZiB");
+        assert_eq!(parse_size("512M"), Some(512 << 20));
+        assert_eq!(parse_size("2G"), Some(2 << 30));
+        assert_eq!(parse_size("4096"), Some(4096));
+        assert_eq!(parse_size("0"), None);
+        assert_eq!(parse_size("lots"), None);
     }
 }

@@ -8,7 +8,8 @@ mod output;
 
 pub use atomic::{remove_temporaries_on_interrupt, write_atomic, INTERRUPTED_EXIT};
 pub use input::{
-    check_budget, open_input, read_input, read_text, size, BINARY_CAP, MEMORY_BUDGET, TEXT_CAP,
+    check_budget, memory_budget, open_input, read_input, read_text, set_memory_budget, size,
+    BINARY_CAP, MEMORY_BUDGET, TEXT_CAP,
 };
 pub use output::{
     check_exposure, read_exr_rgb, save_image, srgb_encode, to_srgb8, OutputFormat, MAX_EXPOSURE,

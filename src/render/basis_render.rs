@@ -70,7 +70,6 @@ impl PixelLayout {
     }
 }
 
-/// An error if the basis would take more than [`BASIS_MEMORY_BUDGET`].
 /// A basis needs at least one term, and its images must fit the memory budget (checked before
 /// anything is allocated).
 fn check_memory_budget(scene: &Scene, layout: &PixelLayout) -> Result<()> {

@@ -10,9 +10,19 @@ use proptest::prelude::*;
 use std::path::{Path, PathBuf};
 
 /// The largest single allocation a loader may make on fuzzed input: every size a file declares
-/// is checked against the 8 GiB budget, but no input here is legitimately larger than a few
-/// MiB, so anything past 1 GiB is a size trusted before it was checked.
+/// is checked against the memory budget, which the drivers lower to [`FUZZ_BUDGET`] (no input
+/// here is legitimately larger than a few MiB), so an allocation past 1 GiB is a size trusted
+/// before it was checked.
 pub const ALLOCATION_CAP: usize = 1 << 30;
+
+/// The memory budget under fuzzing: well below [`ALLOCATION_CAP`].
+pub const FUZZ_BUDGET: u64 = 256 << 20;
+
+/// Lowers the engine's memory budget to [`FUZZ_BUDGET`]; call before any loader runs.
+pub fn limit_budget() {
+    relight::io::set_memory_budget(FUZZ_BUDGET);
+    assert_eq!(relight::io::memory_budget(), FUZZ_BUDGET);
+}
 
 /// One loader under test.
 pub struct Target {
