@@ -1,4 +1,5 @@
-//! The basis file: a multi-layer EXR that reads back bit-exactly, with the scene's defaults.
+//! The basis file: an EXR with one named layer per term, in either layout, that reads back
+//! bit-exactly with the scene's defaults; files of the release before still load.
 
 mod common;
 use common::*;
