@@ -135,26 +135,9 @@ fn image_headers_declaring_huge_sizes_are_refused_before_allocating() {
     let small = dir.path().join("small.exr");
     let map = relight::environment::LatLong::from_fn(16, 8, |_| glam::Vec3::ONE);
     relight::environment::save_map(&map, &small).unwrap();
-    let mut bytes = std::fs::read(&small).unwrap();
-    let at = bytes
-        .windows(16)
-        .position(|w| w == b"dataWindow\0box2i")
-        .unwrap()
-        + 17
-        + 4;
-    bytes[at + 8..at + 12].copy_from_slice(&199_999i32.to_le_bytes());
-    bytes[at + 12..at + 16].copy_from_slice(&99_999i32.to_le_bytes());
-    write(dir.path(), "big.exr", &bytes);
+    write(dir.path(), "big.exr", huge_data_window(&small));
     // The same window in a basis file's first part.
-    let mut basis = std::fs::read(root().join("tests/data/basis_v3_single.exr")).unwrap();
-    let at = basis
-        .windows(16)
-        .position(|w| w == b"dataWindow\0box2i")
-        .unwrap()
-        + 17
-        + 4;
-    basis[at + 8..at + 12].copy_from_slice(&199_999i32.to_le_bytes());
-    basis[at + 12..at + 16].copy_from_slice(&99_999i32.to_le_bytes());
+    let basis = huge_data_window(&root().join("tests/data/basis_v3_single.exr"));
     write(dir.path(), "big_basis.exr", basis);
     fails(
         dir.path(),
@@ -169,6 +152,17 @@ fn image_headers_declaring_huge_sizes_are_refused_before_allocating() {
             "a 200000×100000 environment map needs 447.0 GiB, over the memory budget",
         ],
     );
+}
+
+/// The bytes of the EXR at `path` with its first data window stretched to 200000 × 100000
+/// (`dataWindow`, type `box2i`, size 16: xMin, yMin, xMax, yMax as little-endian i32).
+fn huge_data_window(path: &Path) -> Vec<u8> {
+    let mut bytes = std::fs::read(path).unwrap();
+    let key = b"dataWindow\0box2i\0";
+    let at = bytes.windows(key.len()).position(|w| w == key).unwrap() + key.len() + 4;
+    bytes[at + 8..at + 12].copy_from_slice(&199_999i32.to_le_bytes());
+    bytes[at + 12..at + 16].copy_from_slice(&99_999i32.to_le_bytes());
+    bytes
 }
 
 #[cfg(unix)]
