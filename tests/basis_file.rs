@@ -82,6 +82,18 @@ fn a_disabled_default_survives_the_file() {
 use relight::basis::{Layout, Rank};
 use std::path::{Path, PathBuf};
 
+/// The terms of `tests/data/old_basis.toml`, in weight order.
+const FIXTURE_TERMS: [&str; 8] = [
+    "light.key",
+    "light.fill",
+    "light.sun",
+    "ambient",
+    "sh.0.0",
+    "sh.1.-1",
+    "sh.1.0",
+    "sh.1.1",
+];
+
 /// The basis files and relit images written by the release before the single-part layout.
 fn data(name: &str) -> PathBuf {
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data")).join(name)
@@ -206,22 +218,12 @@ fn multipart_layout_keeps_one_part_per_layer() {
         .unwrap();
     let parts = parts(&path);
     let names: Vec<&str> = parts.iter().map(|p| p.0.as_str()).collect();
-    assert_eq!(
-        names,
-        [
-            "light.key",
-            "light.fill",
-            "light.sun",
-            "ambient",
-            "sh.0.0",
-            "sh.1.-1",
-            "sh.1.0",
-            "sh.1.1",
-            "env.direction",
-            "env.throughput",
-            "env.map"
-        ]
-    );
+    let expected: Vec<&str> = FIXTURE_TERMS
+        .iter()
+        .copied()
+        .chain(["env.direction", "env.throughput", "env.map"])
+        .collect();
+    assert_eq!(names, expected);
     assert!(parts.iter().all(|p| p.2 == ["B", "G", "R"]), "{parts:?}");
 }
 
@@ -243,19 +245,7 @@ fn bases_written_by_the_release_before_still_load_and_relight_as_they_did() {
     ] {
         let basis = BasisSet::load(&data(basis)).unwrap();
         assert_eq!(basis.mixing.is_some(), compressed);
-        assert_eq!(
-            basis.layer_names(),
-            [
-                "light.key",
-                "light.fill",
-                "light.sun",
-                "ambient",
-                "sh.0.0",
-                "sh.1.-1",
-                "sh.1.0",
-                "sh.1.1"
-            ]
-        );
+        assert_eq!(basis.layer_names(), FIXTURE_TERMS);
         let relit = basis.relight_rig(&basis.rig).unwrap();
         let before = relight::io::read_exr_rgb(&data(image)).unwrap();
         let bits =

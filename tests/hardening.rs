@@ -2,7 +2,6 @@
 //! each gives one `error:` line naming the file, line and key (or the option), with numbers in
 //! short form — never a panic, a hang, an abort or a silently wrong output.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -170,11 +169,19 @@ fn huge_data_window(path: &Path) -> Vec<u8> {
 fn devices_and_fifos_are_refused_without_being_read() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    assert!(Command::new("mkfifo")
-        .arg(d.join("fifo"))
-        .status()
-        .unwrap()
-        .success());
+    for fifo in ["fifo", "fifo.exr"] {
+        assert!(Command::new("mkfifo")
+            .arg(d.join(fifo))
+            .status()
+            .unwrap()
+            .success());
+    }
+    // A map is chosen by its extension: a FIFO named like one is refused unopened too.
+    fails(
+        d,
+        &["sh", "project", "fifo.exr", "--order", "1"],
+        &["fifo.exr", "not a regular file"],
+    );
     write(d, "basis_src.toml", demo_scene());
     assert!(run(d, &["render", "basis_src.toml", "-o", "b.exr"])
         .status
@@ -193,11 +200,6 @@ fn devices_and_fifos_are_refused_without_being_read() {
             &[input, not_regular],
         );
         fails(d, &["info", input], &[input]);
-        fails(
-            d,
-            &["sh", "project", &format!("{input}.exr"), "--order", "1"],
-            &[],
-        );
         // As a mesh and a MERL table named by a scene.
         scene_with(
             d,
@@ -493,8 +495,8 @@ fn messages_name_the_full_key_and_print_numbers_short() {
 
 #[test]
 fn a_half_written_output_is_never_left_behind_by_a_failed_write() {
-    // The basis write fails on a full "disk" stand-in (a folder in place of the target's parent
-    // is not writable as a file): nothing is left, not even a temporary.
+    // The basis cannot be written (its folder does not exist): the render fails after all its
+    // work, and nothing is left beside the scene, not even a temporary.
     let dir = tempfile::tempdir().unwrap();
     write(dir.path(), "s.toml", demo_scene());
     fails(
@@ -507,7 +509,6 @@ fn a_half_written_output_is_never_left_behind_by_a_failed_write() {
         .map(|e| e.unwrap().file_name())
         .collect();
     assert_eq!(names.len(), 1, "{names:?}");
-    let _ = std::io::stdout().flush();
 }
 
 #[test]

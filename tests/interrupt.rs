@@ -34,6 +34,18 @@ fn run_and_terminate(dir: &Path, args: &[&str], delay: Duration) -> Option<i32> 
     child.wait().unwrap().code()
 }
 
+/// Runs `args` in `dir` to completion (it must succeed) and returns how long it took.
+fn timed_run(dir: &Path, args: &[&str]) -> Duration {
+    let start = Instant::now();
+    assert!(relight()
+        .args(args)
+        .current_dir(dir)
+        .status()
+        .unwrap()
+        .success());
+    start.elapsed()
+}
+
 /// `n` delays spread over `(0, total)`, at the golden-ratio sequence's points (so they fall at
 /// uneven places in every phase of the run).
 fn delays(total: Duration, n: usize) -> Vec<Duration> {
@@ -49,14 +61,7 @@ fn sigterm_during_render_leaves_no_partial_basis() {
     let text = two_spheres(720, 540, 1) + &ambient([0.05, 0.05, 0.05]);
     std::fs::write(dir.path().join("scene.toml"), text).unwrap();
     let args = ["render", "scene.toml", "-o", "basis.exr"];
-    let start = Instant::now();
-    assert!(relight()
-        .args(args)
-        .current_dir(dir.path())
-        .status()
-        .unwrap()
-        .success());
-    let total = start.elapsed();
+    let total = timed_run(dir.path(), &args);
     let reference = BasisSet::load(&dir.path().join("basis.exr")).unwrap();
     let bits = |b: &BasisSet| b.data.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
     let mut interrupted = 0;
@@ -93,21 +98,9 @@ fn sigterm_during_sweep_leaves_only_complete_frames() {
         "frames = 40\nparameter = \"light.key.intensity\"\nfrom = 0.0\nto = 30.0\nformat = \"exr\"\n",
     )
     .unwrap();
-    assert!(relight()
-        .args(["render", "scene.toml", "-o", "basis.exr"])
-        .current_dir(dir.path())
-        .status()
-        .unwrap()
-        .success());
+    timed_run(dir.path(), &["render", "scene.toml", "-o", "basis.exr"]);
     let args = ["sweep", "basis.exr", "fade.toml", "-o", "frames"];
-    let start = Instant::now();
-    assert!(relight()
-        .args(args)
-        .current_dir(dir.path())
-        .status()
-        .unwrap()
-        .success());
-    let total = start.elapsed();
+    let total = timed_run(dir.path(), &args);
     let frames = dir.path().join("frames");
     let complete: Vec<_> = (0..40)
         .map(|i| relight::io::read_exr_rgb(&frames.join(format!("frame_{i:04}.exr"))).unwrap())
