@@ -1,34 +1,101 @@
-//! The relight kernel against the memory-bandwidth limits of the machine, in one run on the same
-//! buffers. For each (size, K) group, reported as GB/s of the basis bytes each variant reads:
-//! - `read_only`: a parallel reduction that reads every f32 basis float once and writes nothing —
-//!   the bandwidth limit of a relight, which must read every basis byte;
-//! - `memcpy`: a parallel copy of the basis (counts the bytes copied; it also writes them);
-//! - `f32`: the kernel on the f32 basis; `f16`: on the same basis stored as half floats (half
-//!   the bytes; its throughput is counted in f32-equivalent bytes so frames/s compare directly);
-//! - `rank_K/4`: the kernel on a rank-K/4 compression (K/4 component images + mixing);
-//! - `naive`: a per-pixel loop over all K terms (no blocking), the straightforward weighted sum.
+//! The relight kernel against the machine's bandwidth limit, and the sweep path, in one run.
 //!
-//! All buffers are allocated once per group, outside the timed closures.
+//! ```text
+//! cargo bench --bench relight                        # the tables below, printed as markdown
+//! cargo bench --bench relight -- --json results.json # also as JSON (tools/numpy_relight.py)
+//! cargo bench --bench relight -- --quick             # 5 rounds instead of 25 (a smoke run)
+//! cargo bench --bench relight -- --only sweep        # one table: `kernel` or `sweep`
+//! ```
+//!
+//! **Kernel table** (1024², K = 9, 25, 64, and 512² at K = 8, 25). All variants of one size run
+//! round-robin on the same buffers, `rounds` times, and the median of each is reported, so a
+//! slow spell of the machine falls on all of them alike. The readers, candidates for the limit:
+//! - `read_1`: a parallel sum over the basis in one stream per core, 64 floats per step into 8
+//!   independent AVX accumulators (AVX-512 below when the CPU has it, otherwise portable);
+//! - `read_4`: the same sum in the kernel's access pattern (4 terms' streams at once, per
+//!   192 KiB chunk of the image);
+//! - `read_512`: `read_1` with 16-lane AVX-512 loads (x86-64 with AVX-512F only).
+//!
+//! **The limit** is the fastest reader's GB/s. Each kernel is reported in ms, in GB/s of the
+//! bytes it must read (f16: half of f32's; rank r: r images) and as a fraction of the limit;
+//! `memcpy` (reads and writes) and the `naive` per-pixel loop are references, not limits.
+//! The basis buffers are in huge pages, as the library allocates them (`relight::basis::buffer`).
+//!
+//! **Sweep table**: frames/s of `Relighter::sweep` for an environment turntable on a basis of
+//! SH terms with a direction term (half the pixels see the sky), per frame: the weights (SH
+//! rotation of the coefficients), the kernel and the direction term, each timed alone.
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use rayon::prelude::*;
-use relight::basis::{BasisMeta, Rank};
-use relight::lighting::{LightSetting, LightType, Rig, Weight};
-use relight::Relighter;
-use relight::{BasisSet, Image, Precision, TermId};
+use relight::basis::{buffer, Background, BasisMeta, Rank};
+use relight::environment::load_map;
+use relight::light::EnvironmentSource;
+use relight::lighting::{EnvironmentSetting, Rig, Sweep, SweepParameter, Weight};
+use relight::{BasisSet, Image, Precision, Relighter, TermId};
 use std::hint::black_box;
-use std::time::Duration;
+use std::path::Path;
+use std::sync::Arc;
+use std::time::Instant;
 
-/// Floats per rayon task in the read-only and memcpy passes (256 KiB).
-const PASS_CHUNK: usize = 64 * 1024;
-/// Independent accumulators in the read-only pass.
-const LANES: usize = 8;
+/// Floats per rayon task in the single-stream readers and memcpy (1 MiB).
+const PASS_CHUNK: usize = 256 * 1024;
+/// Floats per image chunk in the 4-stream reader: the kernel's chunk.
+const PATTERN_CHUNK: usize = 3 * 16384;
+
+/// One measured variant: its name, the bytes it reads, and its closure.
+struct Variant<'a> {
+    name: String,
+    bytes: usize,
+    run: Box<dyn FnMut() + 'a>,
+}
+
+/// A variant's result: median and fastest time (ms) over the rounds, and its bytes.
+struct Timing {
+    name: String,
+    bytes: usize,
+    median_ms: f64,
+    min_ms: f64,
+}
+
+impl Timing {
+    fn gb_per_s(&self) -> f64 {
+        self.bytes as f64 / self.median_ms / 1e6
+    }
+}
+
+/// Runs every variant `rounds` times, one of each per round (after two warm-up rounds).
+fn round_robin(mut variants: Vec<Variant<'_>>, rounds: usize) -> Vec<Timing> {
+    for v in variants.iter_mut() {
+        (v.run)();
+        (v.run)();
+    }
+    let mut times = vec![Vec::with_capacity(rounds); variants.len()];
+    for _ in 0..rounds {
+        for (v, t) in variants.iter_mut().zip(&mut times) {
+            let start = Instant::now();
+            (v.run)();
+            t.push(start.elapsed().as_secs_f64() * 1e3);
+        }
+    }
+    variants
+        .into_iter()
+        .zip(times)
+        .map(|(v, mut t)| {
+            t.sort_by(f64::total_cmp);
+            Timing {
+                name: v.name,
+                bytes: v.bytes,
+                median_ms: t[t.len() / 2],
+                min_ms: t[0],
+            }
+        })
+        .collect()
+}
 
 /// A basis of K smooth, non-trivial, correlated images (as rendered terms are): term k is a
 /// mixture of a few spatial patterns, plus a little per-pixel hash noise.
-fn synthetic_basis(size: usize, k: usize) -> BasisSet {
-    let n = size * size * 3;
-    let mut data = vec![0.0f32; k * n];
+fn synthetic_basis(size: usize, terms: Vec<TermId>, rig: Rig) -> BasisSet {
+    let (n, k) = (size * size * 3, terms.len());
+    let mut data = buffer::zeroed::<f32>(k * n);
     data.par_chunks_mut(n).enumerate().for_each(|(t, image)| {
         for (i, v) in image.iter_mut().enumerate() {
             let (p, c) = (i / 3, i % 3);
@@ -45,15 +112,6 @@ fn synthetic_basis(size: usize, k: usize) -> BasisSet {
                 + 0.01 * h;
         }
     });
-    let lights = (0..k)
-        .map(|t| LightSetting {
-            name: format!("l{t}"),
-            kind: LightType::Point,
-            intensity: 1.0 + t as f32 * 0.1,
-            color: glam::Vec3::ONE,
-            enabled: true,
-        })
-        .collect();
     BasisSet {
         meta: BasisMeta {
             width: size as u32,
@@ -61,32 +119,116 @@ fn synthetic_basis(size: usize, k: usize) -> BasisSet {
             spp: 1,
             seed: 0,
         },
-        rig: Rig {
-            lights,
-            ambient: None,
-            environment: None,
-        },
-        terms: (0..k).map(TermId::Light).collect(),
+        rig,
+        terms,
         data: ndarray::Array4::from_shape_vec((k, size, size, 3), data).unwrap(),
         background: None,
         mixing: None,
     }
 }
 
-/// Reads every float of `data` once, in parallel; returns their sum (so nothing can be elided).
-fn read_only_sum(data: &[f32]) -> f32 {
-    data.par_chunks(PASS_CHUNK)
-        .map(|chunk| {
-            let mut acc = [0.0f32; LANES];
-            let mut it = chunk.chunks_exact(LANES);
-            for v in &mut it {
-                for j in 0..LANES {
-                    acc[j] += v[j];
+fn point_lights(k: usize) -> (Vec<TermId>, Rig) {
+    let lights = (0..k)
+        .map(|t| relight::lighting::LightSetting {
+            name: format!("l{t}"),
+            kind: relight::lighting::LightType::Point,
+            intensity: 1.0 + t as f32 * 0.1,
+            color: glam::Vec3::ONE,
+            enabled: true,
+        })
+        .collect();
+    let rig = Rig {
+        lights,
+        ambient: None,
+        environment: None,
+    };
+    ((0..k).map(TermId::Light).collect(), rig)
+}
+
+/// The sum of `chunk` in one stream: AVX-512 (16 lanes) or AVX (8 lanes) loads into 8
+/// independent accumulators, 64/128 floats per step; portable elsewhere.
+fn sum_stream(chunk: &[f32], wide: bool) -> f32 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if wide && std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: AVX-512F is present (checked just above).
+            return unsafe { simd::sum_avx512(chunk) };
+        }
+        if !wide && std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: AVX is present (checked just above).
+            return unsafe { simd::sum_streams_avx(&[chunk]) };
+        }
+    }
+    let mut acc = [0.0f32; 16];
+    let mut it = chunk.chunks_exact(16);
+    for v in &mut it {
+        for j in 0..16 {
+            acc[j] += v[j];
+        }
+    }
+    acc.iter().sum::<f32>() + it.remainder().iter().sum::<f32>()
+}
+
+/// The sum of the 4-stream reader over one image chunk: terms `t..t+4` side by side.
+fn sum_pattern(data: &[f32], n: usize, k: usize, start: usize, len: usize) -> f32 {
+    let mut total = 0.0;
+    for t in (0..k).step_by(4) {
+        let streams: Vec<&[f32]> = (t..k.min(t + 4))
+            .map(|j| &data[j * n + start..][..len])
+            .collect();
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: AVX is present (checked just above).
+            total += unsafe { simd::sum_streams_avx(&streams) };
+            continue;
+        }
+        total += streams.iter().map(|s| sum_stream(s, false)).sum::<f32>();
+    }
+    total
+}
+
+#[cfg(target_arch = "x86_64")]
+mod simd {
+    use std::arch::x86_64::*;
+
+    /// Sums up to 4 equally long streams read side by side, 8 AVX accumulators per step.
+    #[target_feature(enable = "avx")]
+    pub unsafe fn sum_streams_avx(streams: &[&[f32]]) -> f32 {
+        let len = streams[0].len();
+        let whole = len - len % 64;
+        let mut acc = [_mm256_setzero_ps(); 8];
+        let mut i = 0;
+        while i < whole {
+            for s in streams {
+                let p = s.as_ptr().add(i);
+                for (j, a) in acc.iter_mut().enumerate() {
+                    *a = _mm256_add_ps(*a, _mm256_loadu_ps(p.add(8 * j)));
                 }
             }
-            acc.iter().sum::<f32>() + it.remainder().iter().sum::<f32>()
-        })
-        .sum()
+            i += 64;
+        }
+        let mut lanes = [0.0f32; 8];
+        let sum = acc[1..].iter().fold(acc[0], |s, a| _mm256_add_ps(s, *a));
+        _mm256_storeu_ps(lanes.as_mut_ptr(), sum);
+        let tail: f32 = streams.iter().flat_map(|s| &s[whole..]).sum();
+        lanes.iter().sum::<f32>() + tail
+    }
+
+    /// One stream, 8 AVX-512 accumulators of 16 lanes.
+    #[target_feature(enable = "avx512f")]
+    pub unsafe fn sum_avx512(c: &[f32]) -> f32 {
+        let whole = c.len() - c.len() % 128;
+        let mut acc = [_mm512_setzero_ps(); 8];
+        let mut i = 0;
+        while i < whole {
+            for (j, a) in acc.iter_mut().enumerate() {
+                *a = _mm512_add_ps(*a, _mm512_loadu_ps(c.as_ptr().add(i + 16 * j)));
+            }
+            i += 128;
+        }
+        let sum = acc[1..].iter().fold(acc[0], |s, a| _mm512_add_ps(s, *a));
+        _mm512_reduce_add_ps(sum) + c[whole..].iter().sum::<f32>()
+    }
 }
 
 /// The straightforward weighted sum: per pixel, per channel, a loop over all terms.
@@ -106,74 +248,278 @@ fn naive(basis: &[f32], weights: &[Weight], out: &mut [f32], size: usize) {
         });
 }
 
-fn bench_relight(c: &mut Criterion) {
-    // 512² and 1024² at K = 8 and 25 (the core issue's sizes), and 1024² at K = 9, 25, 64.
-    for (size, k) in [
-        (512usize, 8usize),
-        (512, 25),
-        (1024, 8),
-        (1024, 9),
-        (1024, 25),
-        (1024, 64),
-    ] {
-        let basis = synthetic_basis(size, k);
-        let weights: Vec<Weight> = (0..k)
-            .map(|t| [0.5 + 0.03 * t as f32, 1.0 - 0.01 * t as f32, 0.25])
-            .collect();
-        let f32_relighter = Relighter::new(&basis, Precision::F32).unwrap();
-        let f16_relighter = Relighter::new(&basis, Precision::F16).unwrap();
-        let compressed = basis.compress(Rank::Fixed((k / 4).max(1))).unwrap();
-        let rank_relighter = Relighter::new(&compressed, Precision::F32).unwrap();
-        let mut image = Image::new(size as u32, size as u32);
-        let flat = basis.data.as_slice().unwrap();
-        let mut copy = vec![0.0f32; flat.len()];
-        let bytes = (flat.len() * 4) as u64;
+/// Measures one (size, K): readers, memcpy, the f32/f16/rank-K/4 kernels and the naive loop.
+fn kernel_group(size: usize, k: usize, rounds: usize) -> Vec<Timing> {
+    let (terms, rig) = point_lights(k);
+    let basis = synthetic_basis(size, terms, rig);
+    let weights: Vec<Weight> = (0..k)
+        .map(|t| [0.5 + 0.03 * t as f32, 1.0 - 0.01 * t as f32, 0.25])
+        .collect();
+    let f32_relighter = Relighter::new(&basis, Precision::F32).unwrap();
+    let f16_relighter = Relighter::new(&basis, Precision::F16).unwrap();
+    let rank = (k / 4).max(1);
+    let compressed = basis.compress(Rank::Fixed(rank)).unwrap();
+    let rank_relighter = Relighter::new(&compressed, Precision::F32).unwrap();
+    let flat = basis.data.as_slice().unwrap();
+    let n = size * size * 3;
+    let bytes = flat.len() * 4;
+    let mut copy = buffer::zeroed::<f32>(flat.len());
+    let weights = &weights;
 
-        let mut group = c.benchmark_group(format!("relight/{size}x{size}/K{k}"));
-        group
-            .measurement_time(Duration::from_secs(3))
-            .warm_up_time(Duration::from_secs(1))
-            .sample_size(20);
-        group.throughput(Throughput::Bytes(bytes));
-        group.bench_function(BenchmarkId::from_parameter("read_only"), |b| {
-            b.iter(|| black_box(read_only_sum(black_box(flat))))
-        });
-        group.bench_function(BenchmarkId::from_parameter("memcpy"), |b| {
-            b.iter(|| {
-                copy.par_chunks_mut(PASS_CHUNK)
-                    .zip(flat.par_chunks(PASS_CHUNK))
-                    .for_each(|(d, s)| d.copy_from_slice(s));
-                black_box(&mut copy);
-            })
-        });
-        for (name, relighter) in [
-            ("f32", &f32_relighter),
-            ("f16", &f16_relighter),
-            ("rank_K/4", &rank_relighter),
-        ] {
-            group.bench_function(BenchmarkId::from_parameter(name), |b| {
-                b.iter(|| {
-                    relighter
-                        .relight_into(black_box(&weights), &mut image)
-                        .unwrap();
-                    black_box(&mut image);
-                })
-            });
-        }
-        group.bench_function(BenchmarkId::from_parameter("naive"), |b| {
-            b.iter(|| {
-                naive(
-                    black_box(flat),
-                    black_box(&weights),
-                    image.as_mut_slice(),
-                    size,
+    let mut variants = vec![
+        Variant {
+            name: "read_1".into(),
+            bytes,
+            run: Box::new(|| {
+                black_box(
+                    flat.par_chunks(PASS_CHUNK)
+                        .map(|c| sum_stream(c, false))
+                        .sum::<f32>(),
                 );
-                black_box(&mut image);
-            })
+            }),
+        },
+        Variant {
+            name: "read_4".into(),
+            bytes,
+            run: Box::new(move || {
+                let chunks = n.div_ceil(PATTERN_CHUNK);
+                black_box(
+                    (0..chunks)
+                        .into_par_iter()
+                        .map(|c| {
+                            let start = c * PATTERN_CHUNK;
+                            sum_pattern(flat, n, k, start, PATTERN_CHUNK.min(n - start))
+                        })
+                        .sum::<f32>(),
+                );
+            }),
+        },
+    ];
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        variants.push(Variant {
+            name: "read_512".into(),
+            bytes,
+            run: Box::new(|| {
+                black_box(
+                    flat.par_chunks(PASS_CHUNK)
+                        .map(|c| sum_stream(c, true))
+                        .sum::<f32>(),
+                );
+            }),
         });
-        group.finish();
+    }
+    variants.push(Variant {
+        name: "memcpy".into(),
+        bytes,
+        run: Box::new(move || {
+            copy.par_chunks_mut(PASS_CHUNK)
+                .zip(flat.par_chunks(PASS_CHUNK))
+                .for_each(|(d, s)| d.copy_from_slice(s));
+            black_box(&mut copy);
+        }),
+    });
+    for (name, relighter, read) in [
+        ("f32", &f32_relighter, bytes),
+        ("f16", &f16_relighter, bytes / 2),
+        ("rank_K/4", &rank_relighter, bytes / k * rank),
+    ] {
+        let mut image = Image::new(size as u32, size as u32);
+        variants.push(Variant {
+            name: name.into(),
+            bytes: read,
+            run: Box::new(move || {
+                relighter
+                    .relight_into(black_box(weights), &mut image)
+                    .unwrap();
+                black_box(&mut image);
+            }),
+        });
+    }
+    let mut image = Image::new(size as u32, size as u32);
+    variants.push(Variant {
+        name: "naive".into(),
+        bytes,
+        run: Box::new(move || {
+            naive(flat, weights, image.as_mut_slice(), size);
+            black_box(&mut image);
+        }),
+    });
+    round_robin(variants, rounds)
+}
+
+/// Pinhole directions for a `size²` image (60° field of view, looking along −z) and the
+/// throughput of the direction term: one where the ray looks above −0.1 (sky), else zero.
+fn background(size: usize) -> Background {
+    let mut directions = ndarray::Array3::<f32>::zeros((size, size, 3));
+    let mut throughput = ndarray::Array3::<f32>::zeros((size, size, 3));
+    let half = (30f32).to_radians().tan();
+    for y in 0..size {
+        for x in 0..size {
+            let (u, v) = (
+                (2.0 * (x as f32 + 0.5) / size as f32 - 1.0) * half,
+                (1.0 - 2.0 * (y as f32 + 0.5) / size as f32) * half,
+            );
+            let d = glam::Vec3::new(u, v + 0.05, -1.0).normalize();
+            for c in 0..3 {
+                directions[[y, x, c]] = d[c];
+                throughput[[y, x, c]] = if d.y > -0.1 { 1.0 } else { 0.0 };
+            }
+        }
+    }
+    Background {
+        directions,
+        throughput,
     }
 }
 
-criterion_group!(benches, bench_relight);
-criterion_main!(benches);
+/// Measures an environment turntable of `frames` frames at SH order `order`.
+fn sweep_group(size: usize, order: u32, frames: usize, rounds: usize) -> Vec<Timing> {
+    let map = load_map(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/env/city.exr"))
+        .expect("scenes/env/city.exr");
+    let source = EnvironmentSource::Map {
+        map: Arc::new(map),
+        origin: "city.exr".into(),
+    };
+    let rig = Rig {
+        lights: Vec::new(),
+        ambient: None,
+        environment: Some(EnvironmentSetting::new(&source, order as usize)),
+    };
+    let terms: Vec<TermId> = (0..=order)
+        .flat_map(|l| (-(l as i32)..=l as i32).map(move |m| TermId::Sh { l, m }))
+        .collect();
+    let mut basis = synthetic_basis(size, terms, rig);
+    basis.background = Some(background(size));
+    let sweep = Sweep {
+        parameter: SweepParameter::EnvironmentRotation {
+            axis: glam::Vec3::Y,
+        },
+        from: glam::Vec3::ZERO,
+        to: glam::Vec3::splat(360.0),
+        frames,
+        endpoint: false,
+    };
+    let f32_relighter = Relighter::new(&basis, Precision::F32).unwrap();
+    let f16_relighter = Relighter::new(&basis, Precision::F16).unwrap();
+    let rigs: Vec<Rig> = sweep.rigs(&basis.rig).map(|r| r.unwrap()).collect();
+    let (basis, sweep, rigs) = (&basis, &sweep, &rigs);
+    let (f32_relighter, f16_relighter) = (&f32_relighter, &f16_relighter);
+    let mut variants = Vec::new();
+    for (name, relighter) in [("sweep_f32", f32_relighter), ("sweep_f16", f16_relighter)] {
+        variants.push(Variant {
+            name: name.into(),
+            bytes: 0,
+            run: Box::new(move || {
+                relighter
+                    .sweep(&basis.rig, sweep, |_, image| {
+                        black_box(image);
+                        Ok(())
+                    })
+                    .unwrap();
+            }),
+        });
+    }
+    variants.push(Variant {
+        name: "weights".into(),
+        bytes: 0,
+        run: Box::new(move || {
+            for rig in rigs {
+                black_box(rig.weights(&basis.terms));
+            }
+        }),
+    });
+    let all_weights: Vec<Vec<Weight>> = rigs.iter().map(|r| r.weights(&basis.terms)).collect();
+    let mut image = Image::new(size as u32, size as u32);
+    variants.push(Variant {
+        name: "kernel_f32".into(),
+        bytes: 0,
+        run: Box::new(move || {
+            for w in &all_weights {
+                f32_relighter.relight_into(w, &mut image).unwrap();
+                black_box(&mut image);
+            }
+        }),
+    });
+    let mut image = Image::new(size as u32, size as u32);
+    variants.push(Variant {
+        name: "direction_term".into(),
+        bytes: 0,
+        run: Box::new(move || {
+            for rig in rigs {
+                basis.add_background(rig, &mut image).unwrap();
+                black_box(&mut image);
+            }
+        }),
+    });
+    round_robin(variants, rounds)
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let json = args
+        .iter()
+        .position(|a| a == "--json")
+        .map(|i| args.get(i + 1).expect("--json needs a path").clone());
+    let rounds = if args.iter().any(|a| a == "--quick") {
+        5
+    } else {
+        25
+    };
+    let only = args
+        .iter()
+        .position(|a| a == "--only")
+        .map(|i| args.get(i + 1).expect("--only kernel|sweep").as_str());
+    let threads = rayon::current_num_threads();
+    println!("relight kernel, {threads} threads, median of {rounds} round-robin rounds");
+    println!("\n| size | K | variant | ms (median) | ms (min) | GB/s read | of the limit |");
+    println!("|---|---|---|---|---|---|---|");
+    let mut records = Vec::new();
+    let kernel_sizes = [(1024, 9), (1024, 25), (1024, 64), (512, 8), (512, 25)];
+    for (size, k) in kernel_sizes.into_iter().filter(|_| only != Some("sweep")) {
+        let timings = kernel_group(size, k, rounds);
+        let limit = timings
+            .iter()
+            .filter(|t| t.name.starts_with("read_"))
+            .map(Timing::gb_per_s)
+            .fold(0.0, f64::max);
+        for t in &timings {
+            println!(
+                "| {size}² | {k} | {} | {:.2} | {:.2} | {:.1} | {:.2} |",
+                t.name,
+                t.median_ms,
+                t.min_ms,
+                t.gb_per_s(),
+                t.gb_per_s() / limit
+            );
+            records.push(format!(
+                "{{\"size\": {size}, \"k\": {k}, \"variant\": \"{}\", \"median_ms\": {:.4}, \"min_ms\": {:.4}, \"bytes\": {}, \"limit_gb_s\": {:.3}}}",
+                t.name, t.median_ms, t.min_ms, t.bytes, limit
+            ));
+        }
+    }
+    let frames = 36;
+    println!("\nEnvironment turntable, {frames} frames, city map, half the pixels see the sky");
+    println!("\n| size | SH order (K) | step | ms per frame | frames/s |");
+    println!("|---|---|---|---|---|");
+    let sweep_sizes = [(1024, 4), (1024, 8), (512, 8)];
+    for (size, order) in sweep_sizes.into_iter().filter(|_| only != Some("kernel")) {
+        let k = (order + 1) * (order + 1);
+        for t in sweep_group(size, order, frames, rounds.min(7)) {
+            let per_frame = t.median_ms / frames as f64;
+            println!(
+                "| {size}² | {order} ({k}) | {} | {per_frame:.2} | {:.0} |",
+                t.name,
+                1e3 / per_frame
+            );
+            records.push(format!(
+                "{{\"size\": {size}, \"k\": {k}, \"variant\": \"{}\", \"median_ms\": {per_frame:.4}, \"frames\": {frames}}}",
+                t.name
+            ));
+        }
+    }
+    if let Some(path) = json {
+        std::fs::write(&path, format!("[\n{}\n]\n", records.join(",\n"))).expect("--json path");
+        println!("\nwrote {path}");
+    }
+}

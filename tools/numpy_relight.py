@@ -1,21 +1,47 @@
 #!/usr/bin/env python3
-"""Peer comparison for `cargo bench --bench relight`: the same weighted sum of a 1024² RGB f32
-basis in numpy, for K = 9, 25 and 64. Prints the median time per relight and GB/s of basis read.
+"""The numpy peer of the relight kernel: the same weighted sum of a 1024² RGB f32 basis, for
+K = 9, 25 and 64, in every formulation a numpy user would write, labelled:
 
-    python3 tools/numpy_relight.py            # needs numpy (pip install numpy)
+- `planar`: the basis kept channel-major, a contiguous (3, K, N) array, relit by three
+  `w[c] @ B[c]` products: OpenBLAS `sgemv` over contiguous rows, numpy at its best;
+- `sdot`: `np.dot` of two halves of the same bytes (OpenBLAS `sdot`), a reader, not a relight;
+- `tensordot`: per channel over a (K, N, 3) basis (numpy copies the strided channel views);
+- `einsum`: `np.einsum('kpc,kc->pc')` over the same (K, N, 3) basis.
 
-Two numpy formulations: `np.tensordot` per channel over a (K, N, 3) basis (the weights differ per
-channel), and `np.einsum('kpc,kc->pc')`. `cargo test` does not need this script.
+    python3 tools/numpy_relight.py              # numpy alone (pip install numpy)
+    python3 tools/numpy_relight.py --kernel     # numpy, then `cargo bench --bench relight`
+                                                #   in the same run, side by side
+
+With `--kernel` the script runs the Rust bench between two numpy passes and prints, per K, the
+best numpy formulation against the f32 / f16 / rank-K/4 kernels and the bandwidth limit that
+the bench measures (its fastest reader), with ratios. numpy's time is the faster of its two
+passes, so a slow spell of the machine during one pass does not count against numpy.
+
+`OPENBLAS_CORETYPE` and `OPENBLAS_L2_SIZE` are removed from the environment before numpy loads
+OpenBLAS: set on some machines for old OpenBLAS builds, they slow a current one. numpy asks the
+kernel for transparent huge pages on large arrays, as the relight library does for its basis.
+`cargo test` does not need this script.
 """
+import json
+import os
+import subprocess
+import sys
+import tempfile
 import time
 
-import numpy as np
+for variable in ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE"):
+    os.environ.pop(variable, None)
+
+import numpy as np  # noqa: E402  (after the environment is cleaned)
 
 SIZE = 1024
+KS = (9, 25, 64)
+REPEATS = 25
 
 
-def median_time(f, repeats=15):
+def median_time(f, repeats=REPEATS):
     f()  # warm up
+    f()
     times = []
     for _ in range(repeats):
         start = time.perf_counter()
@@ -24,26 +50,98 @@ def median_time(f, repeats=15):
     return sorted(times)[len(times) // 2]
 
 
-def main():
+def measure_numpy():
+    """{K: {formulation: median seconds}}; the basis bytes are 12·K·N either way."""
     rng = np.random.default_rng(0)
-    print(f"numpy {np.__version__}, {SIZE}x{SIZE} RGB float32")
-    print("| K | tensordot ms | GB/s | einsum ms | GB/s |")
-    print("|---|---|---|---|---|")
-    for k in (9, 25, 64):
-        basis = rng.random((k, SIZE * SIZE, 3), dtype=np.float32)
-        weights = rng.random((k, 3), dtype=np.float32)
-        out = np.empty((SIZE * SIZE, 3), dtype=np.float32)
+    n = SIZE * SIZE
+    results = {}
+    for k in KS:
+        planar = rng.random((3, k, n), dtype=np.float32)
+        weights = rng.random((3, k), dtype=np.float32)
+        out = np.empty((3, n), dtype=np.float32)
+
+        def planar_sgemv():
+            for c in range(3):
+                np.matmul(weights[c], planar[c], out=out[c])
+
+        flat = planar.reshape(-1)
+        half = flat.size // 2
+        first, second = flat[:half], flat[half : 2 * half]
+
+        def sdot():
+            return np.dot(first, second)
+
+        times = {"planar": median_time(planar_sgemv), "sdot": median_time(sdot)}
+        del planar, flat, first, second
+        interleaved = rng.random((k, n, 3), dtype=np.float32)
+        wkc = weights.T.copy()
+        out_pc = np.empty((n, 3), dtype=np.float32)
 
         def tensordot():
             for c in range(3):
-                out[:, c] = np.tensordot(weights[:, c], basis[:, :, c], axes=1)
+                out_pc[:, c] = np.tensordot(wkc[:, c], interleaved[:, :, c], axes=1)
 
         def einsum():
-            np.einsum("kpc,kc->pc", basis, weights, out=out)
+            np.einsum("kpc,kc->pc", interleaved, wkc, out=out_pc)
 
-        gb = basis.nbytes / 1e9
-        t1, t2 = median_time(tensordot), median_time(einsum)
-        print(f"| {k} | {t1 * 1e3:.2f} | {gb / t1:.1f} | {t2 * 1e3:.2f} | {gb / t2:.1f} |")
+        times["tensordot"] = median_time(tensordot, 7)
+        times["einsum"] = median_time(einsum, 7)
+        results[k] = times
+    return results
+
+
+def print_numpy(results):
+    print(f"numpy {np.__version__}, {SIZE}x{SIZE} RGB float32, median of {REPEATS}")
+    print("| K | formulation | ms | GB/s |")
+    print("|---|---|---|---|")
+    for k, times in results.items():
+        gb = 12 * k * SIZE * SIZE / 1e9
+        for name, t in times.items():
+            print(f"| {k} | {name} | {t * 1e3:.2f} | {gb / t:.1f} |")
+
+
+def run_kernel_bench():
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "relight.json")
+        subprocess.run(
+            ["cargo", "bench", "--bench", "relight", "--", "--json", path],
+            check=True,
+            stdout=sys.stderr,
+        )
+        with open(path) as f:
+            return json.load(f)
+
+
+def print_side_by_side(numpy_runs, records):
+    print("\nSide by side, same run (ms; GB/s of the bytes each reads; × numpy = numpy's time /")
+    print("the kernel's; of limit = GB/s / the bench's fastest reader):")
+    print("| K | limit GB/s | numpy planar | f32 kernel | f16 kernel | rank K/4 |")
+    print("|---|---|---|---|---|---|")
+    for k in KS:
+        best = min(min(run[k]["planar"], run[k]["einsum"], run[k]["tensordot"]) for run in numpy_runs)
+        rows = {r["variant"]: r for r in records if r["size"] == SIZE and r["k"] == k and "bytes" in r}
+        limit = rows["f32"]["limit_gb_s"]
+        gb = 12 * k * SIZE * SIZE / 1e9
+        cells = []
+        for name in ("f32", "f16", "rank_K/4"):
+            r = rows[name]
+            ms = r["median_ms"]
+            rate = r["bytes"] / ms / 1e6
+            cells.append(f"{ms:.2f} ms, {rate:.1f} GB/s, {rate / limit:.2f} of limit, {best * 1e3 / ms:.2f}× numpy")
+        print(f"| {k} | {limit:.1f} | {best * 1e3:.2f} ms, {gb / best:.1f} GB/s, {gb / best / limit:.2f} of limit | " + " | ".join(cells) + " |")
+
+
+def main():
+    with_kernel = "--kernel" in sys.argv[1:]
+    first = measure_numpy()
+    print_numpy(first)
+    if not with_kernel:
+        return
+    records = run_kernel_bench()
+    second = measure_numpy()
+    print("\nnumpy again, after the kernel bench:")
+    print_numpy(second)
+    print_side_by_side([first, second], records)
 
 
 if __name__ == "__main__":

@@ -1,9 +1,11 @@
 //! The relight kernel: `out = Σ_k w_k ⊙ B_k` over interleaved RGB images, for f32 or f16 bases.
 //!
-//! Blocked so that each output chunk (48 KiB) stays in cache while all K terms are added into it,
-//! four terms per pass, so the basis is read once; rayon across chunks; the inner loop runs over
-//! 24 floats (8 RGB pixels) with a weight pattern repeated to match, so it vectorises. No
-//! allocation per call: the active terms are gathered on the stack, four at a time.
+//! Blocked so that each output chunk (192 KiB) stays in cache while all K terms are added into
+//! it, four terms per pass, so the basis is read once; rayon across chunks; the inner loop runs
+//! over 24 floats (8 RGB pixels) with a weight pattern repeated to match: on x86-64 with AVX as
+//! three 8-lane vectors, each term's stream prefetched 4 KiB ahead; elsewhere a portable loop
+//! with the same operations. No allocation per call: the active terms are gathered on the
+//! stack, four at a time. The basis buffers themselves are in huge pages ([`super::buffer`]).
 //!
 //! Accumulation is plain f32 `mul` then `add`, terms in index order, and terms whose three
 //! weights are zero are skipped. Hence: scaling all weights by 2ᵏ scales every product and sum
@@ -18,14 +20,18 @@ use crate::lighting::Weight;
 use half::f16;
 use rayon::prelude::*;
 
-/// Floats per output chunk: a multiple of 3 (channel phase) and of 24 (vector pattern); 48 KiB
-/// of output stays in L2 while every term is added into it.
-const CHUNK: usize = 3 * 4096;
+/// Floats per output chunk: a multiple of 3 (channel phase) and of 24 (vector pattern); 192 KiB
+/// of output stays in L2 while every term is added into it, and each term is read in 192 KiB
+/// runs (48 KiB ran 5–8% slower at K = 25–64 on this machine: more stream restarts).
+const CHUNK: usize = 3 * 16384;
 /// Floats per vector step: 8 RGB pixels.
 const STEP: usize = 24;
 /// Terms read together per pass over a chunk: enough streams to keep the prefetchers busy,
-/// few enough for the registers.
+/// few enough for the registers (8 measured no faster).
 const GROUP: usize = 4;
+/// How far ahead (in values) each term's stream is prefetched: 4 KiB of f32, one page ahead of
+/// the hardware prefetcher, which stops at page boundaries (worth 0–20% at K = 9–25).
+const PREFETCH: usize = 1024;
 
 /// A basis value type the kernel reads: f32, or f16 widened exactly to f32.
 pub trait BasisValue: Copy + Send + Sync {
@@ -92,6 +98,12 @@ impl BasisValue for f32 {
         terms: &[(&[f32], [f32; STEP]); N],
         first: bool,
     ) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU supports AVX (checked just above).
+            unsafe { avx::accumulate_f32(out, terms, first) };
+            return;
+        }
         accumulate_with(out, terms, first, |b, i| b[i]);
     }
 }
@@ -107,7 +119,7 @@ impl BasisValue for f16 {
         if std::arch::is_x86_feature_detected!("f16c") && std::arch::is_x86_feature_detected!("avx")
         {
             // SAFETY: the CPU supports F16C and AVX (checked just above).
-            unsafe { f16c::accumulate(out, terms, first) };
+            unsafe { avx::accumulate_f16(out, terms, first) };
             return;
         }
         accumulate_with(out, terms, first, |b, i| b[i].to_f32());
@@ -148,50 +160,92 @@ fn accumulate_with<T, const N: usize>(
     }
 }
 
+/// The vector loops: three 8-lane AVX vectors per 24-float step, `vmulps` then `vaddps` (the
+/// portable loop's operations, lane by lane), each stream prefetched [`PREFETCH`] values ahead.
 #[cfg(target_arch = "x86_64")]
-mod f16c {
-    use super::{accumulate_with, STEP};
+mod avx {
+    use super::{accumulate_with, PREFETCH, STEP};
     use half::f16;
     use std::arch::x86_64::*;
 
-    /// The f16 loop with `vcvtph2ps`: three 8-lane vectors per 24-float step.
+    /// f32 values, 8 per `vmovups`.
+    #[target_feature(enable = "avx")]
+    pub(super) unsafe fn accumulate_f32<const N: usize>(
+        out: &mut [f32],
+        terms: &[(&[f32], [f32; STEP]); N],
+        first: bool,
+    ) {
+        accumulate(out, terms, first, |p| _mm256_loadu_ps(p));
+        let (whole, tail) = tail(out.len(), terms);
+        accumulate_with(&mut out[whole..], &tail, first, |b, i| b[i]);
+    }
+
+    /// f16 values widened exactly, 8 per `vcvtph2ps`.
     #[target_feature(enable = "avx,f16c")]
-    pub(super) unsafe fn accumulate<const N: usize>(
+    pub(super) unsafe fn accumulate_f16<const N: usize>(
         out: &mut [f32],
         terms: &[(&[f16], [f32; STEP]); N],
         first: bool,
     ) {
-        let len = out.len();
-        let whole = len - len % STEP;
+        accumulate(out, terms, first, |p| {
+            _mm256_cvtph_ps(_mm_loadu_si128(p as *const __m128i))
+        });
+        let (whole, tail) = tail(out.len(), terms);
+        accumulate_with(&mut out[whole..], &tail, first, |b, i| b[i].to_f32());
+    }
+
+    /// The whole 24-float steps of `out`; inlined into the callers above, whose target
+    /// features the intrinsics need.
+    #[inline(always)]
+    unsafe fn accumulate<T, const N: usize>(
+        out: &mut [f32],
+        terms: &[(&[T], [f32; STEP]); N],
+        first: bool,
+        load: impl Fn(*const T) -> __m256,
+    ) {
+        let whole = out.len() - out.len() % STEP;
         let w: [[__m256; 3]; N] = std::array::from_fn(|t| {
             std::array::from_fn(|v| _mm256_loadu_ps(terms[t].1.as_ptr().add(8 * v)))
         });
+        let o = out.as_mut_ptr();
         let mut base = 0;
         while base < whole {
+            for (b, _) in terms {
+                // A hint only: the address may lie past the slice (never dereferenced).
+                _mm_prefetch::<_MM_HINT_T0>(b.as_ptr().wrapping_add(base + PREFETCH) as *const i8);
+            }
             for v in 0..3 {
                 let at = base + 8 * v;
-                let load = |t: usize| {
-                    _mm256_cvtph_ps(_mm_loadu_si128(
-                        terms[t].0.as_ptr().add(at) as *const __m128i
-                    ))
-                };
-                let p0 = _mm256_mul_ps(w[0][v], load(0));
+                let p0 = _mm256_mul_ps(w[0][v], load(terms[0].0.as_ptr().add(at)));
                 let mut acc = if first {
                     p0
                 } else {
-                    _mm256_add_ps(_mm256_loadu_ps(out.as_ptr().add(at)), p0)
+                    _mm256_add_ps(_mm256_loadu_ps(o.add(at)), p0)
                 };
                 for t in 1..N {
-                    acc = _mm256_add_ps(acc, _mm256_mul_ps(w[t][v], load(t)));
+                    acc = _mm256_add_ps(
+                        acc,
+                        _mm256_mul_ps(w[t][v], load(terms[t].0.as_ptr().add(at))),
+                    );
                 }
-                _mm256_storeu_ps(out.as_mut_ptr().add(at), acc);
+                _mm256_storeu_ps(o.add(at), acc);
             }
             base += STEP;
         }
-        // The tail (< 8 pixels) through the portable loop, on the same phase of the pattern.
-        let tail: [(&[f16], [f32; STEP]); N] =
-            std::array::from_fn(|t| (&terms[t].0[whole..], terms[t].1));
-        accumulate_with(&mut out[whole..], &tail, first, |b, i| b[i].to_f32());
+    }
+
+    /// The start of the tail (< 8 pixels) and the terms from there, on the same phase of the
+    /// weight pattern, for the portable loop.
+    #[allow(clippy::type_complexity)]
+    fn tail<'a, T, const N: usize>(
+        len: usize,
+        terms: &[(&'a [T], [f32; STEP]); N],
+    ) -> (usize, [(&'a [T], [f32; STEP]); N]) {
+        let whole = len - len % STEP;
+        (
+            whole,
+            std::array::from_fn(|t| (&terms[t].0[whole..], terms[t].1)),
+        )
     }
 }
 
@@ -215,7 +269,8 @@ mod tests {
 
     #[test]
     fn f32_and_f16_match_the_naive_sum_bit_for_bit_on_odd_sizes() {
-        for pixels in [1usize, 7, 1025, 4099, 4096 * 3 + 5] {
+        // Sizes below, at and past one chunk (16384 px), with and without a tail of < 8 pixels.
+        for pixels in [1usize, 7, 1025, 4099, 16384, 16384 + 5, 40003] {
             for k in [0usize, 1, 3, 4, 5, 9] {
                 let n = pixels * 3;
                 let weights: Vec<Weight> = (0..k)

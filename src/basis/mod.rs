@@ -1,8 +1,9 @@
 //! The basis: one image per term, with what is needed to relight it ([`Rig`] defaults and the
 //! render settings), stored as an OpenEXR file with one named layer per term (`file/`);
 //! optionally compressed to fewer component images and a mixing matrix (`compress.rs`); relit by
-//! the weighted-sum kernel (`kernel.rs`).
+//! the weighted-sum kernel (`kernel.rs`) from buffers in huge pages (`buffer.rs`).
 
+pub mod buffer;
 mod compress;
 mod file;
 mod kernel;

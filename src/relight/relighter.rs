@@ -3,7 +3,7 @@
 //! for any weights or rig; [`Relighter::sweep`] renders every frame of a [`Sweep`] into one
 //! reused buffer.
 
-use crate::basis::{relight_into, BasisSet, Precision};
+use crate::basis::{buffer, relight_into, BasisSet, Precision};
 use crate::error::{Error, Result};
 use crate::image::Image;
 use crate::lighting::{Rig, Sweep, Weight};
@@ -46,7 +46,10 @@ impl<'a> Relighter<'a> {
                         "basis value {v} overflows f16 (max 65504): relight in f32"
                     )));
                 }
-                Some(basis.data.iter().map(|v| f16::from_f32(*v)).collect())
+                Some(match basis.data.as_slice() {
+                    Some(values) => buffer::from_fn(values.len(), |i| f16::from_f32(values[i])),
+                    None => basis.data.iter().map(|v| f16::from_f32(*v)).collect(),
+                })
             }
         };
         Ok(Relighter { basis, half })

@@ -6,7 +6,7 @@
 use super::estimate::{ShTransfer, ShadeContext};
 use super::path::{trace_path, PathEvent, SampleId};
 use super::{pixel_offset, stream_sample, Estimator, Plan, Progress, Stream, TILE};
-use crate::basis::{Background, BasisMeta, BasisSet};
+use crate::basis::{buffer, Background, BasisMeta, BasisSet};
 use crate::error::{Error, Result};
 use crate::geometry::{SceneGeometry, SurfaceHit};
 use crate::scene::Scene;
@@ -253,7 +253,11 @@ fn assemble(
         scene.render.width as usize,
         scene.render.height as usize,
     );
-    let mut data = Array4::<f32>::zeros((k, height, width, 3));
+    let mut data = Array4::from_shape_vec(
+        (k, height, width, 3),
+        buffer::zeroed(k * height * width * 3),
+    )
+    .expect("k × height × width × 3 values");
     let mut directions = Array3::<f32>::zeros((height, width, 3));
     let mut throughput = Array3::<f32>::zeros((height, width, 3));
     for tile in tiles {

@@ -6,7 +6,7 @@ use super::attributes::{
     Header,
 };
 use super::{MULTIPART_COMPRESSED_VERSION, MULTIPART_VERSION, SINGLE_PART_VERSION};
-use crate::basis::{Background, BasisSet, Mixing};
+use crate::basis::{buffer, Background, BasisSet, Mixing};
 use crate::environment::LatLong;
 use crate::error::{one_line, Error, Result};
 use crate::lighting::{Rig, TermId};
@@ -91,7 +91,12 @@ pub fn load(path: &Path) -> Result<BasisSet> {
         rig.environment = Some(env);
     }
     let background = background(roles.directions, roles.throughput).map_err(bad)?;
-    let mut data = Array4::<f32>::zeros((weighted.images.len(), height, width, 3));
+    let k = weighted.images.len();
+    let mut data = Array4::from_shape_vec(
+        (k, height, width, 3),
+        buffer::zeroed(k * height * width * 3),
+    )
+    .expect("k × height × width × 3 values");
     for (k, image) in weighted.images.into_iter().enumerate() {
         data.slice_mut(ndarray::s![k, .., .., ..]).assign(&image);
     }
