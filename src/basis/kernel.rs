@@ -308,4 +308,46 @@ mod tests {
             }
         }
     }
+
+    /// The vector loops and the portable loop are the same operations: on a CPU with AVX (and
+    /// F16C) the dispatching `accumulate` takes the vector path, and must match `accumulate_with`
+    /// bit for bit, for every group size and both `first` states.
+    #[test]
+    fn vector_and_portable_loops_agree_bit_for_bit() {
+        let len = 3 * 1001; // 125 whole steps and a 3-pixel tail
+        let values: Vec<f32> = (0..4 * len)
+            .map(|i| ((i * 2654435761) % 10007) as f32 / 997.0 - 5.0)
+            .collect();
+        let halves: Vec<f16> = values.iter().map(|v| f16::from_f32(*v)).collect();
+        let pattern = |t: usize| -> [f32; STEP] {
+            std::array::from_fn(|j| [1.5 + t as f32, -0.25, 1e-3 * (t + 1) as f32][j % 3])
+        };
+        fn check<T: BasisValue, const N: usize>(
+            data: &[T],
+            len: usize,
+            pattern: &dyn Fn(usize) -> [f32; STEP],
+            get: impl Fn(&[T], usize) -> f32 + Copy,
+        ) {
+            let terms: [(&[T], [f32; STEP]); N] =
+                std::array::from_fn(|t| (&data[t * len..(t + 1) * len], pattern(t)));
+            for first in [true, false] {
+                let start: Vec<f32> = (0..len).map(|i| (i % 17) as f32 * 0.5).collect();
+                let (mut fast, mut portable) = (start.clone(), start);
+                T::accumulate(&mut fast, &terms, first);
+                accumulate_with(&mut portable, &terms, first, get);
+                assert!(
+                    fast.iter()
+                        .zip(&portable)
+                        .all(|(a, b)| a.to_bits() == b.to_bits()),
+                    "N = {N}, first = {first}"
+                );
+            }
+        }
+        check::<f32, 1>(&values, len, &pattern, |b, i| b[i]);
+        check::<f32, 2>(&values, len, &pattern, |b, i| b[i]);
+        check::<f32, 3>(&values, len, &pattern, |b, i| b[i]);
+        check::<f32, 4>(&values, len, &pattern, |b, i| b[i]);
+        check::<f16, 1>(&halves, len, &pattern, |b, i| b[i].to_f32());
+        check::<f16, 4>(&halves, len, &pattern, |b, i| b[i].to_f32());
+    }
 }
