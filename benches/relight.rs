@@ -187,7 +187,10 @@ fn sum_pattern(data: &[f32], n: usize, k: usize, start: usize, len: usize) -> f3
     total
 }
 
+// The AVX-512 intrinsics are stable since Rust 1.89, above the library's MSRV (1.85); the
+// benches and tests need a newer toolchain anyway (proptest 1.12 asks for 1.88).
 #[cfg(target_arch = "x86_64")]
+#[allow(clippy::incompatible_msrv)]
 mod simd {
     use std::arch::x86_64::*;
 

@@ -236,25 +236,39 @@ impl BasisSet {
                 let throughput = background.throughput.as_slice().ok_or_else(|| {
                     Error::Invalid("background must be in standard layout".into())
                 })?;
-                // Rows in parallel: each escaping pixel costs a map lookup (two inverse trig calls).
+                // Rows in parallel; each row's escaping pixels in batches of BATCH, whose map
+                // lookups run several at a time (EnvironmentSetting::radiance_many).
+                const BATCH: usize = 64;
                 let row = 3 * self.meta.width as usize;
                 out.as_mut_slice()
                     .par_chunks_mut(row)
                     .zip(directions.par_chunks(row))
                     .zip(throughput.par_chunks(row))
                     .for_each(|((o, d), t)| {
-                        for ((o, d), t) in o
-                            .chunks_exact_mut(3)
-                            .zip(d.chunks_exact(3))
-                            .zip(t.chunks_exact(3))
-                        {
-                            if t != [0.0; 3] {
-                                let l = env.radiance(glam::Vec3::from_slice(d));
+                        let mut pixels = [0usize; BATCH];
+                        let mut dirs = [glam::Vec3::ZERO; BATCH];
+                        let mut radiance = [glam::Vec3::ZERO; BATCH];
+                        let mut add = |count: usize, pixels: &[usize], dirs: &[glam::Vec3]| {
+                            env.radiance_many(&dirs[..count], &mut radiance[..count]);
+                            for (&p, l) in pixels[..count].iter().zip(&radiance) {
                                 for c in 0..3 {
-                                    o[c] += t[c] * l[c];
+                                    o[3 * p + c] += t[3 * p + c] * l[c];
+                                }
+                            }
+                        };
+                        let mut count = 0;
+                        for p in 0..t.len() / 3 {
+                            if t[3 * p..3 * p + 3] != [0.0; 3] {
+                                (pixels[count], dirs[count]) =
+                                    (p, glam::Vec3::from_slice(&d[3 * p..]));
+                                count += 1;
+                                if count == BATCH {
+                                    add(count, &pixels, &dirs);
+                                    count = 0;
                                 }
                             }
                         }
+                        add(count, &pixels, &dirs);
                     });
             }
         }

@@ -3,6 +3,7 @@
 //! v = (j + ½)/H, φ = 2πu, θ = πv, and holds the radiance arriving from
 //! `(sin φ sin θ, cos θ, −cos φ sin θ)`: u = 0 faces −z, u = ¼ faces +x, the top row faces +y.
 
+use super::texel::{fast_texels, LANES, UNDECIDED};
 use glam::Vec3;
 use std::f64::consts::PI;
 
@@ -69,6 +70,42 @@ impl LatLong {
     pub fn lookup(&self, d: Vec3) -> Vec3 {
         let (i, j) = self.texel_of(d);
         self.data[j * self.width + i]
+    }
+
+    /// `out[k] = self.lookup(dirs[k])`, bit for bit, about 3× faster for many directions: the
+    /// texels are found eight at a time by polynomial angles, and by [`LatLong::texel_of`]
+    /// where those could be off by one texel (see `texel.rs`).
+    ///
+    /// # Panics
+    /// If the slices differ in length.
+    pub fn lookup_many(&self, dirs: &[Vec3], out: &mut [Vec3]) {
+        assert_eq!(dirs.len(), out.len(), "lookup_many: slice lengths differ");
+        if self.data.len() >= UNDECIDED as usize {
+            // Texel indices would not fit the batch's u32 answers: all exact.
+            for (o, d) in out.iter_mut().zip(dirs) {
+                *o = self.lookup(*d);
+            }
+            return;
+        }
+        let mut batches = dirs.chunks_exact(LANES).zip(out.chunks_exact_mut(LANES));
+        for (d, o) in &mut batches {
+            let d: &[Vec3; LANES] = d.try_into().expect("a whole batch");
+            for ((o, d), index) in o
+                .iter_mut()
+                .zip(d)
+                .zip(fast_texels(d, self.width, self.height))
+            {
+                *o = if index == UNDECIDED {
+                    self.lookup(*d)
+                } else {
+                    self.data[index as usize]
+                };
+            }
+        }
+        let done = dirs.len() - dirs.len() % LANES;
+        for (o, d) in out[done..].iter_mut().zip(&dirs[done..]) {
+            *o = self.lookup(*d);
+        }
     }
 }
 

@@ -1,6 +1,7 @@
 //! Environment lighting: lat-long radiance maps (`map.rs`), their files (`file.rs`: OpenEXR and
 //! Radiance `.hdr`), a procedural clear sky (`sky.rs`), power-preserving downsampling
-//! (`resample.rs`) and importance sampling ∝ luminance × solid angle (`sampling.rs`).
+//! (`resample.rs`), importance sampling ∝ luminance × solid angle (`sampling.rs`) and the
+//! texel of a direction by polynomial angles with an exact fallback (`texel.rs`).
 //!
 //! ```
 //! use relight::environment::{MapSampler, Sky};
@@ -15,6 +16,7 @@ mod map;
 mod resample;
 mod sampling;
 mod sky;
+mod texel;
 
 pub use file::{load_map, save_map, NEGATIVE_TOLERANCE};
 pub use map::{direction_of, uv_of, LatLong};

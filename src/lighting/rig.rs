@@ -115,7 +115,43 @@ impl EnvironmentSetting {
         };
         l * self.scale
     }
+
+    /// `out[k] = self.radiance(dirs[k])`, bit for bit, for many directions at once (a map's
+    /// texels are found in batches: [`LatLong::lookup_many`](crate::environment::LatLong::lookup_many)).
+    ///
+    /// # Panics
+    /// If the slices differ in length.
+    pub fn radiance_many(&self, dirs: &[Vec3], out: &mut [Vec3]) {
+        assert_eq!(dirs.len(), out.len(), "radiance_many: slice lengths differ");
+        if !self.enabled {
+            out.fill(Vec3::ZERO);
+            return;
+        }
+        let inverse = self.rotation.transpose();
+        for (o, d) in out.iter_mut().zip(dirs) {
+            *o = inverse * *d;
+        }
+        match &self.map {
+            Some(map) => {
+                let mut local = [Vec3::ZERO; RADIANCE_BATCH];
+                for (o, chunk) in out
+                    .chunks_mut(RADIANCE_BATCH)
+                    .zip(dirs.chunks(RADIANCE_BATCH))
+                {
+                    let local = &mut local[..chunk.len()];
+                    local.copy_from_slice(o);
+                    map.lookup_many(local, o);
+                }
+            }
+            None => out.iter_mut().for_each(|o| *o = self.sh.eval(*o)),
+        }
+        out.iter_mut().for_each(|o| *o *= self.scale);
+    }
 }
+
+/// Directions per batch in [`EnvironmentSetting::radiance_many`] (a stack copy of the rotated
+/// directions).
+const RADIANCE_BATCH: usize = 64;
 
 /// All relightable settings of a scene or basis.
 #[derive(Clone, Debug, PartialEq)]
@@ -191,4 +227,58 @@ fn resize(sh: &ShRgb, order: usize) -> ShRgb {
         *o = *c;
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The batched radiance is the per-direction radiance, bit for bit: a map with texels of
+    /// distinct values (so a texel off by one shows), rotated and scaled, for directions that
+    /// include exact texel edges, the poles and the seam; disabled; and SH without a map.
+    #[test]
+    fn radiance_many_is_radiance_bit_for_bit() {
+        let (w, h) = (96, 48);
+        let map = LatLong {
+            width: w,
+            height: h,
+            data: (0..w * h)
+                .map(|k| Vec3::new(k as f32, 1.0 + (k % 7) as f32, 0.5))
+                .collect(),
+        };
+        let source = EnvironmentSource::Map {
+            map: Arc::new(map),
+            origin: "test".into(),
+        };
+        let mut env = EnvironmentSetting::new(&source, 2);
+        env.rotation = Mat3::from_rotation_y(0.7) * Mat3::from_rotation_x(-0.2);
+        env.scale = 1.37;
+        let mut dirs: Vec<Vec3> = (0..2000)
+            .map(|k| {
+                let (a, b) = (k as f32 * 0.0731, k as f32 * 0.0113);
+                Vec3::new(a.sin() * b.cos(), b.sin(), a.cos() * b.cos()).normalize()
+            })
+            .collect();
+        for j in 0..=h {
+            for i in (0..=w).step_by(5) {
+                let edge =
+                    crate::environment::direction_of(i as f64 / w as f64, j as f64 / h as f64);
+                dirs.push(env.rotation * edge);
+            }
+        }
+        dirs.extend([Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z, Vec3::X]);
+        let same = |env: &EnvironmentSetting| {
+            let mut many = vec![Vec3::NAN; dirs.len()];
+            env.radiance_many(&dirs, &mut many);
+            dirs.iter().zip(&many).all(|(d, m)| {
+                env.radiance(*d).to_array().map(f32::to_bits) == m.to_array().map(f32::to_bits)
+            })
+        };
+        assert!(same(&env), "map, rotated and scaled");
+        env.enabled = false;
+        assert!(same(&env), "disabled");
+        env.enabled = true;
+        env.map = None;
+        assert!(same(&env), "SH only");
+    }
 }
