@@ -30,7 +30,8 @@ const STEP: usize = 24;
 /// few enough for the registers (8 measured no faster).
 const GROUP: usize = 4;
 /// How far ahead (in values) each term's stream is prefetched: 4 KiB of f32, one page ahead of
-/// the hardware prefetcher, which stops at page boundaries (worth 0–20% at K = 9–25).
+/// the hardware prefetcher, which stops at 4 KiB boundaries (worth up to 20% at K = 9, within
+/// the noise at K = 25–64, in the round-robin probes on this machine).
 const PREFETCH: usize = 1024;
 
 /// A basis value type the kernel reads: f32, or f16 widened exactly to f32.

@@ -72,7 +72,7 @@ impl LatLong {
         self.data[j * self.width + i]
     }
 
-    /// `out[k] = self.lookup(dirs[k])`, bit for bit, about 3× faster for many directions: the
+    /// `out[k] = self.lookup(dirs[k])`, bit for bit, 2–3× faster for many directions: the
     /// texels are found eight at a time by polynomial angles, and by [`LatLong::texel_of`]
     /// where those could be off by one texel (see `texel.rs`).
     ///
