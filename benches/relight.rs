@@ -5,11 +5,16 @@
 //! cargo bench --bench relight -- --json results.json # also as JSON (tools/numpy_relight.py)
 //! cargo bench --bench relight -- --quick             # 5 rounds instead of 25 (a smoke run)
 //! cargo bench --bench relight -- --only sweep        # one table: `kernel` or `sweep`
+//! cargo bench --bench relight -- --warm              # without reading a 1 GiB buffer first
 //! ```
 //!
 //! **Kernel table** (1024², K = 9, 25, 64, and 512² at K = 8, 25). All variants of one size run
 //! round-robin on the same buffers, `rounds` times, and the median of each is reported, so a
-//! slow spell of the machine falls on all of them alike. The readers, candidates for the limit:
+//! slow spell of the machine falls on all of them alike. Before each timed run the bench reads a
+//! 1 GiB buffer, so every variant starts from DRAM (with `--warm` it does not, and a variant
+//! that follows another on the same buffer finds part of it in the host's cache; at 1024², K = 9
+//! that favoured f32 over f16, whose copy is read by nobody else). The readers, candidates for
+//! the limit:
 //! - `read_1`: a parallel sum over the basis in one stream per core, 64 floats per step into 8
 //!   independent AVX accumulators (AVX-512 below when the CPU has it, otherwise portable);
 //! - `read_4`: the same sum in the kernel's access pattern (4 terms' streams at once, per
@@ -19,15 +24,16 @@
 //! **The limit** is the fastest reader's GB/s. Each kernel is reported in ms, in GB/s of the
 //! bytes it must read (f16: half of f32's; rank r: r images) and as a fraction of the limit;
 //! `memcpy` (reads and writes) and the `naive` per-pixel loop are references, not limits.
-//! The basis buffers are in huge pages, as the library allocates them (`relight::basis::buffer`).
+//! The basis buffers are in huge pages, as the library allocates them (`relight::image::buffer`).
 //!
 //! **Sweep table**: frames/s of `Relighter::sweep` for an environment turntable on a basis of
 //! SH terms with a direction term (half the pixels see the sky), per frame: the weights (SH
 //! rotation of the coefficients), the kernel and the direction term, each timed alone.
 
 use rayon::prelude::*;
-use relight::basis::{buffer, Background, BasisMeta, Rank};
+use relight::basis::{Background, BasisMeta, Rank};
 use relight::environment::load_map;
+use relight::image::buffer;
 use relight::light::EnvironmentSource;
 use relight::lighting::{EnvironmentSetting, Rig, Sweep, SweepParameter, Weight};
 use relight::{BasisSet, Image, Precision, Relighter, TermId};
@@ -62,8 +68,34 @@ impl Timing {
     }
 }
 
-/// Runs every variant `rounds` times, one of each per round (after two warm-up rounds).
-fn round_robin(mut variants: Vec<Variant<'_>>, rounds: usize) -> Vec<Timing> {
+/// A buffer larger than every cache of the machine (the host's L3 reports 480 MiB here),
+/// read through before each timed run so that every variant starts from DRAM: otherwise the
+/// variant that runs right after another one on the same buffer finds part of it in cache.
+struct Evict(Vec<f32>);
+
+impl Evict {
+    fn new() -> Self {
+        Evict(buffer::from_fn(256 << 20, |i| i as f32)) // 1 GiB
+    }
+
+    /// Reads one float per cache line, in parallel; untimed.
+    fn run(&self) {
+        black_box(
+            self.0
+                .par_chunks(PASS_CHUNK)
+                .map(|c| c.iter().step_by(16).sum::<f32>())
+                .sum::<f32>(),
+        );
+    }
+}
+
+/// Runs every variant `rounds` times, one of each per round (after two warm-up rounds), each
+/// timed run preceded by `evict` (when given).
+fn round_robin(
+    mut variants: Vec<Variant<'_>>,
+    rounds: usize,
+    evict: Option<&Evict>,
+) -> Vec<Timing> {
     for v in variants.iter_mut() {
         (v.run)();
         (v.run)();
@@ -71,6 +103,9 @@ fn round_robin(mut variants: Vec<Variant<'_>>, rounds: usize) -> Vec<Timing> {
     let mut times = vec![Vec::with_capacity(rounds); variants.len()];
     for _ in 0..rounds {
         for (v, t) in variants.iter_mut().zip(&mut times) {
+            if let Some(evict) = evict {
+                evict.run();
+            }
             let start = Instant::now();
             (v.run)();
             t.push(start.elapsed().as_secs_f64() * 1e3);
@@ -252,7 +287,7 @@ fn naive(basis: &[f32], weights: &[Weight], out: &mut [f32], size: usize) {
 }
 
 /// Measures one (size, K): readers, memcpy, the f32/f16/rank-K/4 kernels and the naive loop.
-fn kernel_group(size: usize, k: usize, rounds: usize) -> Vec<Timing> {
+fn kernel_group(size: usize, k: usize, rounds: usize, evict: Option<&Evict>) -> Vec<Timing> {
     let (terms, rig) = point_lights(k);
     let basis = synthetic_basis(size, terms, rig);
     let weights: Vec<Weight> = (0..k)
@@ -348,7 +383,7 @@ fn kernel_group(size: usize, k: usize, rounds: usize) -> Vec<Timing> {
             black_box(&mut image);
         }),
     });
-    round_robin(variants, rounds)
+    round_robin(variants, rounds, evict)
 }
 
 /// Pinhole directions for a `size²` image (60° field of view, looking along −z) and the
@@ -377,7 +412,13 @@ fn background(size: usize) -> Background {
 }
 
 /// Measures an environment turntable of `frames` frames at SH order `order`.
-fn sweep_group(size: usize, order: u32, frames: usize, rounds: usize) -> Vec<Timing> {
+fn sweep_group(
+    size: usize,
+    order: u32,
+    frames: usize,
+    rounds: usize,
+    evict: Option<&Evict>,
+) -> Vec<Timing> {
     let map = load_map(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/env/city.exr"))
         .expect("scenes/env/city.exr");
     let source = EnvironmentSource::Map {
@@ -455,7 +496,7 @@ fn sweep_group(size: usize, order: u32, frames: usize, rounds: usize) -> Vec<Tim
             }
         }),
     });
-    round_robin(variants, rounds)
+    round_robin(variants, rounds, evict)
 }
 
 fn main() {
@@ -473,14 +514,21 @@ fn main() {
         .iter()
         .position(|a| a == "--only")
         .map(|i| args.get(i + 1).expect("--only kernel|sweep").as_str());
+    let warm = args.iter().any(|a| a == "--warm");
+    let evict = (!warm).then(Evict::new);
     let threads = rayon::current_num_threads();
-    println!("relight kernel, {threads} threads, median of {rounds} round-robin rounds");
+    let start = if warm {
+        "as the previous run left the caches (--warm)"
+    } else {
+        "each from DRAM (a 1 GiB buffer read before each)"
+    };
+    println!("relight kernel, {threads} threads, median of {rounds} round-robin rounds, {start}");
     println!("\n| size | K | variant | ms (median) | ms (min) | GB/s read | of the limit |");
     println!("|---|---|---|---|---|---|---|");
     let mut records = Vec::new();
     let kernel_sizes = [(1024, 9), (1024, 25), (1024, 64), (512, 8), (512, 25)];
     for (size, k) in kernel_sizes.into_iter().filter(|_| only != Some("sweep")) {
-        let timings = kernel_group(size, k, rounds);
+        let timings = kernel_group(size, k, rounds, evict.as_ref());
         let limit = timings
             .iter()
             .filter(|t| t.name.starts_with("read_"))
@@ -508,7 +556,7 @@ fn main() {
     let sweep_sizes = [(1024, 4), (1024, 8), (512, 8)];
     for (size, order) in sweep_sizes.into_iter().filter(|_| only != Some("kernel")) {
         let k = (order + 1) * (order + 1);
-        for t in sweep_group(size, order, frames, rounds.min(7)) {
+        for t in sweep_group(size, order, frames, rounds.min(7), evict.as_ref()) {
             let per_frame = t.median_ms / frames as f64;
             println!(
                 "| {size}² | {order} ({k}) | {} | {per_frame:.2} | {:.0} |",

@@ -15,7 +15,8 @@ K = 9, 25 and 64, in every formulation a numpy user would write, labelled:
 With `--kernel` the script runs the Rust bench between two numpy passes and prints, per K, the
 best numpy formulation against the f32 / f16 / rank-K/4 kernels and the bandwidth limit that
 the bench measures (its fastest reader), with ratios. numpy's time is the faster of its two
-passes, so a slow spell of the machine during one pass does not count against numpy.
+passes, so a slow spell of the machine during one pass does not count against numpy. Both
+sides read a 1 GiB buffer before each timed call, so every relight starts from DRAM.
 
 `OPENBLAS_CORETYPE` and `OPENBLAS_L2_SIZE` are removed from the environment before numpy loads
 OpenBLAS: set on some machines for old OpenBLAS builds, they slow a current one. numpy asks the
@@ -39,11 +40,21 @@ KS = (9, 25, 64)
 REPEATS = 25
 
 
+# Read through before each timed call, as `cargo bench --bench relight` does, so that every
+# formulation starts from DRAM (1 GiB: more than every cache of the machine).
+EVICT = np.ones(256 << 20, dtype=np.float32)
+
+
+def evict():
+    EVICT[::16].sum()  # one float per 64-byte cache line
+
+
 def median_time(f, repeats=REPEATS):
     f()  # warm up
     f()
     times = []
     for _ in range(repeats):
+        evict()
         start = time.perf_counter()
         f()
         times.append(time.perf_counter() - start)

@@ -1,9 +1,8 @@
 //! The basis: one image per term, with what is needed to relight it ([`Rig`] defaults and the
 //! render settings), stored as an OpenEXR file with one named layer per term (`file/`);
 //! optionally compressed to fewer component images and a mixing matrix (`compress.rs`); relit by
-//! the weighted-sum kernel (`kernel.rs`) from buffers in huge pages (`buffer.rs`).
+//! the weighted-sum kernel (`kernel.rs`); its images live in huge pages ([`crate::image::buffer`]).
 
-pub mod buffer;
 mod compress;
 mod file;
 mod kernel;

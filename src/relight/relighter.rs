@@ -3,8 +3,9 @@
 //! for any weights or rig; [`Relighter::sweep`] renders every frame of a [`Sweep`] into one
 //! reused buffer.
 
-use crate::basis::{buffer, relight_into, BasisSet, Precision};
+use crate::basis::{relight_into, BasisSet, Precision};
 use crate::error::{Error, Result};
+use crate::image::buffer;
 use crate::image::Image;
 use crate::lighting::{Rig, Sweep, Weight};
 use half::f16;

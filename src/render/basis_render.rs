@@ -6,9 +6,10 @@
 use super::estimate::{ShTransfer, ShadeContext};
 use super::path::{trace_path, PathEvent, SampleId};
 use super::{pixel_offset, stream_sample, Estimator, Plan, Progress, Stream, TILE};
-use crate::basis::{buffer, Background, BasisMeta, BasisSet};
+use crate::basis::{Background, BasisMeta, BasisSet};
 use crate::error::{Error, Result};
 use crate::geometry::{SceneGeometry, SurfaceHit};
+use crate::image::buffer;
 use crate::scene::Scene;
 use crate::sh::eval_into;
 use glam::{DVec3, Vec3};

@@ -180,7 +180,7 @@ fn check_orthonormal(vectors: &[f64], k: usize) -> Result<()> {
 pub(super) fn components(data: &[f32], k: usize, n: usize, matrix: &[f32], r: usize) -> Vec<f32> {
     const BLOCK: usize = 3 * BLOCK_PIXELS;
     let m = Mat::<f64>::from_fn(k, r, |a, j| matrix[a * r + j] as f64);
-    let mut out = crate::basis::buffer::zeroed(r * n);
+    let mut out = crate::image::buffer::zeroed(r * n);
     // pieces[b][j]: block b of component j — disjoint slices, one task per block.
     let mut pieces: Vec<Vec<&mut [f32]>> = (0..n.div_ceil(BLOCK))
         .map(|_| Vec::with_capacity(r))

@@ -6,9 +6,10 @@ use super::attributes::{
     Header,
 };
 use super::{MULTIPART_COMPRESSED_VERSION, MULTIPART_VERSION, SINGLE_PART_VERSION};
-use crate::basis::{buffer, Background, BasisSet, Mixing};
+use crate::basis::{Background, BasisSet, Mixing};
 use crate::environment::LatLong;
 use crate::error::{one_line, Error, Result};
+use crate::image::buffer;
 use crate::lighting::{Rig, TermId};
 use exr::prelude::*;
 use glam::Vec3;

@@ -1,4 +1,7 @@
-//! A linear RGB f32 image, `data[[y, x, c]]`, row 0 at the top.
+//! A linear RGB f32 image, `data[[y, x, c]]`, row 0 at the top; and the buffers that images
+//! (output images and basis images alike) are allocated in (`buffer.rs`: huge pages).
+
+pub mod buffer;
 
 use ndarray::Array3;
 
@@ -8,10 +11,12 @@ pub struct Image {
 }
 
 impl Image {
-    /// A black image.
+    /// A black image, in huge pages ([`buffer`]: a relight streams into it).
     pub fn new(width: u32, height: u32) -> Self {
+        let shape = (height as usize, width as usize, 3);
         Image {
-            data: Array3::zeros((height as usize, width as usize, 3)),
+            data: Array3::from_shape_vec(shape, buffer::zeroed(shape.0 * shape.1 * 3))
+                .expect("height × width × 3 values"),
         }
     }
 

@@ -1,4 +1,5 @@
-//! Buffers for basis images, backed by transparent huge pages where the OS offers them.
+//! Buffers for basis and output images, backed by transparent huge pages where the OS offers
+//! them.
 //!
 //! A relight streams every basis byte once; with 4 KiB pages a 300 MB basis spans 77 000 pages
 //! and every one is a TLB miss and a restart of the hardware prefetcher. On Linux with THP in
