@@ -43,7 +43,19 @@ fn a_sweep_frame_equals_a_one_off_apply() {
         frames: 3,
         endpoint: true,
     };
-    let cases: [(&Sweep, Box<dyn Fn(f32, glam::Vec3) -> String>); 3] = [
+    let warm = SweepFile::from_toml(
+        "frames = 3\nparameter = \"light.key.temperature\"\nfrom = 2000.0\nto = 9000.0\n",
+        "warm.toml",
+    )
+    .unwrap()
+    .sweep;
+    let stops = SweepFile::from_toml(
+        "frames = 6\nparameter = \"light.sun.exposure\"\nfrom = -2.0\nto = 3.0\n",
+        "stops.toml",
+    )
+    .unwrap()
+    .sweep;
+    let cases: [(&Sweep, Box<dyn Fn(f32, glam::Vec3) -> String>); 5] = [
         (
             &fade,
             Box::new(|x, _| format!("[light.key]\nintensity = {x:?}\n")),
@@ -57,6 +69,14 @@ fn a_sweep_frame_equals_a_one_off_apply() {
         (
             &colour,
             Box::new(|_, c| format!("[light.sun]\ncolor = {}\n", v(c.to_array()))),
+        ),
+        (
+            &warm,
+            Box::new(|x, _| format!("[light.key]\ntemperature = {x:?}\n")),
+        ),
+        (
+            &stops,
+            Box::new(|x, _| format!("[light.sun]\nexposure = {x:?}\n")),
         ),
     ];
     for (sweep, lighting) in cases {
@@ -154,9 +174,9 @@ fn sweep_file_errors_name_the_key() {
 }
 
 fn kernel_case() -> impl Strategy<Value = (usize, Vec<Weight>, Vec<f32>)> {
-    // Pixel counts around the 4096-pixel chunk and the 8-pixel vector step, K from 0 to 9.
+    // Pixel counts around the 16384-pixel chunk and the 8-pixel vector step, K from 0 to 9.
     (
-        prop_oneof![1usize..40, 4090usize..4110, 8190usize..8200],
+        prop_oneof![1usize..40, 4090usize..4110, 16380usize..16400],
         0usize..10,
     )
         .prop_flat_map(|(pixels, k)| {

@@ -6,9 +6,14 @@
 //!   `1/(a0 + a1·d + a2·d²)`; `[0, 0, 1]` is the physical inverse-square law.
 //! - `directional` (the notes' distant source): irradiance `E` W/m² on a surface facing it.
 //! - ambient (see [`Ambient`]): radiance `a` from every direction, no shadows: `i = aλ`.
+//!
+//! A light's colour may be given as a temperature (`blackbody.rs`: Planck's radiator in linear
+//! Rec.709, unit luminance).
 
+mod blackbody;
 mod environment;
 
+pub use blackbody::{blackbody_rgb, blackbody_xyz, check_kelvin, KELVIN_RANGE, LUMINANCE_709};
 pub use environment::{parse_window, window_name, Environment, EnvironmentSource};
 
 use glam::Vec3;

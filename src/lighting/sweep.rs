@@ -1,10 +1,12 @@
 //! Sweeps: a lazily evaluated sequence of rigs that varies one parameter of a base rig — a
-//! light's intensity or colour ramp, the environment's scale, or its rotation angle (a
+//! light's intensity, colour, temperature or exposure ramp, the environment's scale, or its
+//! rotation angle (a
 //! turntable). Frame i takes `t = i/(N−1)` (or `i/N` without the end point, so that a 360° turn
 //! does not repeat its first frame) and interpolates linearly from `from` to `to`.
 
 use super::Rig;
 use crate::error::{Error, Result};
+use crate::light::blackbody_rgb;
 use crate::sh::rotation_from_axis_angle;
 use glam::Vec3;
 
@@ -15,6 +17,11 @@ pub enum SweepParameter {
     LightIntensity { light: String },
     /// `light.<name>.color`: an RGB ramp.
     LightColor { light: String },
+    /// `light.<name>.temperature`: a ramp in kelvin; the colour becomes the blackbody's
+    /// (unit luminance, [`blackbody_rgb`]).
+    LightTemperature { light: String },
+    /// `light.<name>.exposure`: a ramp in stops; intensity = the base's × 2^stops.
+    LightExposure { light: String },
     /// `environment.scale`: a scalar ramp.
     EnvironmentScale,
     /// `environment.rotation`: degrees about `axis`, a turntable.
@@ -69,6 +76,14 @@ impl Sweep {
             SweepParameter::LightColor { light: name } => {
                 let k = light(&mut rig, name)?;
                 rig.lights[k].color = value;
+            }
+            SweepParameter::LightTemperature { light: name } => {
+                let k = light(&mut rig, name)?;
+                rig.lights[k].color = blackbody_rgb(value.x as f64);
+            }
+            SweepParameter::LightExposure { light: name } => {
+                let k = light(&mut rig, name)?;
+                rig.lights[k].intensity = base.lights[k].intensity * value.x.exp2();
             }
             SweepParameter::EnvironmentScale => {
                 rig.environment.as_mut().ok_or_else(no_env)?.scale = value.x

@@ -6,7 +6,10 @@ use super::check::Check;
 use super::raw::{RawEnvironment, Vec3Raw};
 use super::Source;
 use crate::error::{Error, Result};
+use crate::io::check_exposure;
+use crate::light::{blackbody_rgb, check_kelvin};
 use crate::lighting::{EnvironmentSetting, LightSetting, LightType, Rig};
+use glam::Vec3;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::ops::Range;
@@ -28,6 +31,8 @@ struct RawLightChange {
     intensity: Option<Spanned<f64>>,
     irradiance: Option<Spanned<f64>>,
     color: Option<Spanned<Vec3Raw>>,
+    temperature: Option<Spanned<f64>>,
+    exposure: Option<Spanned<f64>>,
     enabled: Option<Spanned<bool>>,
     position: Option<Spanned<toml::Value>>,
     direction: Option<Spanned<toml::Value>>,
@@ -197,6 +202,31 @@ impl Lighting {
         }
         if let Some(c) = &change.color {
             light.color = self.check().color(c, &format!("{prefix}.color"))?;
+        }
+        if let Some(t) = &change.temperature {
+            // The blackbody's colour, times `color` when the file gives one too (as USD's
+            // colorTemperature); without `color`, the temperature is the whole colour.
+            let kelvin = check_kelvin(*t.get_ref())
+                .map_err(|m| self.error(&t.span(), &format!("{prefix}.temperature"), m))?;
+            let tint = if change.color.is_some() {
+                light.color
+            } else {
+                Vec3::ONE
+            };
+            light.color = tint * blackbody_rgb(kelvin);
+        }
+        if let Some(e) = &change.exposure {
+            // intensity × 2^exposure: exact in f32 for whole stops (a power of two).
+            let stops = check_exposure(*e.get_ref() as f32)
+                .map_err(|m| self.error(&e.span(), &format!("{prefix}.exposure"), m))?;
+            light.intensity *= stops.exp2();
+            if !light.intensity.is_finite() {
+                return Err(self.error(
+                    &e.span(),
+                    &format!("{prefix}.exposure"),
+                    "takes the intensity past the largest f32",
+                ));
+            }
         }
         if let Some(e) = &change.enabled {
             light.enabled = *e.get_ref();

@@ -4,6 +4,8 @@ use super::check::Check;
 use super::raw::{Vec3Raw, S};
 use super::Source;
 use crate::error::Result;
+use crate::io::check_exposure;
+use crate::light::check_kelvin;
 use crate::lighting::{Sweep, SweepParameter};
 use glam::Vec3;
 use serde::Deserialize;
@@ -36,7 +38,7 @@ impl SweepFile {
     ///
     /// ```toml
     /// frames = 36
-    /// parameter = "environment.rotation"   # light.<name>.intensity | light.<name>.color | environment.scale
+    /// parameter = "environment.rotation"   # light.<name>.intensity | .color | .temperature | .exposure | environment.scale
     /// from = 0.0
     /// to = 360.0
     /// axis = [0.0, 1.0, 0.0]               # for environment.rotation
@@ -106,6 +108,16 @@ impl Check<'_> {
                 light: light.to_string(),
             });
         }
+        if let Some(light) = light.and_then(|l| l.strip_suffix(".temperature")) {
+            return Ok(SweepParameter::LightTemperature {
+                light: light.to_string(),
+            });
+        }
+        if let Some(light) = light.and_then(|l| l.strip_suffix(".exposure")) {
+            return Ok(SweepParameter::LightExposure {
+                light: light.to_string(),
+            });
+        }
         if let Some(light) = light.and_then(|l| {
             l.strip_suffix(".intensity")
                 .or_else(|| l.strip_suffix(".irradiance"))
@@ -114,7 +126,7 @@ impl Check<'_> {
                 light: light.to_string(),
             });
         }
-        Err(self.error(&raw.parameter.span(), "parameter", format!("unknown parameter '{name}' (light.<name>.intensity, light.<name>.color, environment.scale, environment.rotation)")))
+        Err(self.error(&raw.parameter.span(), "parameter", format!("unknown parameter '{name}' (light.<name>.intensity, light.<name>.color, light.<name>.temperature, light.<name>.exposure, environment.scale, environment.rotation)")))
     }
 
     /// `from` or `to`: an RGB triple for a colour, else a number (splatted); finite and, but
@@ -147,13 +159,22 @@ impl Check<'_> {
             (x, false) => Vec3::splat(number(x).ok_or_else(bad)? as f32),
             _ => return Err(bad()),
         };
-        let angle = matches!(parameter, SweepParameter::EnvironmentRotation { .. });
-        if !out.is_finite() || (!angle && out.min_element() < 0.0) {
-            return Err(self.error(
-                &v.span(),
-                key,
-                "must be finite and (but for a rotation angle) non-negative",
-            ));
+        match parameter {
+            SweepParameter::LightTemperature { .. } => {
+                check_kelvin(out.x as f64).map_err(|m| self.error(&v.span(), key, m))?;
+            }
+            SweepParameter::LightExposure { .. } => {
+                check_exposure(out.x).map_err(|m| self.error(&v.span(), key, m))?;
+            }
+            SweepParameter::EnvironmentRotation { .. } if out.is_finite() => {}
+            _ if out.is_finite() && out.min_element() >= 0.0 => {}
+            _ => {
+                return Err(self.error(
+                    &v.span(),
+                    key,
+                    "must be finite and (but for a rotation angle or exposure) non-negative",
+                ))
+            }
         }
         Ok(out)
     }

@@ -1,0 +1,118 @@
+//! Lighting in the units a mixer offers: `temperature` (kelvin: the blackbody's colour, unit
+//! luminance) and `exposure` (stops: intensity × 2^exposure), in lighting files and sweeps.
+
+mod common;
+use common::*;
+use relight::light::blackbody_rgb;
+use relight::{BasisSet, Lighting};
+
+fn small_basis() -> BasisSet {
+    basis(&scene(&two_spheres(17, 11, 1)))
+}
+
+fn apply(basis: &BasisSet, text: &str) -> relight::Result<relight::Rig> {
+    Lighting::from_toml(text, "l.toml")?.apply(&basis.rig)
+}
+
+/// Whole stops are powers of two: the intensity, and so every weight and every pixel of the
+/// relit image, scale exactly (the kernel's 2ᵏ property), here with every light of the scene
+/// (a point key and a directional sun, no ambient) at +3 and −2 stops.
+#[test]
+fn whole_stops_of_exposure_scale_the_image_exactly() {
+    let basis = small_basis();
+    assert!(basis.rig.ambient.is_none() && basis.rig.environment.is_none());
+    let base = basis.relight_rig(&basis.rig).unwrap();
+    for stops in [3i32, -2] {
+        let text = format!("[light.key]\nexposure = {stops}\n[light.sun]\nexposure = {stops}\n");
+        let rig = apply(&basis, &text).unwrap();
+        for (lit, original) in rig.lights.iter().zip(&basis.rig.lights) {
+            assert_eq!(lit.intensity, original.intensity * 2f32.powi(stops));
+        }
+        let image = basis.relight_rig(&rig).unwrap();
+        let scale = 2f32.powi(stops);
+        assert!(
+            image
+                .as_slice()
+                .iter()
+                .zip(base.as_slice())
+                .all(|(a, b)| a.to_bits() == (b * scale).to_bits()),
+            "{stops} stops"
+        );
+    }
+    // Exposure applies after a new intensity in the same file.
+    let rig = apply(&basis, "[light.key]\nintensity = 3.0\nexposure = 1\n").unwrap();
+    assert_eq!(rig.lights[0].intensity, 6.0);
+}
+
+/// `temperature` alone is the whole colour; with `color` it tints it (as USD's
+/// colorTemperature): the product, exactly.
+#[test]
+fn temperature_sets_the_blackbody_colour() {
+    let basis = small_basis();
+    let rig = apply(&basis, "[light.key]\ntemperature = 3200\n").unwrap();
+    assert_eq!(rig.lights[0].color, blackbody_rgb(3200.0));
+    let rig = apply(
+        &basis,
+        "[light.key]\ntemperature = 3200\ncolor = [1.0, 0.5, 0.25]\n",
+    )
+    .unwrap();
+    assert_eq!(
+        rig.lights[0].color,
+        glam::Vec3::new(1.0, 0.5, 0.25) * blackbody_rgb(3200.0)
+    );
+    // The intensity is untouched: a blackbody colour has unit luminance.
+    assert_eq!(rig.lights[0].intensity, basis.rig.lights[0].intensity);
+}
+
+#[test]
+fn bad_temperatures_and_exposures_name_the_key() {
+    let basis = small_basis();
+    for (text, key) in [
+        ("[light.key]\ntemperature = 500\n", "light.key.temperature"),
+        ("[light.key]\ntemperature = 1e9\n", "light.key.temperature"),
+        ("[light.key]\ntemperature = nan\n", "light.key.temperature"),
+        ("[light.sun]\nexposure = 100\n", "light.sun.exposure"),
+        ("[light.sun]\nexposure = inf\n", "light.sun.exposure"),
+        (
+            "[light.key]\nintensity = 3e38\nexposure = 8\n",
+            "light.key.exposure",
+        ),
+    ] {
+        let err = apply(&basis, text).unwrap_err().to_string();
+        assert!(
+            err.starts_with("l.toml:") && err.contains(&format!("`{key}`")) && !err.contains('\n'),
+            "{text}: {err}"
+        );
+    }
+}
+
+/// The sweep parameters: ranges checked like the lighting keys; `exposure` may be negative.
+#[test]
+fn sweep_files_take_temperature_and_exposure() {
+    use relight::scene::SweepFile;
+    for (text, ok) in [
+        (
+            "frames = 3\nparameter = \"light.key.temperature\"\nfrom = 2000.0\nto = 9000.0\n",
+            true,
+        ),
+        (
+            "frames = 3\nparameter = \"light.key.exposure\"\nfrom = -3.0\nto = 2.0\n",
+            true,
+        ),
+        (
+            "frames = 3\nparameter = \"light.key.temperature\"\nfrom = 0.0\nto = 9000.0\n",
+            false,
+        ),
+        (
+            "frames = 3\nparameter = \"light.key.exposure\"\nfrom = 0.0\nto = 90.0\n",
+            false,
+        ),
+    ] {
+        let parsed = SweepFile::from_toml(text, "s.toml");
+        assert_eq!(parsed.is_ok(), ok, "{text}");
+        if let Err(e) = parsed {
+            let e = e.to_string();
+            assert!(e.contains("`from`") || e.contains("`to`"), "{e}");
+        }
+    }
+}
