@@ -5,7 +5,8 @@
 //! over 24 floats (8 RGB pixels) with a weight pattern repeated to match: on x86-64 with AVX as
 //! three 8-lane vectors, each term's stream prefetched 4 KiB ahead; elsewhere a portable loop
 //! with the same operations. No allocation per call: the active terms are gathered on the
-//! stack, four at a time. The basis buffers themselves are in huge pages ([`crate::image::buffer`]).
+//! stack, four at a time. The basis buffers themselves are in huge pages
+//! ([`crate::image::buffer`]).
 //!
 //! Accumulation is plain f32 `mul` then `add`, terms in index order, and terms whose three
 //! weights are zero are skipped. Hence: scaling all weights by 2ᵏ scales every product and sum

@@ -170,10 +170,10 @@ mod tests {
         (c.x / s, c.y / s)
     }
 
-    /// Chromaticities of Planck's radiator from colour-science 0.4.7 (`sd_blackbody`, 1 nm, the same
-    /// CIE table, its own integration; printed by `tools/cie_1931_table.py`), rounded to five
-    /// decimals (±5·10⁻⁶). Ours sums at 5 nm, which on a spectrum this smooth moves x and y by
-    /// under 10⁻⁵ (measured: at most 7·10⁻⁶ here): hence 2·10⁻⁵.
+    /// Chromaticities of Planck's radiator from colour-science 0.4.7 (`sd_blackbody`, 1 nm,
+    /// the same CIE table, its own integration; printed by `tools/cie_1931_table.py`), rounded
+    /// to five decimals (±5·10⁻⁶). Ours sums at 5 nm, which on a spectrum this smooth moves x
+    /// and y by under 10⁻⁵ (measured: at most 7·10⁻⁶ here): hence 2·10⁻⁵.
     #[test]
     fn chromaticity_matches_an_independent_implementation() {
         for (kelvin, x, y) in [

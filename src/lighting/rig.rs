@@ -117,7 +117,8 @@ impl EnvironmentSetting {
     }
 
     /// `out[k] = self.radiance(dirs[k])`, bit for bit, for many directions at once (a map's
-    /// texels are found in batches: [`LatLong::lookup_many`](crate::environment::LatLong::lookup_many)).
+    /// texels are found in batches:
+    /// [`LatLong::lookup_many`](crate::environment::LatLong::lookup_many)).
     ///
     /// # Panics
     /// If the slices differ in length.
