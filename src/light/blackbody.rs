@@ -15,7 +15,7 @@ use glam::{DVec3, Vec3};
 pub const KELVIN_RANGE: (f64, f64) = (1000.0, 40000.0);
 
 /// Luminance of linear Rec.709 RGB: the Y row of the RGB → XYZ matrix (the inverse of
-/// [`XYZ_TO_RGB`]).
+/// `XYZ_TO_RGB` below).
 pub const LUMINANCE_709: DVec3 = DVec3::new(0.212_672_9, 0.715_152_2, 0.072_175_0);
 
 /// XYZ → linear Rec.709 (sRGB primaries, D65 white), by rows.
