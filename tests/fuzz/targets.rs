@@ -101,6 +101,7 @@ pub fn targets() -> Vec<Target> {
             seeds: vec![
                 read("scenes/lighting/sunset.toml"),
                 b"[light.key]\nenabled = false\n[ambient]\ncolor = [0.1, 0.2, 0.3]\n[environment]\ntype = \"sky\"\nrotation = { axis = [0.0, 1.0, 0.0], degrees = 90.0 }\nscale = 2.0\n".to_vec(),
+                b"[light.key]\ntemperature = 3200.0\nexposure = -1.5\n[light.sun]\ntemperature = 5600\ncolor = [1.0, 0.9, 0.8]\nexposure = 2\n".to_vec(),
             ],
             file_name: "lighting.toml",
             run: |path| {
@@ -113,6 +114,8 @@ pub fn targets() -> Vec<Target> {
             seeds: vec![
                 b"frames = 36\nparameter = \"environment.rotation\"\nfrom = 0.0\nto = 360.0\naxis = [0.0, 1.0, 0.0]\nendpoint = false\nformat = \"png\"\nexposure = 0.0\n".to_vec(),
                 b"frames = 4\nparameter = \"light.key.color\"\nfrom = [1.0, 0.5, 0.2]\nto = [0.2, 0.5, 1.0]\nformat = \"exr\"\n".to_vec(),
+                b"frames = 5\nparameter = \"light.key.temperature\"\nfrom = 2000.0\nto = 9000.0\n".to_vec(),
+                b"frames = 5\nparameter = \"light.sun.exposure\"\nfrom = -3.0\nto = 3.0\n".to_vec(),
             ],
             file_name: "sweep.toml",
             run: |path| {
