@@ -116,3 +116,23 @@ fn sweep_files_take_temperature_and_exposure() {
         }
     }
 }
+
+/// An exposure ramp that would overflow a light's intensity is an error, not an infinite pixel.
+#[test]
+fn an_exposure_sweep_past_f32_is_refused() {
+    use relight::scene::SweepFile;
+    let basis = small_basis();
+    let bright = apply(&basis, "[light.key]\nintensity = 1e30\n").unwrap();
+    let sweep = SweepFile::from_toml(
+        "frames = 2\nparameter = \"light.key.exposure\"\nfrom = 0.0\nto = 64.0\n",
+        "s.toml",
+    )
+    .unwrap()
+    .sweep;
+    assert_eq!(sweep.rig(&bright, 0).unwrap().lights[0].intensity, 1e30);
+    let err = sweep.rig(&bright, 1).unwrap_err().to_string();
+    assert!(
+        err.contains("past the largest f32") && err.contains("key"),
+        "{err}"
+    );
+}

@@ -1,8 +1,8 @@
 //! Sweeps: a lazily evaluated sequence of rigs that varies one parameter of a base rig — a
 //! light's intensity, colour, temperature or exposure ramp, the environment's scale, or its
-//! rotation angle (a
-//! turntable). Frame i takes `t = i/(N−1)` (or `i/N` without the end point, so that a 360° turn
-//! does not repeat its first frame) and interpolates linearly from `from` to `to`.
+//! rotation angle (a turntable). Frame i takes `t = i/(N−1)` (or `i/N` without the end point,
+//! so that a 360° turn does not repeat its first frame) and interpolates linearly from `from`
+//! to `to`.
 
 use super::Rig;
 use crate::error::{Error, Result};
@@ -83,7 +83,14 @@ impl Sweep {
             }
             SweepParameter::LightExposure { light: name } => {
                 let k = light(&mut rig, name)?;
-                rig.lights[k].intensity = base.lights[k].intensity * value.x.exp2();
+                let intensity = base.lights[k].intensity * value.x.exp2();
+                if !intensity.is_finite() {
+                    return Err(Error::Invalid(format!(
+                        "sweep: {} stops take light '{name}' past the largest f32",
+                        value.x
+                    )));
+                }
+                rig.lights[k].intensity = intensity;
             }
             SweepParameter::EnvironmentScale => {
                 rig.environment.as_mut().ok_or_else(no_env)?.scale = value.x
