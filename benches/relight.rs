@@ -208,13 +208,15 @@ fn sum_stream(chunk: &[f32], wide: bool) -> f32 {
 fn sum_pattern(data: &[f32], n: usize, k: usize, start: usize, len: usize) -> f32 {
     let mut total = 0.0;
     for t in (0..k).step_by(4) {
-        let streams: Vec<&[f32]> = (t..k.min(t + 4))
-            .map(|j| &data[j * n + start..][..len])
-            .collect();
+        // Up to 4 streams, gathered on the stack (no allocation inside a timed reader).
+        let count = k.min(t + 4) - t;
+        let all: [&[f32]; 4] =
+            std::array::from_fn(|j| &data[(t + j.min(count - 1)) * n + start..][..len]);
+        let streams = &all[..count];
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx") {
             // SAFETY: AVX is present (checked just above).
-            total += unsafe { simd::sum_streams_avx(&streams) };
+            total += unsafe { simd::sum_streams_avx(streams) };
             continue;
         }
         total += streams.iter().map(|s| sum_stream(s, false)).sum::<f32>();
