@@ -8,11 +8,11 @@
 //! f64 (rounding ≈ 10⁻¹⁵ rad, negligible). A&S give 2·10⁻⁸ rad for both; with the coefficients
 //! as printed (10 digits) `acos` reaches 2.18·10⁻⁸ on a dense scan, so the bound used, and
 //! tested, is 2.5·10⁻⁸. When both scaled coordinates lie farther than [`MARGIN`] (in radians,
-//! 40× the bound) from a texel edge, the
-//! floor of the approximate coordinate is the floor of the exact one, so the texel is the same;
-//! otherwise (about 0.03% of directions on a 2048 × 1024 map, at every texel edge, the seam and
-//! the poles) the caller takes the exact route. The result is bit-identical to the exact
-//! route either way, which the tests check over a million directions and at texel edges.
+//! 40× the bound) from a texel edge, the floor of the approximate coordinate is the floor of
+//! the exact one, so the texel is the same; otherwise (a fraction 2·(W/2π + H/π)·MARGIN of the
+//! directions, about 0.13% on a 2048 × 1024 map: at texel edges, the seam and the poles) the
+//! caller takes the exact route. The result is bit-identical to the exact route either way,
+//! which the tests check over a million directions and at texel edges.
 
 use glam::Vec3;
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
@@ -213,7 +213,7 @@ mod tests {
         for d in [Vec3::Y, -Vec3::Y, Vec3::X, -Vec3::X, Vec3::Z, -Vec3::Z] {
             check(d);
         }
-        // The fast route decides nearly everything (the margin costs ~0.03%).
+        // The fast route decides nearly everything (the margin costs ~0.13%: module docs).
         assert!(
             answered as f64 > 0.99 * 1_000_000.0,
             "{answered} of {total}"
