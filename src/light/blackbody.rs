@@ -194,8 +194,13 @@ mod tests {
     }
 
     /// D65 (x, y) = (0.31271, 0.32902) has a correlated colour temperature of 6504 K and lies
-    /// Δuv ≈ 0.0032 off the Planckian locus (CIE 1960 uv), the blackbody's known offset: the
-    /// 6504 K blackbody must sit that far from D65 and no farther, and render near white.
+    /// Δuv = 0.0032 off the Planckian locus (CIE 1960 uv), the blackbody's known offset: the
+    /// 6504 K blackbody must sit that far from D65. Tolerance 3·10⁻⁴: the published Δuv has
+    /// four decimals (±5·10⁻⁵), a kelvin of CCT moves the locus point by 5·10⁻⁶, and the 5 nm
+    /// sum moves it by under 10⁻⁵ (measured offset: 0.00321), so 3·10⁻⁴ is a wide margin.
+    /// Near white: D65 itself is Rec.709's [1, 1, 1] (checked through the same matrix; the
+    /// matrix is built from xy = (0.3127, 0.3290), whose rounding leaves 1.7·10⁻⁴), and every chromaticity within Δuv 0.0035 of it has
+    /// max/min of its RGB ≤ 1.10 (a scan of that circle), so the 6504 K colour must too.
     #[test]
     fn d65_is_6504_k_with_the_known_offset() {
         let uv = |x: f64, y: f64| {
@@ -206,8 +211,11 @@ mod tests {
         let ((bu, bv), (du, dv)) = (uv(bx, by), uv(0.31271, 0.32902));
         let offset = ((bu - du).powi(2) + (bv - dv).powi(2)).sqrt();
         assert!((offset - 0.0032).abs() < 3e-4, "Δuv = {offset}");
+        let d65 = DVec3::new(0.31271 / 0.32902, 1.0, (1.0 - 0.31271 - 0.32902) / 0.32902);
+        let rgb = XYZ_TO_RGB.map(|row| DVec3::from_array(row).dot(d65));
+        assert!(rgb.iter().all(|c| (c - 1.0).abs() < 3e-4), "D65 → {rgb:?}");
         let white = blackbody_rgb(6504.0);
-        assert!(white.max_element() / white.min_element() < 1.07, "{white}");
+        assert!(white.max_element() / white.min_element() <= 1.10, "{white}");
     }
 
     /// Unit luminance at every temperature, clamped or not (f32 rounding of three components

@@ -129,22 +129,24 @@ impl EnvironmentSetting {
             return;
         }
         let inverse = self.rotation.transpose();
-        for (o, d) in out.iter_mut().zip(dirs) {
-            *o = inverse * *d;
-        }
         match &self.map {
             Some(map) => {
+                // Rotate a batch onto the stack, then look it up straight into `out`.
                 let mut local = [Vec3::ZERO; RADIANCE_BATCH];
-                for (o, chunk) in out
+                for (o, d) in out
                     .chunks_mut(RADIANCE_BATCH)
                     .zip(dirs.chunks(RADIANCE_BATCH))
                 {
-                    let local = &mut local[..chunk.len()];
-                    local.copy_from_slice(o);
+                    let local = &mut local[..d.len()];
+                    local.iter_mut().zip(d).for_each(|(l, d)| *l = inverse * *d);
                     map.lookup_many(local, o);
                 }
             }
-            None => out.iter_mut().for_each(|o| *o = self.sh.eval(*o)),
+            None => {
+                for (o, d) in out.iter_mut().zip(dirs) {
+                    *o = self.sh.eval(inverse * *d);
+                }
+            }
         }
         out.iter_mut().for_each(|o| *o *= self.scale);
     }
