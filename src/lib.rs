@@ -43,6 +43,8 @@ pub mod render;
 pub mod scene;
 pub mod sh;
 pub mod trade;
+#[cfg(feature = "view")]
+pub mod view;
 
 pub use basis::{BasisSet, Precision};
 pub use error::{Error, Result};

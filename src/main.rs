@@ -7,6 +7,7 @@ use commands::relight::{ApplyArgs, DirectArgs, SweepArgs};
 use commands::render::RenderArgs;
 use commands::sh::ShCommand;
 use commands::trade::TradeArgs;
+use commands::view::ViewArgs;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -49,6 +50,8 @@ enum Command {
         #[command(subcommand)]
         command: ShCommand,
     },
+    /// Relight a basis interactively: a local server and a mixer page in the browser.
+    View(ViewArgs),
     /// Render the built-in demo scene (no input files) and relight it a few ways.
     Demo {
         #[arg(short, long, default_value = "demo-out")]
@@ -101,6 +104,7 @@ fn run(command: &Command) -> anyhow::Result<()> {
         Command::Compress(args) => commands::compress::run(args),
         Command::Sweep(args) => commands::relight::sweep(args),
         Command::Sh { command } => commands::sh::run(command),
+        Command::View(args) => commands::view::run(args),
         Command::Demo { output } => commands::demo::run(output),
     }
 }

@@ -379,6 +379,58 @@ fn rotating_the_environment_by_360_degrees_reproduces_the_image() {
     }
 }
 
+/// `rotation = { yaw, pitch, roll }` in a lighting file: a yaw alone relights exactly as the
+/// same turn about +y given as axis and angle; the two forms cannot be mixed, and half of the
+/// axis form is an error.
+#[test]
+fn yaw_pitch_roll_rotations_in_lighting_files() {
+    let text = header(16, 12, 1, "sobol", [0.0, 3.0, 0.5], [0.0, -1.0, 0.0])
+        .replace("spp =", "sh_order = 3\nspp =")
+        + &lambert("m", [0.6; 3])
+        + &sphere([0.0, -0.2, 0.0], 0.6, "m")
+        + "[environment]\ntype = \"sky\"\n";
+    let basis = basis(&scene(&text));
+    let relit = |rotation: &str| {
+        let lighting =
+            Lighting::from_toml(&format!("[environment]\nrotation = {rotation}\n"), "l.toml")?;
+        basis.relight_rig(&lighting.apply(&basis.rig)?)
+    };
+    let yaw = relit("{ yaw = 40.0 }").unwrap();
+    assert_eq!(
+        yaw,
+        relit("{ axis = [0.0, 1.0, 0.0], degrees = 40.0 }").unwrap()
+    );
+    assert_ne!(
+        yaw,
+        relit("{ yaw = 40.0, pitch = 10.0 }").unwrap(),
+        "pitch is not ignored"
+    );
+    for (rotation, message) in [
+        (
+            "{ yaw = 1.0, axis = [0.0, 1.0, 0.0], degrees = 2.0 }",
+            "not both (`yaw`)",
+        ),
+        (
+            "{ axis = [0.0, 1.0, 0.0] }",
+            "`axis` and `degrees` go together",
+        ),
+        (
+            "{}",
+            "needs `axis` and `degrees`, or any of `yaw`, `pitch`, `roll`",
+        ),
+        (
+            "{ roll = nan }",
+            "`environment.rotation.roll`: must be a finite number",
+        ),
+    ] {
+        let e = relit(rotation).unwrap_err().to_string();
+        assert!(
+            e.contains(message) && e.starts_with("l.toml:2:"),
+            "{rotation}: {e}"
+        );
+    }
+}
+
 #[test]
 fn environment_basis_file_round_trip() {
     let dir = tempfile::tempdir().unwrap();

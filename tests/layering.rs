@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 /// The library's top-level modules, lowest first (ARCHITECTURE.md, "Layers").
-const LAYERS: [&str; 15] = [
+const LAYERS: [&str; 16] = [
     "error",
     "image",
     "io",
@@ -21,6 +21,7 @@ const LAYERS: [&str; 15] = [
     "relight",
     "trade",
     "demo",
+    "view",
 ];
 
 fn level(module: &str) -> Option<usize> {

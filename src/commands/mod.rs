@@ -8,6 +8,7 @@ pub mod relight;
 pub mod render;
 pub mod sh;
 pub mod trade;
+pub mod view;
 
 use ::relight::Precision;
 use indicatif::{ProgressBar, ProgressStyle};

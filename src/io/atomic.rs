@@ -7,7 +7,7 @@ use crate::error::{Error, Result};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
+use std::sync::{Mutex, OnceLock};
 
 /// The temporaries being written. A temporary is created and registered under this lock, and the
 /// interrupt handler holds it until the process exits, so none can appear after the clean-up.
@@ -22,6 +22,10 @@ pub const INTERRUPTED_EXIT: i32 = 130;
 pub fn remove_temporaries_on_interrupt() -> Result<()> {
     ctrlc::set_handler(|| {
         let in_flight = IN_FLIGHT.lock().unwrap_or_else(|e| e.into_inner());
+        if let (Some(message), true) = (STOP_MESSAGE.get(), in_flight.is_empty()) {
+            eprintln!("{message}");
+            std::process::exit(0);
+        }
         for temp in in_flight.iter() {
             let _ = std::fs::remove_file(temp);
         }
@@ -32,6 +36,16 @@ pub fn remove_temporaries_on_interrupt() -> Result<()> {
         std::process::exit(INTERRUPTED_EXIT);
     })
     .map_err(|e| Error::Invalid(format!("cannot install the interrupt handler: {e}")))
+}
+
+/// What a program that is stopped by an interruption (a server) prints, set by
+/// [`stop_on_interrupt`].
+static STOP_MESSAGE: OnceLock<&'static str> = OnceLock::new();
+
+/// Makes an interruption the normal way to stop, as for a server: with no output file in
+/// flight, the handler of [`remove_temporaries_on_interrupt`] prints `message` and exits 0.
+pub fn stop_on_interrupt(message: &'static str) {
+    let _ = STOP_MESSAGE.set(message);
 }
 
 /// Creates and registers the temporary `temp` (see [`IN_FLIGHT`]).

@@ -6,13 +6,16 @@ mod atomic;
 mod input;
 mod output;
 
-pub use atomic::{remove_temporaries_on_interrupt, write_atomic, INTERRUPTED_EXIT};
+pub use atomic::{
+    remove_temporaries_on_interrupt, stop_on_interrupt, write_atomic, INTERRUPTED_EXIT,
+};
 pub use input::{
     check_budget, memory_budget, open_input, read_input, read_text, set_memory_budget, size,
     BINARY_CAP, MEMORY_BUDGET, TEXT_CAP,
 };
 pub use output::{
-    check_exposure, read_exr_rgb, save_image, srgb_encode, to_srgb8, OutputFormat, MAX_EXPOSURE,
+    check_exposure, encode_image, read_exr_rgb, save_image, srgb_encode, to_srgb8, to_srgba8_into,
+    OutputFormat, MAX_EXPOSURE,
 };
 
 /// Prints a one-line warning on stderr: the one place the library speaks without being asked

@@ -6,7 +6,7 @@ use super::raw::{RawEnvironment, RawRotation, Vec3Raw, S};
 use crate::environment::{load_map, Sky};
 use crate::error::Result;
 use crate::light::{parse_window, Environment, EnvironmentSource};
-use crate::sh::{rotation_from_axis_angle, ShRgb, Window};
+use crate::sh::{rotation_from_axis_angle, rotation_from_yaw_pitch_roll, ShRgb, Window};
 use glam::{Mat3, Vec3};
 use std::path::Path;
 use std::sync::Arc;
@@ -62,7 +62,7 @@ impl Check<'_> {
     }
 
     /// At most one of `file`, `sh` and `type`, and the sky's keys only with `type`.
-    fn check_source_keys(&self, raw: &RawEnvironment) -> Result<()> {
+    pub(crate) fn check_source_keys(&self, raw: &RawEnvironment) -> Result<()> {
         let sky_keys = [
             present("zenith", &raw.zenith),
             present("horizon", &raw.horizon),
@@ -183,10 +183,51 @@ impl Check<'_> {
         let Some(rotation) = &raw.rotation else {
             return Ok(None);
         };
-        let RawRotation { axis, degrees } = rotation.get_ref();
-        let axis = self.nonzero(axis, "environment.rotation.axis")?;
-        let degrees = self.finite(degrees, "environment.rotation.degrees")?;
-        Ok(Some(rotation_from_axis_angle(axis.normalize(), degrees)))
+        let span = rotation.span();
+        let key = "environment.rotation";
+        let RawRotation {
+            axis,
+            degrees,
+            yaw,
+            pitch,
+            roll,
+        } = rotation.get_ref();
+        let euler = [("yaw", yaw), ("pitch", pitch), ("roll", roll)];
+        let angle = |name: &str, v: &Option<S<f64>>| -> Result<f32> {
+            v.as_ref()
+                .map_or(Ok(0.0), |v| self.finite(v, &format!("{key}.{name}")))
+        };
+        match (axis, degrees) {
+            (Some(axis), Some(degrees)) => {
+                if let Some((name, _)) = euler.iter().find(|(_, v)| v.is_some()) {
+                    return Err(self.error(
+                        &span,
+                        key,
+                        format!(
+                            "give `axis` and `degrees`, or yaw/pitch/roll, not both (`{name}`)"
+                        ),
+                    ));
+                }
+                let axis = self.nonzero(axis, &format!("{key}.axis"))?;
+                let degrees = self.finite(degrees, &format!("{key}.degrees"))?;
+                Ok(Some(rotation_from_axis_angle(axis.normalize(), degrees)))
+            }
+            (None, None) if euler.iter().any(|(_, v)| v.is_some()) => {
+                Ok(Some(rotation_from_yaw_pitch_roll(
+                    angle("yaw", yaw)?,
+                    angle("pitch", pitch)?,
+                    angle("roll", roll)?,
+                )))
+            }
+            (None, None) => Err(self.error(
+                &span,
+                key,
+                "needs `axis` and `degrees`, or any of `yaw`, `pitch`, `roll`",
+            )),
+            (Some(_), None) | (None, Some(_)) => {
+                Err(self.error(&span, key, "`axis` and `degrees` go together"))
+            }
+        }
     }
 
     pub(crate) fn window(&self, raw: &RawEnvironment) -> Result<Option<Window>> {

@@ -11,9 +11,10 @@ use crate::light::{blackbody_rgb, check_kelvin};
 use crate::lighting::{EnvironmentSetting, LightSetting, LightType, Rig};
 use glam::Vec3;
 use serde::Deserialize;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 use toml::Spanned;
 
 #[derive(Deserialize)]
@@ -94,6 +95,22 @@ impl Lighting {
     /// # Ok::<(), relight::Error>(())
     /// ```
     pub fn apply(&self, rig: &Rig) -> Result<Rig> {
+        self.apply_inner(rig, None)
+    }
+
+    /// [`apply`](Lighting::apply), taking environment maps from `cache` (loading and projecting
+    /// each map once): the same rig, bit for bit, as without the cache.
+    pub fn apply_cached(&self, rig: &Rig, cache: &MapCache) -> Result<Rig> {
+        self.apply_inner(rig, Some(cache))
+    }
+
+    /// The environment map file this lighting names, as written (`[environment] file`).
+    pub fn environment_file(&self) -> Option<&str> {
+        let file = self.raw.environment.as_ref()?.get_ref().file.as_ref()?;
+        Some(file.get_ref().as_str())
+    }
+
+    fn apply_inner(&self, rig: &Rig, cache: Option<&MapCache>) -> Result<Rig> {
         let mut out = rig.clone();
         if let Some(change) = &self.raw.environment {
             let setting = out.environment.as_mut().ok_or_else(|| {
@@ -103,7 +120,7 @@ impl Lighting {
                     "this basis has no environment terms (render a scene with [environment])",
                 )
             })?;
-            self.apply_environment(change.get_ref(), setting)?;
+            self.apply_environment(change.get_ref(), setting, cache)?;
         }
         for (name, change) in &self.raw.light {
             let index = self.light_index(rig, name, &change.span())?;
@@ -240,6 +257,7 @@ impl Lighting {
         &self,
         raw: &RawEnvironment,
         setting: &mut EnvironmentSetting,
+        cache: Option<&MapCache>,
     ) -> Result<()> {
         let check = self.check();
         if let Some(v) = &raw.shadows {
@@ -249,8 +267,26 @@ impl Lighting {
                 "changing occlusion needs a re-render (`relight render`)",
             ));
         }
-        if let Some(source) = check.environment_source(raw, &self.base)? {
-            let fresh = EnvironmentSetting::new(&source, setting.sh.order);
+        let order = setting.sh.order;
+        let fresh = match (cache, &raw.file) {
+            (Some(cache), Some(file)) => {
+                check.check_source_keys(raw)?;
+                let key = (self.base.join(file.get_ref()), order);
+                let hit = cache.lock().get(&key).cloned();
+                match hit {
+                    Some(fresh) => Some(fresh),
+                    None => {
+                        let fresh = self.fresh_setting(raw, order)?;
+                        if let Some(f) = &fresh {
+                            cache.lock().insert(key, f.clone());
+                        }
+                        fresh
+                    }
+                }
+            }
+            _ => self.fresh_setting(raw, order)?,
+        };
+        if let Some(fresh) = fresh {
             (setting.map, setting.sh) = (fresh.map, fresh.sh);
         }
         if let Some(scale) = check.environment_scale(raw)? {
@@ -266,6 +302,32 @@ impl Lighting {
             setting.enabled = *e.get_ref();
         }
         Ok(())
+    }
+}
+
+impl Lighting {
+    /// The setting of the source `raw` names, if any, projected at SH order `order`.
+    fn fresh_setting(
+        &self,
+        raw: &RawEnvironment,
+        order: usize,
+    ) -> Result<Option<EnvironmentSetting>> {
+        let source = self.check().environment_source(raw, &self.base)?;
+        Ok(source.map(|s| EnvironmentSetting::new(&s, order)))
+    }
+}
+
+/// Environment maps already loaded and projected, by path and SH order, for a caller that
+/// applies many lighting files naming the same few maps (the viewer, once per frame).
+#[derive(Default)]
+pub struct MapCache {
+    entries: Mutex<HashMap<(PathBuf, usize), EnvironmentSetting>>,
+}
+
+impl MapCache {
+    fn lock(&self) -> std::sync::MutexGuard<'_, HashMap<(PathBuf, usize), EnvironmentSetting>> {
+        // A panic while holding the lock leaves only whole entries behind.
+        self.entries.lock().unwrap_or_else(|p| p.into_inner())
     }
 }
 

@@ -16,7 +16,7 @@ mod shape;
 mod source;
 mod sweep;
 
-pub use lighting::{sh_lighting_toml, Lighting};
+pub use lighting::{sh_lighting_toml, Lighting, MapCache};
 pub use rig::lobe_order;
 pub use source::Source;
 pub use sweep::SweepFile;

@@ -140,10 +140,13 @@ pub struct RawEnvironment {
     pub sun_radiance: Option<S<Vec3Raw>>,
 }
 
-/// `rotation = { axis = [x, y, z], degrees = a }`.
+/// `rotation = { axis = [x, y, z], degrees = a }` or `rotation = { yaw = a, pitch = b, roll = c }`.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawRotation {
-    pub axis: S<Vec3Raw>,
-    pub degrees: S<f64>,
+    pub axis: Option<S<Vec3Raw>>,
+    pub degrees: Option<S<f64>>,
+    pub yaw: Option<S<f64>>,
+    pub pitch: Option<S<f64>>,
+    pub roll: Option<S<f64>>,
 }

@@ -43,7 +43,9 @@ mod rotate;
 mod window;
 
 pub use eval::{eval, eval_into, eval_into_f64};
-pub use rotate::{rotation_from_axis_angle, ShRotation};
+pub use rotate::{
+    rotation_from_axis_angle, rotation_from_yaw_pitch_roll, yaw_pitch_roll, ShRotation,
+};
 pub use window::{lambert_convolution, window_factors, Window};
 
 use glam::{DVec3, Vec3};

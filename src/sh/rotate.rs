@@ -200,6 +200,38 @@ pub fn rotation_from_axis_angle(axis: Vec3, degrees: f32) -> Mat3 {
     DMat3::from_axis_angle(axis.normalize(), radians).as_mat3()
 }
 
+/// The rotation `R_y(yaw) · R_x(pitch) · R_z(roll)` (degrees, each right-handed about its world
+/// axis; +y is up): roll about the view axis first, then pitch about +x, then yaw about +y.
+/// Composed in f64 and rounded once.
+#[must_use]
+pub fn rotation_from_yaw_pitch_roll(yaw: f32, pitch: f32, roll: f32) -> Mat3 {
+    let turn = |axis: DVec3, degrees: f32| {
+        DMat3::from_axis_angle(axis, (degrees as f64).rem_euclid(360.0).to_radians())
+    };
+    (turn(DVec3::Y, yaw) * turn(DVec3::X, pitch) * turn(DVec3::Z, roll)).as_mat3()
+}
+
+/// The yaw, pitch and roll (degrees; pitch in [−90, 90], yaw and roll in (−180, 180]) of a
+/// rotation, so that [`rotation_from_yaw_pitch_roll`] gives it back up to f32 rounding. At
+/// pitch ±90° (gimbal lock) the roll is taken as zero.
+#[must_use]
+pub fn yaw_pitch_roll(rotation: Mat3) -> [f32; 3] {
+    let m = rotation.as_dmat3();
+    // m.col(c)[r] is row r, column c. For R_y(a) R_x(b) R_z(c): m12 = −sin b,
+    // (m02, m22) = cos b (sin a, cos a), (m10, m11) = cos b (sin c, cos c).
+    let pitch = (-m.col(2)[1]).clamp(-1.0, 1.0).asin();
+    let (yaw, roll) = if pitch.cos() > 1e-6 {
+        (
+            m.col(2)[0].atan2(m.col(2)[2]),
+            m.col(0)[1].atan2(m.col(1)[1]),
+        )
+    } else {
+        // R_y(a) R_x(±90°): (m00, m20) = (cos a, −sin a).
+        ((-m.col(0)[2]).atan2(m.col(0)[0]), 0.0)
+    };
+    [yaw, pitch, roll].map(|r| r.to_degrees() as f32)
+}
+
 /// The orthogonal polar factor of `m` (Newton's iteration `M ← (M + M⁻ᵀ)/2`, quadratically
 /// convergent): the rotation nearest to a rotation matrix rounded to f32.
 fn nearest_rotation(m: DMat3) -> DMat3 {

@@ -171,3 +171,5 @@ pub fn sh_scene_text(sh_order: u32, lights: bool) -> String {
         .collect();
     text + &format!("[environment]\nsh = [{}]\nshadows = true\n", sh.join(", "))
 }
+
+pub mod server;

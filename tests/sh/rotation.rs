@@ -198,3 +198,79 @@ fn apply_variants_and_quaternions_agree() {
     let quat = ShRotation::from_quat(glam::Quat::from_mat3(&r), 6).apply(&f.coefficients);
     assert!(max_diff(&quat, &copied) < 1e-5, "{quat:?}");
 }
+
+/// Yaw, pitch and roll turn about +y, +x and +z, right-handedly, roll first: the contract's
+/// examples, each exact to f32 rounding of cos/sin (a few ulps of 1).
+#[test]
+fn yaw_pitch_roll_turn_about_y_x_and_z() {
+    let close = |a: Vec3, b: Vec3| (a - b).abs().max_element() < 1e-6;
+    let r = rotation_from_yaw_pitch_roll(90.0, 0.0, 0.0);
+    assert!(
+        close(r * Vec3::X, -Vec3::Z),
+        "yaw: +x → −z (as axis +y, 90°)"
+    );
+    assert!(
+        close(
+            rotation_from_yaw_pitch_roll(0.0, 90.0, 0.0) * Vec3::Y,
+            Vec3::Z
+        ),
+        "pitch: +y → +z"
+    );
+    assert!(
+        close(
+            rotation_from_yaw_pitch_roll(0.0, 0.0, 90.0) * Vec3::X,
+            Vec3::Y
+        ),
+        "roll: +x → +y"
+    );
+    // Roll first: +x rolls onto +y, which pitch 90° takes to +z, which yaw 90° takes to +x.
+    let all = rotation_from_yaw_pitch_roll(90.0, 90.0, 90.0);
+    assert!(close(all * Vec3::X, Vec3::X), "{}", all * Vec3::X);
+    // A yaw alone is the axis-angle rotation about +y bit for bit (the other two factors are
+    // the identity in f64).
+    for degrees in [-170.0, -33.3, 0.0, 12.5, 90.0, 359.0] {
+        assert_eq!(
+            rotation_from_yaw_pitch_roll(degrees, 0.0, 0.0),
+            rotation_from_axis_angle(Vec3::Y, degrees)
+        );
+    }
+}
+
+/// `yaw_pitch_roll` inverts `rotation_from_yaw_pitch_roll` away from gimbal lock, and at
+/// pitch ±90° gives angles that rebuild the same matrix.
+#[test]
+fn yaw_pitch_roll_recovers_the_angles() {
+    let mut rng = 0x9e37_79b9_u32;
+    let mut next = move || {
+        rng ^= rng << 13;
+        rng ^= rng >> 17;
+        rng ^= rng << 5;
+        rng as f32 / u32::MAX as f32
+    };
+    for _ in 0..500 {
+        let angles = [
+            360.0 * next() - 180.0,
+            178.0 * next() - 89.0,
+            360.0 * next() - 180.0,
+        ];
+        let r = rotation_from_yaw_pitch_roll(angles[0], angles[1], angles[2]);
+        let back = yaw_pitch_roll(r);
+        // The matrix is f32 (entries within ~6e-8 of the true ones); the angles come from
+        // asin/atan2 of them, which amplify by at most 1/cos(pitch) ≤ 1/cos(89°) ≈ 57:
+        // 6e-8 · 57 rad ≈ 2e-4°, bounded here by 1e-3°.
+        for (b, a) in back.iter().zip(angles) {
+            let d = (b - a + 540.0).rem_euclid(360.0) - 180.0;
+            assert!(d.abs() < 1e-3, "{angles:?} → {back:?}");
+        }
+    }
+    for (yaw, pitch, roll) in [(30.0, 90.0, 20.0), (-45.0, -90.0, 10.0)] {
+        let r = rotation_from_yaw_pitch_roll(yaw, pitch, roll);
+        let [a, b, c] = yaw_pitch_roll(r);
+        let again = rotation_from_yaw_pitch_roll(a, b, c);
+        let worst = (again - r)
+            .to_cols_array()
+            .iter()
+            .fold(0f32, |m, v| m.max(v.abs()));
+        assert!(worst < 1e-5, "gimbal lock {yaw} {pitch} {roll}: {worst}");
+    }
+}
