@@ -405,3 +405,61 @@ fn maps_need_a_folder_of_maps_and_an_environment() {
         "{e}"
     );
 }
+
+/// `relight view` as a user starts it: loopback by default, the URL on stdout, the page served,
+/// Ctrl-C (SIGINT) a clean stop with status 0; a basis that is not there is one line, status 1.
+#[test]
+fn the_command_serves_on_loopback_and_stops_cleanly_on_ctrl_c() {
+    use std::io::BufRead;
+    use std::process::{Command, Stdio};
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("basis.exr");
+    basis().save(&path, relight::Precision::F32).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_relight"))
+        .args([
+            "view".as_ref(),
+            path.as_os_str(),
+            "--port".as_ref(),
+            "0".as_ref(),
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    std::io::BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    assert!(
+        line.starts_with("relight view: http://127.0.0.1:"),
+        "{line}"
+    );
+    let url = line
+        .split_whitespace()
+        .nth(2)
+        .unwrap()
+        .trim_end_matches('/')
+        .to_string();
+    let info = get(&agent(), &format!("{url}/api/info"));
+    assert_eq!(info.status, 200);
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("relight view: stopped"));
+
+    let missing = Command::new(env!("CARGO_BIN_EXE_relight"))
+        .args(["view", "no-such-basis.exr", "--port", "0"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&missing.stderr);
+    assert_eq!(missing.status.code(), Some(1));
+    assert!(
+        stderr.starts_with("error: ") && stderr.lines().count() == 1,
+        "{stderr}"
+    );
+    assert!(stderr.contains("no-such-basis.exr"), "{stderr}");
+}

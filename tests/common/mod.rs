@@ -173,3 +173,4 @@ pub fn sh_scene_text(sh_order: u32, lights: bool) -> String {
 }
 
 pub mod server;
+pub mod webdriver;
