@@ -1,9 +1,9 @@
 //! Image files: linear f32 OpenEXR, or 8-bit sRGB PNG after an exposure of `2^EV`.
 
+use super::srgb::to_srgb8;
 use super::write_atomic;
 use crate::error::{Error, Result};
 use crate::image::Image;
-use rayon::prelude::*;
 use std::path::Path;
 
 /// The output format, chosen by the file extension.
@@ -89,56 +89,6 @@ pub fn encode_image<W: std::io::Write + std::io::Seek>(
         OutputFormat::Png => to_srgb8(image, exposure)
             .write_to(w, image::ImageFormat::Png)
             .map_err(|e| Error::file(path, format!("cannot write PNG: {e}"))),
-    }
-}
-
-/// The display encoding: `2^exposure · v`, clamped to [0, 1], sRGB transfer curve, 8 bits.
-pub fn to_srgb8(image: &Image, exposure: f32) -> image::RgbImage {
-    let scale = exposure.exp2();
-    let mut bytes = vec![0u8; image.as_slice().len()];
-    bytes
-        .par_chunks_mut(ENCODE_CHUNK)
-        .zip(image.as_slice().par_chunks(ENCODE_CHUNK))
-        .for_each(|(out, values)| {
-            out.iter_mut()
-                .zip(values)
-                .for_each(|(o, &v)| *o = encode8(v, scale));
-        });
-    image::RgbImage::from_raw(image.width(), image.height(), bytes).expect("3 bytes per pixel")
-}
-
-/// [`to_srgb8`] as RGBA (alpha 255) into `out`, resized to 4 bytes a pixel: the same bytes a
-/// PNG of the image holds, laid out for a canvas' `ImageData`.
-pub fn to_srgba8_into(image: &Image, exposure: f32, out: &mut Vec<u8>) {
-    let scale = exposure.exp2();
-    out.resize(image.as_slice().len() / 3 * 4, 0);
-    out.par_chunks_mut(ENCODE_CHUNK / 3 * 4)
-        .zip(image.as_slice().par_chunks(ENCODE_CHUNK))
-        .for_each(|(out, values)| {
-            for (o, v) in out.chunks_exact_mut(4).zip(values.chunks_exact(3)) {
-                o[0] = encode8(v[0], scale);
-                o[1] = encode8(v[1], scale);
-                o[2] = encode8(v[2], scale);
-                o[3] = 255;
-            }
-        });
-}
-
-/// Values per parallel chunk of the display encoding (a multiple of 3: whole pixels).
-const ENCODE_CHUNK: usize = 3 * 4096;
-
-/// One value's display byte at linear scale `scale`.
-fn encode8(v: f32, scale: f32) -> u8 {
-    (srgb_encode(v * scale) * 255.0 + 0.5) as u8
-}
-
-/// The sRGB opto-electronic transfer function (IEC 61966-2-1) of a linear value, clamped to [0, 1].
-pub fn srgb_encode(linear: f32) -> f32 {
-    let v = linear.clamp(0.0, 1.0);
-    if v <= 0.003_130_8 {
-        12.92 * v
-    } else {
-        1.055 * v.powf(1.0 / 2.4) - 0.055
     }
 }
 

@@ -174,7 +174,7 @@ impl Server {
                 self.handle(&parsed)
             }
         };
-        let _ = request.respond(to_response(reply));
+        let _ = request.respond(to_response(&reply, &reply.body));
     }
 
     /// The reply to `request`: the guard, then the route.
@@ -362,19 +362,19 @@ fn body_text(request: &Request) -> Result<&str> {
         .map_err(|_| Error::Invalid("the lighting in the request body is not UTF-8".into()))
 }
 
-fn to_response(reply: Reply) -> tiny_http::Response<std::io::Cursor<Vec<u8>>> {
-    // Content-Length, never chunked: the page reads whole frames.
-    let mut response = tiny_http::Response::from_data(reply.body)
-        .with_status_code(reply.status)
-        .with_chunked_threshold(usize::MAX);
+/// The response for `reply`, reading the body from `body` (the reply's bytes): a slice, so that
+/// `io::copy` hands the whole body to the socket in one write (from a `Cursor` it went in 8 KiB
+/// pieces, a segment each with TCP_NODELAY).
+fn to_response<'a>(reply: &Reply, body: &'a [u8]) -> tiny_http::Response<&'a [u8]> {
     let headers = [
-        ("Content-Type".to_string(), reply.content_type.to_string()),
-        ("Cache-Control".to_string(), "no-store".to_string()),
-    ];
-    for (name, value) in headers.into_iter().chain(reply.headers) {
-        if let Ok(header) = tiny_http::Header::from_bytes(name.as_bytes(), value.as_bytes()) {
-            response.add_header(header);
-        }
-    }
-    response
+        ("Content-Type", reply.content_type),
+        ("Cache-Control", "no-store"),
+    ]
+    .into_iter()
+    .chain(reply.headers.iter().map(|(n, v)| (n.as_str(), v.as_str())))
+    .filter_map(|(name, value)| tiny_http::Header::from_bytes(name, value).ok())
+    .collect();
+    // Content-Length, never chunked: the page reads whole frames.
+    tiny_http::Response::new(reply.status.into(), headers, body, Some(body.len()), None)
+        .with_chunked_threshold(usize::MAX)
 }
