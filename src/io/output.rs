@@ -114,19 +114,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn srgb_known_values() {
-        assert_eq!(srgb_encode(0.0), 0.0);
-        assert!((srgb_encode(1.0) - 1.0).abs() < 1e-6);
-        // 0.18 linear (mid grey) encodes to 0.4614 (IEC 61966-2-1).
-        assert!((srgb_encode(0.18) - 0.4614).abs() < 1e-3);
-        assert_eq!(
-            srgb_encode(-1.0),
-            0.0,
-            "negative (SH) values clamp only at display"
-        );
-    }
-
-    #[test]
     fn exr_round_trip_is_exact() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("x.exr");

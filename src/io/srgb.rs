@@ -131,3 +131,21 @@ pub fn to_srgba8_into(image: &Image, exposure: f32, out: &mut Vec<u8>) {
             }
         });
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn srgb_known_values() {
+        assert_eq!(srgb_encode(0.0), 0.0);
+        assert!((srgb_encode(1.0) - 1.0).abs() < 1e-6);
+        // 0.18 linear (mid grey) encodes to 0.4614 (IEC 61966-2-1).
+        assert!((srgb_encode(0.18) - 0.4614).abs() < 1e-3);
+        assert_eq!(
+            srgb_encode(-1.0),
+            0.0,
+            "negative (SH) values clamp only at display"
+        );
+    }
+}

@@ -225,7 +225,12 @@ impl Check<'_> {
                 "needs `axis` and `degrees`, or any of `yaw`, `pitch`, `roll`",
             )),
             (Some(_), None) | (None, Some(_)) => {
-                Err(self.error(&span, key, "`axis` and `degrees` go together"))
+                let missing = if axis.is_none() { "axis" } else { "degrees" };
+                Err(self.error(
+                    &span,
+                    &format!("{key}.{missing}"),
+                    format!("missing field `{missing}`: `axis` and `degrees` go together"),
+                ))
             }
         }
     }
