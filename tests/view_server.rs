@@ -463,3 +463,24 @@ fn the_command_serves_on_loopback_and_stops_cleanly_on_ctrl_c() {
     );
     assert!(stderr.contains("no-such-basis.exr"), "{stderr}");
 }
+
+/// A compressed basis is served like any other: its frames are `apply`'s bytes of the same
+/// compressed basis (r component images, the term weights mapped to them).
+#[test]
+fn a_compressed_basis_frames_as_apply_does() {
+    let low = basis().compress(relight::basis::Rank::Fixed(4)).unwrap();
+    let s = Running::start(Viewer::new(low.clone(), None).unwrap());
+    let a = agent();
+    let info: serde_json::Value =
+        serde_json::from_slice(&get(&a, &format!("{}/api/info", s.url)).body).unwrap();
+    assert_eq!(info["stored_images"].as_u64(), Some(4));
+    assert_eq!(info["terms"].as_u64(), Some(basis().terms.len() as u64));
+    let frame = post(&a, &format!("{}/api/render", s.url), LIGHTING.as_bytes());
+    assert_eq!(frame.status, 200, "{}", frame.text());
+    let rig = Lighting::from_toml(LIGHTING, "l.toml")
+        .unwrap()
+        .apply(&low.rig)
+        .unwrap();
+    let expected = to_srgb8(&low.relight_rig(&rig).unwrap(), 0.0).into_raw();
+    assert_eq!(rgb(&frame.body), expected);
+}
