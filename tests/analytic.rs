@@ -89,6 +89,68 @@ fn lambert_sphere_under_directional_light() {
     assert!(checked > 500, "only {checked} sphere pixels");
 }
 
+/// A spot light whose cone edges cross the sphere, with and without a range window: every
+/// pixel against `cosθ/d² · cone(cos α) · window(d)` in f64 (glTF's falloff). Tolerance: the
+/// cone factor `t²`, `t = (cos α − cos_outer)/(cos_inner − cos_outer)`, amplifies the ~3e-7
+/// error of cos α (the f32 hit point) by 2/(cos_inner − cos_outer) = 2/0.0451 ≈ 44 at most,
+/// 1.3e-5 of the full-cone value; so 2e-5 of the peak absolutely, beside the sphere check's
+/// 1e-5 relative.
+#[test]
+fn lambert_sphere_under_a_spot_light_follows_the_gltf_cone() {
+    let light = DVec3::new(0.5, 3.0, 1.5);
+    let axis = (DVec3::new(0.8, 0.3, 0.6) - light).normalize(); // the cone's edge crosses the sphere
+    let (inner, outer) = (10.0f64, 20.0f64);
+    let (ci, co) = (inner.to_radians().cos(), outer.to_radians().cos());
+    for range in [None, Some(3.5f32)] {
+        let scene = sphere_scene(&spot(
+            "cone",
+            light.as_vec3().to_array(),
+            axis.as_vec3().to_array(),
+            5.0,
+            (inner as f32, outer as f32),
+            range,
+        ));
+        let basis = basis(&scene);
+        let image = basis.term_image(0);
+        let peak = image.iter().fold(0.0f32, |a, &b| a.max(b)) as f64;
+        let (mut lit, mut dark, mut ramp) = (0, 0, 0);
+        for y in 0..H {
+            for x in 0..W {
+                let (o, d) = centre_ray(&scene, x, y);
+                let Some(p) = hit_sphere(o, d, DVec3::ZERO, 1.0) else {
+                    continue;
+                };
+                let to_light = light - p;
+                let dist = to_light.length();
+                let wi = to_light / dist;
+                let cos = p.normalize().dot(wi).max(0.0);
+                let cos_axis = -wi.dot(axis);
+                let t = ((cos_axis - co) / (ci - co)).clamp(0.0, 1.0);
+                let window =
+                    range.map_or(1.0, |r| (1.0 - (dist / r as f64).powi(4)).clamp(0.0, 1.0));
+                let value = cos / (dist * dist) * t * t * window;
+                match t {
+                    0.0 => dark += 1,
+                    1.0 => lit += 1,
+                    _ => ramp += 1,
+                }
+                for c in 0..3 {
+                    let want = ALBEDO[c] as f64 / PI * value;
+                    let got = image[[y as usize, x as usize, c]] as f64;
+                    assert!(
+                        (got - want).abs() <= 1e-5 * want + 2e-5 * peak,
+                        "range {range:?}, pixel ({x}, {y}) channel {c}: {got} vs {want} (t {t})"
+                    );
+                }
+            }
+        }
+        assert!(
+            lit > 50 && dark > 50 && ramp > 50,
+            "{lit} lit, {dark} dark, {ramp} on the ramp"
+        );
+    }
+}
+
 #[test]
 fn lambert_sphere_under_point_light_with_attenuation() {
     let light = DVec3::new(1.5, 2.0, 2.5);

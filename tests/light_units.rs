@@ -136,3 +136,122 @@ fn an_exposure_sweep_past_f32_is_refused() {
         "{err}"
     );
 }
+
+/// A spot light relights as a point light does (by `intensity`, W/sr), survives the basis
+/// file, and its geometry (cone, range, direction) needs a re-render.
+#[test]
+fn spot_lights_relight_by_intensity_and_keep_their_cone_in_the_file() {
+    let text = two_spheres(17, 11, 1)
+        + &spot(
+            "cone",
+            [0.0, 3.0, 1.0],
+            [0.0, -1.0, -0.3],
+            8.0,
+            (15.0, 30.0),
+            Some(6.0),
+        );
+    let basis = basis(&scene(&text));
+    let k = basis.rig.light_index("cone").unwrap();
+    assert_eq!(basis.rig.lights[k].kind, relight::lighting::LightType::Spot);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("spot.exr");
+    basis.save(&path, relight::Precision::F32).unwrap();
+    let back = BasisSet::load(&path).unwrap();
+    assert_eq!(back.rig, basis.rig);
+    // Doubling the intensity doubles the spot's share of the image exactly.
+    let off = apply(
+        &back,
+        "[light.key]\nenabled = false\n[light.sun]\nenabled = false\n",
+    )
+    .unwrap();
+    let one = back.relight_rig(&off).unwrap();
+    let mut doubled = off.clone();
+    doubled.lights[k].intensity *= 2.0;
+    let two = back.relight_rig(&doubled).unwrap();
+    assert!(
+        one.as_slice().iter().any(|v| *v > 0.0),
+        "the spot lights something"
+    );
+    assert!(one
+        .as_slice()
+        .iter()
+        .zip(two.as_slice())
+        .all(|(a, b)| 2.0 * a == *b));
+    for key in [
+        "inner_cone = 5.0",
+        "outer_cone = 40.0",
+        "range = 2.0",
+        "direction = [0.0, -1.0, 0.0]",
+    ] {
+        let e = apply(&back, &format!("[light.cone]\n{key}\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("needs a re-render"), "{key}: {e}");
+    }
+    let e = apply(&back, "[light.cone]\nirradiance = 1.0\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("a spot light is scaled by `intensity`"), "{e}");
+}
+
+#[test]
+fn bad_spot_lights_name_the_key() {
+    let base = two_spheres(8, 6, 1);
+    for (light, message) in [
+        (
+            spot(
+                "s",
+                [0.0, 2.0, 0.0],
+                [0.0, -1.0, 0.0],
+                1.0,
+                (30.0, 20.0),
+                None,
+            ),
+            "`light[2].inner_cone`: must be below outer_cone (20°), got 30°",
+        ),
+        (
+            spot(
+                "s",
+                [0.0, 2.0, 0.0],
+                [0.0, -1.0, 0.0],
+                1.0,
+                (10.0, 95.0),
+                None,
+            ),
+            "`light[2].outer_cone`: must be at most 90 degrees",
+        ),
+        (
+            spot(
+                "s",
+                [0.0, 2.0, 0.0],
+                [0.0, 0.0, 0.0],
+                1.0,
+                (10.0, 20.0),
+                None,
+            ),
+            "`light[2].direction`: must be a non-zero vector",
+        ),
+        (
+            spot(
+                "s",
+                [0.0, 2.0, 0.0],
+                [0.0, -1.0, 0.0],
+                1.0,
+                (10.0, 20.0),
+                Some(0.0),
+            ),
+            "`light[2].range`: must be above 0",
+        ),
+        (
+            point("p", [0.0, 2.0, 0.0], 1.0, [1.0; 3], [0.0, 0.0, 1.0])
+                .replace("attenuation", "inner_cone = 3.0\nattenuation"),
+            "inner_cone",
+        ),
+    ] {
+        let e = relight::Scene::from_toml(&(base.clone() + &light), "s.toml", ".")
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(e.contains(message), "{e}");
+    }
+}

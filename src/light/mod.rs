@@ -5,6 +5,11 @@
 //! - `point` (the notes' point source): radiant intensity `I` W/sr, attenuation
 //!   `1/(a0 + a1·d + a2·d²)`; `[0, 0, 1]` is the physical inverse-square law.
 //! - `directional` (the notes' distant source): irradiance `E` W/m² on a surface facing it.
+//! - `spot` (glTF's `KHR_lights_punctual` spot): a point light limited to a cone, full within
+//!   the inner angle, none outside the outer, between them the specification's smooth falloff
+//!   (a squared linear ramp in the cosine); a geometric factor, so the term stays linear.
+//! - a point or spot light's optional `range` is the specification's window
+//!   `clamp(1 − (d/range)⁴, 0, 1)` on top of its attenuation.
 //! - ambient (see [`Ambient`]): radiance `a` from every direction, no shadows: `i = aλ`.
 //!
 //! A light's colour may be given as a temperature (`blackbody.rs`: Planck's radiator in linear
@@ -34,9 +39,65 @@ pub enum LightKind {
     Point {
         position: Vec3,
         attenuation: [f32; 3],
+        range: Option<f32>,
     },
     /// `direction` is the unit direction the light travels.
     Directional { direction: Vec3 },
+    /// A point light that shines along the unit `direction` within `cone`.
+    Spot {
+        position: Vec3,
+        direction: Vec3,
+        attenuation: [f32; 3],
+        range: Option<f32>,
+        cone: Cone,
+    },
+}
+
+/// A spot light's cone, as the cosines of its inner and outer half-angles (inner > outer).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cone {
+    pub cos_inner: f32,
+    pub cos_outer: f32,
+}
+
+impl Cone {
+    /// The cone of half-angles `inner` < `outer` (degrees, within 0 … 90).
+    pub fn from_degrees(inner: f32, outer: f32) -> Cone {
+        let cos = |d: f32| (d as f64).to_radians().cos() as f32;
+        Cone {
+            cos_inner: cos(inner),
+            cos_outer: cos(outer),
+        }
+    }
+
+    /// The fraction of the intensity sent at `cos_angle` from the axis: glTF's
+    /// `t = clamp(cos·s + o, 0, 1)`, `t²`, with `s = 1/max(0.001, cos_inner − cos_outer)` and
+    /// `o = −cos_outer·s`.
+    #[inline]
+    pub fn factor(&self, cos_angle: f32) -> f32 {
+        let scale = 1.0 / (self.cos_inner - self.cos_outer).max(0.001);
+        let t = (cos_angle * scale - self.cos_outer * scale).clamp(0.0, 1.0);
+        t * t
+    }
+}
+
+/// The window of a light with `range` at distance `d`: `clamp(1 − (d/range)⁴, 0, 1)`, 1
+/// without a range (glTF `KHR_lights_punctual`).
+#[inline]
+fn range_window(range: Option<f32>, d: f32) -> f32 {
+    match range {
+        None => 1.0,
+        Some(r) => {
+            let q = (d / r) * (d / r);
+            (1.0 - q * q).clamp(0.0, 1.0)
+        }
+    }
+}
+
+/// The attenuation `1/(a0 + a1·d + a2·d²)`.
+#[inline]
+fn falloff([a0, a1, a2]: [f32; 3], d: f32) -> f32 {
+    1.0 / (a0 + d * (a1 + d * a2))
 }
 
 /// The ambient term: radiance `color` arriving from every direction, unshadowed.
@@ -62,13 +123,14 @@ impl LightKind {
         match self {
             LightKind::Point { .. } => "point",
             LightKind::Directional { .. } => "directional",
+            LightKind::Spot { .. } => "spot",
         }
     }
 
     /// The name of the scalar key that scales this light (`intensity` or `irradiance`).
     pub fn scale_key(&self) -> &'static str {
         match self {
-            LightKind::Point { .. } => "intensity",
+            LightKind::Point { .. } | LightKind::Spot { .. } => "intensity",
             LightKind::Directional { .. } => "irradiance",
         }
     }
@@ -79,18 +141,45 @@ impl LightKind {
         match *self {
             LightKind::Point {
                 position,
-                attenuation: [a0, a1, a2],
+                attenuation,
+                range,
             } => {
                 let to_light = position - p;
                 let distance = length(to_light);
                 if distance <= 0.0 {
                     return None;
                 }
-                let denominator = a0 + distance * (a1 + distance * a2);
+                let irradiance = match range {
+                    None => falloff(attenuation, distance),
+                    Some(_) => falloff(attenuation, distance) * range_window(range, distance),
+                };
                 Some(Incident {
                     wi: to_light / distance,
                     distance,
-                    irradiance: 1.0 / denominator,
+                    irradiance,
+                })
+            }
+            LightKind::Spot {
+                position,
+                direction,
+                attenuation,
+                range,
+                cone,
+            } => {
+                let to_light = position - p;
+                let distance = length(to_light);
+                if distance <= 0.0 {
+                    return None;
+                }
+                let wi = to_light / distance;
+                let share = cone.factor(-wi.dot(direction)) * range_window(range, distance);
+                if share <= 0.0 {
+                    return None;
+                }
+                Some(Incident {
+                    wi,
+                    distance,
+                    irradiance: falloff(attenuation, distance) * share,
                 })
             }
             LightKind::Directional { direction } => Some(Incident {
@@ -127,6 +216,7 @@ mod tests {
         let light = LightKind::Point {
             position: Vec3::new(0.0, 1e-24, 0.0),
             attenuation: [1.0, 0.0, 0.0],
+            range: None,
         };
         let incident = light.incident(Vec3::ZERO).unwrap();
         assert_eq!(incident.distance, 1e-24);

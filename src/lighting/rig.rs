@@ -13,6 +13,7 @@ use std::sync::Arc;
 pub enum LightType {
     Point,
     Directional,
+    Spot,
 }
 
 impl LightType {
@@ -20,6 +21,7 @@ impl LightType {
         match self {
             LightType::Point => "point",
             LightType::Directional => "directional",
+            LightType::Spot => "spot",
         }
     }
 
@@ -27,14 +29,16 @@ impl LightType {
         match name {
             "point" => Some(LightType::Point),
             "directional" => Some(LightType::Directional),
+            "spot" => Some(LightType::Spot),
             _ => None,
         }
     }
 
-    /// The scalar key that scales the light: `intensity` (W/sr) or `irradiance` (W/m²).
+    /// The scalar key that scales the light: `intensity` (W/sr: point, spot) or `irradiance`
+    /// (W/m²: directional).
     pub fn scale_key(&self) -> &'static str {
         match self {
-            LightType::Point => "intensity",
+            LightType::Point | LightType::Spot => "intensity",
             LightType::Directional => "irradiance",
         }
     }

@@ -163,7 +163,7 @@ impl ShadeContext<'_> {
             return Vec3::ZERO;
         }
         let visible = match *kind {
-            LightKind::Point { position, .. } => {
+            LightKind::Point { position, .. } | LightKind::Spot { position, .. } => {
                 // A light at the shadow ray's origin (within the self-intersection offset of the
                 // surface) has nothing in between: visible, not dropped.
                 let to_light = position - origin;

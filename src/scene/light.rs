@@ -4,13 +4,13 @@
 use super::check::{present, Check, Present, Table};
 use super::raw::{RawAmbient, RawLight, S};
 use crate::error::Result;
-use crate::light::{Ambient, Light, LightKind};
+use crate::light::{Ambient, Cone, Light, LightKind};
 use glam::Vec3;
 
 type LightTable<'a> = Table<'a, RawLight>;
 
 /// The keys present in a light table, for [`Check::only`].
-fn keys(l: &RawLight) -> [Option<Present>; 8] {
+fn keys(l: &RawLight) -> [Option<Present>; 11] {
     [
         present("name", &l.name),
         present("type", &l.kind),
@@ -20,6 +20,9 @@ fn keys(l: &RawLight) -> [Option<Present>; 8] {
         present("irradiance", &l.irradiance),
         present("color", &l.color),
         present("attenuation", &l.attenuation),
+        present("range", &l.range),
+        present("inner_cone", &l.inner_cone),
+        present("outer_cone", &l.outer_cone),
     ]
 }
 
@@ -33,11 +36,12 @@ impl Check<'_> {
         let (kind, scale) = match kind_raw.get_ref().as_str() {
             "point" => (self.point_light(&t)?, &t.raw.intensity),
             "directional" => (self.directional_light(&t)?, &t.raw.irradiance),
+            "spot" => (self.spot_light(&t)?, &t.raw.intensity),
             other => {
                 return Err(self.error(
                     &kind_raw.span(),
                     &t.key("type"),
-                    format!("unknown light type '{other}' (point, directional)"),
+                    format!("unknown light type '{other}' (point, directional, spot)"),
                 ))
             }
         };
@@ -70,7 +74,7 @@ impl Check<'_> {
         Ok(name)
     }
 
-    /// `type = "point"`: a position and an attenuation.
+    /// `type = "point"`: a position, an attenuation and an optional range.
     fn point_light(&self, t: &LightTable) -> Result<LightKind> {
         let allowed = [
             "name",
@@ -79,16 +83,89 @@ impl Check<'_> {
             "intensity",
             "color",
             "attenuation",
+            "range",
         ];
         self.only(&t.prefix, &keys(t.raw), &allowed, "a point light")?;
-        let position = self.vec3(
+        Ok(LightKind::Point {
+            position: self.light_position(t)?,
+            attenuation: self.attenuation(t)?,
+            range: self.range(t)?,
+        })
+    }
+
+    /// `type = "spot"`: a point light's keys, a direction, and the cone's half-angles
+    /// `inner_cone` (default 0) < `outer_cone` (default 45) in degrees, at most 90 (as glTF's
+    /// `innerConeAngle` and `outerConeAngle`, which are in radians).
+    fn spot_light(&self, t: &LightTable) -> Result<LightKind> {
+        let allowed = [
+            "name",
+            "type",
+            "position",
+            "direction",
+            "intensity",
+            "color",
+            "attenuation",
+            "range",
+            "inner_cone",
+            "outer_cone",
+        ];
+        self.only(&t.prefix, &keys(t.raw), &allowed, "a spot light")?;
+        let direction = self.nonzero(
+            self.required(&t.raw.direction, &t.span, &t.key("direction"))?,
+            &t.key("direction"),
+        )?;
+        let angle = |v: &Option<S<f64>>, name: &str, default: f32| -> Result<f32> {
+            let Some(v) = v else { return Ok(default) };
+            let degrees = self.non_negative(v, &t.key(name))?;
+            if degrees > 90.0 {
+                return Err(self.error(
+                    &v.span(),
+                    &t.key(name),
+                    format!("must be at most 90 degrees, got {degrees}"),
+                ));
+            }
+            Ok(degrees)
+        };
+        let inner = angle(&t.raw.inner_cone, "inner_cone", 0.0)?;
+        let outer = angle(&t.raw.outer_cone, "outer_cone", 45.0)?;
+        if inner >= outer {
+            let span = t
+                .raw
+                .inner_cone
+                .as_ref()
+                .map_or(t.span.clone(), |v| v.span());
+            return Err(self.error(
+                &span,
+                &t.key("inner_cone"),
+                format!("must be below outer_cone ({outer}°), got {inner}°"),
+            ));
+        }
+        Ok(LightKind::Spot {
+            position: self.light_position(t)?,
+            direction: direction.normalize(),
+            attenuation: self.attenuation(t)?,
+            range: self.range(t)?,
+            cone: Cone::from_degrees(inner, outer),
+        })
+    }
+
+    fn light_position(&self, t: &LightTable) -> Result<Vec3> {
+        self.vec3(
             self.required(&t.raw.position, &t.span, &t.key("position"))?,
             &t.key("position"),
-        )?;
-        Ok(LightKind::Point {
-            position,
-            attenuation: self.attenuation(t)?,
-        })
+        )
+    }
+
+    /// `range` (> 0, finite): glTF's window on the attenuation.
+    fn range(&self, t: &LightTable) -> Result<Option<f32>> {
+        let Some(r) = &t.raw.range else {
+            return Ok(None);
+        };
+        let range = self.non_negative(r, &t.key("range"))?;
+        if range == 0.0 {
+            return Err(self.error(&r.span(), &t.key("range"), "must be above 0"));
+        }
+        Ok(Some(range))
     }
 
     /// A point light's `attenuation = [a0, a1, a2]` (default `[0, 0, 1]`, the inverse square):

@@ -38,6 +38,9 @@ struct RawLightChange {
     position: Option<Spanned<toml::Value>>,
     direction: Option<Spanned<toml::Value>>,
     attenuation: Option<Spanned<toml::Value>>,
+    range: Option<Spanned<toml::Value>>,
+    inner_cone: Option<Spanned<toml::Value>>,
+    outer_cone: Option<Spanned<toml::Value>>,
     #[serde(rename = "type")]
     kind: Option<Spanned<toml::Value>>,
 }
@@ -188,6 +191,9 @@ impl Lighting {
             ("position", &change.position),
             ("direction", &change.direction),
             ("attenuation", &change.attenuation),
+            ("range", &change.range),
+            ("inner_cone", &change.inner_cone),
+            ("outer_cone", &change.outer_cone),
             ("type", &change.kind),
         ] {
             if let Some(v) = value {
@@ -199,7 +205,9 @@ impl Lighting {
             }
         }
         let (scale, other) = match light.kind {
-            LightType::Point => (&change.intensity, ("irradiance", &change.irradiance)),
+            LightType::Point | LightType::Spot => {
+                (&change.intensity, ("irradiance", &change.irradiance))
+            }
             LightType::Directional => (&change.irradiance, ("intensity", &change.intensity)),
         };
         if let Some(v) = other.1 {

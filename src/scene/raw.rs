@@ -110,6 +110,9 @@ pub struct RawLight {
     pub irradiance: Option<S<f64>>,
     pub color: Option<S<Vec3Raw>>,
     pub attenuation: Option<S<Vec3Raw>>,
+    pub range: Option<S<f64>>,
+    pub inner_cone: Option<S<f64>>,
+    pub outer_cone: Option<S<f64>>,
 }
 
 #[derive(Deserialize)]

@@ -17,6 +17,7 @@ impl Scene {
                 kind: match l.kind {
                     LightKind::Point { .. } => LightType::Point,
                     LightKind::Directional { .. } => LightType::Directional,
+                    LightKind::Spot { .. } => LightType::Spot,
                 },
                 intensity: l.intensity,
                 color: l.color,

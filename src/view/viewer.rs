@@ -162,7 +162,7 @@ fn rig_json(rig: &Rig, map: Option<&str>) -> Value {
                 "type": l.kind.name(),
                 "key": l.kind.scale_key(),
                 "unit": match l.kind {
-                    crate::lighting::LightType::Point => "W/sr",
+                    crate::lighting::LightType::Point | crate::lighting::LightType::Spot => "W/sr",
                     crate::lighting::LightType::Directional => "W/m²",
                 },
                 "value": short(l.intensity),

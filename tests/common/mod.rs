@@ -81,6 +81,24 @@ pub fn point(
     )
 }
 
+/// A spot light at `position` pointing along `direction` with half-angles `inner` < `outer`
+/// (degrees), inverse-square, and `range` if given.
+pub fn spot(
+    name: &str,
+    position: [f32; 3],
+    direction: [f32; 3],
+    intensity: f32,
+    (inner, outer): (f32, f32),
+    range: Option<f32>,
+) -> String {
+    let range = range.map_or(String::new(), |r| format!("range = {r:?}\n"));
+    format!(
+        "[[light]]\nname = \"{name}\"\ntype = \"spot\"\nposition = {}\ndirection = {}\nintensity = {intensity:?}\ninner_cone = {inner:?}\nouter_cone = {outer:?}\n{range}\n",
+        v(position),
+        v(direction)
+    )
+}
+
 pub fn directional(name: &str, direction: [f32; 3], irradiance: f32, color: [f32; 3]) -> String {
     format!(
         "[[light]]\nname = \"{name}\"\ntype = \"directional\"\ndirection = {}\nirradiance = {irradiance:?}\ncolor = {}\n\n",
