@@ -5,7 +5,7 @@ use relight::{BasisSet, Plan, Scene};
 use std::path::Path;
 
 pub fn run(path: &Path) -> Result<()> {
-    let is_scene = path.extension().is_some_and(|e| e == "toml");
+    let is_scene = path.extension().is_some_and(|e| e == "toml") || relight::scene::is_gltf(path);
     if is_scene {
         let scene = Scene::load(path)?;
         let r = &scene.render;
@@ -13,12 +13,16 @@ pub fn run(path: &Path) -> Result<()> {
             "scene {}: {}×{}, {} spp, seed {}, sampler {:?}",
             scene.name, r.width, r.height, r.spp, r.seed, r.sampler
         );
+        for note in &scene.notes {
+            println!("{note}");
+        }
         println!("{}", Plan::new(&scene));
         return Ok(());
     }
     // The hint goes after the error so the line still starts with the path (`error: PATH: …`).
-    let basis = BasisSet::load(path)
-        .map_err(|e| anyhow::anyhow!("{e} (info reads a basis .exr or a scene .toml)"))?;
+    let basis = BasisSet::load(path).map_err(|e| {
+        anyhow::anyhow!("{e} (info reads a basis .exr, a scene .toml or a glTF .gltf/.glb)")
+    })?;
     let m = &basis.meta;
     println!(
         "basis {}: {}×{}, {} spp, seed {}, {} terms",

@@ -16,6 +16,9 @@ pub struct RenderArgs {
     pub scene: PathBuf,
     #[arg(short, long)]
     pub output: PathBuf,
+    /// The camera of a .gltf/.glb scene, by node name (default: its first).
+    #[arg(long)]
+    pub camera: Option<String>,
     /// Override [render] spp.
     #[arg(long, value_parser = checked(relight::scene::check_spp))]
     pub spp: Option<u32>,
@@ -51,7 +54,7 @@ impl RenderArgs {
 
 pub fn run(args: &RenderArgs) -> Result<()> {
     relight::basis::check_basis_path(&args.output)?;
-    let scene = &mut Scene::load(&args.scene)?;
+    let scene = &mut Scene::load_with_camera(&args.scene, args.camera.as_deref())?;
     if let Some(target) = args.target() {
         if args.trade.is_none() {
             eprintln!("measuring a pilot trade (160 pixels wide, 2 seeds); give --trade trade.csv to use a full one");

@@ -2,6 +2,7 @@
 
 use super::check::Check;
 use super::raw::{RawCamera, RawRender, RawScene, S};
+use super::shape;
 use super::{
     PixelSampler, RenderSettings, Scene, ShOrder, Source, MAX_BOUNCES, MAX_SH_ORDER, MAX_SPP,
 };
@@ -23,24 +24,75 @@ pub(super) fn load(source: &Source, base: &Path) -> Result<Scene> {
         Some(r) => check.render(r.get_ref())?,
         None => RenderSettings::default(),
     };
-    let camera = match &raw.camera {
-        Some(c) => check.camera(c)?,
-        None => return Err(check.error(&(0..0), "camera", "missing required table [camera]")),
-    };
-    let materials = check.uniquely_named(
+    let mut materials = check.uniquely_named(
         &raw.material,
         "material",
         |m, i| check.material(m, i, base),
         |m| &m.name,
     )?;
-    let shapes = raw
+    let mut lights =
+        check.uniquely_named(&raw.light, "light", |l, i| check.light(l, i), |l| &l.name)?;
+    // glTF files first: their materials join the scene's (a [[material]] of the same name
+    // replaces the file's), their lights the scene's (renamed where a name is taken).
+    let mut shapes = Vec::new();
+    let mut notes = Vec::new();
+    let mut gltf_camera = None;
+    for (i, s) in raw
         .shape
         .iter()
         .enumerate()
-        .map(|(i, s)| check.shape(s, i, &materials, base))
-        .collect::<Result<Vec<_>>>()?;
-    let lights =
-        check.uniquely_named(&raw.light, "light", |l, i| check.light(l, i), |l| &l.name)?;
+        .filter(|(_, s)| shape::is_gltf(s))
+    {
+        let (g, units, camera) = check.gltf(s, i, base)?;
+        let file = s
+            .get_ref()
+            .file
+            .as_ref()
+            .map_or(String::new(), |f| f.get_ref().clone());
+        notes.extend(super::gltf_import::notes(Path::new(&file), &g, units));
+        let remap: Vec<usize> = g
+            .materials
+            .into_iter()
+            .map(
+                |m| match materials.iter().position(|own| own.name == m.name) {
+                    Some(own) => own,
+                    None => {
+                        materials.push(m);
+                        materials.len() - 1
+                    }
+                },
+            )
+            .collect();
+        shapes.extend(g.shapes.into_iter().map(|mut shape| {
+            shape.material = remap[shape.material];
+            shape
+        }));
+        for mut light in g.lights {
+            let base_name = light.name.clone();
+            let mut k = 2;
+            while lights.iter().any(|l| l.name == light.name) {
+                light.name = format!("{base_name}_{k}");
+                k += 1;
+            }
+            lights.push(light);
+        }
+        gltf_camera = gltf_camera.or(camera);
+    }
+    let camera = match (&raw.camera, gltf_camera) {
+        (Some(c), _) => check.camera(c)?,
+        (None, Some((camera, _))) => camera,
+        (None, None) => {
+            return Err(check.error(&(0..0), "camera", "missing required table [camera]"))
+        }
+    };
+    for (i, s) in raw
+        .shape
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| !shape::is_gltf(s))
+    {
+        shapes.push(check.shape(s, i, &materials, base)?);
+    }
     let ambient = raw.ambient.as_ref().map(|a| check.ambient(a)).transpose()?;
     let environment = raw
         .environment
@@ -56,6 +108,7 @@ pub(super) fn load(source: &Source, base: &Path) -> Result<Scene> {
         lights,
         ambient,
         environment,
+        notes,
     })
 }
 

@@ -6,6 +6,7 @@
 
 mod check;
 mod environment;
+mod gltf_import;
 mod light;
 mod lighting;
 mod load;
@@ -16,6 +17,7 @@ mod shape;
 mod source;
 mod sweep;
 
+pub use gltf_import::{import as import_gltf, GltfScene, Units, LUMENS_PER_WATT, READ_EXTENSIONS};
 pub use lighting::{sh_lighting_toml, Lighting, MapCache};
 pub use rig::lobe_order;
 pub use source::Source;
@@ -111,6 +113,16 @@ pub struct Scene {
     pub lights: Vec<Light>,
     pub ambient: Option<Ambient>,
     pub environment: Option<Environment>,
+    /// What was imported from glTF files and how (`relight info` prints these): the units,
+    /// what was ignored.
+    pub notes: Vec<String>,
+}
+
+/// Whether `path` names a glTF file (`.gltf` or `.glb`).
+pub fn is_gltf(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"))
 }
 
 impl Scene {
@@ -144,6 +156,9 @@ impl Scene {
     /// # Ok::<(), relight::Error>(())
     /// ```
     pub fn load(path: &Path) -> crate::Result<Scene> {
+        if is_gltf(path) {
+            return Scene::from_gltf(path, None, Units::Photometric);
+        }
         let text = crate::io::read_text(path, "scene")?;
         let base = path
             .parent()
@@ -159,6 +174,47 @@ impl Scene {
             text: text.to_string(),
         };
         load::load(&source, base.as_ref())
+    }
+
+    /// [`Scene::load`], with the glTF camera `camera` when given (only for a `.gltf`/`.glb`
+    /// path: a scene file names it in its glTF shape's `camera` key).
+    pub fn load_with_camera(path: &Path, camera: Option<&str>) -> crate::Result<Scene> {
+        match camera {
+            None => Scene::load(path),
+            Some(name) if is_gltf(path) => Scene::from_gltf(path, Some(name), Units::Photometric),
+            Some(_) => Err(crate::Error::file(
+                path,
+                "--camera picks a camera of a .gltf/.glb file; in a scene file give `camera = \"NAME\"` in its gltf [[shape]]",
+            )),
+        }
+    }
+
+    /// A scene of a glTF file alone: its meshes, lights and materials, the camera `camera` (by
+    /// name; the first without one), 480 pixels high at the camera's aspect ratio (4:3 without
+    /// one), 64 spp, no ambient, no environment.
+    pub fn from_gltf(path: &Path, camera: Option<&str>, units: Units) -> crate::Result<Scene> {
+        let g = import_gltf(path, units)?;
+        let (camera, aspect) =
+            gltf_import::pick_camera(&g, camera).map_err(|m| crate::Error::file(path, m))?;
+        let height = 480u32;
+        let width =
+            ((height as f32 * aspect.unwrap_or(4.0 / 3.0)).round() as u32).clamp(1, 1 << 15);
+        let notes = gltf_import::notes(path, &g, units);
+        Ok(Scene {
+            name: path.display().to_string(),
+            render: RenderSettings {
+                width,
+                height,
+                ..RenderSettings::default()
+            },
+            camera,
+            materials: g.materials,
+            shapes: g.shapes,
+            lights: g.lights,
+            ambient: None,
+            environment: None,
+            notes,
+        })
     }
 
     /// The index of the light called `name`.

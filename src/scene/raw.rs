@@ -96,6 +96,9 @@ pub struct RawShape {
     pub v: Option<S<Vec3Raw>>,
     pub file: Option<S<String>>,
     pub shading: Option<S<String>>,
+    /// `type = "gltf"`: which of the file's cameras, and how its light units read.
+    pub camera: Option<S<String>>,
+    pub units: Option<S<String>>,
 }
 
 #[derive(Deserialize)]

@@ -1,9 +1,10 @@
 //! `[[shape]]` tables → [`Shape`]: the material a shape names and which keys each type takes.
 
 use super::check::{present, Check, Present, Table};
+use super::gltf_import::{import as import_gltf, pick_camera, GltfScene, Units};
 use super::raw::{RawShape, S};
 use crate::error::Result;
-use crate::geometry::{load_obj, Shading, Shape, ShapeGeometry};
+use crate::geometry::{load_obj, Camera, Shading, Shape, ShapeGeometry};
 use crate::material::NamedMaterial;
 use std::path::Path;
 use std::sync::Arc;
@@ -11,7 +12,7 @@ use std::sync::Arc;
 type ShapeTable<'a> = Table<'a, RawShape>;
 
 /// The keys present in a shape table, for [`Check::only`].
-fn keys(s: &RawShape) -> [Option<Present>; 9] {
+fn keys(s: &RawShape) -> [Option<Present>; 11] {
     [
         present("type", &s.kind),
         present("material", &s.material),
@@ -22,7 +23,17 @@ fn keys(s: &RawShape) -> [Option<Present>; 9] {
         present("v", &s.v),
         present("file", &s.file),
         present("shading", &s.shading),
+        present("camera", &s.camera),
+        present("units", &s.units),
     ]
+}
+
+/// Whether a shape table is `type = "gltf"` (imported whole, before the other shapes).
+pub(super) fn is_gltf(s: &S<RawShape>) -> bool {
+    s.get_ref()
+        .kind
+        .as_ref()
+        .is_some_and(|k| k.get_ref() == "gltf")
 }
 
 impl Check<'_> {
@@ -46,7 +57,7 @@ impl Check<'_> {
                 return Err(self.error(
                     &kind.span(),
                     &t.key("type"),
-                    format!("unknown shape type '{other}' (sphere, quad, mesh)"),
+                    format!("unknown shape type '{other}' (sphere, quad, mesh, gltf)"),
                 ))
             }
         };
@@ -71,6 +82,43 @@ impl Check<'_> {
                     ),
                 )
             })
+    }
+
+    /// `type = "gltf"`: the file (relative to `base`), its light units (`units`, default
+    /// photometric) and, if the table names one, its camera; with the camera's aspect ratio.
+    pub(super) fn gltf(
+        &self,
+        s: &S<RawShape>,
+        i: usize,
+        base: &Path,
+    ) -> Result<(GltfScene, Units, Option<PickedCamera>)> {
+        let t = Table::new(s, format!("shape[{i}]"));
+        let allowed = ["type", "file", "camera", "units"];
+        self.only(&t.prefix, &keys(t.raw), &allowed, "a glTF shape (its materials come from the file; override them by name with [[material]])")?;
+        let file = self.required(&t.raw.file, &t.span, &t.key("file"))?;
+        let units = match &t.raw.units {
+            None => Units::Photometric,
+            Some(u) => Units::parse(u.get_ref()).ok_or_else(|| {
+                self.error(
+                    &u.span(),
+                    &t.key("units"),
+                    format!("unknown units '{}' (photometric, raw)", u.get_ref()),
+                )
+            })?,
+        };
+        let g = import_gltf(&base.join(file.get_ref()), units)
+            .map_err(|e| self.error(&file.span(), &t.key("file"), e.to_string()))?;
+        let camera = match &t.raw.camera {
+            Some(name) => Some(pick_camera(&g, Some(name.get_ref())).map_err(|m| {
+                self.error(
+                    &name.span(),
+                    &t.key("camera"),
+                    format!("{}: {m}", file.get_ref()),
+                )
+            })?),
+            None => pick_camera(&g, None).ok(),
+        };
+        Ok((g, units, camera))
     }
 
     /// `type = "sphere"`: a centre and a positive radius.

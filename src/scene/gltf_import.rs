@@ -1,0 +1,595 @@
+//! glTF 2.0 scenes (`.gltf` or `.glb`, through the `gltf` crate): the default scene's meshes
+//! with their world transforms, its cameras, its `KHR_lights_punctual` lights and its
+//! materials' `pbrMetallicRoughness` factors.
+//!
+//! - **Meshes**: indexed or not, triangles only (another primitive mode is an error naming the
+//!   mesh); positions by the node's world matrix, normals by its inverse transpose; a negative
+//!   determinant flips the winding. With normals the mesh is Phong-shaded, without flat (as the
+//!   specification asks). UVs are not read yet (no textures).
+//! - **Cameras**: perspective (`yfov`, `aspectRatio`), looking down the node's −z with +y up.
+//! - **Lights**: point, spot, directional. `units = "photometric"` (default) reads candela
+//!   (point, spot) and lux (directional) and divides by 683 lm/W into W/sr and W/m²; `"raw"`
+//!   takes the numbers as they are. `range` is the specification's window. A light's name is
+//!   its node's (or the light's) name made a layer name (`[A-Za-z0-9_-]`, other characters `_`),
+//!   made unique with `_2`, `_3`, ….
+//! - **Materials**: `pbrMetallicRoughness` → Torrance–Sparrow with GGX, α = roughness²
+//!   (at least 1e-6): metallic 0 is a Lambertian base (the base colour) under a dielectric coat
+//!   of index 1.5 (F₀ = 0.04); metallic 1 a conductor whose normal-incidence reflectance is the
+//!   base colour (η = (1 + √F₀)/(1 − √F₀), k = 0, per channel). Between them the nearer one is
+//!   taken, with a warning. Textures, emission and alpha are ignored, each with a warning.
+//!   `doubleSided` needs nothing: every surface is two-sided.
+//! - **Extensions**: `KHR_lights_punctual` is read; any other extension the file *requires* is
+//!   an error, any other it uses is listed by [`GltfScene::ignored`].
+
+use crate::error::{Error, Result};
+use crate::geometry::{Camera, Shading, Shape, ShapeGeometry, TriangleMesh};
+use crate::light::{Cone, Light, LightKind};
+use crate::material::{
+    Distribution, Fresnel, Masking, Material, NamedMaterial, TorranceSparrow,
+    TorranceSparrowParams, MIN_ALPHA,
+};
+use glam::{Mat3, Mat4, Vec3};
+use std::path::Path;
+use std::sync::Arc;
+
+/// Lumens per watt: glTF's photometric units to the engine's radiometric ones.
+pub const LUMENS_PER_WATT: f32 = 683.0;
+
+/// The extensions the importer reads.
+pub const READ_EXTENSIONS: [&str; 1] = ["KHR_lights_punctual"];
+
+/// How light intensities in the file are read.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Units {
+    /// candela and lux, divided by 683 lm/W.
+    Photometric,
+    /// the numbers as they are, as W/sr and W/m².
+    Raw,
+}
+
+impl Units {
+    pub fn parse(name: &str) -> Option<Units> {
+        match name {
+            "photometric" => Some(Units::Photometric),
+            "raw" => Some(Units::Raw),
+            _ => None,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Units::Photometric => "photometric",
+            Units::Raw => "raw",
+        }
+    }
+}
+
+/// What a glTF file holds, in the engine's terms. `shapes[i].material` indexes `materials`.
+#[derive(Clone, Debug)]
+pub struct GltfScene {
+    pub shapes: Vec<Shape>,
+    pub materials: Vec<NamedMaterial>,
+    pub lights: Vec<Light>,
+    /// The cameras in node order, by node (or camera) name, with their aspect ratio if given.
+    pub cameras: Vec<(String, Camera, Option<f32>)>,
+    /// Extensions the file uses that are not read, and parts ignored (textures, emission).
+    pub ignored: Vec<String>,
+}
+
+/// Reads `path` (`.gltf` with its buffers beside it or embedded, or `.glb`).
+pub fn import(path: &Path, units: Units) -> Result<GltfScene> {
+    let bytes = crate::io::read_input(path, "glTF file", crate::io::BINARY_CAP)?;
+    let fail = |m: String| Error::file(path, m);
+    let gltf =
+        gltf::Gltf::from_slice(&bytes).map_err(|e| fail(format!("not a valid glTF file: {e}")))?;
+    for ext in gltf.extensions_required() {
+        if !READ_EXTENSIONS.contains(&ext) {
+            return Err(fail(format!(
+                "requires the extension {ext}, which relight does not read (it reads {})",
+                READ_EXTENSIONS.join(", ")
+            )));
+        }
+    }
+    let mut ignored: Vec<String> = gltf
+        .extensions_used()
+        .filter(|e| !READ_EXTENSIONS.contains(e))
+        .map(|e| format!("extension {e}"))
+        .collect();
+    let declared: u64 = gltf.buffers().map(|b| b.length() as u64).sum();
+    crate::io::check_budget(&path.display().to_string(), "its buffers", declared as u128)?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    let buffers = gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone())
+        .map_err(|e| fail(format!("cannot read a buffer: {e}")))?;
+    let document = &gltf.document;
+    let scene = document
+        .default_scene()
+        .or_else(|| document.scenes().next())
+        .ok_or_else(|| fail("holds no scene".into()))?;
+    let mut out = GltfScene {
+        shapes: Vec::new(),
+        materials: Vec::new(),
+        lights: Vec::new(),
+        cameras: Vec::new(),
+        ignored: Vec::new(),
+    };
+    let mut walk = Walk {
+        buffers: &buffers,
+        units,
+        out: &mut out,
+        material_of: vec![None; document.materials().len() + 1],
+    };
+    for node in scene.nodes() {
+        walk.node(&node, Mat4::IDENTITY).map_err(fail)?;
+    }
+    out.ignored.append(&mut ignored);
+    out.ignored.sort();
+    out.ignored.dedup();
+    Ok(out)
+}
+
+/// The traversal: a node's world matrix is its parent's times its own.
+struct Walk<'a> {
+    buffers: &'a [gltf::buffer::Data],
+    units: Units,
+    out: &'a mut GltfScene,
+    /// The engine material of each glTF material (the last slot: glTF's default material).
+    material_of: Vec<Option<usize>>,
+}
+
+impl Walk<'_> {
+    fn node(&mut self, node: &gltf::Node, parent: Mat4) -> std::result::Result<(), String> {
+        let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+        if !world.is_finite() {
+            return Err(format!(
+                "node {} has a non-finite transform",
+                describe(node)
+            ));
+        }
+        if let Some(mesh) = node.mesh() {
+            self.mesh(&mesh, world)?;
+        }
+        if let Some(camera) = node.camera() {
+            self.camera(node, &camera, world)?;
+        }
+        if let Some(light) = node.light() {
+            self.light(node, &light, world)?;
+        }
+        for child in node.children() {
+            self.node(&child, world)?;
+        }
+        Ok(())
+    }
+
+    fn mesh(&mut self, mesh: &gltf::Mesh, world: Mat4) -> std::result::Result<(), String> {
+        let name = mesh
+            .name()
+            .map_or(format!("#{}", mesh.index()), |n| format!("'{n}'"));
+        let normal_matrix = Mat3::from_mat4(world).inverse().transpose();
+        let flip = Mat3::from_mat4(world).determinant() < 0.0;
+        for (p, primitive) in mesh.primitives().enumerate() {
+            let what = format!("mesh {name} primitive {p}");
+            if primitive.mode() != gltf::mesh::Mode::Triangles {
+                return Err(format!(
+                    "{what}: mode {:?} is not supported (only triangles)",
+                    primitive.mode()
+                ));
+            }
+            use gltf::accessor::{DataType, Dimensions};
+            use gltf::mesh::Semantic;
+            let position = primitive
+                .get(&Semantic::Positions)
+                .ok_or_else(|| format!("{what}: has no POSITION attribute"))?;
+            self.check_accessor(
+                &position,
+                Dimensions::Vec3,
+                &[DataType::F32],
+                &format!("{what}: POSITION"),
+            )?;
+            if let Some(normal) = primitive.get(&Semantic::Normals) {
+                self.check_accessor(
+                    &normal,
+                    Dimensions::Vec3,
+                    &[DataType::F32],
+                    &format!("{what}: NORMAL"),
+                )?;
+            }
+            if let Some(indices) = primitive.indices() {
+                let types = [DataType::U8, DataType::U16, DataType::U32];
+                self.check_accessor(
+                    &indices,
+                    Dimensions::Scalar,
+                    &types,
+                    &format!("{what}: indices"),
+                )?;
+            }
+            let reader = primitive.reader(|b| self.buffers.get(b.index()).map(|d| &d.0[..]));
+            let positions: Vec<Vec3> = reader
+                .read_positions()
+                .ok_or_else(|| {
+                    format!("{what}: has no POSITION attribute (or its buffer is missing)")
+                })?
+                .map(|p| world.transform_point3(Vec3::from_array(p)))
+                .collect();
+            let normals: Option<Vec<Vec3>> = reader
+                .read_normals()
+                .map(|n| n.map(|n| normal_matrix * Vec3::from_array(n)).collect());
+            let indices: Vec<u32> = match reader.read_indices() {
+                Some(i) => i.into_u32().collect(),
+                None => (0..positions.len() as u32).collect(),
+            };
+            if indices.len() % 3 != 0 {
+                return Err(format!(
+                    "{what}: {} indices is not a whole number of triangles",
+                    indices.len()
+                ));
+            }
+            if let Some(bad) = indices.iter().find(|&&i| i as usize >= positions.len()) {
+                return Err(format!(
+                    "{what}: index {bad} is past its {} vertices",
+                    positions.len()
+                ));
+            }
+            if normals.as_ref().is_some_and(|n| n.len() != positions.len()) {
+                return Err(format!("{what}: NORMAL and POSITION differ in length"));
+            }
+            let triangles = indices
+                .chunks_exact(3)
+                .map(|t| {
+                    if flip {
+                        [t[0], t[2], t[1]]
+                    } else {
+                        [t[0], t[1], t[2]]
+                    }
+                })
+                .collect();
+            let shading = if normals.is_some() {
+                Shading::Phong
+            } else {
+                Shading::Flat
+            };
+            let material = self.material(primitive.material());
+            self.out.shapes.push(Shape {
+                material,
+                geometry: ShapeGeometry::Mesh {
+                    mesh: Arc::new(TriangleMesh::new(positions, normals, triangles)),
+                    shading,
+                },
+            });
+        }
+        Ok(())
+    }
+
+    /// An accessor the importer reads: of `dimensions` and one of `types`, not sparse, and
+    /// inside its buffer view and buffer (the reader would otherwise read it as the type it
+    /// wants, or stop short).
+    fn check_accessor(
+        &self,
+        accessor: &gltf::Accessor,
+        dimensions: gltf::accessor::Dimensions,
+        types: &[gltf::accessor::DataType],
+        what: &str,
+    ) -> std::result::Result<(), String> {
+        if accessor.dimensions() != dimensions || !types.contains(&accessor.data_type()) {
+            return Err(format!(
+                "{what} is a {:?} of {:?}, not a {dimensions:?} of {}",
+                accessor.dimensions(),
+                accessor.data_type(),
+                types
+                    .iter()
+                    .map(|t| format!("{t:?}"))
+                    .collect::<Vec<_>>()
+                    .join(" or ")
+            ));
+        }
+        if accessor.sparse().is_some() {
+            return Err(format!("{what} is a sparse accessor (not read)"));
+        }
+        let view = accessor
+            .view()
+            .ok_or_else(|| format!("{what} has no buffer view"))?;
+        let element = accessor.size();
+        let stride = view.stride().unwrap_or(element);
+        let needed = match accessor.count() {
+            0 => 0,
+            n => accessor.offset() + stride * (n - 1) + element,
+        };
+        let data = self
+            .buffers
+            .get(view.buffer().index())
+            .map_or(0, |d| d.0.len());
+        if needed > view.length() || view.offset() + view.length() > data {
+            return Err(format!(
+                "{what}: {} elements need {needed} bytes of a {}-byte buffer view (buffer {} of {data} bytes)",
+                accessor.count(),
+                view.length(),
+                view.buffer().index()
+            ));
+        }
+        Ok(())
+    }
+
+    /// The engine material of a glTF material, made once.
+    fn material(&mut self, material: gltf::Material) -> usize {
+        let slot = material.index().unwrap_or(self.material_of.len() - 1);
+        if let Some(i) = self.material_of[slot] {
+            return i;
+        }
+        let name = material
+            .name()
+            .map(str::to_string)
+            .unwrap_or_else(|| match material.index() {
+                Some(i) => format!("material_{i}"),
+                None => "default".to_string(),
+            });
+        let (model, notes) = pbr(&material);
+        for note in notes {
+            self.out.ignored.push(format!("material '{name}': {note}"));
+        }
+        self.out.materials.push(NamedMaterial { name, model });
+        self.material_of[slot] = Some(self.out.materials.len() - 1);
+        self.out.materials.len() - 1
+    }
+
+    fn camera(
+        &mut self,
+        node: &gltf::Node,
+        camera: &gltf::Camera,
+        world: Mat4,
+    ) -> std::result::Result<(), String> {
+        let gltf::camera::Projection::Perspective(p) = camera.projection() else {
+            return Err(format!(
+                "camera of node {} is orthographic (only perspective cameras are read)",
+                describe(node)
+            ));
+        };
+        let position = world.transform_point3(Vec3::ZERO);
+        let forward = world.transform_vector3(-Vec3::Z);
+        let up = world.transform_vector3(Vec3::Y);
+        let fov = p.yfov().to_degrees();
+        if !(fov > 0.0 && fov < 180.0) {
+            return Err(format!(
+                "camera of node {}: yfov {} is not in (0, π)",
+                describe(node),
+                p.yfov()
+            ));
+        }
+        let camera_model =
+            Camera::look_at(position, position + forward, up, fov).ok_or_else(|| {
+                format!(
+                    "camera of node {}: its transform has no view direction",
+                    describe(node)
+                )
+            })?;
+        let name = node
+            .name()
+            .or(camera.name())
+            .map_or(format!("camera_{}", self.out.cameras.len()), str::to_string);
+        self.out
+            .cameras
+            .push((name, camera_model, p.aspect_ratio()));
+        Ok(())
+    }
+
+    fn light(
+        &mut self,
+        node: &gltf::Node,
+        light: &gltf::khr_lights_punctual::Light,
+        world: Mat4,
+    ) -> std::result::Result<(), String> {
+        use gltf::khr_lights_punctual::Kind;
+        let what = format!("light of node {}", describe(node));
+        let position = world.transform_point3(Vec3::ZERO);
+        let direction = world
+            .transform_vector3(-Vec3::Z)
+            .try_normalize()
+            .ok_or_else(|| format!("{what}: its transform has no direction"))?;
+        let intensity = match self.units {
+            Units::Photometric => light.intensity() / LUMENS_PER_WATT,
+            Units::Raw => light.intensity(),
+        };
+        if !(intensity.is_finite() && intensity >= 0.0) {
+            return Err(format!(
+                "{what}: intensity {} is not a finite number ≥ 0",
+                light.intensity()
+            ));
+        }
+        let range = match light.range() {
+            Some(r) if !(r.is_finite() && r > 0.0) => {
+                return Err(format!("{what}: range {r} is not above 0"))
+            }
+            r => r,
+        };
+        let kind = match light.kind() {
+            Kind::Point => LightKind::Point {
+                position,
+                attenuation: [0.0, 0.0, 1.0],
+                range,
+            },
+            Kind::Directional => LightKind::Directional { direction },
+            Kind::Spot {
+                inner_cone_angle,
+                outer_cone_angle,
+            } => {
+                let (inner, outer) = (inner_cone_angle.to_degrees(), outer_cone_angle.to_degrees());
+                if !(0.0 <= inner && inner < outer && outer <= 90.0 + 1e-4) {
+                    return Err(format!("{what}: cone angles {inner_cone_angle} and {outer_cone_angle} are not 0 ≤ inner < outer ≤ π/2"));
+                }
+                LightKind::Spot {
+                    position,
+                    direction,
+                    attenuation: [0.0, 0.0, 1.0],
+                    range,
+                    cone: Cone::from_degrees(inner, outer.min(90.0)),
+                }
+            }
+        };
+        let color = Vec3::from_array(light.color());
+        if !(color.is_finite() && color.min_element() >= 0.0) {
+            return Err(format!("{what}: colour {color} is not RGB ≥ 0"));
+        }
+        let name = self.unique_light_name(node.name().or(light.name()));
+        self.out.lights.push(Light {
+            name,
+            kind,
+            intensity,
+            color,
+        });
+        Ok(())
+    }
+
+    /// `name` made a valid layer name, unique among the lights so far.
+    fn unique_light_name(&self, name: Option<&str>) -> String {
+        let base: String = match name {
+            Some(n) if !n.is_empty() => n
+                .chars()
+                .map(|c| {
+                    if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
+                        c
+                    } else {
+                        '_'
+                    }
+                })
+                .collect(),
+            _ => format!("light_{}", self.out.lights.len()),
+        };
+        let taken = |n: &str| self.out.lights.iter().any(|l| l.name == n);
+        if !taken(&base) {
+            return base;
+        }
+        (2..)
+            .map(|k| format!("{base}_{k}"))
+            .find(|n| !taken(n))
+            .expect("a free name")
+    }
+}
+
+/// A camera of a glTF file and its aspect ratio, if the file gives one.
+pub(super) type PickedCamera = (Camera, Option<f32>);
+
+/// The camera named `name` (the first without a name), and its aspect ratio if the file gives one.
+pub(super) fn pick_camera(
+    g: &GltfScene,
+    name: Option<&str>,
+) -> std::result::Result<(Camera, Option<f32>), String> {
+    let names = || {
+        g.cameras
+            .iter()
+            .map(|c| c.0.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    match name {
+        None => g.cameras.first().map(|c| (c.1, c.2)).ok_or_else(|| {
+            "has no camera: add a [camera] table in a scene file that references it".to_string()
+        }),
+        Some(n) => g
+            .cameras
+            .iter()
+            .find(|c| c.0 == n)
+            .map(|c| (c.1, c.2))
+            .ok_or_else(|| {
+                format!(
+                    "has no camera named '{n}' (cameras: {})",
+                    if g.cameras.is_empty() {
+                        "none".into()
+                    } else {
+                        names()
+                    }
+                )
+            }),
+    }
+}
+
+/// What `relight info` says of an imported file: its units and what was ignored.
+pub(super) fn notes(path: &Path, g: &GltfScene, units: Units) -> Vec<String> {
+    let mut notes = vec![format!(
+        "glTF {}: {} mesh primitives, {} materials, {} lights, {} cameras; light units {} ({})",
+        path.display(),
+        g.shapes.len(),
+        g.materials.len(),
+        g.lights.len(),
+        g.cameras.len(),
+        units.name(),
+        match units {
+            Units::Photometric => "candela and lux ÷ 683 lm/W",
+            Units::Raw => "the file's numbers as W/sr and W/m²",
+        }
+    )];
+    notes.extend(
+        g.ignored
+            .iter()
+            .map(|i| format!("glTF {}: ignored: {i}", path.display())),
+    );
+    notes
+}
+
+/// A node, for messages: its name or index.
+fn describe(node: &gltf::Node) -> String {
+    node.name()
+        .map_or(format!("#{}", node.index()), |n| format!("'{n}'"))
+}
+
+/// `pbrMetallicRoughness` as Torrance–Sparrow (module docs), and what of the material is not
+/// modelled.
+fn pbr(material: &gltf::Material) -> (Material, Vec<String>) {
+    let pbr = material.pbr_metallic_roughness();
+    let [r, g, b, _alpha] = pbr.base_color_factor();
+    let base = Vec3::new(r, g, b).clamp(Vec3::ZERO, Vec3::ONE);
+    let metallic = pbr.metallic_factor().clamp(0.0, 1.0);
+    let alpha = (pbr.roughness_factor().clamp(0.0, 1.0).powi(2)).max(MIN_ALPHA);
+    let mut notes = Vec::new();
+    if metallic > 0.0 && metallic < 1.0 {
+        notes.push(format!(
+            "metallic {metallic} taken as {} (blends of metal and dielectric are not modelled)",
+            if metallic >= 0.5 { 1 } else { 0 }
+        ));
+    }
+    for (texture, present) in [
+        ("baseColorTexture", pbr.base_color_texture().is_some()),
+        (
+            "metallicRoughnessTexture",
+            pbr.metallic_roughness_texture().is_some(),
+        ),
+        ("normalTexture", material.normal_texture().is_some()),
+        ("occlusionTexture", material.occlusion_texture().is_some()),
+        ("emissiveTexture", material.emissive_texture().is_some()),
+    ] {
+        if present {
+            notes.push(format!("{texture} ignored (textures are not read yet)"));
+        }
+    }
+    if material.emissive_factor().iter().any(|&e| e > 0.0) {
+        notes.push("emission ignored (no emissive surfaces yet)".into());
+    }
+    let params = if metallic >= 0.5 {
+        // F₀ = base colour: a k = 0 "conductor" of index η has F₀ = ((η − 1)/(η + 1))².
+        let eta = base.min(Vec3::splat(0.999)).to_array().map(|f0| {
+            let s = f0.sqrt();
+            (1.0 + s) / (1.0 - s)
+        });
+        TorranceSparrowParams {
+            distribution: Distribution::Ggx,
+            alpha,
+            masking: Masking::Smith,
+            fresnel: Fresnel::Conductor {
+                eta: Vec3::from_array(eta).max(Vec3::splat(1.0)),
+                k: Vec3::ZERO,
+            },
+            specular_reflectance: Vec3::ONE,
+            diffuse_reflectance: Vec3::ZERO,
+        }
+    } else {
+        TorranceSparrowParams {
+            distribution: Distribution::Ggx,
+            alpha,
+            masking: Masking::Smith,
+            fresnel: Fresnel::Dielectric { ior: 1.5 },
+            specular_reflectance: Vec3::ONE,
+            diffuse_reflectance: base,
+        }
+    };
+    (
+        Material::TorranceSparrow(TorranceSparrow::new(params)),
+        notes,
+    )
+}

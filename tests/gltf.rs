@@ -1,0 +1,450 @@
+//! glTF import: small files written here (JSON with the buffer embedded as a data URI, or a
+//! separate `.bin`), checked for where transforms put vertices, how cameras and lights map,
+//! the light units, that an imported mesh renders exactly as the same mesh from a scene file,
+//! and one clear error (and no output file) for each kind of bad input.
+
+mod common;
+
+use base64::Engine;
+use common::*;
+use glam::{Mat4, Quat, Vec3};
+use relight::geometry::ShapeGeometry;
+use relight::light::LightKind;
+use relight::scene::Units;
+use relight::Scene;
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+
+/// A unit right triangle in the z = 0 plane, normal +z.
+const TRIANGLE: [[f32; 3]; 3] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+
+/// A glTF document with one mesh (`positions`, +z normals, `indices`) as mesh 0 and material 0
+/// (dielectric, base colour [0.8, 0.6, 0.4], roughness 0.5); `edit` adds nodes, cameras,
+/// lights. The buffer is embedded as base64.
+fn document(positions: &[[f32; 3]], indices: &[u32], edit: impl FnOnce(&mut Value)) -> Value {
+    let mut bytes = Vec::new();
+    for p in positions {
+        p.iter().for_each(|c| bytes.extend(c.to_le_bytes()));
+    }
+    let normals_at = bytes.len();
+    for _ in positions {
+        [0f32, 0.0, 1.0]
+            .iter()
+            .for_each(|c| bytes.extend(c.to_le_bytes()));
+    }
+    let indices_at = bytes.len();
+    indices.iter().for_each(|i| bytes.extend(i.to_le_bytes()));
+    let (mut lo, mut hi) = ([f32::MAX; 3], [f32::MIN; 3]);
+    for p in positions {
+        for c in 0..3 {
+            lo[c] = lo[c].min(p[c]);
+            hi[c] = hi[c].max(p[c]);
+        }
+    }
+    let uri = format!(
+        "data:application/octet-stream;base64,{}",
+        base64::engine::general_purpose::STANDARD.encode(&bytes)
+    );
+    let n = positions.len();
+    let mut doc = json!({
+        "asset": {"version": "2.0", "generator": "relight tests"},
+        "buffers": [{"byteLength": bytes.len(), "uri": uri}],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": normals_at},
+            {"buffer": 0, "byteOffset": normals_at, "byteLength": indices_at - normals_at},
+            {"buffer": 0, "byteOffset": indices_at, "byteLength": bytes.len() - indices_at},
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": n, "type": "VEC3", "min": lo, "max": hi},
+            {"bufferView": 1, "componentType": 5126, "count": n, "type": "VEC3"},
+            {"bufferView": 2, "componentType": 5125, "count": indices.len(), "type": "SCALAR"},
+        ],
+        "meshes": [{"name": "tri", "primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1}, "indices": 2, "material": 0}]}],
+        "materials": [{"name": "clay", "pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.6, 0.4, 1.0], "metallicFactor": 0.0, "roughnessFactor": 0.5}}],
+        "nodes": [],
+        "scenes": [{"nodes": []}],
+        "scene": 0,
+    });
+    edit(&mut doc);
+    doc
+}
+
+/// Adds `node` as a root node of the scene; returns its index.
+fn add_root(doc: &mut Value, node: Value) -> usize {
+    let nodes = doc["nodes"].as_array_mut().unwrap();
+    nodes.push(node);
+    let i = nodes.len() - 1;
+    doc["scenes"][0]["nodes"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!(i));
+    i
+}
+
+fn camera_node(doc: &mut Value, name: &str, translation: [f32; 3], yfov: f32, aspect: f32) {
+    let cameras = doc
+        .as_object_mut()
+        .unwrap()
+        .entry("cameras")
+        .or_insert(json!([]));
+    cameras.as_array_mut().unwrap().push(json!({"type": "perspective", "perspective": {"yfov": yfov, "aspectRatio": aspect, "znear": 0.01}}));
+    let index = cameras.as_array().unwrap().len() - 1;
+    add_root(
+        doc,
+        json!({"name": name, "camera": index, "translation": translation}),
+    );
+}
+
+fn lights(doc: &mut Value, lights: Value) {
+    doc["extensionsUsed"] = json!(["KHR_lights_punctual"]);
+    doc["extensions"] = json!({"KHR_lights_punctual": {"lights": lights}});
+}
+
+fn write(dir: &Path, name: &str, doc: &Value) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, serde_json::to_string_pretty(doc).unwrap()).unwrap();
+    path
+}
+
+fn mesh_positions(scene: &Scene, i: usize) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    match &scene.shapes[i].geometry {
+        ShapeGeometry::Mesh { mesh, .. } => (mesh.positions.clone(), mesh.triangles.clone()),
+        other => panic!("shape {i} is {other:?}"),
+    }
+}
+
+/// A translated, rotated, scaled node lands where its matrix says; a child composes with its
+/// parent; a negative scale flips the winding (so the face normal still follows the matrix).
+#[test]
+fn node_transforms_put_the_vertices_where_the_matrices_say() {
+    let dir = tempfile::tempdir().unwrap();
+    let rotation = Quat::from_axis_angle(Vec3::new(1.0, 2.0, 3.0).normalize(), 0.7);
+    let doc = document(&TRIANGLE, &[0, 1, 2], |d| {
+        camera_node(d, "cam", [0.0, 0.0, 5.0], 0.8, 1.0);
+        let parent = add_root(
+            d,
+            json!({
+                "name": "parent", "mesh": 0,
+                "translation": [1.0, 2.0, 3.0], "rotation": rotation.to_array(), "scale": [2.0, 3.0, 0.5],
+            }),
+        );
+        d["nodes"].as_array_mut().unwrap().push(json!({"name": "mirrored", "mesh": 0, "scale": [-1.0, 1.0, 1.0], "translation": [0.0, 0.0, -4.0]}));
+        d["nodes"][parent]["children"] = json!([parent + 1]);
+    });
+    let scene = Scene::load(&write(dir.path(), "t.gltf", &doc)).unwrap();
+    assert_eq!(scene.shapes.len(), 2);
+    let parent = Mat4::from_scale_rotation_translation(
+        Vec3::new(2.0, 3.0, 0.5),
+        rotation,
+        Vec3::new(1.0, 2.0, 3.0),
+    );
+    let child = parent
+        * Mat4::from_scale_rotation_translation(
+            Vec3::new(-1.0, 1.0, 1.0),
+            Quat::IDENTITY,
+            Vec3::new(0.0, 0.0, -4.0),
+        );
+    for (i, world) in [(0, parent), (1, child)] {
+        let (positions, triangles) = mesh_positions(&scene, i);
+        for (got, p) in positions.iter().zip(TRIANGLE) {
+            let want = world.transform_point3(Vec3::from_array(p));
+            // The same f32 products in another order: a few ulps of coordinates up to ~10.
+            assert!(
+                (*got - want).abs().max_element() < 1e-5,
+                "shape {i}: {got} vs {want}"
+            );
+        }
+        let expected = if i == 0 { [0, 1, 2] } else { [0, 2, 1] };
+        assert_eq!(triangles, vec![expected], "shape {i}");
+    }
+}
+
+#[test]
+fn cameras_map_to_the_pinhole_and_set_the_aspect() {
+    let dir = tempfile::tempdir().unwrap();
+    let doc = document(&TRIANGLE, &[0, 1, 2], |d| {
+        add_root(d, json!({"mesh": 0}));
+        camera_node(d, "front", [0.0, 1.0, 5.0], 0.6, 1.5);
+        camera_node(d, "side", [5.0, 0.0, 0.0], 0.9, 1.0);
+        let last = d["nodes"].as_array().unwrap().len() - 1;
+        // Turned 90° about +y: its −z view axis becomes −x.
+        d["nodes"][last]["rotation"] =
+            json!(Quat::from_rotation_y(std::f32::consts::FRAC_PI_2).to_array());
+    });
+    let path = write(dir.path(), "c.gltf", &doc);
+    let scene = Scene::load(&path).unwrap();
+    assert_eq!(scene.camera.position, Vec3::new(0.0, 1.0, 5.0));
+    assert_eq!(scene.camera.forward, -Vec3::Z);
+    assert_eq!(scene.camera.up, Vec3::Y);
+    assert!((scene.camera.tan_half_fov - 0.3f32.tan()).abs() < 1e-6);
+    assert_eq!((scene.render.width, scene.render.height), (720, 480));
+    let side = Scene::from_gltf(&path, Some("side"), Units::Photometric).unwrap();
+    assert!(
+        (side.camera.forward - -Vec3::X).abs().max_element() < 1e-6,
+        "{}",
+        side.camera.forward
+    );
+    assert_eq!((side.render.width, side.render.height), (480, 480));
+    let e = Scene::from_gltf(&path, Some("top"), Units::Photometric)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("has no camera named 'top' (cameras: front, side)"),
+        "{e}"
+    );
+}
+
+/// Point and spot lights in candela, directional in lux: ÷ 683 into W/sr and W/m² (or as
+/// they are with `units = "raw"`); position and direction from the node; the cone, the range;
+/// names made layer names and unique.
+#[test]
+fn punctual_lights_map_with_their_units() {
+    let dir = tempfile::tempdir().unwrap();
+    let doc = document(&TRIANGLE, &[0, 1, 2], |d| {
+        add_root(d, json!({"mesh": 0}));
+        camera_node(d, "cam", [0.0, 0.0, 5.0], 0.8, 1.0);
+        lights(
+            d,
+            json!([
+                {"type": "point", "intensity": 683.0, "color": [1.0, 0.5, 0.25], "range": 7.5},
+                {"type": "directional", "intensity": 1366.0},
+                {"type": "spot", "intensity": 68.3, "spot": {"innerConeAngle": 0.2, "outerConeAngle": 0.5}},
+            ]),
+        );
+        let tilt = Quat::from_rotation_x(-std::f32::consts::FRAC_PI_2); // −z turns to −y
+        add_root(
+            d,
+            json!({"name": "Key Light", "translation": [1.0, 2.0, 3.0], "extensions": {"KHR_lights_punctual": {"light": 0}}}),
+        );
+        add_root(
+            d,
+            json!({"name": "sun", "rotation": tilt.to_array(), "extensions": {"KHR_lights_punctual": {"light": 1}}}),
+        );
+        add_root(
+            d,
+            json!({"name": "Key Light", "translation": [0.0, 4.0, 0.0], "rotation": tilt.to_array(), "extensions": {"KHR_lights_punctual": {"light": 2}}}),
+        );
+    });
+    let path = write(dir.path(), "l.gltf", &doc);
+    let scene = Scene::load(&path).unwrap();
+    let names: Vec<_> = scene.lights.iter().map(|l| l.name.as_str()).collect();
+    assert_eq!(names, ["Key_Light", "sun", "Key_Light_2"]);
+    let [key, sun, spot] = &scene.lights[..] else {
+        panic!()
+    };
+    assert_eq!(key.intensity, 683.0 / 683.0);
+    assert_eq!(key.color, Vec3::new(1.0, 0.5, 0.25));
+    assert_eq!(
+        key.kind,
+        LightKind::Point {
+            position: Vec3::new(1.0, 2.0, 3.0),
+            attenuation: [0.0, 0.0, 1.0],
+            range: Some(7.5)
+        }
+    );
+    assert_eq!(sun.intensity, 1366.0 / 683.0);
+    let LightKind::Directional { direction } = sun.kind else {
+        panic!("{:?}", sun.kind)
+    };
+    assert!(
+        (direction - -Vec3::Y).abs().max_element() < 1e-6,
+        "{direction}"
+    );
+    assert_eq!(spot.intensity, 68.3 / 683.0);
+    let LightKind::Spot {
+        position,
+        cone,
+        range,
+        ..
+    } = spot.kind
+    else {
+        panic!("{:?}", spot.kind)
+    };
+    assert_eq!((position, range), (Vec3::new(0.0, 4.0, 0.0), None));
+    // Angles in radians, converted to degrees and back: a few ulps.
+    assert!(
+        (cone.cos_inner - 0.2f32.cos()).abs() < 1e-6
+            && (cone.cos_outer - 0.5f32.cos()).abs() < 1e-6
+    );
+    let raw = Scene::from_gltf(&path, None, Units::Raw).unwrap();
+    assert_eq!(raw.lights[0].intensity, 683.0);
+    assert!(
+        scene.notes[0].contains("light units photometric (candela and lux ÷ 683 lm/W)"),
+        "{:?}",
+        scene.notes
+    );
+}
+
+/// The same triangles from a glTF file and from an OBJ in a scene file, with the glTF
+/// material's Torrance–Sparrow written out: the basis images are identical, bit for bit.
+#[test]
+fn an_imported_mesh_renders_exactly_as_the_same_mesh_from_a_scene_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let quad = [
+        [-1.0, -1.0, 0.0],
+        [1.0, -1.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [-1.0, 1.0, 0.0],
+    ];
+    let doc = document(&quad, &[0, 2, 1, 0, 3, 2], |d| {
+        add_root(d, json!({"mesh": 0}));
+        lights(d, json!([{"type": "point", "intensity": 3415.0}]));
+        add_root(
+            d,
+            json!({"name": "bulb", "translation": [0.5, 0.25, 2.0], "extensions": {"KHR_lights_punctual": {"light": 0}}}),
+        );
+    });
+    write(dir.path(), "quad.gltf", &doc);
+    let mut obj = String::new();
+    for p in quad {
+        obj += &format!("v {:?} {:?} {:?}\nvn 0.0 0.0 1.0\n", p[0], p[1], p[2]);
+    }
+    obj += "f 1//1 3//3 2//2\nf 1//1 4//4 3//3\n";
+    std::fs::write(dir.path().join("quad.obj"), obj).unwrap();
+    let head = header(24, 18, 2, "sobol", [0.0, 0.0, 4.0], [0.0, 0.0, 0.0]);
+    let imported = scene_in(
+        &(head.clone() + "[[shape]]\ntype = \"gltf\"\nfile = \"quad.gltf\"\n"),
+        dir.path(),
+    );
+    let written = scene_in(
+        &(head + "[[material]]\nname = \"clay\"\ntype = \"torrance_sparrow\"\ndistribution = \"ggx\"\nalpha = 0.25\nior = 1.5\n\
+                   diffuse_reflectance = [0.8, 0.6, 0.4]\n\n"
+            + &mesh("quad.obj", "phong", "clay")
+            + &point("bulb", [0.5, 0.25, 2.0], 5.0, [1.0; 3], [0.0, 0.0, 1.0])),
+        dir.path(),
+    );
+    assert_eq!(imported.lights[0].intensity, 5.0, "3415 cd ÷ 683");
+    assert_eq!(imported.materials[0].model, written.materials[0].model);
+    let (a, b) = (basis(&imported), basis(&written));
+    assert!(a.data.iter().any(|v| *v > 0.0));
+    assert_eq!(a.data, b.data);
+}
+
+/// A scene file around a glTF: its camera when it has none, a [[material]] of the same name
+/// replaces the file's, its own lights join the file's.
+#[test]
+fn a_scene_file_overrides_what_it_names() {
+    let dir = tempfile::tempdir().unwrap();
+    let doc = document(&TRIANGLE, &[0, 1, 2], |d| {
+        add_root(d, json!({"mesh": 0}));
+        camera_node(d, "cam", [0.0, 0.5, 4.0], 0.7, 1.0);
+        lights(d, json!([{"type": "point", "intensity": 683.0}]));
+        add_root(
+            d,
+            json!({"name": "key", "translation": [0.0, 3.0, 0.0], "extensions": {"KHR_lights_punctual": {"light": 0}}}),
+        );
+    });
+    write(dir.path(), "s.gltf", &doc);
+    let text = "[render]\nwidth = 16\nheight = 16\nspp = 1\n\n".to_string()
+        + &lambert("clay", [0.2, 0.2, 0.2])
+        + "[[shape]]\ntype = \"gltf\"\nfile = \"s.gltf\"\ncamera = \"cam\"\n\n"
+        + &point("key", [1.0, 1.0, 1.0], 2.0, [1.0; 3], [0.0, 0.0, 1.0]);
+    let scene = scene_in(&text, dir.path());
+    assert_eq!(scene.camera.position, Vec3::new(0.0, 0.5, 4.0));
+    assert_eq!(scene.materials.len(), 1, "the file's 'clay' is the scene's");
+    assert!(matches!(
+        scene.materials[0].model,
+        relight::material::Material::Lambert(_)
+    ));
+    let names: Vec<_> = scene.lights.iter().map(|l| l.name.as_str()).collect();
+    assert_eq!(names, ["key", "key_2"]);
+    let e = Scene::from_toml(
+        &text.replace("camera = \"cam\"", "camera = \"top\""),
+        "s.toml",
+        dir.path(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("`shape[0].camera`: s.gltf: has no camera named 'top' (cameras: cam)"),
+        "{e}"
+    );
+}
+
+/// Bad files: one clear error each, naming the problem, and `relight render` leaves no file.
+#[test]
+fn bad_gltf_files_are_one_clear_error_and_no_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = |edit: &dyn Fn(&mut Value)| {
+        document(&TRIANGLE, &[0, 1, 2], |d| {
+            add_root(d, json!({"mesh": 0}));
+            camera_node(d, "cam", [0.0, 0.0, 5.0], 0.8, 1.0);
+            edit(d);
+        })
+    };
+    let cases: Vec<(&str, Value, &str)> = vec![
+        (
+            "missing_buffer",
+            base(&|d| d["buffers"][0]["uri"] = json!("gone.bin")),
+            "cannot read a buffer",
+        ),
+        (
+            "vec2_positions",
+            base(&|d| d["accessors"][0]["type"] = json!("VEC2")),
+            "mesh 'tri' primitive 0: POSITION is a Vec2 of F32, not a Vec3 of F32",
+        ),
+        (
+            "u8_positions",
+            base(&|d| d["accessors"][0]["componentType"] = json!(5121)),
+            "POSITION is a Vec3 of U8",
+        ),
+        (
+            "too_many",
+            base(&|d| d["accessors"][0]["count"] = json!(30)),
+            "30 elements need 360 bytes of a 36-byte buffer view",
+        ),
+        (
+            "required_extension",
+            base(&|d| {
+                d["extensionsUsed"] = json!(["KHR_draco_mesh_compression"]);
+                d["extensionsRequired"] = json!(["KHR_draco_mesh_compression"]);
+            }),
+            "extensionsRequired[0] = \"KHR_draco_mesh_compression\": Unsupported extension",
+        ),
+        (
+            "lines",
+            base(&|d| d["meshes"][0]["primitives"][0]["mode"] = json!(1)),
+            "mesh 'tri' primitive 0: mode Lines is not supported (only triangles)",
+        ),
+        (
+            "no_camera",
+            base(&|d| {
+                d["nodes"].as_array_mut().unwrap().truncate(1);
+                d["scenes"][0]["nodes"] = json!([0]);
+            }),
+            "has no camera: add a [camera] table",
+        ),
+        (
+            "short_buffer",
+            base(&|d| d["buffers"][0]["byteLength"] = json!(1 << 20)),
+            "cannot read a buffer",
+        ),
+    ];
+    for (name, doc, needle) in cases {
+        let path = write(dir.path(), &format!("{name}.gltf"), &doc);
+        let e = Scene::load(&path).unwrap_err().to_string();
+        assert!(e.contains(needle) && !e.contains('\n'), "{name}: {e}");
+        let out = dir.path().join(format!("{name}.exr"));
+        let run = std::process::Command::new(env!("CARGO_BIN_EXE_relight"))
+            .args([
+                "render".as_ref(),
+                path.as_os_str(),
+                "-o".as_ref(),
+                out.as_os_str(),
+            ])
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(1), "{name}: {stderr}");
+        assert!(
+            stderr.starts_with("error: ") && stderr.lines().count() == 1,
+            "{name}: {stderr}"
+        );
+        assert!(!out.exists(), "{name}: no output file");
+    }
+    assert!(std::fs::read_dir(dir.path()).unwrap().all(|e| !e
+        .unwrap()
+        .file_name()
+        .to_string_lossy()
+        .contains(".tmp")));
+}
