@@ -1,10 +1,10 @@
 //! `[[shape]]` tables → [`Shape`]: the material a shape names and which keys each type takes.
 
 use super::check::{present, Check, Present, Table};
-use super::gltf_import::{import as import_gltf, pick_camera, GltfScene, Units};
+use super::gltf_import::{import as import_gltf, pick_camera, GltfScene, PickedCamera, Units};
 use super::raw::{RawShape, S};
 use crate::error::Result;
-use crate::geometry::{load_obj, Camera, Shading, Shape, ShapeGeometry};
+use crate::geometry::{load_obj, Shading, Shape, ShapeGeometry};
 use crate::material::NamedMaterial;
 use std::path::Path;
 use std::sync::Arc;
