@@ -448,3 +448,98 @@ fn bad_gltf_files_are_one_clear_error_and_no_output() {
         .to_string_lossy()
         .contains(".tmp")));
 }
+
+/// A textured quad under unit ambient light: every pixel is the ambient albedo of the
+/// material whose base colour is the texel under it, sRGB-decoded (nearest filtering, pixels
+/// away from texel edges; the texture's v runs down the image, as glTF's).
+#[test]
+fn a_textured_quad_shows_the_texels_linear_values_times_the_closed_form() {
+    use relight::material::Brdf;
+    let dir = tempfile::tempdir().unwrap();
+    let texels: [[u8; 3]; 4] = [[200, 50, 10], [10, 200, 50], [50, 10, 200], [128, 128, 128]];
+    let png = {
+        let image = image::RgbImage::from_fn(2, 2, |x, y| image::Rgb(texels[(y * 2 + x) as usize]));
+        let mut bytes = std::io::Cursor::new(Vec::new());
+        image.write_to(&mut bytes, image::ImageFormat::Png).unwrap();
+        base64::engine::general_purpose::STANDARD.encode(bytes.into_inner())
+    };
+    let quad = [
+        [-1.0, -1.0, 0.0],
+        [1.0, -1.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [-1.0, 1.0, 0.0],
+    ];
+    let doc = document(&quad, &[0, 1, 2, 0, 2, 3], |d| {
+        add_root(d, json!({"mesh": 0}));
+        // UVs as a fourth accessor, appended to the buffer's data URI is awkward: a second buffer.
+        let uvs: [[f32; 2]; 4] = [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]];
+        let bytes: Vec<u8> = uvs.iter().flatten().flat_map(|c| c.to_le_bytes()).collect();
+        let uri = format!(
+            "data:application/octet-stream;base64,{}",
+            base64::engine::general_purpose::STANDARD.encode(&bytes)
+        );
+        d["buffers"]
+            .as_array_mut()
+            .unwrap()
+            .push(json!({"byteLength": bytes.len(), "uri": uri}));
+        d["bufferViews"]
+            .as_array_mut()
+            .unwrap()
+            .push(json!({"buffer": 1, "byteLength": bytes.len()}));
+        d["accessors"]
+            .as_array_mut()
+            .unwrap()
+            .push(json!({"bufferView": 3, "componentType": 5126, "count": 4, "type": "VEC2"}));
+        d["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] = json!(3);
+        d["images"] = json!([{"uri": format!("data:image/png;base64,{png}")}]);
+        d["samplers"] = json!([{"magFilter": 9728, "minFilter": 9728}]);
+        d["textures"] = json!([{"source": 0, "sampler": 0}]);
+        d["materials"][0]["pbrMetallicRoughness"]["baseColorFactor"] = json!([1.0, 1.0, 1.0, 1.0]);
+        d["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] = json!({"index": 0});
+    });
+    write(dir.path(), "tex.gltf", &doc);
+    let (w, h) = (40u32, 40u32);
+    let text = header(w, h, 1, "center", [0.0, 0.0, 4.0], [0.0, 0.0, 0.0])
+        + "[[shape]]\ntype = \"gltf\"\nfile = \"tex.gltf\"\n\n"
+        + &ambient([1.0, 1.0, 1.0]);
+    let scene = scene_in(&text, dir.path());
+    let basis = basis(&scene);
+    let image = basis.term_image(0);
+    let decode = |c: u8| {
+        let v = c as f64 / 255.0;
+        if v <= 0.04045 {
+            v / 12.92
+        } else {
+            ((v + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    let mut checked = [0; 4];
+    for y in 0..h {
+        for x in 0..w {
+            let d = scene
+                .camera
+                .direction(x as f32 + 0.5, y as f32 + 0.5, w, h)
+                .as_dvec3();
+            let o = scene.camera.position.as_dvec3();
+            let p = o + d * (-o.z / d.z); // the z = 0 plane
+            if p.x.abs() > 0.95 || p.y.abs() > 0.95 || p.x.abs() < 0.05 || p.y.abs() < 0.05 {
+                continue; // off the quad, or at a texel edge
+            }
+            let texel = (if p.y > 0.0 { 0 } else { 2 }) + usize::from(p.x > 0.0);
+            let base = Vec3::from_array(texels[texel].map(|c| decode(c) as f32));
+            let want = relight::material::metallic_roughness(base, 0.0, 0.5).ambient_albedo();
+            for c in 0..3 {
+                let got = image[[y as usize, x as usize, c]];
+                // f32 powf against the f64 curve: a few ulps of the decoded value, carried
+                // linearly into the albedo.
+                assert!(
+                    (got - want[c]).abs() <= 2e-6 * want[c].max(1e-3),
+                    "pixel ({x}, {y}) channel {c}: {got} vs {}",
+                    want[c]
+                );
+            }
+            checked[texel] += 1;
+        }
+    }
+    assert!(checked.iter().all(|&n| n > 20), "{checked:?}");
+}

@@ -115,10 +115,16 @@ impl SceneGeometry {
         let mut shadow_position = local.position;
         let mut smooth = false;
         let mut gouraud = None;
+        let mut uv = None;
         if let (ShapeGeometry::Mesh { mesh, shading }, Primitive::Triangle { triangle, .. }) =
             (&shape.geometry, placed.primitive)
         {
             let vertices = mesh.triangles[triangle as usize].map(|i| i as usize);
+            if !mesh.uvs.is_empty() {
+                let [b0, b1, b2] = local.barycentric;
+                let [t0, t1, t2] = vertices.map(|i| mesh.uvs[i]);
+                uv = Some(t0 * b0 + t1 * b1 + t2 * b2);
+            }
             // Vertex normals on the viewer's side; a zero (missing) one falls back to the face.
             let normals = vertices.map(|i| {
                 let n = mesh.normals[i];
@@ -162,6 +168,7 @@ impl SceneGeometry {
             geometric_normal,
             shading_normal,
             material: shape.material,
+            uv,
             error_scale: local.error_scale,
             gouraud,
         }

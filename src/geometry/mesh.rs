@@ -1,6 +1,6 @@
 //! Triangle meshes from Wavefront OBJ files (through `tobj`), with or without normals.
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 use std::path::Path;
 
 /// How normals are interpolated within a triangle (the notes' "shading within polygons").
@@ -32,6 +32,8 @@ pub struct TriangleMesh {
     pub positions: Vec<Vec3>,
     pub normals: Vec<Vec3>,
     pub triangles: Vec<[u32; 3]>,
+    /// Texture coordinates, one per position, or empty (glTF's `TEXCOORD_0`).
+    pub uvs: Vec<Vec2>,
 }
 
 impl TriangleMesh {
@@ -41,6 +43,7 @@ impl TriangleMesh {
             normals: normals.unwrap_or_default(),
             positions,
             triangles,
+            uvs: Vec::new(),
         };
         if mesh.normals.len() != mesh.positions.len() {
             mesh.normals = mesh.area_weighted_normals();

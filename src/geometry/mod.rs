@@ -62,6 +62,8 @@ pub struct SurfaceHit {
     /// Unit shading normal, on the same side as `geometric_normal`.
     pub shading_normal: Vec3,
     pub material: usize,
+    /// Texture coordinates at the hit (meshes with UVs), barycentrically interpolated.
+    pub uv: Option<glam::Vec2>,
     /// Magnitude of the numbers the hit point was computed from: the scale of its rounding error.
     pub error_scale: f32,
     pub gouraud: Option<GouraudVertices>,

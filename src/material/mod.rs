@@ -19,7 +19,9 @@ mod lambert;
 mod measured;
 pub mod microfacet;
 mod mirror;
+mod pbr;
 mod phong;
+pub mod texture;
 mod torrance_sparrow;
 
 pub use blinn_phong::BlinnPhong;
@@ -29,7 +31,9 @@ pub use lambert::Lambert;
 pub use measured::{write_merl, Measured, MERL_DIMENSIONS, MERL_FILE_BYTES, MERL_SCALE};
 pub use microfacet::{Distribution, Masking};
 pub use mirror::Mirror;
+pub use pbr::{metallic_roughness, BaseColorMap};
 pub use phong::Phong;
+pub use texture::Texture;
 pub use torrance_sparrow::{TorranceSparrow, TorranceSparrowParams, MIN_ALPHA};
 
 use glam::Vec3;
@@ -104,6 +108,29 @@ pub fn sample_power_cosine(exponent: f32, u: (f32, f32)) -> Vec3 {
 pub struct NamedMaterial {
     pub name: String,
     pub model: Material,
+    /// A base-colour texture (glTF), which makes the model vary over the surface.
+    pub base_color: Option<BaseColorMap>,
+}
+
+impl NamedMaterial {
+    /// A material without a texture.
+    pub fn new(name: impl Into<String>, model: Material) -> Self {
+        NamedMaterial {
+            name: name.into(),
+            model,
+            base_color: None,
+        }
+    }
+
+    /// The model at a surface point with texture coordinates `uv`: the model itself, or with a
+    /// base-colour texture the model of the texel's colour.
+    #[inline]
+    pub fn at(&self, uv: Option<glam::Vec2>) -> std::borrow::Cow<'_, Material> {
+        match (&self.base_color, uv) {
+            (Some(map), Some(uv)) => std::borrow::Cow::Owned(map.material(uv)),
+            _ => std::borrow::Cow::Borrowed(&self.model),
+        }
+    }
 }
 
 /// Every reflectance model the engine knows.

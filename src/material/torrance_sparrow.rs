@@ -59,6 +59,8 @@ pub struct TorranceSparrowParams {
 pub struct TorranceSparrow {
     pub params: TorranceSparrowParams,
     ambient: Vec3,
+    /// `(1 − F(1))(1 − F̄)` of a dielectric coat (0 for a conductor): the base's share.
+    transmitted: f32,
 }
 
 /// The smallest `alpha` accepted.
@@ -70,21 +72,37 @@ impl TorranceSparrow {
     /// (the scene loader reports both as errors first).
     pub fn new(params: TorranceSparrowParams) -> Self {
         assert!(params.alpha >= MIN_ALPHA && params.alpha.is_finite());
-        let ambient = match params.fresnel {
+        let transmitted = match params.fresnel {
             Fresnel::Dielectric { ior } => {
                 let ior = ior as f64;
-                let transmitted = (1.0 - dielectric(1.0, ior)) * (1.0 - dielectric_average(ior));
-                params.diffuse_reflectance * transmitted as f32
+                ((1.0 - dielectric(1.0, ior)) * (1.0 - dielectric_average(ior))) as f32
             }
             Fresnel::Conductor { .. } => {
                 assert!(
                     params.diffuse_reflectance == Vec3::ZERO,
                     "a conductor has no base"
                 );
-                Vec3::ZERO
+                0.0
             }
         };
-        TorranceSparrow { params, ambient }
+        TorranceSparrow {
+            params,
+            ambient: params.diffuse_reflectance * transmitted,
+            transmitted,
+        }
+    }
+
+    /// The same surface with the diffuse base `kd` (a dielectric coat's base; a texel's
+    /// colour), without recomputing the coat's average reflectance: the same value as
+    /// [`TorranceSparrow::new`] with that base.
+    pub fn with_diffuse(&self, kd: Vec3) -> TorranceSparrow {
+        let mut params = self.params;
+        params.diffuse_reflectance = kd;
+        TorranceSparrow {
+            params,
+            ambient: kd * self.transmitted,
+            transmitted: self.transmitted,
+        }
     }
 
     /// The smooth dielectric reflectance at the macro-surface cosine (0 for a conductor: no base).

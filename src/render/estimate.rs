@@ -126,7 +126,7 @@ impl ShadeContext<'_> {
     /// The radiance of one light or ambient term at a hit, seen along `wo` (towards the camera).
     #[inline]
     pub fn estimate(&self, estimator: Estimator, hit: &SurfaceHit, wo: Vec3) -> Vec3 {
-        let material = &self.scene.materials[hit.material].model;
+        let material = &*self.scene.materials[hit.material].at(hit.uv);
         match estimator {
             Estimator::Ambient => material.ambient_albedo(),
             Estimator::DirectLight { light } => {
@@ -195,7 +195,7 @@ impl ShadeContext<'_> {
         y: &mut [f32],
         out: &mut [Vec3],
     ) {
-        let material = &self.scene.materials[hit.material].model;
+        let material = &*self.scene.materials[hit.material].at(hit.uv);
         let path = transfer.paths[hit.material];
         self.for_each_point(hit, wo, |point, weight| {
             if path == TransferPath::ClosedForm {
@@ -240,7 +240,7 @@ impl ShadeContext<'_> {
         u_light: (f32, f32),
         u_brdf: (f32, f32),
     ) -> Vec3 {
-        let material = &self.scene.materials[hit.material].model;
+        let material = &*self.scene.materials[hit.material].at(hit.uv);
         let rotation = light.setting.rotation;
         let light_pdf = |wi: Vec3| light.sampler.pdf(rotation.transpose() * wi);
         let (local_direction, map_pdf, map_radiance) = light.sampler.sample(u_light.0, u_light.1);

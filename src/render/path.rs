@@ -75,7 +75,7 @@ pub(super) fn trace_path(
         if bounces > render.max_bounces {
             return;
         }
-        let material = &context.scene.materials[h.material].model;
+        let material = &*context.scene.materials[h.material].at(h.uv);
         let next = match material.delta_reflectance() {
             Some(reflectance) => {
                 since_shaded_mirrors += 1;

@@ -24,10 +24,8 @@
 use crate::error::{Error, Result};
 use crate::geometry::{Camera, Shading, Shape, ShapeGeometry, TriangleMesh};
 use crate::light::{Cone, Light, LightKind};
-use crate::material::{
-    Distribution, Fresnel, Masking, Material, NamedMaterial, TorranceSparrow,
-    TorranceSparrowParams, MIN_ALPHA,
-};
+use crate::material::texture::{Filter, Texture, Wrap};
+use crate::material::{metallic_roughness, BaseColorMap, Material, NamedMaterial};
 use glam::{Mat3, Mat4, Vec3};
 use std::path::Path;
 use std::sync::Arc;
@@ -112,7 +110,14 @@ pub fn import(path: &Path, units: Units) -> Result<GltfScene> {
         cameras: Vec::new(),
         ignored: Vec::new(),
     };
+    let images = match document.images().len() {
+        0 => Vec::new(),
+        _ => gltf::import_images(document, Some(base), &buffers)
+            .map_err(|e| fail(format!("cannot read an image: {e}")))?,
+    };
+    let textures = textures(document, &images);
     let mut walk = Walk {
+        textures,
         buffers: &buffers,
         units,
         out: &mut out,
@@ -134,6 +139,7 @@ struct Walk<'a> {
     out: &'a mut GltfScene,
     /// The engine material of each glTF material (the last slot: glTF's default material).
     material_of: Vec<Option<usize>>,
+    textures: Vec<Option<Arc<Texture>>>,
 }
 
 impl Walk<'_> {
@@ -193,6 +199,15 @@ impl Walk<'_> {
                     &format!("{what}: NORMAL"),
                 )?;
             }
+            if let Some(uv) = primitive.get(&Semantic::TexCoords(0)) {
+                let types = [DataType::F32, DataType::U8, DataType::U16];
+                self.check_accessor(
+                    &uv,
+                    Dimensions::Vec2,
+                    &types,
+                    &format!("{what}: TEXCOORD_0"),
+                )?;
+            }
             if let Some(indices) = primitive.indices() {
                 let types = [DataType::U8, DataType::U16, DataType::U32];
                 self.check_accessor(
@@ -242,6 +257,13 @@ impl Walk<'_> {
                     }
                 })
                 .collect();
+            let uvs: Vec<glam::Vec2> = reader
+                .read_tex_coords(0)
+                .map(|t| t.into_f32().map(glam::Vec2::from_array).collect())
+                .unwrap_or_default();
+            if !uvs.is_empty() && uvs.len() != positions.len() {
+                return Err(format!("{what}: TEXCOORD_0 and POSITION differ in length"));
+            }
             let shading = if normals.is_some() {
                 Shading::Phong
             } else {
@@ -251,7 +273,10 @@ impl Walk<'_> {
             self.out.shapes.push(Shape {
                 material,
                 geometry: ShapeGeometry::Mesh {
-                    mesh: Arc::new(TriangleMesh::new(positions, normals, triangles)),
+                    mesh: Arc::new(TriangleMesh {
+                        uvs,
+                        ..TriangleMesh::new(positions, normals, triangles)
+                    }),
                     shading,
                 },
             });
@@ -321,11 +346,15 @@ impl Walk<'_> {
                 Some(i) => format!("material_{i}"),
                 None => "default".to_string(),
             });
-        let (model, notes) = pbr(&material);
+        let (model, base_color, notes) = pbr(&material, &self.textures);
         for note in notes {
             self.out.ignored.push(format!("material '{name}': {note}"));
         }
-        self.out.materials.push(NamedMaterial { name, model });
+        self.out.materials.push(NamedMaterial {
+            name,
+            model,
+            base_color,
+        });
         self.material_of[slot] = Some(self.out.materials.len() - 1);
         self.out.materials.len() - 1
     }
@@ -529,14 +558,17 @@ fn describe(node: &gltf::Node) -> String {
         .map_or(format!("#{}", node.index()), |n| format!("'{n}'"))
 }
 
-/// `pbrMetallicRoughness` as Torrance–Sparrow (module docs), and what of the material is not
-/// modelled.
-fn pbr(material: &gltf::Material) -> (Material, Vec<String>) {
+/// `pbrMetallicRoughness` as Torrance–Sparrow ([`metallic_roughness`]), with its base-colour
+/// texture if it has one, and what of the material is not modelled.
+fn pbr(
+    material: &gltf::Material,
+    textures: &[Option<Arc<Texture>>],
+) -> (Material, Option<BaseColorMap>, Vec<String>) {
     let pbr = material.pbr_metallic_roughness();
     let [r, g, b, _alpha] = pbr.base_color_factor();
-    let base = Vec3::new(r, g, b).clamp(Vec3::ZERO, Vec3::ONE);
+    let factor = Vec3::new(r, g, b);
     let metallic = pbr.metallic_factor().clamp(0.0, 1.0);
-    let alpha = (pbr.roughness_factor().clamp(0.0, 1.0).powi(2)).max(MIN_ALPHA);
+    let roughness = pbr.roughness_factor();
     let mut notes = Vec::new();
     if metallic > 0.0 && metallic < 1.0 {
         notes.push(format!(
@@ -544,8 +576,23 @@ fn pbr(material: &gltf::Material) -> (Material, Vec<String>) {
             if metallic >= 0.5 { 1 } else { 0 }
         ));
     }
+    let base_color = pbr.base_color_texture().and_then(|info| {
+        if info.tex_coord() != 0 {
+            notes.push(format!(
+                "baseColorTexture on TEXCOORD_{} ignored (only TEXCOORD_0 is read)",
+                info.tex_coord()
+            ));
+            return None;
+        }
+        match textures.get(info.texture().index()).cloned().flatten() {
+            Some(texture) => Some(BaseColorMap::new(texture, factor, metallic, roughness)),
+            None => {
+                notes.push("baseColorTexture ignored (its image is not 8-bit RGB or RGBA)".into());
+                None
+            }
+        }
+    });
     for (texture, present) in [
-        ("baseColorTexture", pbr.base_color_texture().is_some()),
         (
             "metallicRoughnessTexture",
             pbr.metallic_roughness_texture().is_some(),
@@ -555,41 +602,70 @@ fn pbr(material: &gltf::Material) -> (Material, Vec<String>) {
         ("emissiveTexture", material.emissive_texture().is_some()),
     ] {
         if present {
-            notes.push(format!("{texture} ignored (textures are not read yet)"));
+            notes.push(format!("{texture} ignored (not read yet)"));
         }
     }
     if material.emissive_factor().iter().any(|&e| e > 0.0) {
         notes.push("emission ignored (no emissive surfaces yet)".into());
     }
-    let params = if metallic >= 0.5 {
-        // F₀ = base colour: a k = 0 "conductor" of index η has F₀ = ((η − 1)/(η + 1))².
-        let eta = base.min(Vec3::splat(0.999)).to_array().map(|f0| {
-            let s = f0.sqrt();
-            (1.0 + s) / (1.0 - s)
-        });
-        TorranceSparrowParams {
-            distribution: Distribution::Ggx,
-            alpha,
-            masking: Masking::Smith,
-            fresnel: Fresnel::Conductor {
-                eta: Vec3::from_array(eta).max(Vec3::splat(1.0)),
-                k: Vec3::ZERO,
-            },
-            specular_reflectance: Vec3::ONE,
-            diffuse_reflectance: Vec3::ZERO,
-        }
-    } else {
-        TorranceSparrowParams {
-            distribution: Distribution::Ggx,
-            alpha,
-            masking: Masking::Smith,
-            fresnel: Fresnel::Dielectric { ior: 1.5 },
-            specular_reflectance: Vec3::ONE,
-            diffuse_reflectance: base,
-        }
+    let model = Material::TorranceSparrow(metallic_roughness(factor, metallic, roughness));
+    (model, base_color, notes)
+}
+
+/// The document's textures as linear RGB (base colour: sRGB-decoded), with their samplers;
+/// `None` for an image that is not 8-bit RGB or RGBA.
+fn textures(document: &gltf::Document, images: &[gltf::image::Data]) -> Vec<Option<Arc<Texture>>> {
+    use gltf::texture::{MagFilter, WrappingMode};
+    let decode: Vec<f32> = (0..=255u8).map(|v| srgb_decode(v as f32 / 255.0)).collect();
+    let wrap = |w: WrappingMode| match w {
+        WrappingMode::Repeat => Wrap::Repeat,
+        WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
+        WrappingMode::ClampToEdge => Wrap::ClampToEdge,
     };
-    (
-        Material::TorranceSparrow(TorranceSparrow::new(params)),
-        notes,
-    )
+    document
+        .textures()
+        .map(|t| {
+            let image = images.get(t.source().index())?;
+            let channels = match image.format {
+                gltf::image::Format::R8G8B8 => 3,
+                gltf::image::Format::R8G8B8A8 => 4,
+                _ => return None,
+            };
+            let texels = image
+                .pixels
+                .chunks_exact(channels)
+                .map(|p| {
+                    Vec3::new(
+                        decode[p[0] as usize],
+                        decode[p[1] as usize],
+                        decode[p[2] as usize],
+                    )
+                })
+                .collect();
+            let sampler = t.sampler();
+            let filter = match sampler.mag_filter() {
+                Some(MagFilter::Nearest) => Filter::Nearest,
+                _ => Filter::Bilinear,
+            };
+            let (w, h) = (image.width as usize, image.height as usize);
+            (w > 0 && h > 0 && image.pixels.len() == w * h * channels).then(|| {
+                Arc::new(Texture::new(
+                    w,
+                    h,
+                    texels,
+                    [wrap(sampler.wrap_s()), wrap(sampler.wrap_t())],
+                    filter,
+                ))
+            })
+        })
+        .collect()
+}
+
+/// The sRGB electro-optical transfer function (IEC 61966-2-1): an 8-bit texel to linear.
+fn srgb_decode(v: f32) -> f32 {
+    if v <= 0.04045 {
+        v / 12.92
+    } else {
+        ((v + 0.055) / 1.055).powf(2.4)
+    }
 }

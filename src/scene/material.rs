@@ -92,7 +92,7 @@ impl Check<'_> {
             &format!("a {kind_name} material"),
         )?;
         let model = self.model(&t, kind_name, base)?;
-        Ok(NamedMaterial { name, model })
+        Ok(NamedMaterial::new(name, model))
     }
 
     /// The model of a material of the known type `kind_name`, from its keys.
