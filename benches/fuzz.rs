@@ -1,6 +1,6 @@
 //! The long fuzz campaign over every loader (the targets of `tests/fuzz/targets.rs`):
 //! `FUZZ_SECONDS=1800 cargo bench --bench fuzz` runs the targets in turn for that long (60 s by
-//! default), counts the inputs, and keeps in `tests/fuzz_corpus/<target>/` one input per new
+//! default; `FUZZ_TARGET=NAME` for one target), counts the inputs, and keeps in `tests/fuzz_corpus/<target>/` one input per new
 //! kind of refusal (the message with its numbers and quoted parts blanked), at most 16 per
 //! target and 64 KiB each, which `cargo test` then replays. A panic or a bad refusal is saved as
 //! `failure-<n>.bin` and reported; the exit status is non-zero if there was any.
@@ -59,7 +59,13 @@ fn main() {
         .unwrap_or(60);
     targets::limit_budget();
     let deadline = Instant::now() + Duration::from_secs(seconds);
-    let targets = targets();
+    // FUZZ_TARGET=NAME runs that target alone.
+    let only = std::env::var("FUZZ_TARGET").ok();
+    let targets: Vec<Target> = targets()
+        .into_iter()
+        .filter(|t| only.as_deref().is_none_or(|o| o == t.name))
+        .collect();
+    assert!(!targets.is_empty(), "FUZZ_TARGET names no target");
     let dir = tempfile::tempdir().unwrap();
     let mut runner = TestRunner::new_with_rng(
         Config::default(),

@@ -72,6 +72,11 @@ fn exr_maps() {
 }
 
 #[test]
+fn gltf_files() {
+    fuzz(&target("gltf"), 256);
+}
+
+#[test]
 fn basis_files() {
     fuzz(&target("basis"), 96);
 }

@@ -248,3 +248,7 @@ def main():
 
 if __name__ == "__main__":
     main()
+    # bpy can crash while the interpreter tears it down (status 139, after all output): leave
+    # before that, with the real status.
+    sys.stdout.flush()
+    os._exit(0)

@@ -160,6 +160,19 @@ pub fn targets() -> Vec<Target> {
             },
         },
         Target {
+            name: "gltf",
+            seeds: vec![
+                read("scenes/gltf/cornell.glb"),
+                read("scenes/gltf/studio.glb"),
+            ],
+            file_name: "scene.glb",
+            run: |path| {
+                relight::Scene::from_gltf(path, None, relight::scene::Units::Photometric)
+                    .map(|_| ())
+                    .map_err(|e| e.to_string())
+            },
+        },
+        Target {
             name: "basis",
             seeds: vec![
                 read("tests/data/basis_v1_multipart.exr"),

@@ -1,0 +1,187 @@
+#!/usr/bin/env python3
+"""Cross-check relight against Blender Cycles on the same glTF file.
+
+    python3 tools/cycles_check.py SCENE.glb [--spp N] [--relight-spp M] [--height H] [-o DIR]
+    python3 tools/cycles_check.py --all ...        # every scenes/gltf/*.glb
+
+Imports the file into Blender with Blender's own glTF importer (lighting mode "SPEC", its
+default: candela and lux back to watts at 683 lm/W, so a point light of I cd becomes a
+P = 4π·I/683 W lamp and a sun of E lx an E/683 W/m² sun), renders each light alone with Cycles
+(CPU, direct lighting only: `max_bounces = 0`, as relight's default `max_bounces = 1`; box
+pixel filter of one pixel, as relight's; black world; hard shadows: every lamp's radius and
+the sun's angle set to 0), twice with two seeds for the noise floor, and renders the same
+light with `relight direct` (the glTF wrapped in a scene file of the same size, the other
+lights disabled by a lighting file). Prints per light: relative RMSE
+sqrt(Σ(relight − cycles)²/Σ cycles²) over pixels where either is nonzero, the same against the
+mean of the two seeds, the noise floor (seed 0 vs seed 1, /√2 and /2), and the mean ratio
+Σrelight/Σcycles per channel. Writes the EXRs and sRGB previews into DIR.
+
+Known differences it measures rather than hides: Blender's Principled BSDF (multiple-scattering
+GGX, its own diffuse–specular layering) is not relight's Torrance–Sparrow over a Lambertian
+base; Blender's spot light falls off by a smoothstep of its blend, glTF's (relight's) by a
+squared linear ramp in the cosine, and Blender's importer maps glTF's cone angles to
+`spot_size`/`spot_blend`, so the penumbra differs.
+
+Not needed by `cargo test`; needs `pip install bpy==4.2.0 numpy` (Python 3.11).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import mitsuba_check as mc  # noqa: E402  (its metrics; Mitsuba itself is not imported)
+
+
+def find_relight(explicit):
+    if explicit:
+        return Path(explicit)
+    for p in (REPO / "target/release/relight", REPO / "target/debug/relight"):
+        if p.exists():
+            return p
+    raise SystemExit("build relight first: cargo build --release")
+
+
+def scene_size(relight: Path, glb: Path, height: int):
+    """relight's width for `height` at the file's camera aspect (from `relight info`)."""
+    out = subprocess.run([str(relight), "info", str(glb)], capture_output=True, text=True, check=True).stdout
+    first = out.splitlines()[0]  # "scene PATH: W×H, …"
+    w, h = first.split(": ", 1)[1].split(",")[0].split("×")
+    return max(1, round(height * int(w) / int(h))), height
+
+
+def light_names(relight: Path, glb: Path):
+    out = subprocess.run([str(relight), "info", str(glb)], capture_output=True, text=True, check=True).stdout
+    return [line.split()[0][len("light."):] for line in out.splitlines() if line.strip().startswith("light.")]
+
+
+def read_exr(path: Path):
+    import bpy
+
+    image = bpy.data.images.load(str(path))
+    w, h = image.size
+    a = np.array(image.pixels[:], dtype=np.float32).reshape(h, w, 4)[::-1, :, :3]
+    bpy.data.images.remove(image)
+    return np.ascontiguousarray(a)
+
+
+def render_cycles(glb: Path, light: str, width: int, height: int, spp: int, seed: int, out: Path):
+    import bpy
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.import_scene.gltf(filepath=str(glb))
+    scene = bpy.context.scene
+    cameras = [o for o in scene.objects if o.type == "CAMERA"]
+    scene.camera = cameras[0]
+    lamps = [o for o in scene.objects if o.type == "LIGHT"]
+    # The importer names lamp objects after the nodes; relight made the same names layer-safe.
+    def safe(n):
+        return "".join(c if c.isalnum() or c in "_-" else "_" for c in n)
+    chosen = [o for o in lamps if safe(o.name) == light]
+    if len(chosen) != 1:
+        raise SystemExit(f"{glb}: light {light} not found among {[o.name for o in lamps]}")
+    for o in lamps:
+        o.hide_render = o is not chosen[0]
+        o.data.shadow_soft_size = 0.0
+        if o.data.type == "SUN":
+            o.data.angle = 0.0
+    world = bpy.data.worlds.new("black")
+    world.use_nodes = True
+    world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.0
+    scene.world = world
+    scene.render.engine = "CYCLES"
+    scene.cycles.device = "CPU"
+    scene.cycles.samples = spp
+    scene.cycles.seed = seed
+    scene.cycles.use_denoising = False
+    scene.cycles.use_adaptive_sampling = False
+    scene.cycles.max_bounces = 0
+    scene.cycles.pixel_filter_type = "BOX"
+    scene.cycles.filter_width = 1.0
+    scene.render.resolution_x, scene.render.resolution_y = width, height
+    scene.render.resolution_percentage = 100
+    scene.view_settings.view_transform = "Standard"
+    scene.view_settings.exposure = 0.0
+    scene.render.image_settings.file_format = "OPEN_EXR"
+    scene.render.image_settings.color_depth = "32"
+    scene.render.filepath = str(out)
+    t = time.perf_counter()
+    bpy.ops.render.render(write_still=True)
+    return time.perf_counter() - t
+
+
+def run_relight(relight: Path, glb: Path, light: str, others, width, height, spp, work: Path, out: Path):
+    wrapper = work / f"{glb.stem}_{width}x{height}.toml"
+    wrapper.write_text(
+        f"[render]\nwidth = {width}\nheight = {height}\nspp = {spp}\n\n"
+        f"[[shape]]\ntype = \"gltf\"\nfile = \"{glb.resolve()}\"\n"
+    )
+    lighting = work / f"only_{light}.toml"
+    lighting.write_text("".join(f"[light.{o}]\nenabled = false\n" for o in others if o != light))
+    t = time.perf_counter()
+    subprocess.run([str(relight), "direct", str(wrapper), str(lighting), "-o", str(out)], check=True,
+                   capture_output=True)
+    return time.perf_counter() - t
+
+
+def check(glb: Path, args, out_dir: Path, relight: Path):
+    width, height = scene_size(relight, glb, args.height)
+    names = light_names(relight, glb)
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        for light in names:
+            c0, c1, r = (out_dir / f"{glb.stem}.{light}.{k}.exr" for k in ("cycles0", "cycles1", "relight"))
+            t_cycles = render_cycles(glb, light, width, height, args.spp, 0, c0)
+            render_cycles(glb, light, width, height, args.spp, 1, c1)
+            t_relight = run_relight(relight, glb, light, names, width, height, args.relight_spp, work, r)
+            m = mc.metrics(read_exr(r), read_exr(c0), read_exr(c1))
+            m.update(scene=glb.stem, light=light, t_cycles=t_cycles, t_relight=t_relight)
+            rows.append(m)
+            print(f"{glb.stem} / {light}: {width}×{height}, Cycles {args.spp} spp in {t_cycles:.1f} s, "
+                  f"relight direct {args.relight_spp} spp in {t_relight:.1f} s")
+            mc.print_metrics(m)
+    return rows
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("glb", nargs="*", type=Path)
+    p.add_argument("--all", action="store_true", help="every scenes/gltf/*.glb")
+    p.add_argument("--spp", type=int, default=256, help="Cycles samples per pixel (default 256)")
+    p.add_argument("--relight-spp", type=int, default=256)
+    p.add_argument("--height", type=int, default=240, help="image height (width by the camera's aspect)")
+    p.add_argument("--relight", help="the relight binary (default target/release/relight)")
+    p.add_argument("-o", "--output", type=Path, default=Path("cycles-check"))
+    args = p.parse_args(argv)
+    files = sorted((REPO / "scenes/gltf").glob("*.glb")) if args.all else args.glb
+    if not files:
+        p.error("give a .glb or --all")
+    relight = find_relight(args.relight)
+    args.output.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for glb in files:
+        rows += check(glb, args, args.output, relight)
+    print("\n| scene | light | rel. RMSE | vs mean of seeds | noise floor (one seed / mean) | mean ratio R G B |")
+    print("|---|---|---|---|---|---|")
+    for m in rows:
+        print(f"| {m['scene']} | {m['light']} | {m['rmse']:.4f} | {m['rmse_both']:.4f} | "
+              f"{m['floor']:.4f} / {m['floor_both']:.4f} | {' '.join(f'{x:.3f}' for x in m['ratio_rgb'])} |")
+
+
+if __name__ == "__main__":
+    main()
+    # bpy can crash while the interpreter tears it down (status 139, after all output): leave
+    # before that, with the real status.
+    sys.stdout.flush()
+    os._exit(0)
