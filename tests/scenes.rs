@@ -35,16 +35,32 @@ fn shipped_gltf_scenes_render_and_their_lighting_applies() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "glb") {
             let mut scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
-            assert!(scene.notes.iter().all(|n| !n.contains("ignored")), "{:?}", scene.notes);
+            assert!(
+                scene.notes.iter().all(|n| !n.contains("ignored")),
+                "{:?}",
+                scene.notes
+            );
             (scene.render.width, scene.render.height, scene.render.spp) = (24, 16, 1);
             let basis = render_basis(&scene, &Plan::new(&scene), &NoProgress).unwrap();
-            assert!(basis.data.iter().any(|v| *v > 0.0), "{} renders black", path.display());
+            assert!(
+                basis.data.iter().any(|v| *v > 0.0),
+                "{} renders black",
+                path.display()
+            );
             let stem = path.file_stem().unwrap().to_str().unwrap().to_string();
             for lighting in std::fs::read_dir(dir.join("lighting")).unwrap() {
                 let lighting = lighting.unwrap().path();
-                if lighting.file_name().unwrap().to_str().unwrap().starts_with(&format!("{stem}_")) {
+                if lighting
+                    .file_name()
+                    .unwrap()
+                    .to_str()
+                    .unwrap()
+                    .starts_with(&format!("{stem}_"))
+                {
                     let rig = Lighting::load(&lighting).unwrap().apply(&basis.rig);
-                    basis.relight_rig(&rig.unwrap_or_else(|e| panic!("{e}"))).unwrap();
+                    basis
+                        .relight_rig(&rig.unwrap_or_else(|e| panic!("{e}")))
+                        .unwrap();
                 }
             }
             names.push(stem);

@@ -78,6 +78,7 @@ pub struct GltfScene {
 pub fn import(path: &Path, units: Units) -> Result<GltfScene> {
     let bytes = crate::io::read_input(path, "glTF file", crate::io::BINARY_CAP)?;
     let fail = |m: String| Error::file(path, m);
+    precheck(&bytes).map_err(|m| fail(format!("not a valid glTF file: {m}")))?;
     let gltf =
         gltf::Gltf::from_slice(&bytes).map_err(|e| fail(format!("not a valid glTF file: {e}")))?;
     for ext in gltf.extensions_required() {
@@ -130,6 +131,48 @@ pub fn import(path: &Path, units: Units) -> Result<GltfScene> {
     out.ignored.sort();
     out.ignored.dedup();
     Ok(out)
+}
+
+/// The references that gltf 1.4.1 follows without a bounds check while it validates or reads
+/// a document (found by fuzzing: each panicked): a primitive's attribute accessors, and an
+/// image's buffer view (which must come with a MIME type) or URI.
+fn precheck(bytes: &[u8]) -> std::result::Result<(), String> {
+    let json = if bytes.starts_with(b"glTF") {
+        gltf::binary::Glb::from_slice(bytes)
+            .map_err(|e| e.to_string())?
+            .json
+    } else {
+        std::borrow::Cow::Borrowed(bytes)
+    };
+    let root = gltf::json::Root::from_slice(&json).map_err(|e| e.to_string())?;
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            for index in primitive.attributes.values() {
+                if index.value() >= root.accessors.len() {
+                    return Err(format!(
+                        "meshes[{m}].primitives[{p}]: accessor {} does not exist",
+                        index.value()
+                    ));
+                }
+            }
+        }
+    }
+    for (i, image) in root.images.iter().enumerate() {
+        match (&image.buffer_view, &image.mime_type, &image.uri) {
+            (Some(view), Some(_), _) if view.value() < root.buffer_views.len() => {}
+            (Some(_), Some(_), _) => {
+                return Err(format!("images[{i}]: its buffer view does not exist"))
+            }
+            (Some(_), None, _) => {
+                return Err(format!("images[{i}]: a buffer view needs a mimeType"))
+            }
+            (None, _, Some(_)) => {}
+            (None, _, None) => {
+                return Err(format!("images[{i}]: has neither a uri nor a bufferView"))
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The traversal: a node's world matrix is its parent's times its own.
