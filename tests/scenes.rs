@@ -4,6 +4,19 @@
 use relight::{render_basis, Lighting, NoProgress, Plan, Scene};
 use std::path::Path;
 
+/// `scene` rendered at 24×16, 1 spp; it must not be black.
+fn render_small(scene: &Scene, path: &Path) -> relight::BasisSet {
+    let mut scene = scene.clone();
+    (scene.render.width, scene.render.height, scene.render.spp) = (24, 16, 1);
+    let basis = render_basis(&scene, &Plan::new(&scene), &NoProgress).unwrap();
+    assert!(
+        basis.data.iter().any(|v| *v > 0.0),
+        "{} renders black",
+        path.display()
+    );
+    basis
+}
+
 #[test]
 fn shipped_scenes_render() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
@@ -11,14 +24,7 @@ fn shipped_scenes_render() {
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "toml") {
-            let mut scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
-            (scene.render.width, scene.render.height, scene.render.spp) = (24, 16, 1);
-            let basis = render_basis(&scene, &Plan::new(&scene), &NoProgress).unwrap();
-            assert!(
-                basis.data.iter().any(|v| *v > 0.0),
-                "{} renders black",
-                path.display()
-            );
+            render_small(&Scene::load(&path).unwrap_or_else(|e| panic!("{e}")), &path);
             count += 1;
         }
     }
@@ -34,19 +40,13 @@ fn shipped_gltf_scenes_render_and_their_lighting_applies() {
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "glb") {
-            let mut scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+            let scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
             assert!(
                 scene.notes.iter().all(|n| !n.contains("ignored")),
                 "{:?}",
                 scene.notes
             );
-            (scene.render.width, scene.render.height, scene.render.spp) = (24, 16, 1);
-            let basis = render_basis(&scene, &Plan::new(&scene), &NoProgress).unwrap();
-            assert!(
-                basis.data.iter().any(|v| *v > 0.0),
-                "{} renders black",
-                path.display()
-            );
+            let basis = render_small(&scene, &path);
             let stem = path.file_stem().unwrap().to_str().unwrap().to_string();
             for lighting in std::fs::read_dir(dir.join("lighting")).unwrap() {
                 let lighting = lighting.unwrap().path();

@@ -94,6 +94,14 @@ fn range_window(range: Option<f32>, d: f32) -> f32 {
     }
 }
 
+/// The unit direction from `p` to a light at `position` and its distance; `None` at the light.
+#[inline]
+fn towards(position: Vec3, p: Vec3) -> Option<(Vec3, f32)> {
+    let to_light = position - p;
+    let distance = length(to_light);
+    (distance > 0.0).then(|| (to_light / distance, distance))
+}
+
 /// The attenuation `1/(a0 + a1·d + a2·d²)`.
 #[inline]
 fn falloff([a0, a1, a2]: [f32; 3], d: f32) -> f32 {
@@ -144,17 +152,13 @@ impl LightKind {
                 attenuation,
                 range,
             } => {
-                let to_light = position - p;
-                let distance = length(to_light);
-                if distance <= 0.0 {
-                    return None;
-                }
+                let (wi, distance) = towards(position, p)?;
                 let irradiance = match range {
                     None => falloff(attenuation, distance),
                     Some(_) => falloff(attenuation, distance) * range_window(range, distance),
                 };
                 Some(Incident {
-                    wi: to_light / distance,
+                    wi,
                     distance,
                     irradiance,
                 })
@@ -166,12 +170,7 @@ impl LightKind {
                 range,
                 cone,
             } => {
-                let to_light = position - p;
-                let distance = length(to_light);
-                if distance <= 0.0 {
-                    return None;
-                }
-                let wi = to_light / distance;
+                let (wi, distance) = towards(position, p)?;
                 let share = cone.factor(-wi.dot(direction)) * range_window(range, distance);
                 if share <= 0.0 {
                     return None;
