@@ -276,7 +276,7 @@ fn punctual_lights_map_with_their_units() {
 }
 
 /// The same triangles from a glTF file and from an OBJ in a scene file, with the glTF
-/// material's Torrance–Sparrow written out: the basis images are identical, bit for bit.
+/// material written out as `gltf_pbr`: the basis images are identical, bit for bit.
 #[test]
 fn an_imported_mesh_renders_exactly_as_the_same_mesh_from_a_scene_file() {
     let dir = tempfile::tempdir().unwrap();
@@ -307,8 +307,8 @@ fn an_imported_mesh_renders_exactly_as_the_same_mesh_from_a_scene_file() {
         dir.path(),
     );
     let written = scene_in(
-        &(head + "[[material]]\nname = \"clay\"\ntype = \"torrance_sparrow\"\ndistribution = \"ggx\"\nalpha = 0.25\nior = 1.5\n\
-                   diffuse_reflectance = [0.8, 0.6, 0.4]\n\n"
+        &(head + "[[material]]\nname = \"clay\"\ntype = \"gltf_pbr\"\nbase_color = [0.8, 0.6, 0.4]\nmetallic = 0.0\n\
+                   roughness = 0.5\n\n"
             + &mesh("quad.obj", "phong", "clay")
             + &point("bulb", [0.5, 0.25, 2.0], 5.0, [1.0; 3], [0.0, 0.0, 1.0])),
         dir.path(),
@@ -528,6 +528,8 @@ fn a_textured_quad_shows_the_texels_linear_values_times_the_closed_form() {
             let texel = (if p.y > 0.0 { 0 } else { 2 }) + usize::from(p.x > 0.0);
             let base = Vec3::from_array(texels[texel].map(|c| decode(c) as f32));
             let want = relight::material::metallic_roughness(base, 0.0, 0.5).ambient_albedo();
+            // (1 − m)(1 − 0.04)·c, the diffuse part at normal incidence.
+            assert_eq!(want, (base.as_dvec3() * (1.0 - 0.04)).as_vec3());
             for c in 0..3 {
                 let got = image[[y as usize, x as usize, c]];
                 // f32 powf against the f64 curve: a few ulps of the decoded value, carried

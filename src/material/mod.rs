@@ -31,7 +31,7 @@ pub use lambert::Lambert;
 pub use measured::{write_merl, Measured, MERL_DIMENSIONS, MERL_FILE_BYTES, MERL_SCALE};
 pub use microfacet::{Distribution, Masking};
 pub use mirror::Mirror;
-pub use pbr::{metallic_roughness, BaseColorMap};
+pub use pbr::{metallic_roughness, BaseColorMap, GltfPbr};
 pub use phong::Phong;
 pub use texture::Texture;
 pub use torrance_sparrow::{TorranceSparrow, TorranceSparrowParams, MIN_ALPHA};
@@ -140,6 +140,7 @@ pub enum Material {
     Phong(Phong),
     BlinnPhong(BlinnPhong),
     TorranceSparrow(TorranceSparrow),
+    GltfPbr(GltfPbr),
     Measured(Measured),
     Mirror(Mirror),
 }
@@ -153,6 +154,7 @@ macro_rules! each_model {
             Material::Phong($m) => $body,
             Material::BlinnPhong($m) => $body,
             Material::TorranceSparrow($m) => $body,
+            Material::GltfPbr($m) => $body,
             Material::Measured($m) => $body,
             Material::Mirror($m) => $body,
         }
@@ -167,6 +169,7 @@ impl Material {
             Material::Phong(_) => "phong",
             Material::BlinnPhong(_) => "blinn_phong",
             Material::TorranceSparrow(_) => "torrance_sparrow",
+            Material::GltfPbr(_) => "gltf_pbr",
             Material::Measured(_) => "measured",
             Material::Mirror(_) => "mirror",
         }

@@ -12,12 +12,10 @@
 //!   takes the numbers as they are. `range` is the specification's window. A light's name is
 //!   its node's (or the light's) name made a layer name (`[A-Za-z0-9_-]`, other characters `_`),
 //!   made unique with `_2`, `_3`, ….
-//! - **Materials**: `pbrMetallicRoughness` → Torrance–Sparrow with GGX, α = roughness²
-//!   (at least 1e-6): metallic 0 is a Lambertian base (the base colour) under a dielectric coat
-//!   of index 1.5 (F₀ = 0.04); metallic 1 a conductor whose normal-incidence reflectance is the
-//!   base colour (η = (1 + √F₀)/(1 − √F₀), k = 0, per channel). Between them the nearer one is
-//!   taken, with a warning. Textures, emission and alpha are ignored, each with a warning.
-//!   `doubleSided` needs nothing: every surface is two-sided.
+//! - **Materials**: `pbrMetallicRoughness` → [`metallic_roughness`], the specification's
+//!   reference model (`gltf_pbr`), with the base colour texture on `TEXCOORD_0`. Other textures,
+//!   emission and alpha are ignored, each with a note. `doubleSided` needs nothing: every
+//!   surface is two-sided.
 //! - **Extensions**: `KHR_lights_punctual` is read; any other extension the file *requires* is
 //!   an error, any other it uses is listed by [`GltfScene::ignored`].
 
@@ -601,7 +599,7 @@ fn describe(node: &gltf::Node) -> String {
         .map_or(format!("#{}", node.index()), |n| format!("'{n}'"))
 }
 
-/// `pbrMetallicRoughness` as Torrance–Sparrow ([`metallic_roughness`]), with its base-colour
+/// `pbrMetallicRoughness` as glTF's reference model ([`metallic_roughness`]), with its base-colour
 /// texture if it has one, and what of the material is not modelled.
 fn pbr(
     material: &gltf::Material,
@@ -613,12 +611,6 @@ fn pbr(
     let metallic = pbr.metallic_factor().clamp(0.0, 1.0);
     let roughness = pbr.roughness_factor();
     let mut notes = Vec::new();
-    if metallic > 0.0 && metallic < 1.0 {
-        notes.push(format!(
-            "metallic {metallic} taken as {} (blends of metal and dielectric are not modelled)",
-            if metallic >= 0.5 { 1 } else { 0 }
-        ));
-    }
     let base_color = pbr.base_color_texture().and_then(|info| {
         if info.tex_coord() != 0 {
             notes.push(format!(
@@ -651,7 +643,7 @@ fn pbr(
     if material.emissive_factor().iter().any(|&e| e > 0.0) {
         notes.push("emission ignored (no emissive surfaces yet)".into());
     }
-    let model = Material::TorranceSparrow(metallic_roughness(factor, metallic, roughness));
+    let model = metallic_roughness(factor, metallic, roughness);
     (model, base_color, notes)
 }
 

@@ -4,14 +4,14 @@ use super::check::{present, Check, Present, Table};
 use super::raw::{RawMaterial, Vec3Raw, S};
 use crate::error::Result;
 use crate::material::{
-    BlinnPhong, Distribution, Fresnel, Lambert, Masking, Material, Measured, Mirror, NamedMaterial,
-    Phong, TorranceSparrow, TorranceSparrowParams, MIN_ALPHA,
+    metallic_roughness, BlinnPhong, Distribution, Fresnel, Lambert, Masking, Material, Measured,
+    Mirror, NamedMaterial, Phong, TorranceSparrow, TorranceSparrowParams, MIN_ALPHA,
 };
 use glam::Vec3;
 use std::path::Path;
 
 /// The material types, for the `unknown material type` message.
-const TYPES: &str = "lambert, phong, blinn_phong, torrance_sparrow, measured, mirror";
+const TYPES: &str = "lambert, phong, blinn_phong, torrance_sparrow, gltf_pbr, measured, mirror";
 
 /// Default `alpha` of a `torrance_sparrow` material (Mitsuba 3's default).
 const DEFAULT_ALPHA: f64 = 0.1;
@@ -19,7 +19,7 @@ const DEFAULT_ALPHA: f64 = 0.1;
 type MaterialTable<'a> = Table<'a, RawMaterial>;
 
 /// The keys present in a material table, for [`Check::only`].
-fn keys(m: &RawMaterial) -> [Option<Present>; 16] {
+fn keys(m: &RawMaterial) -> [Option<Present>; 19] {
     [
         present("name", &m.name),
         present("type", &m.kind),
@@ -37,6 +37,9 @@ fn keys(m: &RawMaterial) -> [Option<Present>; 16] {
         present("diffuse_reflectance", &m.diffuse_reflectance),
         present("file", &m.file),
         present("reflectance", &m.reflectance),
+        present("base_color", &m.base_color),
+        present("metallic", &m.metallic),
+        present("roughness", &m.roughness),
     ]
 }
 
@@ -55,6 +58,7 @@ fn type_keys(kind: &str) -> Option<&'static [&'static str]> {
             "specular_reflectance",
             "diffuse_reflectance",
         ],
+        "gltf_pbr" => &["base_color", "metallic", "roughness"],
         "measured" => &["file"],
         "mirror" => &["reflectance"],
         _ => return None,
@@ -104,6 +108,7 @@ impl Check<'_> {
             }),
             "phong" | "blinn_phong" => self.phong_like(t, kind_name == "phong")?,
             "torrance_sparrow" => Material::TorranceSparrow(self.torrance_sparrow(t)?),
+            "gltf_pbr" => self.gltf_pbr(t)?,
             "mirror" => Material::Mirror(Mirror {
                 reflectance: self.required_color(t, &m.reflectance, "reflectance")?,
             }),
@@ -140,6 +145,42 @@ impl Check<'_> {
         let file = self.required(&t.raw.file, &t.span, &t.key("file"))?;
         Measured::load(&base.join(file.get_ref()))
             .map_err(|e| self.error(&file.span(), &t.key("file"), e.to_string()))
+    }
+
+    /// `gltf_pbr`: glTF's metallic–roughness, `base_color` (RGB in [0, 1], default white),
+    /// `metallic` and `roughness` (in [0, 1], defaults 1 and 1, as glTF's).
+    fn gltf_pbr(&self, t: &MaterialTable) -> Result<Material> {
+        let base = match &t.raw.base_color {
+            None => Vec3::ONE,
+            Some(v) => self.color(v, &t.key("base_color"))?,
+        };
+        if base.max_element() > 1.0 {
+            let span = t
+                .raw
+                .base_color
+                .as_ref()
+                .map_or(t.span.clone(), |v| v.span());
+            return Err(self.error(
+                &span,
+                &t.key("base_color"),
+                format!("must lie in [0, 1], got {base}"),
+            ));
+        }
+        let fraction = |v: &Option<S<f64>>, name: &str| -> Result<f32> {
+            let Some(v) = v else { return Ok(1.0) };
+            let x = self.non_negative(v, &t.key(name))?;
+            if x > 1.0 {
+                return Err(self.error(
+                    &v.span(),
+                    &t.key(name),
+                    format!("must lie in [0, 1], got {x}"),
+                ));
+            }
+            Ok(x)
+        };
+        let metallic = fraction(&t.raw.metallic, "metallic")?;
+        let roughness = fraction(&t.raw.roughness, "roughness")?;
+        Ok(metallic_roughness(base, metallic, roughness))
     }
 
     /// A required colour key.

@@ -81,6 +81,10 @@ pub struct RawMaterial {
     pub file: Option<S<String>>,
     // mirror
     pub reflectance: Option<S<Vec3Raw>>,
+    // gltf_pbr
+    pub base_color: Option<S<Vec3Raw>>,
+    pub metallic: Option<S<f64>>,
+    pub roughness: Option<S<f64>>,
 }
 
 #[derive(Deserialize)]

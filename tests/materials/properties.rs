@@ -90,6 +90,27 @@ pub(crate) fn models(v: &mut impl Visit) {
             v.visit(&format!("{name}, alpha {alpha}"), &m, 1.0);
         }
     }
+    // glTF's reference model is not energy-conserving by construction: it weighs the diffuse
+    // base by 1 − F at the half vector (glTF 2.0 Appendix B's fresnel_mix), not by the
+    // complement of the lobe's albedo, so towards grazing angles a white base reflects more
+    // than it receives (measured here, roughness 0.3: 1.0013 at cosθo = 0.7, 1.118 at 0.3,
+    // 1.311 at 0.05). Its bound follows from the two parts: the diffuse one is at most
+    // (1 − F₀)·c ≤ 0.96 (F ≥ F₀ = 0.04 everywhere, ∫cosθ/π = 1) and the specular one at most
+    // GGX's single-scattering albedo, ≤ 1 (Smith G ≤ 1): 1.96. The check still catches a
+    // sampler that disagrees with eval and any value that is not finite or negative.
+    // Roughness 1 (α = 1) is left out: at normal incidence exactly half of its stratified lobe
+    // samples fall below the horizon, so the sampler check's noise, and its tolerance, vanish
+    // below the pdf's f32 rounding (1e-8).
+    for (name, base, metallic) in [
+        ("gltf white dielectric", [1.0; 3], 0.0),
+        ("gltf gold metal", [1.0, 0.71, 0.29], 1.0),
+        ("gltf half-metal", [0.6, 0.5, 0.4], 0.5),
+    ] {
+        for roughness in [0.3, 0.6, 0.9] {
+            let m = relight::material::GltfPbr::new(Vec3::from(base), metallic, roughness);
+            v.visit(&format!("{name}, roughness {roughness}"), &m, 1.96);
+        }
+    }
     // A Phong table (kd 0.2, ks 0.6, n = 5): albedo ≤ 0.8 plus the interpolation error.
     v.visit("measured phong", measured_phong(), 1.0);
 }

@@ -191,7 +191,7 @@ fn bad_material_keys_are_located_errors() {
             BLINN.replace("blinn_phong", "velvet"),
             "type = \"velvet\"",
             "material[0].type",
-            "lambert, phong, blinn_phong, torrance_sparrow, measured",
+            "lambert, phong, blinn_phong, torrance_sparrow, gltf_pbr, measured",
         ),
     ];
     for (material, needle, key, message) in &cases {
