@@ -17,10 +17,10 @@ mean of the two seeds, the noise floor (seed 0 vs seed 1, /√2 and /2), and the
 Σrelight/Σcycles per channel. Writes the EXRs and sRGB previews into DIR.
 
 Known differences it measures rather than hides: Blender's Principled BSDF (multiple-scattering
-GGX, its own diffuse–specular layering) is not relight's Torrance–Sparrow over a Lambertian
-base; Blender's spot light falls off by a smoothstep of its blend, glTF's (relight's) by a
-squared linear ramp in the cosine, and Blender's importer maps glTF's cone angles to
-`spot_size`/`spot_blend`, so the penumbra differs.
+GGX, energy compensation) is close to, not equal to, glTF's reference model that relight uses
+(`gltf_pbr`); Blender's spot light falls off by a smoothstep of its blend, glTF's (relight's)
+by a squared linear ramp in the cosine, and Blender's importer maps glTF's cone angles to
+`spot_size`/`spot_blend`, so the penumbra differs. docs/gltf.md has the table.
 
 Not needed by `cargo test`; needs `pip install bpy==4.2.0 numpy` (Python 3.11).
 """
