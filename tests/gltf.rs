@@ -449,20 +449,23 @@ fn bad_gltf_files_are_one_clear_error_and_no_output() {
         .contains(".tmp")));
 }
 
-/// A textured quad under unit ambient light: every pixel is the ambient albedo of the
-/// material whose base colour is the texel under it, sRGB-decoded (nearest filtering, pixels
-/// away from texel edges; the texture's v runs down the image, as glTF's).
-#[test]
-fn a_textured_quad_shows_the_texels_linear_values_times_the_closed_form() {
-    use relight::material::Brdf;
+/// A 2×2 RGB PNG of `texels` (row-major, top row first), base64.
+fn png_2x2(texels: [[u8; 3]; 4]) -> String {
+    let image = image::RgbImage::from_fn(2, 2, |x, y| image::Rgb(texels[(y * 2 + x) as usize]));
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    image.write_to(&mut bytes, image::ImageFormat::Png).unwrap();
+    base64::engine::general_purpose::STANDARD.encode(bytes.into_inner())
+}
+
+/// A quad in z = 0 facing a camera at (0, 0, 4), with UVs (v down the image) and the 2×2
+/// textures `maps` (each a material texture slot and its texels, nearest filtering), under unit
+/// ambient light: the ambient term's basis image, and the texel index under each pixel (None
+/// off the quad or near a texel edge).
+fn textured_quad(
+    maps: &[(&str, [[u8; 3]; 4])],
+    material: Value,
+) -> (ndarray::Array3<f32>, Vec<Vec<Option<usize>>>) {
     let dir = tempfile::tempdir().unwrap();
-    let texels: [[u8; 3]; 4] = [[200, 50, 10], [10, 200, 50], [50, 10, 200], [128, 128, 128]];
-    let png = {
-        let image = image::RgbImage::from_fn(2, 2, |x, y| image::Rgb(texels[(y * 2 + x) as usize]));
-        let mut bytes = std::io::Cursor::new(Vec::new());
-        image.write_to(&mut bytes, image::ImageFormat::Png).unwrap();
-        base64::engine::general_purpose::STANDARD.encode(bytes.into_inner())
-    };
     let quad = [
         [-1.0, -1.0, 0.0],
         [1.0, -1.0, 0.0],
@@ -471,7 +474,7 @@ fn a_textured_quad_shows_the_texels_linear_values_times_the_closed_form() {
     ];
     let doc = document(&quad, &[0, 1, 2, 0, 2, 3], |d| {
         add_root(d, json!({"mesh": 0}));
-        // UVs as a fourth accessor, appended to the buffer's data URI is awkward: a second buffer.
+        // The UVs in a second buffer.
         let uvs: [[f32; 2]; 4] = [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]];
         let bytes: Vec<u8> = uvs.iter().flatten().flat_map(|c| c.to_le_bytes()).collect();
         let uri = format!(
@@ -491,11 +494,16 @@ fn a_textured_quad_shows_the_texels_linear_values_times_the_closed_form() {
             .unwrap()
             .push(json!({"bufferView": 3, "componentType": 5126, "count": 4, "type": "VEC2"}));
         d["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] = json!(3);
-        d["images"] = json!([{"uri": format!("data:image/png;base64,{png}")}]);
         d["samplers"] = json!([{"magFilter": 9728, "minFilter": 9728}]);
-        d["textures"] = json!([{"source": 0, "sampler": 0}]);
-        d["materials"][0]["pbrMetallicRoughness"]["baseColorFactor"] = json!([1.0, 1.0, 1.0, 1.0]);
-        d["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] = json!({"index": 0});
+        d["materials"][0]["pbrMetallicRoughness"] = material;
+        let (mut images, mut textures) = (Vec::new(), Vec::new());
+        for (i, (slot, texels)) in maps.iter().enumerate() {
+            images.push(json!({"uri": format!("data:image/png;base64,{}", png_2x2(*texels))}));
+            textures.push(json!({"source": i, "sampler": 0}));
+            d["materials"][0]["pbrMetallicRoughness"][*slot] = json!({"index": i});
+        }
+        d["images"] = json!(images);
+        d["textures"] = json!(textures);
     });
     write(dir.path(), "tex.gltf", &doc);
     let (w, h) = (40u32, 40u32);
@@ -503,8 +511,38 @@ fn a_textured_quad_shows_the_texels_linear_values_times_the_closed_form() {
         + "[[shape]]\ntype = \"gltf\"\nfile = \"tex.gltf\"\n\n"
         + &ambient([1.0, 1.0, 1.0]);
     let scene = scene_in(&text, dir.path());
-    let basis = basis(&scene);
-    let image = basis.term_image(0);
+    let image = basis(&scene).term_image(0).to_owned();
+    let texel = (0..h)
+        .map(|y| {
+            (0..w)
+                .map(|x| {
+                    let d = scene
+                        .camera
+                        .direction(x as f32 + 0.5, y as f32 + 0.5, w, h)
+                        .as_dvec3();
+                    let o = scene.camera.position.as_dvec3();
+                    let p = o + d * (-o.z / d.z); // the z = 0 plane
+                    let away = p.x.abs() > 0.95
+                        || p.y.abs() > 0.95
+                        || p.x.abs() < 0.05
+                        || p.y.abs() < 0.05;
+                    (!away).then(|| (if p.y > 0.0 { 0 } else { 2 }) + usize::from(p.x > 0.0))
+                })
+                .collect()
+        })
+        .collect();
+    (image, texel)
+}
+
+/// A textured quad under unit ambient light: every pixel is the ambient albedo of the
+/// material whose base colour is the texel under it, sRGB-decoded (nearest filtering, pixels
+/// away from texel edges; the texture's v runs down the image, as glTF's).
+#[test]
+fn a_textured_quad_shows_the_texels_linear_values_times_the_closed_form() {
+    use relight::material::Brdf;
+    let texels: [[u8; 3]; 4] = [[200, 50, 10], [10, 200, 50], [50, 10, 200], [128, 128, 128]];
+    let material = json!({"baseColorFactor": [1.0, 1.0, 1.0, 1.0], "metallicFactor": 0.0, "roughnessFactor": 0.5});
+    let (image, under) = textured_quad(&[("baseColorTexture", texels)], material);
     let decode = |c: u8| {
         let v = c as f64 / 255.0;
         if v <= 0.04045 {
@@ -514,30 +552,50 @@ fn a_textured_quad_shows_the_texels_linear_values_times_the_closed_form() {
         }
     };
     let mut checked = [0; 4];
-    for y in 0..h {
-        for x in 0..w {
-            let d = scene
-                .camera
-                .direction(x as f32 + 0.5, y as f32 + 0.5, w, h)
-                .as_dvec3();
-            let o = scene.camera.position.as_dvec3();
-            let p = o + d * (-o.z / d.z); // the z = 0 plane
-            if p.x.abs() > 0.95 || p.y.abs() > 0.95 || p.x.abs() < 0.05 || p.y.abs() < 0.05 {
-                continue; // off the quad, or at a texel edge
-            }
-            let texel = (if p.y > 0.0 { 0 } else { 2 }) + usize::from(p.x > 0.0);
+    for (y, row) in under.iter().enumerate() {
+        for (x, texel) in row.iter().enumerate() {
+            let Some(texel) = *texel else { continue };
             let base = Vec3::from_array(texels[texel].map(|c| decode(c) as f32));
             let want = relight::material::metallic_roughness(base, 0.0, 0.5).ambient_albedo();
             // (1 − m)(1 − 0.04)·c, the diffuse part at normal incidence.
             assert_eq!(want, (base.as_dvec3() * (1.0 - 0.04)).as_vec3());
             for c in 0..3 {
-                let got = image[[y as usize, x as usize, c]];
+                let got = image[[y, x, c]];
                 // f32 powf against the f64 curve: a few ulps of the decoded value, carried
                 // linearly into the albedo.
                 assert!(
                     (got - want[c]).abs() <= 2e-6 * want[c].max(1e-3),
                     "pixel ({x}, {y}) channel {c}: {got} vs {}",
                     want[c]
+                );
+            }
+            checked[texel] += 1;
+        }
+    }
+    assert!(checked.iter().all(|&n| n > 20), "{checked:?}");
+}
+
+/// A metallic–roughness texture (blue: metallic, green: roughness, linear, not sRGB) times the
+/// factors: under ambient light each pixel is (1 − metallic)(1 − 0.04)·base, with metallic the
+/// texel's blue / 255.
+#[test]
+fn a_metallic_roughness_texture_sets_metallic_per_texel() {
+    let texels: [[u8; 3]; 4] = [[0, 255, 0], [0, 128, 255], [0, 64, 128], [0, 200, 51]];
+    let base = Vec3::new(0.8, 0.6, 0.4);
+    let material = json!({"baseColorFactor": [0.8, 0.6, 0.4, 1.0], "metallicFactor": 1.0, "roughnessFactor": 1.0});
+    let (image, under) = textured_quad(&[("metallicRoughnessTexture", texels)], material);
+    let mut checked = [0; 4];
+    for (y, row) in under.iter().enumerate() {
+        for (x, texel) in row.iter().enumerate() {
+            let Some(texel) = *texel else { continue };
+            let metallic = texels[texel][2] as f64 / 255.0;
+            for c in 0..3 {
+                let want = (1.0 - metallic) * 0.96 * base[c] as f64;
+                let got = image[[y, x, c]] as f64;
+                // f32 products of a byte/255: a few ulps.
+                assert!(
+                    (got - want).abs() <= 1e-6 * want.max(1e-3),
+                    "pixel ({x}, {y}) channel {c}: {got} vs {want}"
                 );
             }
             checked[texel] += 1;

@@ -31,7 +31,7 @@ pub use lambert::Lambert;
 pub use measured::{write_merl, Measured, MERL_DIMENSIONS, MERL_FILE_BYTES, MERL_SCALE};
 pub use microfacet::{Distribution, Masking};
 pub use mirror::Mirror;
-pub use pbr::{metallic_roughness, BaseColorMap, GltfPbr};
+pub use pbr::{metallic_roughness, GltfPbr, PbrMaps};
 pub use phong::Phong;
 pub use texture::Texture;
 pub use torrance_sparrow::{TorranceSparrow, TorranceSparrowParams, MIN_ALPHA};
@@ -108,8 +108,9 @@ pub fn sample_power_cosine(exponent: f32, u: (f32, f32)) -> Vec3 {
 pub struct NamedMaterial {
     pub name: String,
     pub model: Material,
-    /// A base-colour texture (glTF), which makes the model vary over the surface.
-    pub base_color: Option<BaseColorMap>,
+    /// glTF textures (base colour, metallic–roughness), which make the model vary over the
+    /// surface.
+    pub maps: Option<PbrMaps>,
 }
 
 impl NamedMaterial {
@@ -118,15 +119,15 @@ impl NamedMaterial {
         NamedMaterial {
             name: name.into(),
             model,
-            base_color: None,
+            maps: None,
         }
     }
 
-    /// The model at a surface point with texture coordinates `uv`: the model itself, or with a
-    /// base-colour texture the model of the texel's colour.
+    /// The model at a surface point with texture coordinates `uv`: the model itself, or with
+    /// textures the model of the texels' values.
     #[inline]
     pub fn at(&self, uv: Option<glam::Vec2>) -> std::borrow::Cow<'_, Material> {
-        match (&self.base_color, uv) {
+        match (&self.maps, uv) {
             (Some(map), Some(uv)) => std::borrow::Cow::Owned(map.material(uv)),
             _ => std::borrow::Cow::Borrowed(&self.model),
         }

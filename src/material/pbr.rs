@@ -161,32 +161,33 @@ pub fn metallic_roughness(base: Vec3, metallic: f32, roughness: f32) -> Material
     Material::GltfPbr(GltfPbr::new(base, metallic, roughness))
 }
 
-/// A base-colour texture: the model at a point is that of `factor × texture(uv)` (glTF's
-/// `baseColorFactor` times `baseColorTexture`).
+/// A glTF material's textures: the model at a point is that of `factor × base_colour(uv)`
+/// (glTF's `baseColorFactor` times `baseColorTexture`), metallic `metallic × B(uv)` and
+/// roughness `roughness × G(uv)` (the `metallicRoughnessTexture`'s blue and green channels,
+/// linear).
 #[derive(Clone, Debug, PartialEq)]
-pub struct BaseColorMap {
-    pub texture: Arc<Texture>,
+pub struct PbrMaps {
+    pub base_color: Option<Arc<Texture>>,
+    pub metallic_roughness: Option<Arc<Texture>>,
     pub factor: Vec3,
     pub metallic: f32,
     pub roughness: f32,
 }
 
-impl BaseColorMap {
-    pub fn new(texture: Arc<Texture>, factor: Vec3, metallic: f32, roughness: f32) -> Self {
-        BaseColorMap {
-            texture,
-            factor,
-            metallic,
-            roughness,
-        }
-    }
-
-    /// The model at texture coordinates `uv`: [`metallic_roughness`] of the texel's colour.
+impl PbrMaps {
+    /// The model at texture coordinates `uv`: [`metallic_roughness`] of the texels' values.
     pub fn material(&self, uv: Vec2) -> Material {
-        metallic_roughness(
-            self.factor * self.texture.sample(uv),
-            self.metallic,
-            self.roughness,
-        )
+        let base = match &self.base_color {
+            Some(t) => self.factor * t.sample(uv),
+            None => self.factor,
+        };
+        let (metallic, roughness) = match &self.metallic_roughness {
+            Some(t) => {
+                let texel = t.sample(uv);
+                (self.metallic * texel.z, self.roughness * texel.y)
+            }
+            None => (self.metallic, self.roughness),
+        };
+        metallic_roughness(base, metallic, roughness)
     }
 }

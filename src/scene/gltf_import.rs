@@ -5,7 +5,7 @@
 //! - **Meshes**: indexed or not, triangles only (another primitive mode is an error naming the
 //!   mesh); positions by the node's world matrix, normals by its inverse transpose; a negative
 //!   determinant flips the winding. With normals the mesh is Phong-shaded, without flat (as the
-//!   specification asks). UVs are not read yet (no textures).
+//!   specification asks). `TEXCOORD_0` is read for the textures.
 //! - **Cameras**: perspective (`yfov`, `aspectRatio`), looking down the node's −z with +y up.
 //! - **Lights**: point, spot, directional. `units = "photometric"` (default) reads candela
 //!   (point, spot) and lux (directional) and divides by 683 lm/W into W/sr and W/m²; `"raw"`
@@ -13,7 +13,8 @@
 //!   its node's (or the light's) name made a layer name (`[A-Za-z0-9_-]`, other characters `_`),
 //!   made unique with `_2`, `_3`, ….
 //! - **Materials**: `pbrMetallicRoughness` → [`metallic_roughness`], the specification's
-//!   reference model (`gltf_pbr`), with the base colour texture on `TEXCOORD_0`. Other textures,
+//!   reference model (`gltf_pbr`), with the base colour and metallic–roughness textures on
+//!   `TEXCOORD_0`. Other textures,
 //!   emission and alpha are ignored, each with a note. `doubleSided` needs nothing: every
 //!   surface is two-sided.
 //! - **Extensions**: `KHR_lights_punctual` is read; any other extension the file *requires* is
@@ -23,7 +24,7 @@ use crate::error::{Error, Result};
 use crate::geometry::{Camera, Shading, Shape, ShapeGeometry, TriangleMesh};
 use crate::light::{Cone, Light, LightKind};
 use crate::material::texture::{Filter, Texture, Wrap};
-use crate::material::{metallic_roughness, BaseColorMap, Material, NamedMaterial};
+use crate::material::{metallic_roughness, Material, NamedMaterial, PbrMaps};
 use glam::{Mat3, Mat4, Vec3};
 use std::path::Path;
 use std::sync::Arc;
@@ -114,9 +115,8 @@ pub fn import(path: &Path, units: Units) -> Result<GltfScene> {
         _ => gltf::import_images(document, Some(base), &buffers)
             .map_err(|e| fail(format!("cannot read an image: {e}")))?,
     };
-    let textures = textures(document, &images);
     let mut walk = Walk {
-        textures,
+        images: &images,
         buffers: &buffers,
         units,
         out: &mut out,
@@ -180,7 +180,7 @@ struct Walk<'a> {
     out: &'a mut GltfScene,
     /// The engine material of each glTF material (the last slot: glTF's default material).
     material_of: Vec<Option<usize>>,
-    textures: Vec<Option<Arc<Texture>>>,
+    images: &'a [gltf::image::Data],
 }
 
 impl Walk<'_> {
@@ -387,15 +387,11 @@ impl Walk<'_> {
                 Some(i) => format!("material_{i}"),
                 None => "default".to_string(),
             });
-        let (model, base_color, notes) = pbr(&material, &self.textures);
+        let (model, maps, notes) = pbr(&material, self.images);
         for note in notes {
             self.out.ignored.push(format!("material '{name}': {note}"));
         }
-        self.out.materials.push(NamedMaterial {
-            name,
-            model,
-            base_color,
-        });
+        self.out.materials.push(NamedMaterial { name, model, maps });
         self.material_of[slot] = Some(self.out.materials.len() - 1);
         self.out.materials.len() - 1
     }
@@ -599,39 +595,43 @@ fn describe(node: &gltf::Node) -> String {
         .map_or(format!("#{}", node.index()), |n| format!("'{n}'"))
 }
 
-/// `pbrMetallicRoughness` as glTF's reference model ([`metallic_roughness`]), with its base-colour
-/// texture if it has one, and what of the material is not modelled.
+/// `pbrMetallicRoughness` as glTF's reference model ([`metallic_roughness`]), with its base
+/// colour and metallic–roughness textures if it has them, and what of the material is not
+/// modelled.
 fn pbr(
     material: &gltf::Material,
-    textures: &[Option<Arc<Texture>>],
-) -> (Material, Option<BaseColorMap>, Vec<String>) {
+    images: &[gltf::image::Data],
+) -> (Material, Option<PbrMaps>, Vec<String>) {
     let pbr = material.pbr_metallic_roughness();
     let [r, g, b, _alpha] = pbr.base_color_factor();
     let factor = Vec3::new(r, g, b);
     let metallic = pbr.metallic_factor().clamp(0.0, 1.0);
     let roughness = pbr.roughness_factor();
     let mut notes = Vec::new();
-    let base_color = pbr.base_color_texture().and_then(|info| {
+    let mut read = |name: &str, info: Option<gltf::texture::Info>, srgb: bool| {
+        let info = info?;
         if info.tex_coord() != 0 {
             notes.push(format!(
-                "baseColorTexture on TEXCOORD_{} ignored (only TEXCOORD_0 is read)",
+                "{name} on TEXCOORD_{} ignored (only TEXCOORD_0 is read)",
                 info.tex_coord()
             ));
             return None;
         }
-        match textures.get(info.texture().index()).cloned().flatten() {
-            Some(texture) => Some(BaseColorMap::new(texture, factor, metallic, roughness)),
-            None => {
-                notes.push("baseColorTexture ignored (its image is not 8-bit RGB or RGBA)".into());
-                None
-            }
+        let texture = texture(&info.texture(), images, srgb);
+        if texture.is_none() {
+            notes.push(format!(
+                "{name} ignored (its image is not 8-bit RGB or RGBA)"
+            ));
         }
-    });
+        texture
+    };
+    let base_color = read("baseColorTexture", pbr.base_color_texture(), true);
+    let metallic_roughness_map = read(
+        "metallicRoughnessTexture",
+        pbr.metallic_roughness_texture(),
+        false,
+    );
     for (texture, present) in [
-        (
-            "metallicRoughnessTexture",
-            pbr.metallic_roughness_texture().is_some(),
-        ),
         ("normalTexture", material.normal_texture().is_some()),
         ("occlusionTexture", material.occlusion_texture().is_some()),
         ("emissiveTexture", material.emissive_texture().is_some()),
@@ -643,57 +643,68 @@ fn pbr(
     if material.emissive_factor().iter().any(|&e| e > 0.0) {
         notes.push("emission ignored (no emissive surfaces yet)".into());
     }
-    let model = metallic_roughness(factor, metallic, roughness);
-    (model, base_color, notes)
+    let maps = (base_color.is_some() || metallic_roughness_map.is_some()).then_some(PbrMaps {
+        base_color,
+        metallic_roughness: metallic_roughness_map,
+        factor,
+        metallic,
+        roughness,
+    });
+    (metallic_roughness(factor, metallic, roughness), maps, notes)
 }
 
-/// The document's textures as linear RGB (base colour: sRGB-decoded), with their samplers;
-/// `None` for an image that is not 8-bit RGB or RGBA.
-fn textures(document: &gltf::Document, images: &[gltf::image::Data]) -> Vec<Option<Arc<Texture>>> {
+/// A texture of the document as linear RGB (sRGB-decoded if `srgb`: base colour; as stored
+/// otherwise: metallic–roughness), with its sampler; `None` for an image that is not 8-bit RGB
+/// or RGBA.
+fn texture(t: &gltf::Texture, images: &[gltf::image::Data], srgb: bool) -> Option<Arc<Texture>> {
     use gltf::texture::{MagFilter, WrappingMode};
-    let decode: Vec<f32> = (0..=255u8).map(|v| srgb_decode(v as f32 / 255.0)).collect();
+    let decode: Vec<f32> = (0..=255u8)
+        .map(|v| {
+            if srgb {
+                srgb_decode(v as f32 / 255.0)
+            } else {
+                v as f32 / 255.0
+            }
+        })
+        .collect();
     let wrap = |w: WrappingMode| match w {
         WrappingMode::Repeat => Wrap::Repeat,
         WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
         WrappingMode::ClampToEdge => Wrap::ClampToEdge,
     };
-    document
-        .textures()
-        .map(|t| {
-            let image = images.get(t.source().index())?;
-            let channels = match image.format {
-                gltf::image::Format::R8G8B8 => 3,
-                gltf::image::Format::R8G8B8A8 => 4,
-                _ => return None,
-            };
-            let texels = image
-                .pixels
-                .chunks_exact(channels)
-                .map(|p| {
-                    Vec3::new(
-                        decode[p[0] as usize],
-                        decode[p[1] as usize],
-                        decode[p[2] as usize],
-                    )
-                })
-                .collect();
-            let sampler = t.sampler();
-            let filter = match sampler.mag_filter() {
-                Some(MagFilter::Nearest) => Filter::Nearest,
-                _ => Filter::Bilinear,
-            };
-            let (w, h) = (image.width as usize, image.height as usize);
-            (w > 0 && h > 0 && image.pixels.len() == w * h * channels).then(|| {
-                Arc::new(Texture::new(
-                    w,
-                    h,
-                    texels,
-                    [wrap(sampler.wrap_s()), wrap(sampler.wrap_t())],
-                    filter,
-                ))
-            })
+    let image = images.get(t.source().index())?;
+    let channels = match image.format {
+        gltf::image::Format::R8G8B8 => 3,
+        gltf::image::Format::R8G8B8A8 => 4,
+        _ => return None,
+    };
+    let (w, h) = (image.width as usize, image.height as usize);
+    if w == 0 || h == 0 || image.pixels.len() != w * h * channels {
+        return None;
+    }
+    let texels = image
+        .pixels
+        .chunks_exact(channels)
+        .map(|p| {
+            Vec3::new(
+                decode[p[0] as usize],
+                decode[p[1] as usize],
+                decode[p[2] as usize],
+            )
         })
-        .collect()
+        .collect();
+    let sampler = t.sampler();
+    let filter = match sampler.mag_filter() {
+        Some(MagFilter::Nearest) => Filter::Nearest,
+        _ => Filter::Bilinear,
+    };
+    Some(Arc::new(Texture::new(
+        w,
+        h,
+        texels,
+        [wrap(sampler.wrap_s()), wrap(sampler.wrap_t())],
+        filter,
+    )))
 }
 
 /// The sRGB electro-optical transfer function (IEC 61966-2-1): an 8-bit texel to linear.
