@@ -33,6 +33,9 @@ pub struct DirectArgs {
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true,
           value_parser = checked(relight::io::check_exposure))]
     pub exposure: f32,
+    /// The camera of a .gltf/.glb scene, by node name (default: its first).
+    #[arg(long)]
+    pub camera: Option<String>,
 }
 
 /// `relight sweep`.
@@ -59,7 +62,7 @@ pub fn apply(args: &ApplyArgs) -> Result<()> {
 
 pub fn direct(args: &DirectArgs) -> Result<()> {
     io::OutputFormat::from_path(&args.output)?;
-    let mut scene = Scene::load(&args.scene)?;
+    let mut scene = Scene::load_with_camera(&args.scene, args.camera.as_deref())?;
     if let Some(spp) = args.spp {
         scene.render.spp = spp;
     }
