@@ -121,6 +121,8 @@ pub fn import(path: &Path, units: Units) -> Result<GltfScene> {
         units,
         out: &mut out,
         material_of: vec![None; document.materials().len() + 1],
+        on_path: vec![false; document.nodes().len()],
+        visits: 0,
     };
     for node in scene.nodes() {
         walk.node(&node, Mat4::IDENTITY).map_err(fail)?;
@@ -181,7 +183,13 @@ struct Walk<'a> {
     /// The engine material of each glTF material (the last slot: glTF's default material).
     material_of: Vec<Option<usize>>,
     images: &'a [gltf::image::Data],
+    /// Which nodes are on the path from the root to the node being visited.
+    on_path: Vec<bool>,
+    visits: usize,
 }
+
+/// The most node visits a file may take (a forest visits each node once).
+const MAX_NODE_VISITS: usize = 1 << 20;
 
 impl Walk<'_> {
     fn node(&mut self, node: &gltf::Node, parent: Mat4) -> std::result::Result<(), String> {
@@ -201,9 +209,23 @@ impl Walk<'_> {
         if let Some(light) = node.light() {
             self.light(node, &light, world)?;
         }
+        // A node graph must be a forest: a node on its own path is a cycle (which would
+        // recurse forever), and a node reached many times over (shared children, invalid in
+        // glTF) could multiply the meshes without bound.
+        self.visits += 1;
+        if self.visits > MAX_NODE_VISITS {
+            return Err(format!("the node graph reaches more than {MAX_NODE_VISITS} nodes (nodes shared between parents?)"));
+        }
+        if std::mem::replace(&mut self.on_path[node.index()], true) {
+            return Err(format!(
+                "node {} is its own ancestor (the node graph has a cycle)",
+                describe(node)
+            ));
+        }
         for child in node.children() {
             self.node(&child, world)?;
         }
+        self.on_path[node.index()] = false;
         Ok(())
     }
 
