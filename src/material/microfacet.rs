@@ -134,3 +134,29 @@ impl Masking {
         }
     }
 }
+
+/// A direction for `wo` (local frame, f64) from the mixture both microfacet models sample:
+/// with probability `p` the lobe (`h ∝ D(h) cosθh` of `distribution` at `alpha`, `wo`
+/// reflected about it), otherwise a cosine direction; `None` for a facet facing away from `wo`
+/// or a direction below the surface.
+pub(super) fn sample_lobe_or_cosine(
+    distribution: Distribution,
+    alpha: f64,
+    p: f64,
+    wo: DVec3,
+    u: (f32, f32),
+) -> Option<glam::Vec3> {
+    let u0 = u.0 as f64;
+    let wi = if u0 < p {
+        let h = distribution.sample_h(alpha, (u0 / p, u.1 as f64));
+        let wo_dot_h = wo.dot(h);
+        // A facet facing away from wo would reflect through it: not a sample of the lobe.
+        if wo_dot_h <= 0.0 {
+            return None;
+        }
+        (2.0 * wo_dot_h * h - wo).as_vec3()
+    } else {
+        super::sample_cosine((((u0 - p) / (1.0 - p)) as f32, u.1))
+    };
+    (wi.z > 0.0).then_some(wi)
+}

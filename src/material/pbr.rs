@@ -14,10 +14,10 @@
 //! `lum(F̂)/(lum(F̂) + lum((1 − m)(1 − 0.04)c))`, `F̂ = (1 − m)·0.04 + m·c`, draws `h ∝ D cosθh`
 //! and reflects; otherwise a cosine direction. Computed in f64, returned in f32.
 
-use super::microfacet::{Distribution, Masking};
+use super::microfacet::{sample_lobe_or_cosine, Distribution, Masking};
 use super::texture::Texture;
 use super::torrance_sparrow::MIN_ALPHA;
-use super::{luminance, sample_cosine, Brdf, LobeWidth, Material};
+use super::{luminance, Brdf, LobeWidth, Material};
 use glam::{DVec3, Vec2, Vec3};
 use std::f64::consts::FRAC_1_PI;
 use std::sync::Arc;
@@ -119,20 +119,7 @@ impl Brdf for GltfPbr {
         }
         let wo64 = wo.as_dvec3();
         let p = self.specular_probability();
-        let u0 = u.0 as f64;
-        let wi = if u0 < p {
-            let h = Distribution::Ggx.sample_h(self.alpha as f64, (u0 / p, u.1 as f64));
-            let wo_dot_h = wo64.dot(h);
-            if wo_dot_h <= 0.0 {
-                return None;
-            }
-            (2.0 * wo_dot_h * h - wo64).as_vec3()
-        } else {
-            sample_cosine((((u0 - p) / (1.0 - p)) as f32, u.1))
-        };
-        if wi.z <= 0.0 {
-            return None;
-        }
+        let wi = sample_lobe_or_cosine(Distribution::Ggx, self.alpha as f64, p, wo64, u)?;
         let wi64 = wi.as_dvec3();
         let pdf = self.pdf_f64(wo64, wi64);
         if pdf.is_nan() || pdf <= 0.0 {

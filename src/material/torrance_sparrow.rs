@@ -37,8 +37,8 @@
 //! f32::MAX (reached only far beyond α = 1e-6 at cosθ = 1e-7).
 
 use super::fresnel::{dielectric, dielectric_average, Fresnel};
-use super::microfacet::{Distribution, Masking};
-use super::{luminance, sample_cosine, Brdf, LobeWidth};
+use super::microfacet::{sample_lobe_or_cosine, Distribution, Masking};
+use super::{luminance, Brdf, LobeWidth};
 use glam::{DVec3, Vec3};
 use std::f64::consts::FRAC_1_PI;
 
@@ -204,24 +204,8 @@ impl Brdf for TorranceSparrow {
         }
         let wo64 = wo.as_dvec3();
         let p = self.specular_probability(wo64.z);
-        let u0 = u.0 as f64;
-        let wi = if u0 < p {
-            let h = self
-                .params
-                .distribution
-                .sample_h(self.params.alpha as f64, (u0 / p, u.1 as f64));
-            let wo_dot_h = wo64.dot(h);
-            // A facet facing away from wo would reflect through it: not a sample of the lobe.
-            if wo_dot_h <= 0.0 {
-                return None;
-            }
-            (2.0 * wo_dot_h * h - wo64).as_vec3()
-        } else {
-            sample_cosine((((u0 - p) / (1.0 - p)) as f32, u.1))
-        };
-        if wi.z <= 0.0 {
-            return None;
-        }
+        let alpha = self.params.alpha as f64;
+        let wi = sample_lobe_or_cosine(self.params.distribution, alpha, p, wo64, u)?;
         let (wi64, pdf) = (wi.as_dvec3(), self.pdf_f64(wo64, wi.as_dvec3()));
         if pdf.is_nan() || pdf <= 0.0 {
             return None;
