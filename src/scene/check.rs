@@ -113,6 +113,25 @@ impl Check<'_> {
         Ok(v)
     }
 
+    /// A number in `[0, max]`; above `max` the error reads "must be at most {max}{unit}".
+    pub(crate) fn non_negative_at_most(
+        &self,
+        value: &S<f64>,
+        key: &str,
+        max: f32,
+        unit: &str,
+    ) -> Result<f32> {
+        let v = self.non_negative(value, key)?;
+        if v > max {
+            return Err(self.error(
+                &value.span(),
+                key,
+                format!("must be at most {max}{unit}, got {}", short(v as f64)),
+            ));
+        }
+        Ok(v)
+    }
+
     pub(crate) fn vec3(&self, value: &S<Vec3Raw>, key: &str) -> Result<Vec3> {
         let [x, y, z] = value.get_ref().0;
         let mut out = [0.0f32; 3];

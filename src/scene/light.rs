@@ -115,16 +115,9 @@ impl Check<'_> {
             &t.key("direction"),
         )?;
         let angle = |v: &Option<S<f64>>, name: &str, default: f32| -> Result<f32> {
-            let Some(v) = v else { return Ok(default) };
-            let degrees = self.non_negative(v, &t.key(name))?;
-            if degrees > 90.0 {
-                return Err(self.error(
-                    &v.span(),
-                    &t.key(name),
-                    format!("must be at most 90 degrees, got {degrees}"),
-                ));
-            }
-            Ok(degrees)
+            v.as_ref().map_or(Ok(default), |v| {
+                self.non_negative_at_most(v, &t.key(name), 90.0, " degrees")
+            })
         };
         let inner = angle(&t.raw.inner_cone, "inner_cone", 0.0)?;
         let outer = angle(&t.raw.outer_cone, "outer_cone", 45.0)?;

@@ -167,16 +167,9 @@ impl Check<'_> {
             ));
         }
         let fraction = |v: &Option<S<f64>>, name: &str| -> Result<f32> {
-            let Some(v) = v else { return Ok(1.0) };
-            let x = self.non_negative(v, &t.key(name))?;
-            if x > 1.0 {
-                return Err(self.error(
-                    &v.span(),
-                    &t.key(name),
-                    format!("must lie in [0, 1], got {x}"),
-                ));
-            }
-            Ok(x)
+            v.as_ref().map_or(Ok(1.0), |v| {
+                self.non_negative_at_most(v, &t.key(name), 1.0, "")
+            })
         };
         let metallic = fraction(&t.raw.metallic, "metallic")?;
         let roughness = fraction(&t.raw.roughness, "roughness")?;

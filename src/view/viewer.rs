@@ -82,6 +82,11 @@ impl Viewer {
     /// The rig that lighting TOML `text` gives the basis, as `relight apply` would; a map it
     /// names must be one of the offered ones.
     pub fn rig(&self, text: &str) -> Result<Rig> {
+        self.parsed(text).map(|(_, rig)| rig)
+    }
+
+    /// The parsed lighting of `text` and the rig it gives the basis (see [`Viewer::rig`]).
+    fn parsed(&self, text: &str) -> Result<(Lighting, Rig)> {
         let lighting = Lighting::from_toml(text, LIGHTING_NAME)?;
         if let Some(file) = lighting.environment_file() {
             if !self.maps.iter().any(|m| m.path == file) {
@@ -91,7 +96,8 @@ impl Viewer {
                 )));
             }
         }
-        lighting.apply_cached(&self.basis.rig, &self.cache)
+        let rig = lighting.apply_cached(&self.basis.rig, &self.cache)?;
+        Ok((lighting, rig))
     }
 
     /// The frame of lighting `text` at display exposure `exposure` (EV) as RGBA bytes, row 0
@@ -142,11 +148,8 @@ impl Viewer {
 
     /// The rig of lighting `text` as the page's controls read it (for "Load lighting").
     pub fn lighting_json(&self, text: &str) -> Result<Value> {
-        let rig = self.rig(text)?;
-        let file = Lighting::from_toml(text, LIGHTING_NAME)?
-            .environment_file()
-            .map(str::to_string);
-        Ok(rig_json(&rig, file.as_deref()))
+        let (lighting, rig) = self.parsed(text)?;
+        Ok(rig_json(&rig, lighting.environment_file()))
     }
 }
 
