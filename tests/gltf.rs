@@ -415,6 +415,17 @@ fn bad_gltf_files_are_one_clear_error_and_no_output() {
             "has no camera: add a [camera] table",
         ),
         (
+            "texture_transform",
+            base(&|d| {
+                let png = format!("data:image/png;base64,{}", png_2x2([[9, 9, 9]; 4]));
+                d["images"] = json!([{"uri": png}]);
+                d["textures"] = json!([{"source": 0}]);
+                d["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] =
+                    json!({"index": 0, "extensions": {"KHR_texture_transform": {"offset": [0.5, "x"]}}});
+            }),
+            "material 'clay': baseColorTexture: KHR_texture_transform.offset is not a finite number",
+        ),
+        (
             "short_buffer",
             base(&|d| d["buffers"][0]["byteLength"] = json!(1 << 20)),
             "cannot read a buffer",
@@ -457,53 +468,89 @@ fn png_2x2(texels: [[u8; 3]; 4]) -> String {
     base64::engine::general_purpose::STANDARD.encode(bytes.into_inner())
 }
 
-/// A quad in z = 0 facing a camera at (0, 0, 4), with UVs (v down the image) and the 2×2
-/// textures `maps` (each a material texture slot and its texels, nearest filtering), under unit
-/// ambient light: the ambient term's basis image, and the texel index under each pixel (None
-/// off the quad or near a texel edge).
+/// The quad of the texture tests: z = 0, ±1, facing +z, wound counter-clockwise.
+const QUAD: [[f32; 3]; 4] = [
+    [-1.0, -1.0, 0.0],
+    [1.0, -1.0, 0.0],
+    [1.0, 1.0, 0.0],
+    [-1.0, 1.0, 0.0],
+];
+
+/// Adds `values` (floats, `kind` "VEC2", "VEC4", …) as a new buffer, view and accessor; returns
+/// the accessor's index.
+fn push_accessor(d: &mut Value, values: &[f32], count: usize, kind: &str) -> usize {
+    let bytes: Vec<u8> = values.iter().flat_map(|c| c.to_le_bytes()).collect();
+    let uri = format!(
+        "data:application/octet-stream;base64,{}",
+        base64::engine::general_purpose::STANDARD.encode(&bytes)
+    );
+    let buffers = d["buffers"].as_array_mut().unwrap();
+    buffers.push(json!({"byteLength": bytes.len(), "uri": uri}));
+    let buffer = buffers.len() - 1;
+    let views = d["bufferViews"].as_array_mut().unwrap();
+    views.push(json!({"buffer": buffer, "byteLength": bytes.len()}));
+    let view = views.len() - 1;
+    let accessors = d["accessors"].as_array_mut().unwrap();
+    accessors
+        .push(json!({"bufferView": view, "componentType": 5126, "count": count, "type": kind}));
+    accessors.len() - 1
+}
+
+/// [`QUAD`] as a document with UVs (u along +x, v down the image, i.e. along −y) and the 2×2
+/// images `maps` as textures 0, 1, … (nearest filtering, repeat); `edit` then sets the material
+/// and nodes.
+fn quad_document(maps: &[[[u8; 3]; 4]], edit: impl FnOnce(&mut Value)) -> Value {
+    document(&QUAD, &[0, 1, 2, 0, 2, 3], |d| {
+        let uvs = [0.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0];
+        let uv = push_accessor(d, &uvs, 4, "VEC2");
+        d["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] = json!(uv);
+        d["samplers"] = json!([{"magFilter": 9728, "minFilter": 9728}]);
+        let images: Vec<Value> = maps
+            .iter()
+            .map(|t| json!({"uri": format!("data:image/png;base64,{}", png_2x2(*t))}))
+            .collect();
+        let textures: Vec<Value> = (0..maps.len())
+            .map(|i| json!({"source": i, "sampler": 0}))
+            .collect();
+        d["images"] = json!(images);
+        d["textures"] = json!(textures);
+        edit(d);
+    })
+}
+
+/// Which texel of a 2×2 map (row-major, top row first) lies under the z = 0 plane point of
+/// pixel (x, y), or None off the quad or within 0.05 of a texel edge.
+fn texel_under(scene: &Scene, x: u32, y: u32) -> Option<usize> {
+    let (w, h) = (scene.render.width, scene.render.height);
+    let d = scene
+        .camera
+        .direction(x as f32 + 0.5, y as f32 + 0.5, w, h)
+        .as_dvec3();
+    let o = scene.camera.position.as_dvec3();
+    let p = o + d * (-o.z / d.z);
+    let away = p.x.abs() > 0.95 || p.y.abs() > 0.95 || p.x.abs() < 0.05 || p.y.abs() < 0.05;
+    (!away).then(|| (if p.y > 0.0 { 0 } else { 2 }) + usize::from(p.x > 0.0))
+}
+
+/// [`QUAD`] facing a camera at (0, 0, 4), with the 2×2 textures `maps` (each a material
+/// texture slot, its texels, and extra keys for its textureInfo), under unit ambient light:
+/// the ambient term's basis image, and the texel index under each pixel ([`texel_under`]).
 fn textured_quad(
-    maps: &[(&str, [[u8; 3]; 4])],
+    maps: &[(&str, [[u8; 3]; 4], Value)],
     material: Value,
 ) -> (ndarray::Array3<f32>, Vec<Vec<Option<usize>>>) {
     let dir = tempfile::tempdir().unwrap();
-    let quad = [
-        [-1.0, -1.0, 0.0],
-        [1.0, -1.0, 0.0],
-        [1.0, 1.0, 0.0],
-        [-1.0, 1.0, 0.0],
-    ];
-    let doc = document(&quad, &[0, 1, 2, 0, 2, 3], |d| {
+    let texels: Vec<_> = maps.iter().map(|m| m.1).collect();
+    let doc = quad_document(&texels, |d| {
         add_root(d, json!({"mesh": 0}));
-        // The UVs in a second buffer.
-        let uvs: [[f32; 2]; 4] = [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]];
-        let bytes: Vec<u8> = uvs.iter().flatten().flat_map(|c| c.to_le_bytes()).collect();
-        let uri = format!(
-            "data:application/octet-stream;base64,{}",
-            base64::engine::general_purpose::STANDARD.encode(&bytes)
-        );
-        d["buffers"]
-            .as_array_mut()
-            .unwrap()
-            .push(json!({"byteLength": bytes.len(), "uri": uri}));
-        d["bufferViews"]
-            .as_array_mut()
-            .unwrap()
-            .push(json!({"buffer": 1, "byteLength": bytes.len()}));
-        d["accessors"]
-            .as_array_mut()
-            .unwrap()
-            .push(json!({"bufferView": 3, "componentType": 5126, "count": 4, "type": "VEC2"}));
-        d["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] = json!(3);
-        d["samplers"] = json!([{"magFilter": 9728, "minFilter": 9728}]);
         d["materials"][0]["pbrMetallicRoughness"] = material;
-        let (mut images, mut textures) = (Vec::new(), Vec::new());
-        for (i, (slot, texels)) in maps.iter().enumerate() {
-            images.push(json!({"uri": format!("data:image/png;base64,{}", png_2x2(*texels))}));
-            textures.push(json!({"source": i, "sampler": 0}));
-            d["materials"][0]["pbrMetallicRoughness"][*slot] = json!({"index": i});
+        for (i, (slot, _, extra)) in maps.iter().enumerate() {
+            let mut info = json!({"index": i});
+            for (k, v) in extra.as_object().unwrap() {
+                info[k] = v.clone();
+            }
+            d["materials"][0]["pbrMetallicRoughness"][*slot] = info;
         }
-        d["images"] = json!(images);
-        d["textures"] = json!(textures);
     });
     write(dir.path(), "tex.gltf", &doc);
     let (w, h) = (40u32, 40u32);
@@ -513,23 +560,7 @@ fn textured_quad(
     let scene = scene_in(&text, dir.path());
     let image = basis(&scene).term_image(0).to_owned();
     let texel = (0..h)
-        .map(|y| {
-            (0..w)
-                .map(|x| {
-                    let d = scene
-                        .camera
-                        .direction(x as f32 + 0.5, y as f32 + 0.5, w, h)
-                        .as_dvec3();
-                    let o = scene.camera.position.as_dvec3();
-                    let p = o + d * (-o.z / d.z); // the z = 0 plane
-                    let away = p.x.abs() > 0.95
-                        || p.y.abs() > 0.95
-                        || p.x.abs() < 0.05
-                        || p.y.abs() < 0.05;
-                    (!away).then(|| (if p.y > 0.0 { 0 } else { 2 }) + usize::from(p.x > 0.0))
-                })
-                .collect()
-        })
+        .map(|y| (0..w).map(|x| texel_under(&scene, x, y)).collect())
         .collect();
     (image, texel)
 }
@@ -542,7 +573,7 @@ fn a_textured_quad_shows_the_texels_linear_values_times_the_closed_form() {
     use relight::material::Brdf;
     let texels: [[u8; 3]; 4] = [[200, 50, 10], [10, 200, 50], [50, 10, 200], [128, 128, 128]];
     let material = json!({"baseColorFactor": [1.0, 1.0, 1.0, 1.0], "metallicFactor": 0.0, "roughnessFactor": 0.5});
-    let (image, under) = textured_quad(&[("baseColorTexture", texels)], material);
+    let (image, under) = textured_quad(&[("baseColorTexture", texels, json!({}))], material);
     let decode = |c: u8| {
         let v = c as f64 / 255.0;
         if v <= 0.04045 {
@@ -583,7 +614,8 @@ fn a_metallic_roughness_texture_sets_metallic_per_texel() {
     let texels: [[u8; 3]; 4] = [[0, 255, 0], [0, 128, 255], [0, 64, 128], [0, 200, 51]];
     let base = Vec3::new(0.8, 0.6, 0.4);
     let material = json!({"baseColorFactor": [0.8, 0.6, 0.4, 1.0], "metallicFactor": 1.0, "roughnessFactor": 1.0});
-    let (image, under) = textured_quad(&[("metallicRoughnessTexture", texels)], material);
+    let (image, under) =
+        textured_quad(&[("metallicRoughnessTexture", texels, json!({}))], material);
     let mut checked = [0; 4];
     for (y, row) in under.iter().enumerate() {
         for (x, texel) in row.iter().enumerate() {
@@ -602,4 +634,140 @@ fn a_metallic_roughness_texture_sets_metallic_per_texel() {
         }
     }
     assert!(checked.iter().all(|&n| n > 20), "{checked:?}");
+}
+
+/// A normal map bends the shading normal as glTF says: `normalize(x·T + y·B + z·N)` with
+/// `(x, y, z) = (2·texel/255 − 1)·(scale, scale, 1)` and `B = w·(N × T)`. [`QUAD`] under a
+/// directional light, its material replaced by a Lambertian one (the map stays with the mesh):
+/// every pixel is `ρ/π · (n·l)` for the bent n. Cases: MikkTSpace tangents (u along +x, so
+/// T = +x and B = +y, "green up" being image-up), a red and a green tilt, the map's `scale`, a
+/// `TANGENT` attribute along +y (then B = −x), and a mirroring node (x → −x: T = −x, w flips,
+/// B stays +y).
+#[test]
+fn a_normal_map_bends_the_normal_as_the_closed_form() {
+    let (red, green) = ([204u8, 128, 230], [128u8, 204, 230]);
+    let decode = |t: [u8; 3]| Vec3::from_array(t.map(|c| 2.0 * c as f32 / 255.0 - 1.0)).as_dvec3();
+    type Frame = [glam::DVec3; 3]; // T, B, N
+    let (x, y, z) = (glam::DVec3::X, glam::DVec3::Y, glam::DVec3::Z);
+    let cases: Vec<(&str, [u8; 3], f32, Option<[f32; 4]>, Value, Frame)> = vec![
+        ("mikktspace, red", red, 1.0, None, json!({}), [x, y, z]),
+        ("mikktspace, green", green, 1.0, None, json!({}), [x, y, z]),
+        ("scale 0.5", red, 0.5, None, json!({}), [x, y, z]),
+        (
+            "TANGENT +y",
+            red,
+            1.0,
+            Some([0.0, 1.0, 0.0, 1.0]),
+            json!({}),
+            [y, -x, z],
+        ),
+        (
+            "mirrored node",
+            red,
+            1.0,
+            None,
+            json!({"scale": [-1.0, 1.0, 1.0]}),
+            [-x, y, z],
+        ),
+    ];
+    let light = Vec3::new(1.0, 0.7, 1.5).normalize(); // towards the light
+    let albedo = 0.5f64;
+    for (name, texel, scale, tangent, node, [t, b, n]) in cases {
+        let dir = tempfile::tempdir().unwrap();
+        let doc = quad_document(&[[texel; 4]], |d| {
+            let mut node = node.clone();
+            node["mesh"] = json!(0);
+            add_root(d, node);
+            d["materials"][0]["normalTexture"] = json!({"index": 0, "scale": scale});
+            if let Some(t) = tangent {
+                let values: Vec<f32> = (0..4).flat_map(|_| t).collect();
+                let a = push_accessor(d, &values, 4, "VEC4");
+                d["meshes"][0]["primitives"][0]["attributes"]["TANGENT"] = json!(a);
+            }
+        });
+        write(dir.path(), "bumps.gltf", &doc);
+        let text = header(32, 32, 2, "center", [0.0, 0.0, 4.0], [0.0, 0.0, 0.0])
+            + &lambert("clay", [albedo as f32; 3])
+            + "[[shape]]\ntype = \"gltf\"\nfile = \"bumps.gltf\"\n\n"
+            + &directional("sun", (-light).to_array(), 1.0, [1.0; 3]);
+        let scene = scene_in(&text, dir.path());
+        let image = basis(&scene).term_image(0).to_owned();
+        let local = decode(texel) * glam::DVec3::new(scale as f64, scale as f64, 1.0);
+        let bent = (t * local.x + b * local.y + n * local.z).normalize();
+        let want = albedo / std::f64::consts::PI * bent.dot(light.as_dvec3());
+        let flat = albedo / std::f64::consts::PI * light.z as f64;
+        assert!(
+            (want - flat).abs() > 0.02 * flat,
+            "{name}: the case must tell"
+        );
+        let mut checked = 0;
+        for py in 0..32 {
+            for px in 0..32 {
+                if texel_under(&scene, px, py).is_none() {
+                    continue;
+                }
+                let got = image[[py as usize, px as usize, 0]] as f64;
+                // The chain (texel decode, frame, normalise, dot, ρ/π) is ~30 f32 roundings
+                // of ≤ 2⁻²⁴ each, and MikkTSpace's f32 tangent is unit to ~1e-7: ≤ 4e-6.
+                assert!(
+                    (got - want).abs() <= 4e-6 * want,
+                    "{name}: pixel ({px}, {py}): {got} vs {want}"
+                );
+                checked += 1;
+            }
+        }
+        assert!(checked > 200, "{name}: {checked} pixels");
+    }
+}
+
+/// `KHR_texture_transform` places a texture: an offset of half the texture moves every texel
+/// one column over (repeat), and a rotation of 90° turns (u, v) to (v, −u), so the texel at
+/// (column c, row r) shows the one at (column r, row 1 − c).
+#[test]
+fn a_texture_transform_moves_the_lookup() {
+    use relight::material::Brdf;
+    let texels: [[u8; 3]; 4] = [[200, 50, 10], [10, 200, 50], [50, 10, 200], [128, 128, 128]];
+    let material = json!({"baseColorFactor": [1.0, 1.0, 1.0, 1.0], "metallicFactor": 0.0, "roughnessFactor": 0.5});
+    let cases: Vec<(&str, Value, fn(usize, usize) -> usize)> = vec![
+        ("offset", json!({"offset": [0.5, 0.0]}), |c, r| {
+            r * 2 + (1 - c)
+        }),
+        (
+            "rotation",
+            json!({"rotation": std::f32::consts::FRAC_PI_2}),
+            |c, r| (1 - c) * 2 + r,
+        ),
+        ("none", json!({}), |c, r| r * 2 + c),
+    ];
+    for (name, transform, shown) in cases {
+        let extra = json!({"extensions": {"KHR_texture_transform": transform}});
+        let (image, under) =
+            textured_quad(&[("baseColorTexture", texels, extra)], material.clone());
+        let mut checked = 0;
+        for (y, row) in under.iter().enumerate() {
+            for (x, texel) in row.iter().enumerate() {
+                let Some(texel) = *texel else { continue };
+                let source = shown(texel % 2, texel / 2);
+                // The ambient albedo of the sRGB-decoded source texel, to f32 rounding.
+                let decoded = texels[source].map(|c| {
+                    let v = c as f32 / 255.0;
+                    if v <= 0.04045 {
+                        v / 12.92
+                    } else {
+                        ((v + 0.055) / 1.055).powf(2.4)
+                    }
+                });
+                let want =
+                    relight::material::metallic_roughness(Vec3::from_array(decoded), 0.0, 0.5)
+                        .ambient_albedo();
+                let got = Vec3::new(image[[y, x, 0]], image[[y, x, 1]], image[[y, x, 2]]);
+                assert!(
+                    (got - want).abs().max_element() <= 1e-6 * want.max_element(),
+                    "{name}: pixel ({x}, {y}) under texel {texel}: {got} vs {want} (texel {source})"
+                );
+                checked += 1;
+            }
+        }
+        assert!(checked > 80, "{name}: {checked}");
+    }
 }

@@ -160,6 +160,18 @@ impl SceneGeometry {
                     })
                 }
             }
+            // A normal map bends the flat or interpolated normal, in the front face's frame
+            // (Gouraud shading evaluates at the vertices, where a map has no meaning).
+            if let (Some(map), Some(uv), Some(corners), None) = (
+                &mesh.normal_map,
+                uv,
+                mesh.tangents.get(triangle as usize),
+                gouraud,
+            ) {
+                let [b0, b1, b2] = local.barycentric;
+                let tangent = corners[0] * b0 + corners[1] * b1 + corners[2] * b2;
+                shading_normal = map.bend(shading_normal * side, tangent, local.normal, uv) * side;
+            }
         }
         SurfaceHit {
             position: local.position,

@@ -1,6 +1,7 @@
 //! Triangle meshes from Wavefront OBJ files (through `tobj`), with or without normals.
 
-use glam::{Vec2, Vec3};
+use super::normal_map::NormalMap;
+use glam::{Vec2, Vec3, Vec4};
 use std::path::Path;
 
 /// How normals are interpolated within a triangle (the notes' "shading within polygons").
@@ -34,6 +35,10 @@ pub struct TriangleMesh {
     pub triangles: Vec<[u32; 3]>,
     /// Texture coordinates, one per position, or empty (glTF's `TEXCOORD_0`).
     pub uvs: Vec<Vec2>,
+    /// A normal map (glTF's `normalTexture`), read at `uvs` in the frame of `tangents`.
+    pub normal_map: Option<NormalMap>,
+    /// Each triangle's corner tangents `[T, w]` (see `normal_map.rs`), or empty (no normal map).
+    pub tangents: Vec<[Vec4; 3]>,
 }
 
 impl TriangleMesh {
@@ -43,7 +48,7 @@ impl TriangleMesh {
             normals: normals.unwrap_or_default(),
             positions,
             triangles,
-            uvs: Vec::new(),
+            ..TriangleMesh::default()
         };
         if mesh.normals.len() != mesh.positions.len() {
             mesh.normals = mesh.area_weighted_normals();

@@ -4,11 +4,13 @@
 mod bvh;
 mod camera;
 mod mesh;
+mod normal_map;
 mod primitive;
 
 pub use bvh::SceneGeometry;
 pub use camera::{Camera, MIN_UP_SINE};
 pub use mesh::{load_obj, Shading, TriangleMesh};
+pub use normal_map::{mikktspace_tangents, NormalMap, MIN_COSINE_TO_SURFACE};
 pub use primitive::Primitive;
 
 use glam::Vec3;

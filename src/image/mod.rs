@@ -2,6 +2,7 @@
 //! (output images and basis images alike) are allocated in (`buffer.rs`: huge pages).
 
 pub mod buffer;
+pub mod texture;
 
 use ndarray::Array3;
 

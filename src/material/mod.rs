@@ -21,9 +21,9 @@ pub mod microfacet;
 mod mirror;
 mod pbr;
 mod phong;
-pub mod texture;
 mod torrance_sparrow;
 
+pub use crate::image::texture::Texture;
 pub use blinn_phong::BlinnPhong;
 pub use frame::Frame;
 pub use fresnel::Fresnel;
@@ -33,7 +33,6 @@ pub use microfacet::{Distribution, Masking};
 pub use mirror::Mirror;
 pub use pbr::{metallic_roughness, GltfPbr, PbrMaps};
 pub use phong::Phong;
-pub use texture::Texture;
 pub use torrance_sparrow::{TorranceSparrow, TorranceSparrowParams, MIN_ALPHA};
 
 use glam::Vec3;

@@ -15,9 +15,9 @@
 //! and reflects; otherwise a cosine direction. Computed in f64, returned in f32.
 
 use super::microfacet::{sample_lobe_or_cosine, Distribution, Masking};
-use super::texture::Texture;
 use super::torrance_sparrow::MIN_ALPHA;
 use super::{luminance, Brdf, LobeWidth, Material};
+use crate::image::texture::Texture;
 use glam::{DVec3, Vec2, Vec3};
 use std::f64::consts::FRAC_1_PI;
 use std::sync::Arc;

@@ -5,7 +5,9 @@
 //! - **Meshes**: indexed or not, triangles only (another primitive mode is an error naming the
 //!   mesh); positions by the node's world matrix, normals by its inverse transpose; a negative
 //!   determinant flips the winding. With normals the mesh is Phong-shaded, without flat (as the
-//!   specification asks). `TEXCOORD_0` is read for the textures.
+//!   specification asks). `TEXCOORD_0` is read for the textures. A material's normal map goes
+//!   with the mesh, in the frame of its `TANGENT`s or, without them (or without normals, as
+//!   the specification asks), of MikkTSpace tangents.
 //! - **Cameras**: perspective (`yfov`, `aspectRatio`), looking down the node's −z with +y up.
 //! - **Lights**: point, spot, directional. `units = "photometric"` (default) reads candela
 //!   (point, spot) and lux (directional) and divides by 683 lm/W into W/sr and W/m²; `"raw"`
@@ -13,19 +15,21 @@
 //!   its node's (or the light's) name made a layer name (`[A-Za-z0-9_-]`, other characters `_`),
 //!   made unique with `_2`, `_3`, ….
 //! - **Materials**: `pbrMetallicRoughness` → [`metallic_roughness`], the specification's
-//!   reference model (`gltf_pbr`), with the base colour and metallic–roughness textures on
-//!   `TEXCOORD_0`. Other textures,
-//!   emission and alpha are ignored, each with a note. `doubleSided` needs nothing: every
-//!   surface is two-sided.
-//! - **Extensions**: `KHR_lights_punctual` is read; any other extension the file *requires* is
-//!   an error, any other it uses is listed by [`GltfScene::ignored`].
+//!   reference model (`gltf_pbr`), with the base colour, metallic–roughness and normal textures
+//!   on `TEXCOORD_0`, each with its sampler and `KHR_texture_transform`. The occlusion texture
+//!   (the renderer traces occlusion), emission and alpha are ignored, each with a note.
+//!   `doubleSided` needs nothing: every surface is two-sided.
+//! - **Extensions**: those of [`READ_EXTENSIONS`] are read; any other extension the file
+//!   *requires* is an error, any other it uses is listed by [`GltfScene::ignored`].
 
 use crate::error::{Error, Result};
-use crate::geometry::{Camera, Shading, Shape, ShapeGeometry, TriangleMesh};
+use crate::geometry::{
+    mikktspace_tangents, Camera, NormalMap, Shading, Shape, ShapeGeometry, TriangleMesh,
+};
+use crate::image::texture::{Filter, Texture, Wrap};
 use crate::light::{Cone, Light, LightKind};
-use crate::material::texture::{Filter, Texture, Wrap};
 use crate::material::{metallic_roughness, Material, NamedMaterial, PbrMaps};
-use glam::{Mat3, Mat4, Vec3};
+use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
 use std::path::Path;
 use std::sync::Arc;
 
@@ -33,7 +37,7 @@ use std::sync::Arc;
 pub const LUMENS_PER_WATT: f32 = 683.0;
 
 /// The extensions the importer reads.
-pub const READ_EXTENSIONS: [&str; 1] = ["KHR_lights_punctual"];
+pub const READ_EXTENSIONS: [&str; 2] = ["KHR_lights_punctual", "KHR_texture_transform"];
 
 /// How light intensities in the file are read.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -121,6 +125,7 @@ pub fn import(path: &Path, units: Units) -> Result<GltfScene> {
         units,
         out: &mut out,
         material_of: vec![None; document.materials().len() + 1],
+        normal_map_of: vec![None; document.materials().len() + 1],
         on_path: vec![false; document.nodes().len()],
         visits: 0,
     };
@@ -182,6 +187,8 @@ struct Walk<'a> {
     out: &'a mut GltfScene,
     /// The engine material of each glTF material (the last slot: glTF's default material).
     material_of: Vec<Option<usize>>,
+    /// Each glTF material's normal map, read with the material.
+    normal_map_of: Vec<Option<NormalMap>>,
     images: &'a [gltf::image::Data],
     /// Which nodes are on the path from the root to the node being visited.
     on_path: Vec<bool>,
@@ -262,6 +269,14 @@ impl Walk<'_> {
                     &format!("{what}: NORMAL"),
                 )?;
             }
+            if let Some(tangent) = primitive.get(&Semantic::Tangents) {
+                self.check_accessor(
+                    &tangent,
+                    Dimensions::Vec4,
+                    &[DataType::F32],
+                    &format!("{what}: TANGENT"),
+                )?;
+            }
             if let Some(uv) = primitive.get(&Semantic::TexCoords(0)) {
                 let types = [DataType::F32, DataType::U8, DataType::U16];
                 self.check_accessor(
@@ -281,16 +296,24 @@ impl Walk<'_> {
                 )?;
             }
             let reader = primitive.reader(|b| self.buffers.get(b.index()).map(|d| &d.0[..]));
-            let positions: Vec<Vec3> = reader
+            // As stored (object space): MikkTSpace works there, as in the tools that bake maps.
+            let object_positions: Vec<Vec3> = reader
                 .read_positions()
                 .ok_or_else(|| {
                     format!("{what}: has no POSITION attribute (or its buffer is missing)")
                 })?
-                .map(|p| world.transform_point3(Vec3::from_array(p)))
+                .map(Vec3::from_array)
                 .collect();
-            let normals: Option<Vec<Vec3>> = reader
+            let object_normals: Option<Vec<Vec3>> = reader
                 .read_normals()
-                .map(|n| n.map(|n| normal_matrix * Vec3::from_array(n)).collect());
+                .map(|n| n.map(Vec3::from_array).collect());
+            let positions: Vec<Vec3> = object_positions
+                .iter()
+                .map(|&p| world.transform_point3(p))
+                .collect();
+            let normals: Option<Vec<Vec3>> = object_normals
+                .as_ref()
+                .map(|n| n.iter().map(|&n| normal_matrix * n).collect());
             let indices: Vec<u32> = match reader.read_indices() {
                 Some(i) => i.into_u32().collect(),
                 None => (0..positions.len() as u32).collect(),
@@ -310,19 +333,13 @@ impl Walk<'_> {
             if normals.as_ref().is_some_and(|n| n.len() != positions.len()) {
                 return Err(format!("{what}: NORMAL and POSITION differ in length"));
             }
-            let triangles = indices
+            let triangles: Vec<[u32; 3]> = indices
                 .chunks_exact(3)
-                .map(|t| {
-                    if flip {
-                        [t[0], t[2], t[1]]
-                    } else {
-                        [t[0], t[1], t[2]]
-                    }
-                })
+                .map(|t| [t[0], t[1], t[2]])
                 .collect();
-            let uvs: Vec<glam::Vec2> = reader
+            let uvs: Vec<Vec2> = reader
                 .read_tex_coords(0)
-                .map(|t| t.into_f32().map(glam::Vec2::from_array).collect())
+                .map(|t| t.into_f32().map(Vec2::from_array).collect())
                 .unwrap_or_default();
             if !uvs.is_empty() && uvs.len() != positions.len() {
                 return Err(format!("{what}: TEXCOORD_0 and POSITION differ in length"));
@@ -332,12 +349,50 @@ impl Walk<'_> {
             } else {
                 Shading::Flat
             };
-            let material = self.material(primitive.material());
+            let (material, mut normal_map) = self.material(primitive.material())?;
+            let mut tangents = Vec::new();
+            if normal_map.is_some() && uvs.is_empty() {
+                self.out.ignored.push(format!(
+                    "{what}: its material's normalTexture (the mesh has no TEXCOORD_0)"
+                ));
+                normal_map = None;
+            }
+            if normal_map.is_some() {
+                // The file's tangents count only with its normals (glTF 2.0 §3.7.2.1).
+                let given: Option<Vec<Vec4>> = match &object_normals {
+                    Some(_) => reader
+                        .read_tangents()
+                        .map(|t| t.map(Vec4::from_array).collect()),
+                    None => None,
+                };
+                let corners = match given {
+                    Some(t) if t.len() != positions.len() => {
+                        return Err(format!("{what}: TANGENT and POSITION differ in length"))
+                    }
+                    Some(t) => triangles
+                        .iter()
+                        .map(|tri| tri.map(|i| t[i as usize]))
+                        .collect(),
+                    None => mikktspace_tangents(
+                        &object_positions,
+                        object_normals.as_deref().unwrap_or(&[]),
+                        &uvs,
+                        &triangles,
+                    ),
+                };
+                tangents = world_tangents(corners, Mat3::from_mat4(world), flip);
+            }
+            let triangles = triangles
+                .into_iter()
+                .map(|t| if flip { [t[0], t[2], t[1]] } else { t })
+                .collect();
             self.out.shapes.push(Shape {
                 material,
                 geometry: ShapeGeometry::Mesh {
                     mesh: Arc::new(TriangleMesh {
                         uvs,
+                        normal_map,
+                        tangents,
                         ..TriangleMesh::new(positions, normals, triangles)
                     }),
                     shading,
@@ -396,11 +451,14 @@ impl Walk<'_> {
         Ok(())
     }
 
-    /// The engine material of a glTF material, made once.
-    fn material(&mut self, material: gltf::Material) -> usize {
+    /// The engine material of a glTF material, made once, and its normal map.
+    fn material(
+        &mut self,
+        material: gltf::Material,
+    ) -> std::result::Result<(usize, Option<NormalMap>), String> {
         let slot = material.index().unwrap_or(self.material_of.len() - 1);
         if let Some(i) = self.material_of[slot] {
-            return i;
+            return Ok((i, self.normal_map_of[slot].clone()));
         }
         let name = material
             .name()
@@ -409,13 +467,15 @@ impl Walk<'_> {
                 Some(i) => format!("material_{i}"),
                 None => "default".to_string(),
             });
-        let (model, maps, notes) = pbr(&material, self.images);
+        let (model, maps, normal_map, notes) =
+            pbr(&material, self.images).map_err(|m| format!("material '{name}': {m}"))?;
         for note in notes {
             self.out.ignored.push(format!("material '{name}': {note}"));
         }
         self.out.materials.push(NamedMaterial { name, model, maps });
         self.material_of[slot] = Some(self.out.materials.len() - 1);
-        self.out.materials.len() - 1
+        self.normal_map_of[slot] = normal_map.clone();
+        Ok((self.out.materials.len() - 1, normal_map))
     }
 
     fn camera(
@@ -611,6 +671,25 @@ pub(super) fn notes(path: &Path, g: &GltfScene, units: Units) -> Vec<String> {
     notes
 }
 
+/// Corner tangents from the file's space to the world: the direction by the node's matrix
+/// `linear` (tangents are surface vectors, like edges), the bitangent's sign flipped with a
+/// mirroring matrix (the normal and tangent keep their meaning, their cross product turns),
+/// and corners 1 and 2 swapped where the winding is (`flip`).
+fn world_tangents(corners: Vec<[Vec4; 3]>, linear: Mat3, flip: bool) -> Vec<[Vec4; 3]> {
+    let sign = if flip { -1.0 } else { 1.0 };
+    corners
+        .into_iter()
+        .map(|c| {
+            let c = c.map(|t| (linear * t.truncate()).extend(t.w * sign));
+            if flip {
+                [c[0], c[2], c[1]]
+            } else {
+                c
+            }
+        })
+        .collect()
+}
+
 /// A node, for messages: its name or index.
 fn describe(node: &gltf::Node) -> String {
     node.name()
@@ -618,52 +697,84 @@ fn describe(node: &gltf::Node) -> String {
 }
 
 /// `pbrMetallicRoughness` as glTF's reference model ([`metallic_roughness`]), with its base
-/// colour and metallic–roughness textures if it has them, and what of the material is not
-/// modelled.
+/// colour and metallic–roughness textures if it has them, its normal map, and what of the
+/// material is not modelled. A malformed `KHR_texture_transform` is the error.
+#[allow(clippy::type_complexity)]
 fn pbr(
     material: &gltf::Material,
     images: &[gltf::image::Data],
-) -> (Material, Option<PbrMaps>, Vec<String>) {
+) -> std::result::Result<(Material, Option<PbrMaps>, Option<NormalMap>, Vec<String>), String> {
     let pbr = material.pbr_metallic_roughness();
     let [r, g, b, _alpha] = pbr.base_color_factor();
     let factor = Vec3::new(r, g, b);
     let metallic = pbr.metallic_factor().clamp(0.0, 1.0);
     let roughness = pbr.roughness_factor();
     let mut notes = Vec::new();
-    let mut read = |name: &str, info: Option<gltf::texture::Info>, srgb: bool| {
-        let info = info?;
-        if info.tex_coord() != 0 {
+    let mut read = |name: &str, slot: Option<Slot>, srgb: bool| -> std::result::Result<_, String> {
+        let Some(slot) = slot else { return Ok(None) };
+        let transform = slot
+            .transform
+            .map(|v| texture_transform(&v).map_err(|m| format!("{name}: {m}")))
+            .transpose()?;
+        let tex_coord = transform.and_then(|t| t.3).unwrap_or(slot.tex_coord);
+        if tex_coord != 0 {
             notes.push(format!(
-                "{name} on TEXCOORD_{} ignored (only TEXCOORD_0 is read)",
-                info.tex_coord()
+                "{name} on TEXCOORD_{tex_coord} (only TEXCOORD_0 is read)"
             ));
-            return None;
+            return Ok(None);
         }
-        let texture = texture(&info.texture(), images, srgb);
-        if texture.is_none() {
-            notes.push(format!(
-                "{name} ignored (its image is not 8-bit RGB or RGBA)"
-            ));
-        }
-        texture
+        let Some(texture) = texture(&slot.texture, images, srgb) else {
+            notes.push(format!("{name} (its image is not 8-bit RGB or RGBA)"));
+            return Ok(None);
+        };
+        Ok(Some(Arc::new(match transform {
+            Some((offset, rotation, scale, _)) => {
+                texture.with_uv_transform(offset, rotation, scale)
+            }
+            None => texture,
+        })))
     };
-    let base_color = read("baseColorTexture", pbr.base_color_texture(), true);
+    let base_color = read(
+        "baseColorTexture",
+        pbr.base_color_texture().map(Slot::of),
+        true,
+    )?;
     let metallic_roughness_map = read(
         "metallicRoughnessTexture",
-        pbr.metallic_roughness_texture(),
+        pbr.metallic_roughness_texture().map(Slot::of),
         false,
-    );
+    )?;
+    let normal = material.normal_texture();
+    let normal_map = read(
+        "normalTexture",
+        normal.as_ref().map(|n| Slot {
+            texture: n.texture(),
+            tex_coord: n.tex_coord(),
+            transform: n.extension_value(TEXTURE_TRANSFORM).cloned(),
+        }),
+        false,
+    )?
+    .map(|texture| NormalMap {
+        texture,
+        scale: normal.as_ref().map_or(1.0, |n| n.scale()),
+    });
+    if let Some(scale) = normal_map
+        .as_ref()
+        .map(|m| m.scale)
+        .filter(|s| !s.is_finite())
+    {
+        return Err(format!("normalTexture: scale {scale} is not finite"));
+    }
     for (texture, present) in [
-        ("normalTexture", material.normal_texture().is_some()),
         ("occlusionTexture", material.occlusion_texture().is_some()),
         ("emissiveTexture", material.emissive_texture().is_some()),
     ] {
         if present {
-            notes.push(format!("{texture} ignored (not read yet)"));
+            notes.push(format!("{texture} (not modelled)"));
         }
     }
     if material.emissive_factor().iter().any(|&e| e > 0.0) {
-        notes.push("emission ignored (no emissive surfaces yet)".into());
+        notes.push("emission (no emissive surfaces yet)".into());
     }
     let maps = (base_color.is_some() || metallic_roughness_map.is_some()).then_some(PbrMaps {
         base_color,
@@ -672,13 +783,73 @@ fn pbr(
         metallic,
         roughness,
     });
-    (metallic_roughness(factor, metallic, roughness), maps, notes)
+    Ok((
+        metallic_roughness(factor, metallic, roughness),
+        maps,
+        normal_map,
+        notes,
+    ))
+}
+
+const TEXTURE_TRANSFORM: &str = "KHR_texture_transform";
+
+/// A material's reference to a texture: which, on which UV set, with which transform.
+struct Slot<'a> {
+    texture: gltf::Texture<'a>,
+    tex_coord: u32,
+    transform: Option<gltf::json::Value>,
+}
+
+impl<'a> Slot<'a> {
+    fn of(info: gltf::texture::Info<'a>) -> Self {
+        Slot {
+            texture: info.texture(),
+            tex_coord: info.tex_coord(),
+            transform: info.extension_value(TEXTURE_TRANSFORM).cloned(),
+        }
+    }
+}
+
+/// `KHR_texture_transform`'s offset, rotation, scale and `texCoord` override, each with the
+/// extension's default; a value of the wrong type or not finite is the error.
+fn texture_transform(
+    value: &gltf::json::Value,
+) -> std::result::Result<(Vec2, f32, Vec2, Option<u32>), String> {
+    let bad = |key: &str, want: &str| format!("{TEXTURE_TRANSFORM}.{key} is not {want}");
+    let number = |v: &gltf::json::Value, key: &str| {
+        v.as_f64()
+            .map(|x| x as f32)
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| bad(key, "a finite number"))
+    };
+    let pair = |key: &str, default: Vec2| match value.get(key) {
+        None => Ok(default),
+        Some(v) => match v.as_array().map(|a| a.as_slice()) {
+            Some([x, y]) => Ok(Vec2::new(number(x, key)?, number(y, key)?)),
+            _ => Err(bad(key, "an array of two numbers")),
+        },
+    };
+    let offset = pair("offset", Vec2::ZERO)?;
+    let scale = pair("scale", Vec2::ONE)?;
+    let rotation = match value.get("rotation") {
+        None => 0.0,
+        Some(v) => number(v, "rotation")?,
+    };
+    let tex_coord = match value.get("texCoord") {
+        None => None,
+        Some(v) => Some(
+            v.as_u64()
+                .and_then(|t| u32::try_from(t).ok())
+                .ok_or_else(|| bad("texCoord", "a non-negative integer"))?,
+        ),
+    };
+    Ok((offset, rotation, scale, tex_coord))
 }
 
 /// A texture of the document as linear RGB (sRGB-decoded if `srgb`: base colour; as stored
 /// otherwise: metallic–roughness), with its sampler; `None` for an image that is not 8-bit RGB
 /// or RGBA.
-fn texture(t: &gltf::Texture, images: &[gltf::image::Data], srgb: bool) -> Option<Arc<Texture>> {
+fn texture(t: &gltf::Texture, images: &[gltf::image::Data], srgb: bool) -> Option<Texture> {
     use gltf::texture::{MagFilter, WrappingMode};
     let decode: Vec<f32> = (0..=255u8)
         .map(|v| {
@@ -720,13 +891,13 @@ fn texture(t: &gltf::Texture, images: &[gltf::image::Data], srgb: bool) -> Optio
         Some(MagFilter::Nearest) => Filter::Nearest,
         _ => Filter::Bilinear,
     };
-    Some(Arc::new(Texture::new(
+    Some(Texture::new(
         w,
         h,
         texels,
         [wrap(sampler.wrap_s()), wrap(sampler.wrap_t())],
         filter,
-    )))
+    ))
 }
 
 /// The sRGB electro-optical transfer function (IEC 61966-2-1): an 8-bit texel to linear.

@@ -1,9 +1,11 @@
 //! Textures fixed in the scene: a linear RGB image looked up at a surface point's (u, v), with
 //! glTF's sampler: nearest or bilinear filtering, and repeat, mirrored-repeat or clamp-to-edge
-//! wrapping per axis. (u, v) = (0, 0) is the image's top-left corner, as in glTF. A texture is
-//! part of the scene, not of the lighting, so every basis term stays linear.
+//! wrapping per axis. (u, v) = (0, 0) is the image's top-left corner, as in glTF. A texture may
+//! carry an affine map of its coordinates (glTF's `KHR_texture_transform`), applied before the
+//! lookup. A texture is part of the scene, not of the lighting, so every basis term stays
+//! linear. (Normal maps are textures too: `geometry` reads them.)
 
-use glam::{Vec2, Vec3};
+use glam::{Affine2, Vec2, Vec3};
 
 /// How a coordinate outside [0, 1] is brought back.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -28,6 +30,8 @@ pub struct Texture {
     pub texels: Vec<Vec3>,
     pub wrap: [Wrap; 2],
     pub filter: Filter,
+    /// Where a surface's (u, v) is looked up: `transform · (u, v)` (identity unless set).
+    pub transform: Affine2,
 }
 
 impl Texture {
@@ -50,12 +54,26 @@ impl Texture {
             texels,
             wrap,
             filter,
+            transform: Affine2::IDENTITY,
         }
+    }
+
+    /// glTF's `KHR_texture_transform`: `T(offset) · R(rotation) · S(scale)`, the rotation in
+    /// radians, counter-clockwise in glTF's v-down UV space: `u' = u cos + v sin`,
+    /// `v' = −u sin + v cos`. (That is what Blender, Babylon.js and three.js compute; the
+    /// extension's GLSL listing has the transpose, glTF issue #1563.)
+    pub fn with_uv_transform(mut self, offset: Vec2, rotation: f32, scale: Vec2) -> Self {
+        let (sin, cos) = rotation.sin_cos();
+        let rotate = glam::Mat2::from_cols(Vec2::new(cos, -sin), Vec2::new(sin, cos));
+        self.transform =
+            Affine2::from_mat2_translation(rotate * glam::Mat2::from_diagonal(scale), offset);
+        self
     }
 
     /// The value at `uv`: the texel containing it (nearest), or the bilinear mix of the four
     /// texels whose centres surround it, each index wrapped by its axis' mode.
     pub fn sample(&self, uv: Vec2) -> Vec3 {
+        let uv = self.transform.transform_point2(uv);
         let (x, y) = (uv.x * self.width as f32, uv.y * self.height as f32);
         match self.filter {
             Filter::Nearest => self.texel(x.floor() as i64, y.floor() as i64),
@@ -151,5 +169,28 @@ mod tests {
             ramp(Filter::Bilinear, Wrap::Repeat).sample(Vec2::new(1.0, 0.5)),
             Vec3::splat(1.5)
         );
+    }
+
+    /// An offset moves the lookup, a scale shrinks it, and a rotation of 90° takes (u, v) to
+    /// (v, −u).
+    #[test]
+    fn the_uv_transform_is_offset_rotation_scale() {
+        let t = ramp(Filter::Nearest, Wrap::Repeat);
+        // Offset: u = 0.1 + 0.5 reads texel 2.
+        let shifted = t
+            .clone()
+            .with_uv_transform(Vec2::new(0.5, 0.0), 0.0, Vec2::ONE);
+        assert_eq!(shifted.sample(Vec2::new(0.1, 0.5)), Vec3::splat(2.0));
+        // Scale: u = 0.9 × 0.5 = 0.45 reads texel 1.
+        let scaled = t
+            .clone()
+            .with_uv_transform(Vec2::ZERO, 0.0, Vec2::new(0.5, 1.0));
+        assert_eq!(scaled.sample(Vec2::new(0.9, 0.5)), Vec3::splat(1.0));
+        // Rotation by 90°: (u, v) → (u cos + v sin, −u sin + v cos) = (v, −u).
+        let turned = t.with_uv_transform(Vec2::ZERO, std::f32::consts::FRAC_PI_2, Vec2::ONE);
+        let m = turned.transform;
+        let p = m.transform_point2(Vec2::new(0.3, 0.6));
+        assert!((p - Vec2::new(0.6, -0.3)).length() < 1e-6, "{p}");
+        assert_eq!(turned.sample(Vec2::new(0.3, 0.6)), Vec3::splat(2.0));
     }
 }
