@@ -771,3 +771,60 @@ fn a_texture_transform_moves_the_lookup() {
         assert!(checked > 80, "{name}: {checked}");
     }
 }
+
+/// `--camera NAME` reaches the file for `render`, `direct` and `trade`: a camera of aspect 2
+/// gives a 960×480 basis, and a name the file lacks is one error listing the cameras.
+#[test]
+fn the_camera_flag_picks_a_camera_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let doc = document(&TRIANGLE, &[0, 1, 2], |d| {
+        add_root(d, json!({"mesh": 0}));
+        camera_node(d, "square", [0.3, 0.3, 3.0], 0.8, 1.0);
+        camera_node(d, "wide", [0.3, 0.3, 3.0], 0.8, 2.0);
+        lights(d, json!([{"type": "directional", "intensity": 683.0}]));
+        add_root(
+            d,
+            json!({"name": "sun", "extensions": {"KHR_lights_punctual": {"light": 0}}}),
+        );
+    });
+    let path = write(dir.path(), "two.gltf", &doc);
+    let run = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_relight"))
+            .args(args)
+            .current_dir(dir.path())
+            .output()
+            .unwrap()
+    };
+    let out = run(&[
+        "render", "two.gltf", "-o", "wide.exr", "--camera", "wide", "--spp", "1",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let basis = relight::BasisSet::load(&dir.path().join("wide.exr")).unwrap();
+    assert_eq!((basis.meta.width, basis.meta.height), (960, 480));
+    assert_eq!(
+        Scene::load(&path).unwrap().render.width,
+        480,
+        "the first camera by default"
+    );
+    for command in [
+        vec!["render", "two.gltf", "-o", "x.exr"],
+        vec!["direct", "two.gltf", "-o", "x.png"],
+        vec!["trade", "two.gltf", "-o", "t"],
+    ] {
+        let mut args = command.clone();
+        args.extend(["--camera", "tall"]);
+        let out = run(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{command:?}: {stderr}");
+        assert!(
+            stderr.contains("has no camera named 'tall' (cameras: square, wide)")
+                && stderr.lines().count() == 1,
+            "{command:?}: {stderr}"
+        );
+    }
+    assert!(!dir.path().join("x.exr").exists() && !dir.path().join("t").exists());
+}

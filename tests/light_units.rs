@@ -207,7 +207,18 @@ fn bad_spot_lights_name_the_key() {
                 (30.0, 20.0),
                 None,
             ),
-            "`light[2].inner_cone`: must be below outer_cone (20°), got 30°",
+            "`light[2].inner_cone`: must be at most outer_cone (20°), got 30°",
+        ),
+        (
+            spot(
+                "s",
+                [0.0, 2.0, 0.0],
+                [0.0, -1.0, 0.0],
+                1.0,
+                (0.0, 0.0),
+                None,
+            ),
+            "`light[2].outer_cone`: must be above 0 degrees",
         ),
         (
             spot(

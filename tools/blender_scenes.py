@@ -10,9 +10,13 @@ Blender's own glTF exporter, so that `scenes/gltf/*.glb` are files a real export
 - studio.glb: a checker-textured floor, a gold sphere (metallic 1, roughness 0.3), a red
   dielectric cube turned and scaled, a blue rough sphere; a spot, a point and a sun;
 - shelf.glb: a row of five spheres from rough to smooth dielectric (roughness 1 … 0.1) and a
-  textured back wall, under a sun and a spot.
+  textured back wall, under a sun and a spot;
+- relief.glb: normal maps (Blender's Normal Map node, which the exporter writes as
+  `normalTexture`; no TANGENT attribute, so both sides make MikkTSpace tangents): a floor of
+  bevelled tiles, a wall of round studs and a dimpled sphere, under a low sun, a point light
+  and a hard-edged spot (blend 0: the exporter writes innerConeAngle = outerConeAngle).
 
-Run: `python3 tools/blender_scenes.py [OUT_DIR]` (default scenes/gltf). Needs `pip install
+Run: `python3 tools/blender_scenes.py [OUT_DIR [NAME …]]` (default scenes/gltf, every scene). Needs `pip install
 bpy==4.2.0` (Python 3.11). The exporter's lighting mode is "SPEC" (its default: candela and lux,
 683 lm/W), so relight's photometric import gives back Blender's watts: a point or spot light of
 P W becomes P/(4π) W/sr, a sun of S W/m² stays S W/m².
@@ -35,7 +39,7 @@ def to_blender(p):
     return (x, -z, y)
 
 
-def material(name, color, metallic=0.0, roughness=0.5, image=None):
+def material(name, color, metallic=0.0, roughness=0.5, image=None, normal_map=None):
     m = bpy.data.materials.new(name)
     m.use_nodes = True
     bsdf = m.node_tree.nodes["Principled BSDF"]
@@ -47,7 +51,38 @@ def material(name, color, metallic=0.0, roughness=0.5, image=None):
         tex.image = image
         tex.interpolation = "Closest"
         m.node_tree.links.new(tex.outputs["Color"], bsdf.inputs["Base Color"])
+    if normal_map is not None:
+        tex = m.node_tree.nodes.new("ShaderNodeTexImage")
+        tex.image = normal_map
+        tex.interpolation = "Linear"
+        node = m.node_tree.nodes.new("ShaderNodeNormalMap")
+        node.space = "TANGENT"
+        node.uv_map = "UVMap"
+        node.inputs["Strength"].default_value = 1.0
+        m.node_tree.links.new(tex.outputs["Color"], node.inputs["Color"])
+        m.node_tree.links.new(node.outputs["Normal"], bsdf.inputs["Normal"])
     return m
+
+
+def height_normal_map(name, n, height, strength):
+    """An n×n tangent-space normal map (non-colour data) of the height field `height(u, v)`
+    (u, v in [0, 1), v up as in Blender's images): n = normalize(−s·∂h/∂u, −s·∂h/∂v, 1), by
+    central differences, wrapped (the maps repeat)."""
+    import numpy as np
+
+    t = (np.arange(n) + 0.5) / n
+    u, v = np.meshgrid(t, t)  # rows: v (Blender's pixel rows go up)
+    h = height(u, v)
+    du = (np.roll(h, -1, axis=1) - np.roll(h, 1, axis=1)) * (n / 2.0)
+    dv = (np.roll(h, -1, axis=0) - np.roll(h, 1, axis=0)) * (n / 2.0)
+    normal = np.stack([-strength * du, -strength * dv, np.ones_like(h)], axis=-1)
+    normal /= np.linalg.norm(normal, axis=-1, keepdims=True)
+    rgba = np.concatenate([(normal + 1.0) / 2.0, np.ones((n, n, 1))], axis=-1)
+    image = bpy.data.images.new(name, n, n)
+    image.colorspace_settings.name = "Non-Color"
+    image.pixels = rgba.astype(np.float32).ravel().tolist()
+    image.pack()
+    return image
 
 
 def mesh_object(name, vertices, faces, mat, uvs=None):
@@ -225,6 +260,45 @@ def shelf():
     camera("camera", (0.0, 1.4, 5.0), (0.0, 0.6, 0.0), 32.0, 560, 280)
 
 
+def relief():
+    """Normal maps under grazing and hard light."""
+    import numpy as np
+
+    reset()
+
+    def tiles(u, v):  # 4×4 bevelled tiles: flat tops, a 12% bevel down to the grout
+        fu, fv = (u * 4) % 1.0, (v * 4) % 1.0
+        edge = np.minimum(np.minimum(fu, 1 - fu), np.minimum(fv, 1 - fv))
+        return np.clip(edge / 0.12, 0.0, 1.0) * 0.02
+
+    def studs(u, v):  # 6×6 round studs: cos² bumps of radius 0.4 of a cell (smooth edges)
+        fu, fv = (u * 6) % 1.0 - 0.5, (v * 6) % 1.0 - 0.5
+        r = np.sqrt(fu * fu + fv * fv) / 0.4
+        return np.where(r < 1.0, np.cos(np.minimum(r, 1.0) * np.pi / 2) ** 2, 0.0) * 0.02
+
+    def dimples(u, v):  # 24×12 shallow dimples on the sphere's UV grid
+        fu, fv = (u * 24) % 1.0 - 0.5, (v * 12) % 1.0 - 0.5
+        r2 = (fu * fu + fv * fv) / 0.4**2
+        return -np.clip(1.0 - r2, 0.0, 1.0) ** 2 * 0.01
+
+    floor = material("tiled_floor", (0.6, 0.55, 0.5), roughness=0.6,
+                     normal_map=height_normal_map("tiles_normal", 256, tiles, 2.0))
+    wall = material("stud_wall", (0.35, 0.45, 0.6), roughness=0.5,
+                    normal_map=height_normal_map("studs_normal", 256, studs, 3.0))
+    ball = material("dimpled_ball", (0.8, 0.8, 0.78), roughness=0.35,
+                    normal_map=height_normal_map("dimples_normal", 256, dimples, 4.0))
+    quad("floor", (-2.0, 0.0, 2.0), (4.0, 0.0, 0.0), (0.0, 0.0, -4.0), floor, uv_scale=1.0)
+    quad("wall", (-2.0, 0.0, -2.0), (4.0, 0.0, 0.0), (0.0, 2.5, 0.0), wall, uv_scale=1.0)
+    bpy.ops.mesh.primitive_uv_sphere_add(segments=64, ring_count=32, radius=0.5, location=to_blender((0.3, 0.5, -0.3)))
+    bpy.context.active_object.data.materials.append(ball)
+    bpy.ops.object.shade_smooth()
+    sun = light("low_sun", "SUN", (0.0, 5.0, 0.0), 2.5, (1.0, 0.9, 0.75), target=(-3.0, 0.0, -1.0))
+    sun.data.angle = 0.0
+    light("lamp", "POINT", (-1.2, 1.2, 1.0), 40.0, (0.8, 0.85, 1.0))
+    light("hard_spot", "SPOT", (1.5, 2.2, 1.5), 150.0, (1.0, 1.0, 1.0), target=(0.3, 0.3, -0.5), spot=(40.0, 0.0))
+    camera("camera", (0.0, 1.5, 3.8), (0.0, 0.6, -0.6), 40.0, 480, 360)
+
+
 def export(path):
     bpy.ops.export_scene.gltf(
         filepath=path,
@@ -239,7 +313,10 @@ def export(path):
 def main():
     out = sys.argv[1] if len(sys.argv) > 1 else os.path.join(os.path.dirname(__file__), "..", "scenes", "gltf")
     os.makedirs(out, exist_ok=True)
-    for build, name in [(cornell, "cornell"), (studio, "studio"), (shelf, "shelf")]:
+    only = sys.argv[2:]  # optional: the scene names to build
+    for build, name in [(cornell, "cornell"), (studio, "studio"), (shelf, "shelf"), (relief, "relief")]:
+        if only and name not in only:
+            continue
         build()
         path = os.path.abspath(os.path.join(out, name + ".glb"))
         export(path)

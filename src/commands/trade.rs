@@ -10,6 +10,9 @@ use std::path::PathBuf;
 #[derive(Args)]
 pub struct TradeArgs {
     pub scene: PathBuf,
+    /// The camera of a .gltf/.glb scene, by node name (default: its first).
+    #[arg(long)]
+    pub camera: Option<String>,
     #[arg(short, long, default_value = "trade")]
     pub output: PathBuf,
     /// Seeds averaged for every stochastic row.
@@ -30,7 +33,7 @@ pub struct TradeArgs {
 }
 
 pub fn run(args: &TradeArgs) -> Result<()> {
-    let scene = Scene::load(&args.scene)?;
+    let scene = Scene::load_with_camera(&args.scene, args.camera.as_deref())?;
     let output = &args.output;
     let options = &TradeOptions {
         seeds: args.seeds,

@@ -53,7 +53,7 @@ pub enum LightKind {
     },
 }
 
-/// A spot light's cone, as the cosines of its inner and outer half-angles (inner > outer).
+/// A spot light's cone, as the cosines of its inner and outer half-angles (cos_inner ≥ cos_outer).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Cone {
     pub cos_inner: f32,
@@ -61,7 +61,7 @@ pub struct Cone {
 }
 
 impl Cone {
-    /// The cone of half-angles `inner` < `outer` (degrees, within 0 … 90).
+    /// The cone of half-angles `inner` ≤ `outer` (degrees, within 0 … 90).
     pub fn from_degrees(inner: f32, outer: f32) -> Cone {
         let cos = |d: f32| (d as f64).to_radians().cos() as f32;
         Cone {
@@ -225,5 +225,19 @@ mod tests {
         // A few roundings (the division, the length, the product): 1e-6 relative.
         assert!((length(Vec3::new(3e30, 4e30, 0.0)) / 5e30 - 1.0).abs() < 1e-6);
         assert_eq!(length(Vec3::new(3.0, 4.0, 0.0)), 5.0);
+    }
+
+    /// inner = outer is a hard edge: glTF's ramp is Δcos = 0.001 wide, so full intensity from
+    /// 0.2° inside the edge at 30° (Δcos = sin 30° · 0.2° = 0.0017), none at and past it.
+    #[test]
+    fn an_equal_inner_and_outer_cone_is_a_hard_edge() {
+        let cone = Cone::from_degrees(30.0, 30.0);
+        let cos = |d: f64| d.to_radians().cos() as f32;
+        assert_eq!(cone.factor(cos(0.0)), 1.0);
+        assert_eq!(cone.factor(cos(29.8)), 1.0);
+        assert_eq!(cone.factor(cos(30.0)), 0.0);
+        assert_eq!(cone.factor(cos(30.01)), 0.0);
+        let between = cone.factor(cos(29.95));
+        assert!(between > 0.0 && between < 1.0, "{between}");
     }
 }

@@ -559,8 +559,10 @@ impl Walk<'_> {
                 outer_cone_angle,
             } => {
                 let (inner, outer) = (inner_cone_angle.to_degrees(), outer_cone_angle.to_degrees());
-                if !(0.0 <= inner && inner < outer && outer <= 90.0 + 1e-4) {
-                    return Err(format!("{what}: cone angles {inner_cone_angle} and {outer_cone_angle} are not 0 ≤ inner < outer ≤ π/2"));
+                // The specification asks inner < outer; Blender writes inner = outer for a spot
+                // of blend 0: a hard edge, read as one (the ramp's Δcos is then 0.001).
+                if !(0.0 <= inner && inner <= outer && 0.0 < outer && outer <= 90.0 + 1e-4) {
+                    return Err(format!("{what}: cone angles {inner_cone_angle} and {outer_cone_angle} are not 0 ≤ inner ≤ outer ≤ π/2 with outer > 0"));
                 }
                 LightKind::Spot {
                     position,

@@ -94,7 +94,7 @@ impl Check<'_> {
     }
 
     /// `type = "spot"`: a point light's keys, a direction, and the cone's half-angles
-    /// `inner_cone` (default 0) < `outer_cone` (default 45) in degrees, at most 90 (as glTF's
+    /// `inner_cone` (default 0) ≤ `outer_cone` (default 45, above 0) in degrees, at most 90 (as glTF's
     /// `innerConeAngle` and `outerConeAngle`, which are in radians).
     fn spot_light(&self, t: &LightTable) -> Result<LightKind> {
         let allowed = [
@@ -121,7 +121,9 @@ impl Check<'_> {
         };
         let inner = angle(&t.raw.inner_cone, "inner_cone", 0.0)?;
         let outer = angle(&t.raw.outer_cone, "outer_cone", 45.0)?;
-        if inner >= outer {
+        // inner = outer is a hard-edged cone (glTF's ramp is then Δcos = 0.001 wide): what
+        // Blender writes for a spot of blend 0.
+        if inner > outer {
             let span = t
                 .raw
                 .inner_cone
@@ -130,7 +132,19 @@ impl Check<'_> {
             return Err(self.error(
                 &span,
                 &t.key("inner_cone"),
-                format!("must be below outer_cone ({outer}°), got {inner}°"),
+                format!("must be at most outer_cone ({outer}°), got {inner}°"),
+            ));
+        }
+        if outer == 0.0 {
+            let span = t
+                .raw
+                .outer_cone
+                .as_ref()
+                .map_or(t.span.clone(), |v| v.span());
+            return Err(self.error(
+                &span,
+                &t.key("outer_cone"),
+                "must be above 0 degrees (a cone of no width sends nothing)",
             ));
         }
         Ok(LightKind::Spot {
