@@ -828,3 +828,117 @@ fn the_camera_flag_picks_a_camera_by_name() {
     }
     assert!(!dir.path().join("x.exr").exists() && !dir.path().join("t").exists());
 }
+
+/// A GLB's JSON edited by `edit`, its binary chunk kept: the container rebuilt (12-byte
+/// header, the JSON chunk padded with spaces to 4 bytes, the BIN chunk).
+fn edit_glb(bytes: &[u8], edit: impl FnOnce(&mut Value)) -> Vec<u8> {
+    let word = |at: usize| u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap()) as usize;
+    let json_len = word(12);
+    let mut doc: Value = serde_json::from_slice(&bytes[20..20 + json_len]).unwrap();
+    edit(&mut doc);
+    let mut json = serde_json::to_vec(&doc).unwrap();
+    while json.len() % 4 != 0 {
+        json.push(b' ');
+    }
+    let rest = &bytes[20 + json_len..]; // the BIN chunk, header included
+    let mut out = Vec::new();
+    out.extend(b"glTF");
+    out.extend(2u32.to_le_bytes());
+    out.extend(((12 + 8 + json.len() + rest.len()) as u32).to_le_bytes());
+    out.extend((json.len() as u32).to_le_bytes());
+    out.extend(b"JSON");
+    out.extend(&json);
+    out.extend(rest);
+    out
+}
+
+/// relight's MikkTSpace (bevy_mikktspace, v flipped for glTF's UVs) against Blender's own:
+/// `tests/data/gltf/tangents.glb` (`tools/blender_scenes.py --test-data`) holds a smooth UV
+/// sphere and a quad with mirrored UVs with the TANGENTs Blender 4.2 computed and exported.
+/// The same file without them makes relight generate its own: every corner's tangent agrees
+/// in sign and in direction to 3e-4. The bound: Blender's exporter rounds normals and tangents
+/// to 4 decimals (`ROUNDING_DIGIT`), so the exported tangent is off by ≤ 5e-5 per component,
+/// ≤ 8.7e-5 in length, ≤ 1.8e-4 once normalised; relight's MikkTSpace runs on the rounded
+/// normals, which tilt its tangent plane by about as much again (≤ 8.7e-5 → 3e-4 in all).
+/// Measured worst: 6.0e-5. A flipped v or bitangent sign is off by order 1.
+#[test]
+fn mikktspace_tangents_match_the_ones_blender_exports() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/gltf/tangents.glb");
+    let bytes = std::fs::read(&path).unwrap();
+    let stripped = edit_glb(&bytes, |doc| {
+        for mesh in doc["meshes"].as_array_mut().unwrap() {
+            for p in mesh["primitives"].as_array_mut().unwrap() {
+                assert!(p["attributes"]
+                    .as_object_mut()
+                    .unwrap()
+                    .remove("TANGENT")
+                    .is_some());
+            }
+        }
+    });
+    let dir = tempfile::tempdir().unwrap();
+    let generated_path = dir.path().join("generated.glb");
+    std::fs::write(&generated_path, stripped).unwrap();
+    let given = Scene::load(&path).unwrap();
+    let generated = Scene::load(&generated_path).unwrap();
+    let tangents = |scene: &Scene| -> Vec<Vec<[glam::Vec4; 3]>> {
+        scene
+            .shapes
+            .iter()
+            .map(|s| match &s.geometry {
+                ShapeGeometry::Mesh { mesh, .. } => mesh.tangents.clone(),
+                other => panic!("{other:?}"),
+            })
+            .collect()
+    };
+    let (a, b) = (tangents(&given), tangents(&generated));
+    assert_eq!(a.len(), 2);
+    let (mut corners, mut worst, mut mirrored) = (0, 0f32, 0);
+    for (mesh_a, mesh_b) in a.iter().zip(&b) {
+        assert_eq!(mesh_a.len(), mesh_b.len());
+        for (ta, tb) in mesh_a.iter().flatten().zip(mesh_b.iter().flatten()) {
+            assert_eq!(ta.w, tb.w, "{ta} vs {tb}");
+            let d = (ta.truncate().normalize() - tb.truncate().normalize()).length();
+            worst = worst.max(d);
+            corners += 1;
+            mirrored += usize::from(ta.w < 0.0);
+        }
+    }
+    assert!(worst <= 3e-4, "worst corner differs by {worst}");
+    assert!(
+        corners > 2000 && mirrored == 6,
+        "{corners} corners, {mirrored} mirrored"
+    );
+}
+
+/// A scene file that takes its camera from a glTF file takes the camera's aspect ratio too:
+/// 480 high without a size, the other side from the aspect when one is given, both as given
+/// when both are (and a [camera] of its own leaves the size alone).
+#[test]
+fn a_wrapped_gltf_camera_sets_the_image_aspect() {
+    let dir = tempfile::tempdir().unwrap();
+    let doc = document(&TRIANGLE, &[0, 1, 2], |d| {
+        add_root(d, json!({"mesh": 0}));
+        camera_node(d, "wide", [0.3, 0.3, 3.0], 0.8, 2.0);
+    });
+    write(dir.path(), "w.gltf", &doc);
+    let shape = "[[shape]]\ntype = \"gltf\"\nfile = \"w.gltf\"\n\n";
+    let size = |render: &str| {
+        let scene = scene_in(&(render.to_string() + shape), dir.path());
+        (scene.render.width, scene.render.height)
+    };
+    assert_eq!(size(""), (960, 480));
+    assert_eq!(size("[render]\nheight = 100\n\n"), (200, 100));
+    assert_eq!(
+        size("[render]\nwidth = 101\n\n"),
+        (101, 51),
+        "50.5 rounds up"
+    );
+    assert_eq!(size("[render]\nwidth = 30\nheight = 40\n\n"), (30, 40));
+    let own_camera = "[camera]\nposition = [0.0, 0.0, 3.0]\nlook_at = [0.0, 0.0, 0.0]\n\n";
+    assert_eq!(
+        size(own_camera),
+        (256, 256),
+        "the default size with a [camera]"
+    );
+}

@@ -67,7 +67,7 @@ fn shipped_gltf_scenes_render_and_their_lighting_applies() {
         }
     }
     names.sort();
-    assert_eq!(names, ["cornell", "shelf", "studio"]);
+    assert_eq!(names, ["cornell", "relief", "shelf", "studio"]);
 }
 
 #[test]

@@ -16,7 +16,9 @@ Blender's own glTF exporter, so that `scenes/gltf/*.glb` are files a real export
   bevelled tiles, a wall of round studs and a dimpled sphere, under a low sun, a point light
   and a hard-edged spot (blend 0: the exporter writes innerConeAngle = outerConeAngle).
 
-Run: `python3 tools/blender_scenes.py [OUT_DIR [NAME …]]` (default scenes/gltf, every scene). Needs `pip install
+Run: `python3 tools/blender_scenes.py [OUT_DIR [NAME …]]` (default scenes/gltf, every scene);
+`python3 tools/blender_scenes.py --test-data [DIR]` writes the test file tangents.glb (default
+tests/data/gltf): a normal-mapped sphere and mirrored quad with Blender's own TANGENTs. Needs `pip install
 bpy==4.2.0` (Python 3.11). The exporter's lighting mode is "SPEC" (its default: candela and lux,
 683 lm/W), so relight's photometric import gives back Blender's watts: a point or spot light of
 P W becomes P/(4π) W/sr, a sun of S W/m² stays S W/m².
@@ -297,9 +299,30 @@ def relief():
     light("lamp", "POINT", (-1.2, 1.2, 1.0), 40.0, (0.8, 0.85, 1.0))
     light("hard_spot", "SPOT", (1.5, 2.2, 1.5), 150.0, (1.0, 1.0, 1.0), target=(0.3, 0.3, -0.5), spot=(40.0, 0.0))
     camera("camera", (0.0, 1.5, 3.8), (0.0, 0.6, -0.6), 40.0, 480, 360)
+    # A second camera straight above the floor, for the Cycles check without grazing views.
+    camera("top", (0.0, 4.0, 0.0), (0.0, 0.0, 0.0), 50.0, 480, 360)
 
 
-def export(path):
+def tangents():
+    """Test data, not gallery: a smooth UV sphere and a quad with mirrored UVs (u running
+    along −x: bitangent sign −1), normal-mapped, exported *with* Blender's MikkTSpace tangents
+    (the TANGENT attribute), so that `tests/gltf.rs` can check relight's own MikkTSpace against
+    them."""
+    import numpy as np
+
+    reset()
+    bumps = height_normal_map("bumps", 16, lambda u, v: np.sin(2 * np.pi * u) * np.sin(2 * np.pi * v) * 0.05, 1.0)
+    m = material("bumpy", (0.5, 0.5, 0.5), roughness=0.5, normal_map=bumps)
+    bpy.ops.mesh.primitive_uv_sphere_add(segments=32, ring_count=16, radius=0.5, location=(0.0, 0.0, 0.0))
+    bpy.context.active_object.data.materials.append(m)
+    bpy.ops.object.shade_smooth()
+    obj = mesh_object("mirrored", [(1.0, 0.0, 0.0), (2.0, 0.0, 0.0), (2.0, 1.0, 0.0), (1.0, 1.0, 0.0)],
+                      [(0, 1, 2, 3)], m, uvs=[(1.0, 0.0), (0.0, 0.0), (0.0, 1.0), (1.0, 1.0)])
+    camera("camera", (0.0, 0.0, 3.0), (0.0, 0.0, 0.0), 40.0, 64, 64)
+    return obj
+
+
+def export(path, tangents=False):
     bpy.ops.export_scene.gltf(
         filepath=path,
         export_format="GLB",
@@ -307,10 +330,19 @@ def export(path):
         export_lights=True,
         export_yup=True,
         export_apply=True,
+        export_tangents=tangents,
     )
 
 
 def main():
+    if sys.argv[1:2] == ["--test-data"]:
+        out = sys.argv[2] if len(sys.argv) > 2 else os.path.join(os.path.dirname(__file__), "..", "tests", "data", "gltf")
+        os.makedirs(out, exist_ok=True)
+        tangents()
+        path = os.path.abspath(os.path.join(out, "tangents.glb"))
+        export(path, tangents=True)
+        print(f"wrote {path}")
+        return
     out = sys.argv[1] if len(sys.argv) > 1 else os.path.join(os.path.dirname(__file__), "..", "scenes", "gltf")
     os.makedirs(out, exist_ok=True)
     only = sys.argv[2:]  # optional: the scene names to build

@@ -20,7 +20,7 @@ pub const MAX_IMAGE_SIDE: i64 = 1 << 15;
 pub(super) fn load(source: &Source, base: &Path) -> Result<Scene> {
     let raw: RawScene = source.parse()?;
     let check = Check { source };
-    let render = match &raw.render {
+    let mut render = match &raw.render {
         Some(r) => check.render(r.get_ref())?,
         None => RenderSettings::default(),
     };
@@ -77,6 +77,17 @@ pub(super) fn load(source: &Source, base: &Path) -> Result<Scene> {
             lights.push(light);
         }
         gltf_camera = gltf_camera.or(camera);
+    }
+    // The file's camera without a [camera]: the image takes its aspect ratio, unless the
+    // scene file gives both sides (one side given: the other follows the aspect).
+    if let (None, Some((_, aspect))) = (&raw.camera, &gltf_camera) {
+        let given =
+            |side: fn(&RawRender) -> bool| raw.render.as_ref().is_some_and(|r| side(r.get_ref()));
+        (render.width, render.height) = super::gltf_image_size(
+            *aspect,
+            given(|r| r.width.is_some()).then_some(render.width),
+            given(|r| r.height.is_some()).then_some(render.height),
+        );
     }
     let camera = match (&raw.camera, gltf_camera) {
         (Some(c), _) => check.camera(c)?,

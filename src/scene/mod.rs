@@ -118,6 +118,24 @@ pub struct Scene {
     pub notes: Vec<String>,
 }
 
+/// The image size for a glTF camera of aspect ratio `aspect` (width/height; 4:3 when the
+/// file gives none): the sides given kept, a missing one from the other by the aspect, 480
+/// pixels high when neither is given.
+pub(crate) fn gltf_image_size(
+    aspect: Option<f32>,
+    width: Option<u32>,
+    height: Option<u32>,
+) -> (u32, u32) {
+    let aspect = aspect.unwrap_or(4.0 / 3.0);
+    let side = |x: f32| (x.round() as u32).clamp(1, 1 << 15);
+    match (width, height) {
+        (Some(w), Some(h)) => (w, h),
+        (Some(w), None) => (w, side(w as f32 / aspect)),
+        (None, Some(h)) => (side(h as f32 * aspect), h),
+        (None, None) => (side(480.0 * aspect), 480),
+    }
+}
+
 /// Whether `path` names a glTF file (`.gltf` or `.glb`).
 pub fn is_gltf(path: &Path) -> bool {
     path.extension()
@@ -196,9 +214,7 @@ impl Scene {
         let g = import_gltf(path, units)?;
         let (camera, aspect) =
             gltf_import::pick_camera(&g, camera).map_err(|m| crate::Error::file(path, m))?;
-        let height = 480u32;
-        let width =
-            ((height as f32 * aspect.unwrap_or(4.0 / 3.0)).round() as u32).clamp(1, 1 << 15);
+        let (width, height) = gltf_image_size(aspect, None, None);
         let notes = gltf_import::notes(path, &g, units);
         Ok(Scene {
             name: path.display().to_string(),
