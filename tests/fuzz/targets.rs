@@ -164,6 +164,8 @@ pub fn targets() -> Vec<Target> {
             seeds: vec![
                 read("scenes/gltf/cornell.glb"),
                 read("scenes/gltf/studio.glb"),
+                // Normal maps with TANGENTs, a mirrored quad.
+                read("tests/data/gltf/tangents.glb"),
             ],
             file_name: "scene.glb",
             run: |path| {
