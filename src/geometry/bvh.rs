@@ -5,7 +5,7 @@
 //! checks that the wrapper handles those rays.
 
 use super::primitive::{LocalHit, Placed, Primitive};
-use super::{GouraudVertices, Shading, Shape, ShapeGeometry, SurfaceHit};
+use super::{Emitter, EmitterHit, GouraudVertices, Shading, Shape, ShapeGeometry, SurfaceHit};
 use glam::{Vec3, Vec3A};
 use obvhs::{bvh2::Bvh2, ray::Ray, ray::RayHit, BvhBuildParams};
 use std::time::Duration;
@@ -15,12 +15,40 @@ pub struct SceneGeometry {
     primitives: Vec<Placed>,
     bvh: Option<Bvh2>,
     shapes: Vec<Shape>,
+    /// The area lights' surfaces, after the shapes (a placed shape id `shapes.len() + k` is
+    /// emitter k): light index and shape.
+    emitters: Vec<(usize, Emitter)>,
 }
 
 impl SceneGeometry {
     /// Builds the BVH. Degenerate (zero-area) triangles are left out: no ray can hit them.
     pub fn build(shapes: &[Shape]) -> Self {
+        Self::with_emitters(shapes, &[])
+    }
+
+    /// The BVH over `shapes` and the surfaces of the area lights `emitters` (light index,
+    /// shape): emitters block light and are seen like any surface, and a hit on one says so
+    /// ([`SurfaceHit::emitter`]).
+    pub fn with_emitters(shapes: &[Shape], emitters: &[(usize, Emitter)]) -> Self {
         let mut primitives = Vec::new();
+        for (k, &(_, emitter)) in emitters.iter().enumerate() {
+            let shape = (shapes.len() + k) as u32;
+            let primitive = match emitter {
+                Emitter::Quad { corner, u, v, .. } => Primitive::Parallelogram { corner, u, v },
+                Emitter::Disk {
+                    center,
+                    normal,
+                    radius,
+                    ..
+                } => Primitive::Disk {
+                    center,
+                    normal,
+                    radius,
+                },
+                Emitter::Sphere { center, radius } => Primitive::Sphere { center, radius },
+            };
+            primitives.push(Placed { primitive, shape });
+        }
         for (index, shape) in shapes.iter().enumerate() {
             let shape_id = index as u32;
             match &shape.geometry {
@@ -69,6 +97,7 @@ impl SceneGeometry {
             primitives,
             bvh,
             shapes: shapes.to_vec(),
+            emitters: emitters.to_vec(),
         }
     }
 
@@ -104,13 +133,30 @@ impl SceneGeometry {
     }
 
     fn surface_hit(&self, placed: &Placed, local: &LocalHit, origin: Vec3, wo: Vec3) -> SurfaceHit {
-        let shape = &self.shapes[placed.shape as usize];
         let side = if local.normal.dot(wo) < 0.0 {
             -1.0
         } else {
             1.0
         };
         let geometric_normal = local.normal * side;
+        let Some(shape) = self.shapes.get(placed.shape as usize) else {
+            let (light, emitter) = self.emitters[placed.shape as usize - self.shapes.len()];
+            return SurfaceHit {
+                position: local.position,
+                shadow_position: local.position,
+                smooth: false,
+                geometric_normal,
+                shading_normal: geometric_normal,
+                material: 0,
+                uv: None,
+                error_scale: local.error_scale,
+                gouraud: None,
+                emitter: Some(EmitterHit {
+                    light,
+                    emits: emitter.emits(local.normal, wo),
+                }),
+            };
+        };
         let mut shading_normal = geometric_normal;
         let mut shadow_position = local.position;
         let mut smooth = false;
@@ -183,6 +229,7 @@ impl SceneGeometry {
             uv,
             error_scale: local.error_scale,
             gouraud,
+            emitter: None,
         }
     }
 }

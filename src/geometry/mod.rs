@@ -3,12 +3,14 @@
 
 mod bvh;
 mod camera;
+mod emitter;
 mod mesh;
 mod normal_map;
 mod primitive;
 
 pub use bvh::SceneGeometry;
 pub use camera::{Camera, MIN_UP_SINE};
+pub use emitter::Emitter;
 pub use mesh::{load_obj, Shading, TriangleMesh};
 pub use normal_map::{mikktspace_tangents, NormalMap, MIN_COSINE_TO_SURFACE};
 pub use primitive::Primitive;
@@ -69,6 +71,16 @@ pub struct SurfaceHit {
     /// Magnitude of the numbers the hit point was computed from: the scale of its rounding error.
     pub error_scale: f32,
     pub gouraud: Option<GouraudVertices>,
+    /// Set where the ray met an area light's surface (which reflects nothing).
+    pub emitter: Option<EmitterHit>,
+}
+
+/// An area light's surface under a hit: which light, and whether it emits towards the viewer
+/// (its front, or either side of a two-sided one).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct EmitterHit {
+    pub light: usize,
+    pub emits: bool,
 }
 
 /// Where a ray leaving `position` must start so that it cannot hit the surface it leaves:

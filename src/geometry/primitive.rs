@@ -1,4 +1,5 @@
-//! The primitives the BVH holds: exact spheres, parallelograms and single triangles.
+//! The primitives the BVH holds: exact spheres, parallelograms, disks (area lights) and single
+//! triangles.
 //! `intersect` returns the ray parameter of the nearest hit in (tmin, tmax), or +∞.
 
 use glam::{Vec3, Vec3A};
@@ -14,6 +15,12 @@ pub enum Primitive {
         corner: Vec3,
         u: Vec3,
         v: Vec3,
+    },
+    /// The disk of `radius` about `center` in the plane of unit `normal`.
+    Disk {
+        center: Vec3,
+        normal: Vec3,
+        radius: f32,
     },
     /// Triangle `triangle` of the mesh of shape `shape`, stored as v0 and two edges.
     Triangle {
@@ -53,6 +60,11 @@ impl Primitive {
             Primitive::Parallelogram { corner, u, v } => {
                 intersect_parallelogram(o, d, corner, u, v).0
             }
+            Primitive::Disk {
+                center,
+                normal,
+                radius,
+            } => intersect_disk(o, d, center, normal, radius),
             Primitive::Triangle { v0, e1, e2, .. } => intersect_triangle(o, d, v0, e1, e2).0,
         };
         if t > ray.tmin && t < ray.tmax {
@@ -84,6 +96,20 @@ impl Primitive {
                     error_scale: corner.abs().max_element()
                         + u.abs().max_element()
                         + v.abs().max_element(),
+                }
+            }
+            Primitive::Disk {
+                center,
+                normal,
+                radius,
+            } => {
+                // On the plane: o + t·d with its distance from the plane taken out.
+                let p = o + d * t;
+                LocalHit {
+                    position: p - normal * normal.dot(p - center),
+                    normal,
+                    barycentric: [1.0, 0.0, 0.0],
+                    error_scale: center.abs().max_element() + radius,
                 }
             }
             Primitive::Triangle { v0, e1, e2, .. } => {
@@ -140,6 +166,23 @@ fn intersect_parallelogram(o: Vec3, d: Vec3, corner: Vec3, u: Vec3, v: Vec3) -> 
     }
 }
 
+/// Ray–disk: the plane's t, a miss past the radius.
+#[inline]
+fn intersect_disk(o: Vec3, d: Vec3, center: Vec3, normal: Vec3, radius: f32) -> f32 {
+    let denominator = normal.dot(d);
+    if denominator == 0.0 {
+        return f32::INFINITY;
+    }
+    let t = normal.dot(center - o) / denominator;
+    let w = o + d * t - center;
+    let in_plane = w - normal * normal.dot(w);
+    if in_plane.length_squared() <= radius * radius {
+        t
+    } else {
+        f32::INFINITY
+    }
+}
+
 /// Möller–Trumbore, two-sided. Returns (t, b1, b2); t = +∞ on a miss.
 #[inline]
 fn intersect_triangle(o: Vec3, d: Vec3, v0: Vec3, e1: Vec3, e2: Vec3) -> (f32, f32, f32) {
@@ -171,6 +214,16 @@ impl Boundable for Placed {
             Primitive::Parallelogram { corner, u, v } => {
                 let points = [corner, corner + u, corner + v, corner + u + v];
                 bounds(&points)
+            }
+            Primitive::Disk {
+                center,
+                normal,
+                radius,
+            } => {
+                // Per axis the disk reaches r·√(1 − n_axis²) from its centre.
+                let extent = (Vec3::ONE - normal * normal).max(Vec3::ZERO);
+                let half = Vec3::new(extent.x.sqrt(), extent.y.sqrt(), extent.z.sqrt()) * radius;
+                (center - half, center + half)
             }
             Primitive::Triangle { v0, e1, e2, .. } => bounds(&[v0, v0 + e1, v0 + e2]),
         };
@@ -229,6 +282,35 @@ mod tests {
         let t = s.intersect(&ray(Vec3::new(0.5, 0.0, 0.0), -Vec3::Z));
         let exact = 1e4 - (1.0f32 - 0.25).sqrt();
         assert!((t - exact).abs() < 2e-3, "{t} vs {exact}"); // 2 ulp of 1e4 is 2e-3
+    }
+
+    #[test]
+    fn disk_hit_inside_its_radius() {
+        let n = Vec3::new(0.0, 1.0, 1.0).normalize();
+        let disk = Primitive::Disk {
+            center: Vec3::new(1.0, 2.0, 3.0),
+            normal: n,
+            radius: 0.5,
+        };
+        let o = Vec3::new(1.0, 2.0, 3.0) + n * 2.0;
+        assert!((disk.intersect(&ray(o, -n)) - 2.0).abs() < 1e-5);
+        let (t, b) = n.any_orthonormal_pair();
+        assert!(disk.intersect(&ray(o + t * 0.45, -n)).is_finite());
+        assert_eq!(disk.intersect(&ray(o + b * 0.55, -n)), f32::INFINITY);
+        // The box holds the rim.
+        let placed = Placed {
+            primitive: disk,
+            shape: 0,
+        };
+        let aabb = placed.aabb();
+        for k in 0..16 {
+            let a = k as f32 * std::f32::consts::TAU / 16.0;
+            let rim = Vec3A::from(Vec3::new(1.0, 2.0, 3.0) + (t * a.cos() + b * a.sin()) * 0.5);
+            assert!(
+                rim.cmpge(aabb.min).all() && rim.cmple(aabb.max).all(),
+                "{rim}"
+            );
+        }
     }
 
     #[test]

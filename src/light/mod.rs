@@ -10,13 +10,19 @@
 //!   (a squared linear ramp in the cosine); a geometric factor, so the term stays linear.
 //! - a point or spot light's optional `range` is the specification's window
 //!   `clamp(1 − (d/range)⁴, 0, 1)` on top of its attenuation.
+//! - `quad`, `disk`, `sphere` (`area.rs`): an emitter of radiance `L` W/m²/sr over its surface,
+//!   sampled a point (or a direction) per sample: soft shadows, and seen by the camera.
 //! - ambient (see [`Ambient`]): radiance `a` from every direction, no shadows: `i = aλ`.
 //!
 //! A light's colour may be given as a temperature (`blackbody.rs`: Planck's radiator in linear
 //! Rec.709, unit luminance).
 
+mod area;
 mod blackbody;
 mod environment;
+
+pub use crate::geometry::Emitter;
+pub use area::SHADOW_SHORTENING;
 
 pub use blackbody::{blackbody_rgb, blackbody_xyz, check_kelvin, KELVIN_RANGE, LUMINANCE_709};
 pub use environment::{parse_window, window_name, Environment, EnvironmentSource};
@@ -28,7 +34,8 @@ use glam::Vec3;
 pub struct Light {
     pub name: String,
     pub kind: LightKind,
-    /// `intensity` (W/sr) of a point light, `irradiance` (W/m²) of a directional one.
+    /// `intensity` (W/sr) of a point or spot light, `irradiance` (W/m²) of a directional one,
+    /// `radiance` (W/m²/sr) of an area light.
     pub intensity: f32,
     pub color: Vec3,
 }
@@ -51,6 +58,8 @@ pub enum LightKind {
         range: Option<f32>,
         cone: Cone,
     },
+    /// An emitter with extent (`area.rs`).
+    Area(Emitter),
 }
 
 /// A spot light's cone, as the cosines of its inner and outer half-angles (cos_inner ≥ cos_outer).
@@ -132,18 +141,32 @@ impl LightKind {
             LightKind::Point { .. } => "point",
             LightKind::Directional { .. } => "directional",
             LightKind::Spot { .. } => "spot",
+            LightKind::Area(e) => e.type_name(),
         }
     }
 
-    /// The name of the scalar key that scales this light (`intensity` or `irradiance`).
+    /// The name of the scalar key that scales this light (`intensity`, `irradiance` or
+    /// `radiance`).
     pub fn scale_key(&self) -> &'static str {
         match self {
             LightKind::Point { .. } | LightKind::Spot { .. } => "intensity",
             LightKind::Directional { .. } => "irradiance",
+            LightKind::Area(_) => "radiance",
         }
     }
 
-    /// Light arriving at `p`, or `None` where it cannot (a point light exactly at `p`).
+    /// Light arriving at `p` for the sample pair `u`: an area light's sample ([`Emitter::sample`]),
+    /// every other light's [`incident`](Self::incident) (which needs no sample).
+    #[inline]
+    pub fn sample(&self, p: Vec3, u: (f32, f32)) -> Option<Incident> {
+        match self {
+            LightKind::Area(e) => e.sample(p, u),
+            _ => self.incident(p),
+        }
+    }
+
+    /// Light arriving at `p`, or `None` where it cannot (a point light exactly at `p`; an area
+    /// light, which needs a sample: [`sample`](Self::sample)).
     #[inline]
     pub fn incident(&self, p: Vec3) -> Option<Incident> {
         match *self {
@@ -186,6 +209,7 @@ impl LightKind {
                 distance: f32::INFINITY,
                 irradiance: 1.0,
             }),
+            LightKind::Area(_) => None,
         }
     }
 }

@@ -14,7 +14,12 @@ pub enum LightType {
     Point,
     Directional,
     Spot,
+    /// An area light, by its shape's name: `quad`, `disk` or `sphere`.
+    Area(&'static str),
 }
+
+/// The area light shapes, by name.
+pub const AREA_LIGHT_TYPES: [&str; 3] = ["quad", "disk", "sphere"];
 
 impl LightType {
     pub fn name(&self) -> &'static str {
@@ -22,6 +27,7 @@ impl LightType {
             LightType::Point => "point",
             LightType::Directional => "directional",
             LightType::Spot => "spot",
+            LightType::Area(shape) => shape,
         }
     }
 
@@ -30,16 +36,20 @@ impl LightType {
             "point" => Some(LightType::Point),
             "directional" => Some(LightType::Directional),
             "spot" => Some(LightType::Spot),
-            _ => None,
+            _ => AREA_LIGHT_TYPES
+                .iter()
+                .find(|&&t| t == name)
+                .map(|&t| LightType::Area(t)),
         }
     }
 
-    /// The scalar key that scales the light: `intensity` (W/sr: point, spot) or `irradiance`
-    /// (W/m²: directional).
+    /// The scalar key that scales the light: `intensity` (W/sr: point, spot), `irradiance`
+    /// (W/m²: directional) or `radiance` (W/m²/sr: area lights).
     pub fn scale_key(&self) -> &'static str {
         match self {
             LightType::Point | LightType::Spot => "intensity",
             LightType::Directional => "irradiance",
+            LightType::Area(_) => "radiance",
         }
     }
 }

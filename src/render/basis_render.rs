@@ -26,7 +26,7 @@ const BACKGROUND_FLOATS: usize = 6;
 pub fn render_basis(scene: &Scene, plan: &Plan, progress: &dyn Progress) -> Result<BasisSet> {
     let layout = PixelLayout::new(plan);
     check_memory_budget(scene, &layout)?;
-    let geometry = SceneGeometry::build(&scene.shapes);
+    let geometry = SceneGeometry::with_emitters(&scene.shapes, &scene.emitters());
     let renderer = TermRenderer::new(scene, plan, &geometry, layout);
     let tiles = render_tiles(scene, layout.floats, progress, |x, y, out| {
         renderer.pixel(x, y, out)
@@ -166,6 +166,15 @@ impl<'a> TermRenderer<'a> {
                 throughput,
                 direct_view: false,
             } => self.escape_after_vertex(pixel, direction, throughput),
+            PathEvent::Emission { light, throughput } => {
+                let term = self
+                    .simple
+                    .iter()
+                    .position(|&e| e == Estimator::DirectLight { light });
+                if let Some(term) = term {
+                    add(&mut pixel.sums[term], throughput);
+                }
+            }
             PathEvent::Vertex {
                 hit,
                 wo,
@@ -173,7 +182,13 @@ impl<'a> TermRenderer<'a> {
                 depth,
             } => {
                 for (sum, &estimator) in pixel.sums.iter_mut().zip(&self.simple) {
-                    add(sum, throughput * self.context.estimate(estimator, hit, wo));
+                    let u = self
+                        .context
+                        .estimator_sample(estimator, id.pixel, id.index, depth);
+                    add(
+                        sum,
+                        throughput * self.context.estimate(estimator, hit, wo, u),
+                    );
                 }
                 self.sh_vertex(pixel, id, hit, wo, throughput, depth);
             }

@@ -36,7 +36,7 @@ pub fn render_direct(
         &format!("a {width}×{height} image"),
         width * height * 12,
     )?;
-    let geometry = SceneGeometry::build(&scene.shapes);
+    let geometry = SceneGeometry::with_emitters(&scene.shapes, &scene.emitters());
     let renderer = DirectRenderer {
         context: ShadeContext {
             scene,
@@ -113,6 +113,18 @@ impl DirectRenderer<'_> {
                     throughput,
                     depth,
                 } => self.vertex(&mut sum, id, hit, wo, throughput, depth),
+                // The emitter's own radiance, at its weight (a light not lit is not listed).
+                PathEvent::Emission { light, throughput } => {
+                    let lit = self
+                        .lit
+                        .iter()
+                        .find(|(e, _)| *e == Estimator::DirectLight { light });
+                    if let Some((_, weight)) = lit {
+                        for c in 0..3 {
+                            sum[c] += weight[c] as f64 * throughput[c] as f64;
+                        }
+                    }
+                }
             });
         });
         for c in 0..3 {
@@ -134,7 +146,10 @@ impl DirectRenderer<'_> {
     ) {
         for &(estimator, weight) in &self.lit {
             // The weight multiplies in f64, as the relight's sum is compared with it.
-            let v = throughput * self.context.estimate(estimator, hit, wo);
+            let u = self
+                .context
+                .estimator_sample(estimator, id.pixel, id.index, depth);
+            let v = throughput * self.context.estimate(estimator, hit, wo, u);
             for c in 0..3 {
                 sum[c] += weight[c] as f64 * v[c] as f64;
             }

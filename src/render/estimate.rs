@@ -3,10 +3,11 @@
 //! type through [`LightKind::incident`](crate::light::LightKind::incident); the SH transfer
 //! estimates all bands at once from one direction per sample.
 
+use super::sampler::light_sample;
 use super::{EnvironmentPlan, Estimator, TransferPath};
 use crate::environment::MapSampler;
 use crate::geometry::{offset_origin, SceneGeometry, SurfaceHit};
-use crate::light::LightKind;
+use crate::light::{LightKind, SHADOW_SHORTENING};
 use crate::lighting::EnvironmentSetting;
 use crate::material::{Brdf, Frame, Material};
 use crate::scene::Scene;
@@ -123,9 +124,37 @@ impl ShadeContext<'_> {
         }
     }
 
-    /// The radiance of one light or ambient term at a hit, seen along `wo` (towards the camera).
+    /// The sample pair `estimator` uses at path vertex `depth` of sample `index` of pixel
+    /// `pixel`: an area light's point on its emitter (its own stream); other terms use none.
     #[inline]
-    pub fn estimate(&self, estimator: Estimator, hit: &SurfaceHit, wo: Vec3) -> Vec3 {
+    pub fn estimator_sample(
+        &self,
+        estimator: Estimator,
+        pixel: u32,
+        index: u32,
+        depth: u32,
+    ) -> (f32, f32) {
+        match estimator {
+            Estimator::DirectLight { light }
+                if matches!(self.scene.lights[light].kind, LightKind::Area(_)) =>
+            {
+                let render = &self.scene.render;
+                light_sample(render.sampler, render.seed, pixel, index, light, depth)
+            }
+            _ => (0.5, 0.5),
+        }
+    }
+
+    /// The radiance of one light or ambient term at a hit, seen along `wo` (towards the camera);
+    /// `u` is the term's sample pair ([`estimator_sample`](Self::estimator_sample)).
+    #[inline]
+    pub fn estimate(
+        &self,
+        estimator: Estimator,
+        hit: &SurfaceHit,
+        wo: Vec3,
+        u: (f32, f32),
+    ) -> Vec3 {
         let material = &*self.scene.materials[hit.material].at(hit.uv);
         match estimator {
             Estimator::Ambient => material.ambient_albedo(),
@@ -133,7 +162,7 @@ impl ShadeContext<'_> {
                 let kind = &self.scene.lights[light].kind;
                 let mut sum = Vec3::ZERO;
                 self.for_each_point(hit, wo, |point, weight| {
-                    sum += self.direct_light(kind, material, point) * weight
+                    sum += self.direct_light(kind, material, point, u) * weight
                 });
                 sum
             }
@@ -141,10 +170,17 @@ impl ShadeContext<'_> {
         }
     }
 
-    /// `f(wo, wi) · cosθi · E(d) · V` for a light at unit intensity.
+    /// `f(wo, wi) · cosθi · E(d) · V` for a light at unit intensity (an area light: one
+    /// sample of it, at `u`).
     #[inline]
-    fn direct_light(&self, kind: &LightKind, material: &Material, point: &ShadingPoint) -> Vec3 {
-        let Some(incident) = kind.incident(point.position) else {
+    fn direct_light(
+        &self,
+        kind: &LightKind,
+        material: &Material,
+        point: &ShadingPoint,
+        u: (f32, f32),
+    ) -> Vec3 {
+        let Some(incident) = kind.sample(point.position, u) else {
             return Vec3::ZERO;
         };
         let Some(origin) = point.shadow_origin(incident.wi) else {
@@ -175,6 +211,17 @@ impl ShadeContext<'_> {
             }
             LightKind::Directional { .. } => {
                 self.geometry.unoccluded(origin, incident.wi, f32::INFINITY)
+            }
+            // Up to just short of the sampled point, which lies on the emitter's own surface.
+            LightKind::Area(_) => {
+                let to_light = point.position + incident.wi * incident.distance - origin;
+                let distance = crate::light::length(to_light);
+                distance == 0.0
+                    || self.geometry.unoccluded(
+                        origin,
+                        to_light / distance,
+                        distance * (1.0 - SHADOW_SHORTENING),
+                    )
             }
         };
         if !visible {

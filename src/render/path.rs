@@ -31,6 +31,10 @@ pub(super) enum PathEvent<'a> {
         throughput: Vec3,
         depth: u32,
     },
+    /// The path meets the emitting side of area light `light`, seen by the camera directly or
+    /// through mirrors only (after a shaded vertex its light is that vertex's direct term):
+    /// the light's unit radiance times `throughput`.
+    Emission { light: usize, throughput: Vec3 },
     /// The path leaves the scene along `direction` after mirrors (or none). `direct_view`: no
     /// shaded vertex before, so this is what the camera sees of the environment.
     Escape {
@@ -71,6 +75,16 @@ pub(super) fn trace_path(
             }
             return;
         };
+        if let Some(emitter) = h.emitter {
+            // An emitter reflects nothing: the path ends on it.
+            if emitter.emits && (depth == 0 || since_shaded_mirrors > 0) {
+                visit(PathEvent::Emission {
+                    light: emitter.light,
+                    throughput,
+                });
+            }
+            return;
+        }
         bounces += 1;
         if bounces > render.max_bounces {
             return;

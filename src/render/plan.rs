@@ -58,6 +58,8 @@ pub struct Features {
     /// Mesh shading modes present.
     pub shading: Vec<Shading>,
     pub primitives: usize,
+    /// The lights that are area lights (by index): sampled, and seen by the camera.
+    pub area_lights: Vec<usize>,
 }
 
 /// The list of terms to render and the features they need.
@@ -164,6 +166,9 @@ impl Features {
                 _ => f.primitives += 1,
             }
         }
+        f.area_lights = (0..scene.lights.len())
+            .filter(|&i| matches!(scene.lights[i].kind, crate::light::LightKind::Area(_)))
+            .collect();
         f
     }
 }
@@ -187,6 +192,9 @@ impl Plan {
             .filter(|t| !matches!(t.estimator, Estimator::Sh { .. }))
         {
             let work = match t.estimator {
+                Estimator::DirectLight { light } if self.features.area_lights.contains(&light) => {
+                    "area light: 1 point on the emitter and 1 shadow ray per sample; seen directly and in mirrors"
+                }
                 Estimator::DirectLight { .. } => {
                     "direct light: BRDF·cosθ·falloff, 1 shadow ray per hit"
                 }

@@ -37,6 +37,8 @@ pub enum Stream {
     Continue = 3,
     /// BRDF-sampled directions for `direct`'s environment estimate (MIS with the map's).
     EnvironmentBrdf = 4,
+    /// Points on an area light (one stream per light: [`light_sample`]).
+    AreaLight = 5,
 }
 
 /// A 2D point in [0, 1)² for sample `sample` of pixel `pixel` in estimator stream `stream` at
@@ -54,6 +56,26 @@ pub fn stream_sample(
     depth: u32,
 ) -> (f32, f32) {
     let s = hash(pixel_seed(seed, pixel) ^ hash(stream as u32 + (depth << 8)));
+    sample_2d(sampler, s, sample)
+}
+
+/// [`stream_sample`] for area light `light`'s own stream: its points on the emitter.
+#[inline]
+pub fn light_sample(
+    sampler: PixelSampler,
+    seed: u64,
+    pixel: u32,
+    sample: u32,
+    light: usize,
+    depth: u32,
+) -> (f32, f32) {
+    let stream = hash(Stream::AreaLight as u32 + (depth << 8)) ^ hash(!(light as u32));
+    sample_2d(sampler, hash(pixel_seed(seed, pixel) ^ stream), sample)
+}
+
+/// Point `sample` of the 2D sequence seeded by `s`.
+#[inline]
+fn sample_2d(sampler: PixelSampler, s: u32, sample: u32) -> (f32, f32) {
     match sampler {
         PixelSampler::Random => (
             unit_float(hash(s ^ hash(sample.wrapping_mul(2)))),

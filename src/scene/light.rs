@@ -4,13 +4,13 @@
 use super::check::{present, Check, Present, Table};
 use super::raw::{RawAmbient, RawLight, S};
 use crate::error::Result;
-use crate::light::{Ambient, Cone, Light, LightKind};
+use crate::light::{Ambient, Cone, Emitter, Light, LightKind};
 use glam::Vec3;
 
 type LightTable<'a> = Table<'a, RawLight>;
 
 /// The keys present in a light table, for [`Check::only`].
-fn keys(l: &RawLight) -> [Option<Present>; 11] {
+fn keys(l: &RawLight) -> [Option<Present>; 17] {
     [
         present("name", &l.name),
         present("type", &l.kind),
@@ -23,6 +23,12 @@ fn keys(l: &RawLight) -> [Option<Present>; 11] {
         present("range", &l.range),
         present("inner_cone", &l.inner_cone),
         present("outer_cone", &l.outer_cone),
+        present("radiance", &l.radiance),
+        present("corner", &l.corner),
+        present("u", &l.u),
+        present("v", &l.v),
+        present("radius", &l.radius),
+        present("two_sided", &l.two_sided),
     ]
 }
 
@@ -37,13 +43,14 @@ impl Check<'_> {
             "point" => (self.point_light(&t)?, &t.raw.intensity),
             "directional" => (self.directional_light(&t)?, &t.raw.irradiance),
             "spot" => (self.spot_light(&t)?, &t.raw.intensity),
-            other => {
-                return Err(self.error(
-                    &kind_raw.span(),
-                    &t.key("type"),
-                    format!("unknown light type '{other}' (point, directional, spot)"),
-                ))
-            }
+            "quad" | "disk" | "sphere" => (self.area_light(&t)?, &t.raw.radiance),
+            other => return Err(self.error(
+                &kind_raw.span(),
+                &t.key("type"),
+                format!(
+                    "unknown light type '{other}' (point, directional, spot, quad, disk, sphere)"
+                ),
+            )),
         };
         let scale_key = t.key(kind.scale_key());
         let intensity =
@@ -215,6 +222,80 @@ impl Check<'_> {
         Ok(LightKind::Directional {
             direction: direction.normalize(),
         })
+    }
+
+    /// `type = "quad" | "disk" | "sphere"`: an emitter's shape (`area.rs`), scaled by
+    /// `radiance`. A quad: `corner`, edges `u` and `v` (not parallel), facing u × v; a disk:
+    /// `position` (its centre), `direction` (the way it faces) and `radius`; both one-sided
+    /// unless `two_sided = true`. A sphere: `position` and `radius`.
+    fn area_light(&self, t: &LightTable) -> Result<LightKind> {
+        let kind = t.raw.kind.as_ref().map_or("", |k| k.get_ref().as_str());
+        let common = ["name", "type", "radiance", "color"];
+        let (extra, what): (&[&str], _) = match kind {
+            "quad" => (&["corner", "u", "v", "two_sided"], "a quad light"),
+            "disk" => (
+                &["position", "direction", "radius", "two_sided"],
+                "a disk light",
+            ),
+            _ => (&["position", "radius"], "a sphere light"),
+        };
+        let allowed: Vec<&str> = common.iter().chain(extra).copied().collect();
+        self.only(&t.prefix, &keys(t.raw), &allowed, what)?;
+        let two_sided = t.raw.two_sided.as_ref().is_some_and(|b| *b.get_ref());
+        let radius = || -> Result<f32> {
+            let r = self.required(&t.raw.radius, &t.span, &t.key("radius"))?;
+            let radius = self.finite(r, &t.key("radius"))?;
+            if radius <= 0.0 {
+                return Err(self.error(
+                    &r.span(),
+                    &t.key("radius"),
+                    format!("must be positive, got {radius}"),
+                ));
+            }
+            Ok(radius)
+        };
+        let emitter = match kind {
+            "quad" => {
+                let corner = self.vec3(
+                    self.required(&t.raw.corner, &t.span, &t.key("corner"))?,
+                    &t.key("corner"),
+                )?;
+                let u =
+                    self.nonzero(self.required(&t.raw.u, &t.span, &t.key("u"))?, &t.key("u"))?;
+                let v_raw = self.required(&t.raw.v, &t.span, &t.key("v"))?;
+                let v = self.nonzero(v_raw, &t.key("v"))?;
+                if !u.cross(v).length_squared().is_normal() {
+                    return Err(self.error(
+                        &v_raw.span(),
+                        &t.key("v"),
+                        "u and v are parallel (or too small): the quad has no area",
+                    ));
+                }
+                Emitter::Quad {
+                    corner,
+                    u,
+                    v,
+                    two_sided,
+                }
+            }
+            "disk" => {
+                let normal = self.nonzero(
+                    self.required(&t.raw.direction, &t.span, &t.key("direction"))?,
+                    &t.key("direction"),
+                )?;
+                Emitter::Disk {
+                    center: self.light_position(t)?,
+                    normal: normal.normalize(),
+                    radius: radius()?,
+                    two_sided,
+                }
+            }
+            _ => Emitter::Sphere {
+                center: self.light_position(t)?,
+                radius: radius()?,
+            },
+        };
+        Ok(LightKind::Area(emitter))
     }
 
     /// `[ambient]`: its colour.

@@ -8,7 +8,7 @@ use super::Source;
 use crate::error::{Error, Result};
 use crate::io::check_exposure;
 use crate::light::{blackbody_rgb, check_kelvin};
-use crate::lighting::{EnvironmentSetting, LightSetting, LightType, Rig};
+use crate::lighting::{EnvironmentSetting, LightSetting, Rig};
 use glam::Vec3;
 use serde::Deserialize;
 use std::collections::{BTreeMap, HashMap};
@@ -31,6 +31,7 @@ struct RawLighting {
 struct RawLightChange {
     intensity: Option<Spanned<f64>>,
     irradiance: Option<Spanned<f64>>,
+    radiance: Option<Spanned<f64>>,
     color: Option<Spanned<Vec3Raw>>,
     temperature: Option<Spanned<f64>>,
     exposure: Option<Spanned<f64>>,
@@ -41,6 +42,11 @@ struct RawLightChange {
     range: Option<Spanned<toml::Value>>,
     inner_cone: Option<Spanned<toml::Value>>,
     outer_cone: Option<Spanned<toml::Value>>,
+    corner: Option<Spanned<toml::Value>>,
+    u: Option<Spanned<toml::Value>>,
+    v: Option<Spanned<toml::Value>>,
+    radius: Option<Spanned<toml::Value>>,
+    two_sided: Option<Spanned<toml::Value>>,
     #[serde(rename = "type")]
     kind: Option<Spanned<toml::Value>>,
 }
@@ -194,6 +200,11 @@ impl Lighting {
             ("range", &change.range),
             ("inner_cone", &change.inner_cone),
             ("outer_cone", &change.outer_cone),
+            ("corner", &change.corner),
+            ("u", &change.u),
+            ("v", &change.v),
+            ("radius", &change.radius),
+            ("two_sided", &change.two_sided),
             ("type", &change.kind),
         ] {
             if let Some(v) = value {
@@ -204,22 +215,26 @@ impl Lighting {
                 ));
             }
         }
-        let (scale, other) = match light.kind {
-            LightType::Point | LightType::Spot => {
-                (&change.intensity, ("irradiance", &change.irradiance))
+        let scales = [
+            ("intensity", &change.intensity),
+            ("irradiance", &change.irradiance),
+            ("radiance", &change.radiance),
+        ];
+        let mut scale = &None;
+        for (key, value) in scales {
+            if key == light.kind.scale_key() {
+                scale = value;
+            } else if let Some(v) = value {
+                return Err(self.error(
+                    &v.span(),
+                    &format!("{prefix}.{key}"),
+                    format!(
+                        "a {} light is scaled by `{}`",
+                        light.kind.name(),
+                        light.kind.scale_key()
+                    ),
+                ));
             }
-            LightType::Directional => (&change.irradiance, ("intensity", &change.intensity)),
-        };
-        if let Some(v) = other.1 {
-            return Err(self.error(
-                &v.span(),
-                &format!("{prefix}.{}", other.0),
-                format!(
-                    "a {} light is scaled by `{}`",
-                    light.kind.name(),
-                    light.kind.scale_key()
-                ),
-            ));
         }
         if let Some(v) = scale {
             let key = format!("{prefix}.{}", light.kind.scale_key());

@@ -120,6 +120,12 @@ pub struct RawLight {
     pub range: Option<S<f64>>,
     pub inner_cone: Option<S<f64>>,
     pub outer_cone: Option<S<f64>>,
+    pub radiance: Option<S<f64>>,
+    pub corner: Option<S<Vec3Raw>>,
+    pub u: Option<S<Vec3Raw>>,
+    pub v: Option<S<Vec3Raw>>,
+    pub radius: Option<S<f64>>,
+    pub two_sided: Option<S<bool>>,
 }
 
 #[derive(Deserialize)]

@@ -7,6 +7,18 @@ use crate::lighting::{AmbientSetting, EnvironmentSetting, LightSetting, LightTyp
 use crate::material::{Brdf, LobeWidth};
 
 impl Scene {
+    /// The area lights' surfaces, for the BVH: light index and emitter.
+    pub fn emitters(&self) -> Vec<(usize, crate::geometry::Emitter)> {
+        self.lights
+            .iter()
+            .enumerate()
+            .filter_map(|(i, l)| match l.kind {
+                LightKind::Area(e) => Some((i, e)),
+                _ => None,
+            })
+            .collect()
+    }
+
     /// The scene's own lighting.
     pub fn rig(&self) -> Rig {
         let lights = self
@@ -18,6 +30,7 @@ impl Scene {
                     LightKind::Point { .. } => LightType::Point,
                     LightKind::Directional { .. } => LightType::Directional,
                     LightKind::Spot { .. } => LightType::Spot,
+                    LightKind::Area(e) => LightType::Area(e.type_name()),
                 },
                 intensity: l.intensity,
                 color: l.color,

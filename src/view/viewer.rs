@@ -167,6 +167,7 @@ fn rig_json(rig: &Rig, map: Option<&str>) -> Value {
                 "unit": match l.kind {
                     crate::lighting::LightType::Point | crate::lighting::LightType::Spot => "W/sr",
                     crate::lighting::LightType::Directional => "W/m²",
+                    crate::lighting::LightType::Area(_) => "W/m²/sr",
                 },
                 "value": short(l.intensity),
                 "color": l.color.to_array().map(short),

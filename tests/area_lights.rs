@@ -1,0 +1,295 @@
+//! Area lights (`quad`, `disk`, `sphere`) against closed forms: the irradiance on a disk's axis
+//! and under a rectangle's corner (the classic form factors), a sphere against the point light
+//! of the same power (equal wherever the receiver sees the whole sphere), what the camera sees
+//! of an emitter's front and back, and the relit basis against `direct`.
+//!
+//! Estimates are means over pixel samples; the tolerance of each is four standard errors of
+//! the mean, measured from independent seeds (so a wrong form factor, off by more than the
+//! noise, fails), plus f32 rounding.
+
+mod common;
+
+use common::*;
+use relight::Scene;
+
+/// A white Lambertian floor (albedo 0.5) at y = 0 seen from straight above by a narrow camera
+/// at height `eye_height`, one pixel at the centre (sampler `center`: every sample looks at
+/// the origin), lit by the light table `light`; the centre pixel's radiance, one value per seed.
+fn floor_radiance(light: &str, eye_height: f32, spp: u32, seeds: u32) -> Vec<f64> {
+    (0..seeds)
+        .map(|seed| {
+            let text = format!(
+                "[render]\nwidth = 1\nheight = 1\nspp = {spp}\nsampler = \"center\"\nseed = {seed}\n\n\
+                 [camera]\nposition = [0.0, {eye_height:?}, 0.0]\nlook_at = [0.0, 0.0, 0.0]\nup = [0.0, 0.0, -1.0]\nfov_y = 1.0\n\n"
+            ) + &lambert("floor", [0.5; 3])
+                + &quad([-50.0, 0.0, 50.0], [100.0, 0.0, 0.0], [0.0, 0.0, -100.0], "floor")
+                + light;
+            let image = basis(&scene(&text)).term_image(0).to_owned();
+            image[[0, 0, 0]] as f64
+        })
+        .collect()
+}
+
+/// Mean and standard error of the mean.
+fn mean_and_error(values: &[f64]) -> (f64, f64) {
+    let n = values.len() as f64;
+    let mean = values.iter().sum::<f64>() / n;
+    let variance = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, (variance / n).sqrt())
+}
+
+/// Asserts `values` (radiances ρ/π·E) agree with `want` within four standard errors plus
+/// 1e-6 relative (f32 rounding of the means), and that the noise is small enough to tell.
+fn assert_close(what: &str, values: &[f64], want: f64) {
+    let (mean, error) = mean_and_error(values);
+    assert!(
+        error < 0.01 * want,
+        "{what}: the noise ({error}) is too large to test"
+    );
+    assert!(
+        (mean - want).abs() <= 4.0 * error + 1e-6 * want,
+        "{what}: {mean} ± {error} vs {want}"
+    );
+}
+
+/// A disk of radius r at height h, facing down, over the point: E = π L r²/(r² + h²).
+#[test]
+fn a_disk_lights_its_axis_with_its_form_factor() {
+    let (r, h, radiance) = (0.5f64, 2.0f64, 3.0f64);
+    let light = format!(
+        "[[light]]\nname = \"disk\"\ntype = \"disk\"\nposition = [0.0, {h:?}, 0.0]\ndirection = [0.0, -1.0, 0.0]\nradius = {r:?}\nradiance = {radiance:?}\n\n"
+    );
+    let values = floor_radiance(&light, 1.0, 256, 8);
+    // The basis term is at unit radiance: ρ/π · π r²/(r² + h²).
+    let want = 0.5 * r * r / (r * r + h * h);
+    assert_close("disk", &values, want);
+    // Facing up, it sends nothing down; two-sided, it does.
+    let up = light.replace("[0.0, -1.0, 0.0]", "[0.0, 1.0, 0.0]");
+    assert!(floor_radiance(&up, 1.0, 16, 1)[0] == 0.0);
+    let both = up.replace("radiance =", "two_sided = true\nradiance =");
+    assert_close("two-sided disk", &floor_radiance(&both, 1.0, 256, 8), want);
+}
+
+/// A rectangle a × b parallel to the floor at height c with a corner straight above the
+/// point: E = L/2·[X/√(1+X²)·atan(Y/√(1+X²)) + Y/√(1+Y²)·atan(X/√(1+Y²))], X = a/c, Y = b/c.
+#[test]
+fn a_rectangle_lights_the_point_under_its_corner_with_its_form_factor() {
+    let (a, b, c) = (1.5f64, 0.8f64, 1.2f64);
+    let light = format!(
+        "[[light]]\nname = \"panel\"\ntype = \"quad\"\ncorner = [0.0, {c:?}, 0.0]\nu = [{a:?}, 0.0, 0.0]\nv = [0.0, 0.0, {b:?}]\nradiance = 1.0\n\n"
+    );
+    let values = floor_radiance(&light, 0.5, 256, 8);
+    let (x, y) = (a / c, b / c);
+    let e = 0.5
+        * (x / (1.0 + x * x).sqrt() * (y / (1.0 + x * x).sqrt()).atan()
+            + y / (1.0 + y * y).sqrt() * (x / (1.0 + y * y).sqrt()).atan());
+    assert_close("rectangle", &values, 0.5 / std::f64::consts::PI * e);
+}
+
+/// A uniform sphere of radius r and radiance L that a receiver sees whole lights it as a point
+/// light of intensity π r² L at its centre (Nusselt: its projected solid angle is
+/// π sin²α·cos θ). Every floor pixel of a sphere light against the point light's image.
+#[test]
+fn a_sphere_light_equals_the_point_light_of_its_power() {
+    let (r, radiance) = (0.3f32, 2.0f32);
+    let head = |seed: u32| {
+        header(24, 16, 64, "sobol", [0.0, 2.0, 4.0], [0.0, 0.0, 0.0])
+            .replace("seed = 3", &format!("seed = {seed}"))
+            + &lambert("floor", [0.5; 3])
+            + &quad(
+                [-50.0, 0.0, 50.0],
+                [100.0, 0.0, 0.0],
+                [0.0, 0.0, -100.0],
+                "floor",
+            )
+    };
+    let sphere = format!(
+        "[[light]]\nname = \"ball\"\ntype = \"sphere\"\nposition = [0.5, 1.0, 0.0]\nradius = {r:?}\nradiance = {radiance:?}\n\n"
+    );
+    let point = point(
+        "bulb",
+        [0.5, 1.0, 0.0],
+        std::f32::consts::PI * r * r * radiance,
+        [1.0; 3],
+        [0.0, 0.0, 1.0],
+    );
+    // Per seed the two share their sub-pixel positions (seeded by seed and pixel), so their
+    // difference is the sphere's sampling noise alone.
+    let spheres: Vec<_> = (0..8)
+        .map(|seed| basis(&scene(&(head(seed) + &sphere))))
+        .collect();
+    let points: Vec<_> = (0..8)
+        .map(|seed| basis(&scene(&(head(seed) + &point))))
+        .collect();
+    let (h, w) = (16, 24);
+    let scene0 = scene(&(head(0) + &sphere));
+    let power = (std::f32::consts::PI * r * r) as f64;
+    let (mut checked, mut total, mut total_want) = (0, [0.0f64; 8], 0.0);
+    for y in 0..h {
+        for x in 0..w {
+            // Leave out the pixels that see the sphere itself (its emission) or the floor
+            // behind it: their centre ray passes within 2r of the centre.
+            let d = scene0
+                .camera
+                .direction(x as f32 + 0.5, y as f32 + 0.5, w as u32, h as u32);
+            let to_center = glam::Vec3::new(0.5, 1.0, 0.0) - scene0.camera.position;
+            if (to_center - d * to_center.dot(d)).length() < 2.0 * r {
+                continue;
+            }
+            // The terms are at unit radiance and unit intensity: the sphere's is π r² times
+            // the point light's.
+            let differences: Vec<f64> = spheres
+                .iter()
+                .zip(&points)
+                .map(|(s, p)| {
+                    s.term_image(0)[[y, x, 0]] as f64 - power * p.term_image(0)[[y, x, 0]] as f64
+                })
+                .collect();
+            let want: f64 = points
+                .iter()
+                .map(|p| power * p.term_image(0)[[y, x, 0]] as f64)
+                .sum::<f64>()
+                / 8.0;
+            let (mean, error) = mean_and_error(&differences);
+            // Per pixel: the noise is small (≤ 0.6% of the value, asserted) so 3% is five
+            // standard errors: a misplaced light or a wrong power is off by far more. (Four
+            // errors per pixel would fail by chance: with 8 seeds a 4σ excursion has odds of
+            // 0.5% under Student's t, and there are ~400 pixels.)
+            assert!(
+                error <= 0.006 * want + 1e-9,
+                "pixel ({x}, {y}): noise {error} of {want}"
+            );
+            assert!(
+                mean.abs() <= 0.03 * want + 1e-9,
+                "pixel ({x}, {y}): sphere − point = {mean} ± {error} (of {want})"
+            );
+            for (seed, d) in differences.iter().enumerate() {
+                total[seed] += d;
+            }
+            total_want += want;
+            checked += usize::from(want > 0.0);
+        }
+    }
+    assert!(checked > 200, "{checked}");
+    // Over the whole image, one statistic: the summed difference per seed, within four
+    // standard errors of zero (and that is 0.03% of the image's light).
+    let (mean, error) = mean_and_error(&total);
+    assert!(
+        mean.abs() <= 4.0 * error && error < 3e-4 * total_want,
+        "image: sphere − point = {mean} ± {error} (of {total_want})"
+    );
+}
+
+/// The camera sees an emitter's front at its radiance (the basis term at unit radiance: 1), its
+/// back as black, both sides of a two-sided one; and the emitter blocks what is behind it.
+#[test]
+fn the_camera_sees_an_emitters_front_not_its_back() {
+    let quad_light = |two_sided: bool, facing: f32| {
+        format!(
+            "[[light]]\nname = \"panel\"\ntype = \"quad\"\ncorner = [-0.5, -0.5, 0.0]\nu = [{facing:?}, 0.0, 0.0]\nv = [0.0, 1.0, 0.0]\ntwo_sided = {two_sided}\nradiance = 4.0\n\n"
+        )
+    };
+    let text = |light: String| {
+        header(8, 8, 4, "sobol", [0.0, 0.0, 3.0], [0.0, 0.0, 0.0])
+            + &lambert("wall", [0.5; 3])
+            + &quad(
+                [-5.0, -5.0, -1.0],
+                [10.0, 0.0, 0.0],
+                [0.0, 10.0, 0.0],
+                "wall",
+            )
+            + &ambient([1.0; 3])
+            + &light
+    };
+    // u × v = +z with u along +x: facing the camera.
+    let front = basis(&scene(&text(quad_light(false, 1.0))));
+    let turned = |light: String| light.replace("corner = [-0.5", "corner = [0.5");
+    let back = basis(&scene(&text(turned(quad_light(false, -1.0)))));
+    let both = basis(&scene(&text(turned(quad_light(true, -1.0)))));
+    for (x, y) in [(3, 3), (4, 4), (3, 4)] {
+        assert_eq!(front.term_image(0)[[y, x, 1]], 1.0, "front");
+        assert_eq!(back.term_image(0)[[y, x, 1]], 0.0, "back");
+        assert_eq!(both.term_image(0)[[y, x, 1]], 1.0, "two-sided");
+        // The wall behind it is hidden: no ambient there.
+        assert_eq!(front.term_image(1)[[y, x, 1]], 0.0, "occluded wall");
+    }
+    // Around it, the wall under ambient light: albedo 0.5.
+    assert_eq!(front.term_image(1)[[0, 0, 1]], 0.5);
+}
+
+/// Relit with other radiances and colours, the basis equals `direct` rendering that lighting
+/// the ordinary way, within the rounding bound of `tests/linearity.rs`.
+#[test]
+fn area_lights_relight_as_direct_renders_them() {
+    let text = header(20, 14, 16, "sobol", [0.0, 1.5, 4.0], [0.0, 0.5, 0.0])
+        + &lambert("floor", [0.6; 3])
+        + &phong("ball", [0.3, 0.1, 0.1], [0.4; 3], 40.0)
+        + &quad([-5.0, 0.0, 5.0], [10.0, 0.0, 0.0], [0.0, 0.0, -10.0], "floor")
+        + &sphere([0.0, 0.5, 0.0], 0.5, "ball")
+        + "[[light]]\nname = \"panel\"\ntype = \"quad\"\ncorner = [-0.5, 2.0, -0.5]\nu = [1.0, 0.0, 0.0]\nv = [0.0, 0.0, 1.0]\nradiance = 3.0\n\n"
+        + "[[light]]\nname = \"bulb\"\ntype = \"sphere\"\nposition = [1.2, 0.8, 0.6]\nradius = 0.2\nradiance = 10.0\n\n"
+        + "[[light]]\nname = \"spot\"\ntype = \"disk\"\nposition = [-1.2, 1.0, 0.6]\ndirection = [1.0, -1.0, -0.3]\nradius = 0.25\nradiance = 6.0\n\n";
+    let scene = scene(&text);
+    let basis = basis(&scene);
+    let lighting = relight::Lighting::from_toml(
+        "[light.panel]\nradiance = 7.5\ncolor = [1.0, 0.5, 0.25]\n\n[light.bulb]\nenabled = false\n\n[light.spot]\nexposure = 1.0\n",
+        "l.toml",
+    )
+    .unwrap();
+    let rig = lighting.apply(&basis.rig).unwrap();
+    let relit = basis.relight_rig(&rig).unwrap();
+    let plan = relight::Plan::new(&scene);
+    let direct = relight::render_direct(&scene, &plan, &rig, &relight::NoProgress).unwrap();
+    let weights = rig.weights(&plan.term_ids());
+    let k = weights.len() as f64;
+    let mut lit = 0;
+    for ((y, x, c), &d) in direct.data.indexed_iter() {
+        let bound: f64 = (0..basis.terms.len())
+            .map(|t| (weights[t][c] as f64 * basis.term_image(t)[[y, x, c]] as f64).abs())
+            .sum::<f64>()
+            * (k + 3.0)
+            * U;
+        let r = relit.data[[y, x, c]] as f64;
+        assert!(
+            (r - d as f64).abs() <= bound,
+            "({x}, {y}, {c}): relit {r} vs direct {d} (bound {bound})"
+        );
+        lit += usize::from(d > 0.0);
+    }
+    assert!(lit > 500, "{lit}");
+    // A lighting file's `intensity` on an area light is refused: it is scaled by radiance.
+    let e = relight::Lighting::from_toml("[light.panel]\nintensity = 2.0\n", "l.toml")
+        .unwrap()
+        .apply(&basis.rig)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("a quad light is scaled by `radiance`"), "{e}");
+}
+
+/// Bad area light tables: one clear error each.
+#[test]
+fn bad_area_lights_are_clear_errors() {
+    let head = header(4, 4, 1, "sobol", [0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
+    for (light, needle) in [
+        (
+            "type = \"quad\"\ncorner = [0.0, 0.0, 0.0]\nu = [1.0, 0.0, 0.0]\nv = [2.0, 0.0, 0.0]\nradiance = 1.0",
+            "`light[0].v`: u and v are parallel",
+        ),
+        (
+            "type = \"disk\"\nposition = [0.0, 0.0, 0.0]\ndirection = [0.0, 1.0, 0.0]\nradius = -1.0\nradiance = 1.0",
+            "`light[0].radius`: must be positive, got -1",
+        ),
+        (
+            "type = \"sphere\"\nposition = [0.0, 0.0, 0.0]\nradius = 1.0\nintensity = 1.0",
+            "intensity",
+        ),
+        (
+            "type = \"sphere\"\nposition = [0.0, 0.0, 0.0]\nradius = 1.0",
+            "`light[0].radiance`",
+        ),
+    ] {
+        let text = format!("{head}[[light]]\nname = \"l\"\n{light}\n");
+        let e = Scene::from_toml(&text, "s.toml", ".").unwrap_err().to_string();
+        assert!(e.contains(needle) && !e.contains('\n'), "{light}: {e}");
+    }
+}
