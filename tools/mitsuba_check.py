@@ -258,6 +258,7 @@ def build_mitsuba_dict(scene: dict, base: Path, twosided: bool = False, env_upsa
             raise Unsupported(f"shape[{i}]: unknown type '{kind}'")
 
     emitters = []  # (key in the Mitsuba dict, relight light name or None for the environment)
+    has_area = False
     for i, l in enumerate(scene.get("light", [])):
         color = [float(x) for x in l.get("color", [1.0, 1.0, 1.0])]
         kind = l["type"]
@@ -282,6 +283,36 @@ def build_mitsuba_dict(scene: dict, base: Path, twosided: bool = False, env_upsa
                 "direction": _vec(l["direction"], "direction"),
                 "irradiance": _rgb([float(l["irradiance"]) * c_ for c_ in color]),
             }
+        elif kind in ("quad", "disk", "sphere"):
+            # An area emitter on a shape that reflects nothing, as relight's emitters.
+            if l.get("two_sided", False):
+                raise Unsupported(f"light '{l['name']}': two-sided — Mitsuba's area emitter is one-sided")
+            black = {"type": "diffuse", "reflectance": {"type": "rgb", "value": [0.0, 0.0, 0.0]}}
+            emitter = {"type": "area", "radiance": _rgb([float(l["radiance"]) * c_ for c_ in color])}
+            if kind == "quad":
+                shape = {"type": "rectangle", "to_world": quad_to_world(
+                    _vec(l["corner"], "corner"), _vec(l["u"], "u"), _vec(l["v"], "v"))}
+            elif kind == "disk":
+                # Mitsuba's disk: the unit disk in z = 0, normal +z.
+                n = _vec(l["direction"], "direction")
+                ln = _norm(n)
+                n = [x / ln for x in n]
+                # Turned from +z onto n about the unit axis z × n (Mitsuba's rotate does not
+                # normalise its axis: a shorter one scales the disk).
+                axis = _cross([0.0, 0.0, 1.0], n)
+                la = _norm(axis)
+                axis = [x / la for x in axis] if la > 1e-9 else [1.0, 0.0, 0.0]
+                shape = {"type": "disk", "to_world": mi.ScalarTransform4f().translate(
+                    _vec(l["position"], "position")).rotate(
+                    axis=axis, angle=math.degrees(math.acos(max(-1.0, min(1.0, n[2]))))).scale(
+                    float(l["radius"]))}
+            else:
+                shape = {"type": "sphere", "center": _vec(l["position"], "position"),
+                         "radius": float(l["radius"])}
+            shape.update(bsdf=black, emitter=emitter)
+            emitters.append((f"light_{l['name']}", l["name"]))
+            d[f"light_{l['name']}"] = shape
+            has_area = True
         else:
             raise Unsupported(f"light '{l.get('name')}': unknown type '{kind}'")
 
@@ -332,7 +363,7 @@ def build_mitsuba_dict(scene: dict, base: Path, twosided: bool = False, env_upsa
         d["integrator"] = {
             "type": "direct",
             "emitter_samples": 1,
-            "bsdf_samples": 1 if has_env else 0,
+            "bsdf_samples": 1 if has_env or has_area else 0,
         }
     else:
         d["integrator"] = {"type": "path", "max_depth": bounces + 1, "rr_depth": 1000}
@@ -518,7 +549,14 @@ def check_scene(scene_path: Path, args, out_dir: Path):
     totals = None
     per = []
     for group in groups:
-        dd = {k: v for k, v in d.items() if k not in keys or k in group}
+        # The others out; an area light's shape stays without its emitter (relight keeps a
+        # disabled emitter's surface: it still blocks light).
+        dd = {}
+        for k, v in d.items():
+            if k not in keys or k in group:
+                dd[k] = v
+            elif isinstance(v, dict) and "emitter" in v:
+                dd[k] = {kk: vv for kk, vv in v.items() if kk != "emitter"}
         m1, t1 = render_mitsuba(dd, args.spp, seed=args.seed)
         row["t_mitsuba"] += t1
         label = "all" if len(groups) == 1 else group[0]
