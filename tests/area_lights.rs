@@ -293,3 +293,68 @@ fn bad_area_lights_are_clear_errors() {
         assert!(e.contains(needle) && !e.contains('\n'), "{light}: {e}");
     }
 }
+
+/// `[ambient] occlusion = true`: the ambient albedo times the cosine-weighted share of the sky
+/// the point sees. Under a sphere of radius r whose centre is d above it that share is
+/// 1 − r²/d² (Nusselt: the sphere's projected solid angle is π r²/d²); with an
+/// `occlusion_distance` short of the sphere nothing is occluded; without occlusion the term is
+/// the albedo, as before.
+#[test]
+fn ambient_occlusion_sees_the_sky_through_the_geometry() {
+    let (r, d) = (0.5f64, 1.5f64);
+    let text = |ambient: &str, seed: u32| {
+        format!(
+            "[render]\nwidth = 1\nheight = 1\nspp = 256\nsampler = \"center\"\nseed = {seed}\n\n\
+             [camera]\nposition = [3.0, 0.5, 0.0]\nlook_at = [0.0, 0.0, 0.0]\nfov_y = 1.0\n\n"
+        ) + &lambert("floor", [0.5; 3])
+            + &quad(
+                [-50.0, 0.0, 50.0],
+                [100.0, 0.0, 0.0],
+                [0.0, 0.0, -100.0],
+                "floor",
+            )
+            + &sphere([0.0, d as f32, 0.0], r as f32, "floor")
+            + ambient
+    };
+    let radiance = |ambient: &str, seeds: u32| -> Vec<f64> {
+        (0..seeds)
+            .map(|seed| basis(&scene(&text(ambient, seed))).term_image(0)[[0, 0, 0]] as f64)
+            .collect()
+    };
+    let occluded = "[ambient]\ncolor = [1.0, 1.0, 1.0]\nocclusion = true\n\n";
+    assert_close(
+        "under a sphere",
+        &radiance(occluded, 8),
+        0.5 * (1.0 - r * r / (d * d)),
+    );
+    let near = occluded.replace(
+        "occlusion = true",
+        "occlusion = true\nocclusion_distance = 0.9",
+    );
+    assert_eq!(radiance(&near, 1), [0.5], "nothing within 0.9 of the point");
+    assert_eq!(
+        radiance(&ambient([1.0; 3]), 1),
+        [0.5],
+        "the notes' ambient: no shadows"
+    );
+    let plan = relight::Plan::new(&scene(&text(occluded, 0))).to_string();
+    assert!(plan.contains("ambient occlusion"), "{plan}");
+    // Occlusion is part of the basis: a lighting file cannot change it.
+    let e = relight::Lighting::from_toml("[ambient]\nocclusion = false\n", "l.toml")
+        .unwrap()
+        .apply(&scene(&text(occluded, 0)).rig())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("needs a re-render"), "{e}");
+    let e = Scene::from_toml(
+        &text(
+            "[ambient]\ncolor = [1.0, 1.0, 1.0]\nocclusion_distance = 2.0\n\n",
+            0,
+        ),
+        "s.toml",
+        ".",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("needs `occlusion = true`"), "{e}");
+}

@@ -157,7 +157,10 @@ mod tests {
         let want = std::f64::consts::PI * 0.25 / (0.25 + 4.0);
         assert!((got / want - 1.0).abs() < 1e-3, "{got} vs {want}");
         // Its back sends nothing; two-sided it does.
-        assert_eq!(mean_irradiance(&disk(Vec3::Y, false), Vec3::ZERO, Vec3::Y), 0.0);
+        assert_eq!(
+            mean_irradiance(&disk(Vec3::Y, false), Vec3::ZERO, Vec3::Y),
+            0.0
+        );
         let both = disk(Vec3::Y, true);
         assert!((mean_irradiance(&both, Vec3::ZERO, Vec3::Y) / want - 1.0).abs() < 1e-3);
     }

@@ -117,10 +117,19 @@ fn falloff([a0, a1, a2]: [f32; 3], d: f32) -> f32 {
     1.0 / (a0 + d * (a1 + d * a2))
 }
 
-/// The ambient term: radiance `color` arriving from every direction, unshadowed.
+/// The ambient term: radiance `color` arriving from every direction, unshadowed (the notes'
+/// model), or with `occlusion` seen through the scene's geometry (ambient occlusion).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Ambient {
     pub color: Vec3,
+    pub occlusion: Option<Occlusion>,
+}
+
+/// Ambient occlusion: the ambient albedo times the cosine-weighted share of directions whose
+/// ray meets nothing within `distance` (infinite without a limit).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Occlusion {
+    pub distance: f32,
 }
 
 /// How light from a source at unit intensity arrives at a point.

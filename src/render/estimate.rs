@@ -1,15 +1,15 @@
 //! The per-term estimators, shared by the basis renderer and `direct`: given a camera-ray hit,
 //! the radiance towards the camera of one term at unit intensity. One path serves every light
-//! type through [`LightKind::incident`](crate::light::LightKind::incident); the SH transfer
+//! type through [`LightKind::sample`](crate::light::LightKind::sample); the SH transfer
 //! estimates all bands at once from one direction per sample.
 
-use super::sampler::light_sample;
+use super::sampler::{light_sample, stream_sample, Stream};
 use super::{EnvironmentPlan, Estimator, TransferPath};
 use crate::environment::MapSampler;
 use crate::geometry::{offset_origin, SceneGeometry, SurfaceHit};
-use crate::light::{LightKind, SHADOW_SHORTENING};
+use crate::light::{LightKind, Occlusion, SHADOW_SHORTENING};
 use crate::lighting::EnvironmentSetting;
-use crate::material::{Brdf, Frame, Material};
+use crate::material::{sample_cosine, Brdf, Frame, Material};
 use crate::scene::Scene;
 use crate::sh::{eval_into, lambert_convolution};
 use glam::Vec3;
@@ -141,6 +141,17 @@ impl ShadeContext<'_> {
                 let render = &self.scene.render;
                 light_sample(render.sampler, render.seed, pixel, index, light, depth)
             }
+            Estimator::Ambient if self.scene.ambient.is_some_and(|a| a.occlusion.is_some()) => {
+                let render = &self.scene.render;
+                stream_sample(
+                    render.sampler,
+                    render.seed,
+                    pixel,
+                    index,
+                    Stream::AmbientOcclusion,
+                    depth,
+                )
+            }
             _ => (0.5, 0.5),
         }
     }
@@ -157,7 +168,16 @@ impl ShadeContext<'_> {
     ) -> Vec3 {
         let material = &*self.scene.materials[hit.material].at(hit.uv);
         match estimator {
-            Estimator::Ambient => material.ambient_albedo(),
+            Estimator::Ambient => match self.scene.ambient.and_then(|a| a.occlusion) {
+                None => material.ambient_albedo(),
+                Some(occlusion) => {
+                    let mut sum = 0.0;
+                    self.for_each_point(hit, wo, |point, weight| {
+                        sum += self.unoccluded_share(point, occlusion, u) * weight
+                    });
+                    material.ambient_albedo() * sum
+                }
+            },
             Estimator::DirectLight { light } => {
                 let kind = &self.scene.lights[light].kind;
                 let mut sum = Vec3::ZERO;
@@ -167,6 +187,19 @@ impl ShadeContext<'_> {
                 sum
             }
             Estimator::Sh { .. } => unreachable!("SH terms are estimated together by estimate_sh"),
+        }
+    }
+
+    /// One sample of ambient occlusion at a point: 1 if the cosine-weighted direction for `u`
+    /// about the shading normal meets nothing within the occlusion distance, else 0 (also
+    /// for a direction below the geometric surface, which cannot see the sky).
+    #[inline]
+    fn unoccluded_share(&self, point: &ShadingPoint, occlusion: Occlusion, u: (f32, f32)) -> f32 {
+        let frame = Frame::from_normal(point.shading_normal);
+        let wi = frame.world_from_local(sample_cosine(u));
+        match point.shadow_origin(wi) {
+            Some(origin) if self.geometry.unoccluded(origin, wi, occlusion.distance) => 1.0,
+            _ => 0.0,
         }
     }
 

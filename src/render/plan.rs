@@ -60,6 +60,8 @@ pub struct Features {
     pub primitives: usize,
     /// The lights that are area lights (by index): sampled, and seen by the camera.
     pub area_lights: Vec<usize>,
+    /// Whether the ambient term is seen through the geometry (`[ambient] occlusion`).
+    pub ambient_occlusion: bool,
 }
 
 /// The list of terms to render and the features they need.
@@ -166,6 +168,7 @@ impl Features {
                 _ => f.primitives += 1,
             }
         }
+        f.ambient_occlusion = scene.ambient.is_some_and(|a| a.occlusion.is_some());
         f.area_lights = (0..scene.lights.len())
             .filter(|&i| matches!(scene.lights[i].kind, crate::light::LightKind::Area(_)))
             .collect();
@@ -197,6 +200,9 @@ impl Plan {
                 }
                 Estimator::DirectLight { .. } => {
                     "direct light: BRDF·cosθ·falloff, 1 shadow ray per hit"
+                }
+                Estimator::Ambient if self.features.ambient_occlusion => {
+                    "ambient occlusion: albedo × the unoccluded share, 1 cosine-weighted ray per sample"
                 }
                 _ => "ambient: diffuse albedo, no shadow rays",
             };

@@ -39,6 +39,8 @@ pub enum Stream {
     EnvironmentBrdf = 4,
     /// Points on an area light (one stream per light: [`light_sample`]).
     AreaLight = 5,
+    /// Directions for ambient occlusion.
+    AmbientOcclusion = 6,
 }
 
 /// A 2D point in [0, 1)² for sample `sample` of pixel `pixel` in estimator stream `stream` at

@@ -4,7 +4,7 @@
 use super::check::{present, Check, Present, Table};
 use super::raw::{RawAmbient, RawLight, S};
 use crate::error::Result;
-use crate::light::{Ambient, Cone, Emitter, Light, LightKind};
+use crate::light::{Ambient, Cone, Emitter, Light, LightKind, Occlusion};
 use glam::Vec3;
 
 type LightTable<'a> = Table<'a, RawLight>;
@@ -44,13 +44,15 @@ impl Check<'_> {
             "directional" => (self.directional_light(&t)?, &t.raw.irradiance),
             "spot" => (self.spot_light(&t)?, &t.raw.intensity),
             "quad" | "disk" | "sphere" => (self.area_light(&t)?, &t.raw.radiance),
-            other => return Err(self.error(
-                &kind_raw.span(),
-                &t.key("type"),
-                format!(
+            other => {
+                return Err(self.error(
+                    &kind_raw.span(),
+                    &t.key("type"),
+                    format!(
                     "unknown light type '{other}' (point, directional, spot, quad, disk, sphere)"
                 ),
-            )),
+                ))
+            }
         };
         let scale_key = t.key(kind.scale_key());
         let intensity =
@@ -305,6 +307,31 @@ impl Check<'_> {
             self.required(&a.color, &span, "ambient.color")?,
             "ambient.color",
         )?;
-        Ok(Ambient { color })
+        let on = a.occlusion.as_ref().is_some_and(|o| *o.get_ref());
+        let distance = match &a.occlusion_distance {
+            None => f32::INFINITY,
+            Some(_) if !on => {
+                return Err(self.error(
+                    &span,
+                    "ambient.occlusion_distance",
+                    "needs `occlusion = true`",
+                ))
+            }
+            Some(d) => {
+                let distance = self.non_negative(d, "ambient.occlusion_distance")?;
+                if distance == 0.0 {
+                    return Err(self.error(
+                        &d.span(),
+                        "ambient.occlusion_distance",
+                        "must be above 0",
+                    ));
+                }
+                distance
+            }
+        };
+        Ok(Ambient {
+            color,
+            occlusion: on.then_some(Occlusion { distance }),
+        })
     }
 }

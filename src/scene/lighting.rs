@@ -56,6 +56,8 @@ struct RawLightChange {
 struct RawAmbientChange {
     color: Option<Spanned<Vec3Raw>>,
     enabled: Option<Spanned<bool>>,
+    occlusion: Option<Spanned<toml::Value>>,
+    occlusion_distance: Option<Spanned<toml::Value>>,
 }
 
 /// A parsed lighting file, ready to [`apply`](Lighting::apply) to a rig.
@@ -144,6 +146,18 @@ impl Lighting {
                 self.error(&change.span(), "ambient", "the basis has no ambient term")
             })?;
             let change = change.get_ref();
+            for (key, value) in [
+                ("occlusion", &change.occlusion),
+                ("occlusion_distance", &change.occlusion_distance),
+            ] {
+                if let Some(v) = value {
+                    return Err(self.error(
+                        &v.span(),
+                        &format!("ambient.{key}"),
+                        format!("changing the ambient {key} needs a re-render (`relight render`)"),
+                    ));
+                }
+            }
             if let Some(c) = &change.color {
                 ambient.color = self.check().color(c, "ambient.color")?;
             }

@@ -132,6 +132,8 @@ pub struct RawLight {
 #[serde(deny_unknown_fields)]
 pub struct RawAmbient {
     pub color: Option<S<Vec3Raw>>,
+    pub occlusion: Option<S<bool>>,
+    pub occlusion_distance: Option<S<f64>>,
 }
 
 /// `[environment]`, in a scene or a lighting file (which keys each accepts is checked on use).
