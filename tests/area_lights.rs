@@ -1,7 +1,8 @@
 //! Area lights (`quad`, `disk`, `sphere`) against closed forms: the irradiance on a disk's axis
 //! and under a rectangle's corner (the classic form factors), a sphere against the point light
 //! of the same power (equal wherever the receiver sees the whole sphere), what the camera sees
-//! of an emitter's front and back, and the relit basis against `direct`.
+//! of an emitter's front and back, the penumbra of an occluder against a quadrature, ambient
+//! occlusion under a sphere, and the relit basis against `direct`.
 //!
 //! Estimates are means over pixel samples; the tolerance of each is four standard errors of
 //! the mean, measured from independent seeds (so a wrong form factor, off by more than the
@@ -357,4 +358,87 @@ fn ambient_occlusion_sees_the_sky_through_the_geometry() {
     .unwrap_err()
     .to_string();
     assert!(e.contains("needs `occlusion = true`"), "{e}");
+}
+
+/// The penumbra of an opaque quad's edge under a square light: at floor points across it, the
+/// relit radiance against a 1024² midpoint quadrature of `∫ L cosθ cosθ'/d² V dA` over the
+/// light, with the occluder's visibility computed here. The light (1 × 1, facing down at
+/// y = 2) and the occluder (y = 1, x ≥ 0) put the penumbra at −0.5 < x < 0.5 on the floor.
+/// Tolerance: four standard errors of the 8-seed mean, plus the quadrature's error, at most
+/// the share of cells the shadow edge crosses (≤ 2·1024 of 1024²: 0.2% of the unshadowed
+/// irradiance).
+#[test]
+fn a_quads_penumbra_matches_a_quadrature() {
+    let light = "[[light]]\nname = \"panel\"\ntype = \"quad\"\ncorner = [-0.5, 2.0, -0.5]\nu = [1.0, 0.0, 0.0]\nv = [0.0, 0.0, 1.0]\nradiance = 1.0\n\n";
+    let occluder = quad([0.0, 1.0, -1.0], [1.0, 0.0, 0.0], [0.0, 0.0, 2.0], "floor");
+    let n = 1024;
+    let quadrature = |px: f64| -> f64 {
+        let mut sum = 0.0;
+        for i in 0..n {
+            for j in 0..n {
+                let q = glam::DVec3::new(
+                    -0.5 + (i as f64 + 0.5) / n as f64,
+                    2.0,
+                    -0.5 + (j as f64 + 0.5) / n as f64,
+                );
+                let d = q - glam::DVec3::new(px, 0.0, 0.0);
+                // The segment crosses y = 1 halfway: is it on the occluder there?
+                let mid = glam::DVec3::new(px, 0.0, 0.0) + d * 0.5;
+                if (0.0..=1.0).contains(&mid.x) && (-1.0..=1.0).contains(&mid.z) {
+                    continue;
+                }
+                let d2 = d.length_squared();
+                sum += d.y * d.y / (d2 * d2);
+            }
+        }
+        sum / (n * n) as f64 // the light's area is 1
+    };
+    let full = {
+        // The unshadowed irradiance under the light's centre bounds the quadrature error.
+        let mut sum = 0.0;
+        for i in 0..n {
+            for j in 0..n {
+                let q = glam::DVec3::new(
+                    -0.5 + (i as f64 + 0.5) / n as f64,
+                    2.0,
+                    -0.5 + (j as f64 + 0.5) / n as f64,
+                );
+                let d2 = q.length_squared();
+                sum += q.y * q.y / (d2 * d2);
+            }
+        }
+        sum / (n * n) as f64
+    };
+    let lit = 0.5 / std::f64::consts::PI * full;
+    for px in [-0.6f64, -0.3, 0.0, 0.3, 0.6] {
+        let values: Vec<f64> = (0..8)
+            .map(|seed| {
+                let text = format!(
+                    "[render]\nwidth = 1\nheight = 1\nspp = 256\nsampler = \"center\"\nseed = {seed}\n\n\
+                     [camera]\nposition = [{px:?}, 0.3, 3.0]\nlook_at = [{px:?}, 0.0, 0.0]\nfov_y = 1.0\n\n"
+                ) + &lambert("floor", [0.5; 3])
+                    + &quad([-50.0, 0.0, 50.0], [100.0, 0.0, 0.0], [0.0, 0.0, -100.0], "floor")
+                    + &occluder
+                    + light;
+                basis(&scene(&text)).term_image(0)[[0, 0, 0]] as f64
+            })
+            .collect();
+        let want = 0.5 / std::f64::consts::PI * quadrature(px);
+        let (mean, error) = mean_and_error(&values);
+        let quadrature_error = lit * 2e-3;
+        assert!(
+            (mean - want).abs() <= 4.0 * error + quadrature_error + 1e-6 * want,
+            "x = {px}: {mean} ± {error} vs {want}"
+        );
+        if px == 0.6 {
+            assert_eq!(mean, 0.0, "the umbra");
+        }
+        if px.abs() < 0.5 {
+            // Inside the penumbra: strictly between the umbra and the lit floor.
+            assert!(
+                want > 0.02 * lit && want < 0.98 * lit,
+                "{px}: {want} of {lit}"
+            );
+        }
+    }
 }
