@@ -442,3 +442,41 @@ fn a_quads_penumbra_matches_a_quadrature() {
         }
     }
 }
+
+/// `type = "mesh"`: an OBJ's triangles as one emitter, sampled by area. Two triangles making the
+/// rectangle of the corner test light the point under its corner with the same form factor;
+/// the camera sees the front of the mesh at its radiance.
+#[test]
+fn a_mesh_light_is_its_triangles() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b, c) = (1.5f64, 0.8f64, 1.2f64);
+    // Wound to face down (−y): (v1 − v0) × (v2 − v0) = (a, 0, 0) × (a, 0, b) = (0, −ab, 0).
+    let obj = format!("v 0 {c} 0\nv {a} {c} 0\nv {a} {c} {b}\nv 0 {c} {b}\nf 1 2 3\nf 1 3 4\n");
+    std::fs::write(dir.path().join("panel.obj"), obj).unwrap();
+    let light =
+        "[[light]]\nname = \"panel\"\ntype = \"mesh\"\nfile = \"panel.obj\"\nradiance = 1.0\n\n";
+    let values: Vec<f64> = (0..8)
+        .map(|seed| {
+            let text = format!(
+                "[render]\nwidth = 1\nheight = 1\nspp = 256\nsampler = \"center\"\nseed = {seed}\n\n\
+                 [camera]\nposition = [0.0, 0.5, 0.0]\nlook_at = [0.0, 0.0, 0.0]\nup = [0.0, 0.0, -1.0]\nfov_y = 1.0\n\n"
+            ) + &lambert("floor", [0.5; 3])
+                + &quad([-50.0, 0.0, 50.0], [100.0, 0.0, 0.0], [0.0, 0.0, -100.0], "floor")
+                + light;
+            basis(&scene_in(&text, dir.path())).term_image(0)[[0, 0, 0]] as f64
+        })
+        .collect();
+    let (x, y) = (a / c, b / c);
+    let e = 0.5
+        * (x / (1.0 + x * x).sqrt() * (y / (1.0 + x * x).sqrt()).atan()
+            + y / (1.0 + y * y).sqrt() * (x / (1.0 + y * y).sqrt()).atan());
+    assert_close("mesh rectangle", &values, 0.5 / std::f64::consts::PI * e);
+    // Seen from below, its front: radiance 1 in its term.
+    let text = "[render]\nwidth = 4\nheight = 4\nspp = 4\n\n[camera]\nposition = [0.75, 0.0, 0.4]\nlook_at = [0.75, 1.2, 0.4]\nup = [0.0, 0.0, -1.0]\nfov_y = 20.0\n\n"
+        .to_string()
+        + light;
+    let seen = basis(&scene_in(&text, dir.path()));
+    assert_eq!(seen.term_image(0)[[1, 1, 0]], 1.0);
+    let info = relight::Plan::new(&scene_in(&text, dir.path())).to_string();
+    assert!(info.contains("area light"), "{info}");
+}

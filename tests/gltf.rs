@@ -942,3 +942,42 @@ fn a_wrapped_gltf_camera_sets_the_image_aspect() {
         "the default size with a [camera]"
     );
 }
+
+/// An emissive material (`emissiveFactor` × `KHR_materials_emissive_strength`) makes its
+/// primitive a mesh light named after the material: radiance the largest channel, colour the
+/// factor over it; the camera sees the surface at unit radiance in that light's term (a flat
+/// emitter does not light itself), and the surface still reflects other light.
+#[test]
+fn an_emissive_material_is_a_mesh_light() {
+    let dir = tempfile::tempdir().unwrap();
+    let doc = document(&QUAD, &[0, 1, 2, 0, 2, 3], |d| {
+        add_root(d, json!({"mesh": 0}));
+        d["materials"][0]["name"] = json!("glow");
+        d["materials"][0]["emissiveFactor"] = json!([1.0, 0.5, 0.25]);
+        d["materials"][0]["extensions"] =
+            json!({"KHR_materials_emissive_strength": {"emissiveStrength": 2.0}});
+        d["extensionsUsed"] = json!(["KHR_materials_emissive_strength"]);
+    });
+    write(dir.path(), "glow.gltf", &doc);
+    let text = header(8, 8, 4, "sobol", [0.0, 0.0, 4.0], [0.0, 0.0, 0.0])
+        + "[[shape]]\ntype = \"gltf\"\nfile = \"glow.gltf\"\n\n"
+        + &ambient([1.0, 1.0, 1.0]);
+    let scene = scene_in(&text, dir.path());
+    let glow = &scene.lights[0];
+    assert_eq!(glow.name, "glow");
+    assert_eq!(
+        (glow.intensity, glow.color),
+        (2.0, Vec3::new(1.0, 0.5, 0.25))
+    );
+    assert_eq!(glow.kind.type_name(), "mesh");
+    assert!(
+        scene.notes.iter().all(|n| !n.contains("emission")),
+        "{:?}",
+        scene.notes
+    );
+    let b = basis(&scene);
+    // The quad faces +z, the camera: its term is 1 (emission only) where the quad is.
+    assert_eq!(b.term_image(0)[[4, 4, 0]], 1.0);
+    // The ambient term still sees its material: (1 − 0.04)·base colour.
+    assert!((b.term_image(1)[[4, 4, 0]] - 0.96 * 0.8).abs() < 1e-6);
+}

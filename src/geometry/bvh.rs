@@ -18,6 +18,9 @@ pub struct SceneGeometry {
     /// The area lights' surfaces, after the shapes (a placed shape id `shapes.len() + k` is
     /// emitter k): light index and shape.
     emitters: Vec<(usize, Emitter)>,
+    /// The emitter (index into `emitters`) each shape's surface is, if any (a mesh light
+    /// that is a scene shape).
+    shape_emitter: Vec<Option<usize>>,
 }
 
 impl SceneGeometry {
@@ -31,9 +34,10 @@ impl SceneGeometry {
     /// ([`SurfaceHit::emitter`]).
     pub fn with_emitters(shapes: &[Shape], emitters: &[(usize, Emitter)]) -> Self {
         let mut primitives = Vec::new();
-        for (k, &(_, emitter)) in emitters.iter().enumerate() {
+        let mut shape_emitter = vec![None; shapes.len()];
+        for (k, (_, emitter)) in emitters.iter().enumerate() {
             let shape = (shapes.len() + k) as u32;
-            let primitive = match emitter {
+            let primitive = match *emitter {
                 Emitter::Quad { corner, u, v, .. } => Primitive::Parallelogram { corner, u, v },
                 Emitter::Disk {
                     center,
@@ -46,6 +50,24 @@ impl SceneGeometry {
                     radius,
                 },
                 Emitter::Sphere { center, radius } => Primitive::Sphere { center, radius },
+                Emitter::Mesh(ref mesh) => {
+                    match mesh.shape {
+                        // Its surface is a shape's, in the BVH already.
+                        Some(s) => shape_emitter[s] = Some(k),
+                        None => {
+                            for (t, &[a, b, c]) in mesh.triangles.iter().enumerate() {
+                                let primitive = Primitive::Triangle {
+                                    v0: a,
+                                    e1: b - a,
+                                    e2: c - a,
+                                    triangle: t as u32,
+                                };
+                                primitives.push(Placed { primitive, shape });
+                            }
+                        }
+                    }
+                    continue;
+                }
             };
             primitives.push(Placed { primitive, shape });
         }
@@ -98,6 +120,7 @@ impl SceneGeometry {
             bvh,
             shapes: shapes.to_vec(),
             emitters: emitters.to_vec(),
+            shape_emitter,
         }
     }
 
@@ -140,7 +163,7 @@ impl SceneGeometry {
         };
         let geometric_normal = local.normal * side;
         let Some(shape) = self.shapes.get(placed.shape as usize) else {
-            let (light, emitter) = self.emitters[placed.shape as usize - self.shapes.len()];
+            let (light, emitter) = &self.emitters[placed.shape as usize - self.shapes.len()];
             return SurfaceHit {
                 position: local.position,
                 shadow_position: local.position,
@@ -152,11 +175,20 @@ impl SceneGeometry {
                 error_scale: local.error_scale,
                 gouraud: None,
                 emitter: Some(EmitterHit {
-                    light,
+                    light: *light,
                     emits: emitter.emits(local.normal, wo),
+                    reflects: false,
                 }),
             };
         };
+        let emitter = self.shape_emitter[placed.shape as usize].map(|k| {
+            let (light, emitter) = &self.emitters[k];
+            EmitterHit {
+                light: *light,
+                emits: emitter.emits(local.normal, wo),
+                reflects: true,
+            }
+        });
         let mut shading_normal = geometric_normal;
         let mut shadow_position = local.position;
         let mut smooth = false;
@@ -229,7 +261,7 @@ impl SceneGeometry {
             uv,
             error_scale: local.error_scale,
             gouraud,
-            emitter: None,
+            emitter,
         }
     }
 }

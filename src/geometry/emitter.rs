@@ -1,10 +1,12 @@
-//! The surface of an area light (its sampling is `light/area.rs`): a quad, a disk or a sphere.
-//! It lives here because the BVH holds it: an emitter blocks light and is seen.
+//! The surface of an area light (its sampling is `light/area.rs`): a quad, a disk, a sphere or
+//! a triangle mesh. It lives here because the BVH holds it: an emitter blocks light and is
+//! seen.
 
 use glam::Vec3;
+use std::sync::Arc;
 
 /// The shape of an area light.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum Emitter {
     /// The parallelogram `corner + a·u + b·v`, a, b ∈ [0, 1], facing `normalize(u × v)`.
     Quad {
@@ -22,6 +24,65 @@ pub enum Emitter {
     },
     /// The sphere of `radius` about `center`, emitting outwards.
     Sphere { center: Vec3, radius: f32 },
+    /// Triangles, each facing `(b − a) × (c − a)`.
+    Mesh(Arc<EmissiveMesh>),
+}
+
+/// An emitting triangle mesh, sampled by area: a triangle with probability proportional to its
+/// area, then a uniform point in it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EmissiveMesh {
+    pub triangles: Vec<[Vec3; 3]>,
+    /// The running sum of the triangles' areas, divided by the total.
+    cdf: Vec<f32>,
+    pub area: f32,
+    pub two_sided: bool,
+    /// The scene shape whose surface these triangles are (a glTF emissive material: it also
+    /// reflects, and is in the BVH as that shape), or `None` for an emitter of its own.
+    pub shape: Option<usize>,
+}
+
+impl EmissiveMesh {
+    /// The mesh of `triangles` (degenerate ones dropped); `None` if none has area.
+    pub fn new(triangles: Vec<[Vec3; 3]>, two_sided: bool, shape: Option<usize>) -> Option<Self> {
+        let area_of = |t: &[Vec3; 3]| 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length() as f64;
+        let triangles: Vec<[Vec3; 3]> = triangles
+            .into_iter()
+            .filter(|t| area_of(t) > 0.0 && t.iter().all(|v| v.is_finite()))
+            .collect();
+        let total: f64 = triangles.iter().map(area_of).sum();
+        if triangles.is_empty() || !(total > 0.0 && total.is_finite()) {
+            return None;
+        }
+        let mut running = 0.0;
+        let cdf = triangles
+            .iter()
+            .map(|t| {
+                running += area_of(t);
+                (running / total) as f32
+            })
+            .collect();
+        Some(EmissiveMesh {
+            triangles,
+            cdf,
+            area: total as f32,
+            two_sided,
+            shape,
+        })
+    }
+
+    /// The triangle that `u` in [0, 1) picks (by area) and `u` rescaled to [0, 1) within its
+    /// share, so that the point in it stays stratified.
+    pub fn pick(&self, u: f32) -> (usize, f32) {
+        let i = self
+            .cdf
+            .partition_point(|&c| c <= u)
+            .min(self.cdf.len() - 1);
+        let low = if i == 0 { 0.0 } else { self.cdf[i - 1] };
+        let width = self.cdf[i] - low;
+        let rescaled = if width > 0.0 { (u - low) / width } else { 0.5 };
+        (i, rescaled.clamp(0.0, 1.0 - f32::EPSILON / 2.0))
+    }
 }
 
 impl Emitter {
@@ -31,6 +92,7 @@ impl Emitter {
             Emitter::Quad { .. } => "quad",
             Emitter::Disk { .. } => "disk",
             Emitter::Sphere { .. } => "sphere",
+            Emitter::Mesh(_) => "mesh",
         }
     }
 
@@ -40,6 +102,7 @@ impl Emitter {
             Emitter::Quad { u, v, .. } => u.cross(v).length(),
             Emitter::Disk { radius, .. } => std::f32::consts::PI * radius * radius,
             Emitter::Sphere { radius, .. } => 4.0 * std::f32::consts::PI * radius * radius,
+            Emitter::Mesh(ref m) => m.area,
         }
     }
 
@@ -51,6 +114,7 @@ impl Emitter {
                 two_sided || normal.dot(towards) > 0.0
             }
             Emitter::Sphere { .. } => normal.dot(towards) > 0.0,
+            Emitter::Mesh(ref m) => m.two_sided || normal.dot(towards) > 0.0,
         }
     }
 }

@@ -10,7 +10,7 @@ mod primitive;
 
 pub use bvh::SceneGeometry;
 pub use camera::{Camera, MIN_UP_SINE};
-pub use emitter::Emitter;
+pub use emitter::{EmissiveMesh, Emitter};
 pub use mesh::{load_obj, Shading, TriangleMesh};
 pub use normal_map::{mikktspace_tangents, NormalMap, MIN_COSINE_TO_SURFACE};
 pub use primitive::Primitive;
@@ -81,6 +81,9 @@ pub struct SurfaceHit {
 pub struct EmitterHit {
     pub light: usize,
     pub emits: bool,
+    /// Whether the surface also reflects (a scene shape that emits, as a glTF emissive
+    /// material); an emitter of its own reflects nothing.
+    pub reflects: bool,
 }
 
 /// Where a ray leaving `position` must start so that it cannot hit the surface it leaves:

@@ -25,6 +25,15 @@ impl Emitter {
     #[inline]
     pub fn sample(&self, p: Vec3, u: (f32, f32)) -> Option<Incident> {
         match *self {
+            Emitter::Mesh(ref mesh) => {
+                let (i, u0) = mesh.pick(u.0);
+                let [a, b, c] = mesh.triangles[i];
+                // Uniform in the triangle: b0 = 1 − √u0, b1 = u1·√u0.
+                let s = u0.sqrt();
+                let point = a * (1.0 - s) + b * (u.1 * s) + c * (s * (1.0 - u.1));
+                let n = (b - a).cross(c - a).normalize();
+                planar(p, point, n, mesh.area, mesh.two_sided)
+            }
             Emitter::Quad {
                 corner,
                 u: eu,

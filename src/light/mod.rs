@@ -21,7 +21,7 @@ mod area;
 mod blackbody;
 mod environment;
 
-pub use crate::geometry::Emitter;
+pub use crate::geometry::{EmissiveMesh, Emitter};
 pub use area::SHADOW_SHORTENING;
 
 pub use blackbody::{blackbody_rgb, blackbody_xyz, check_kelvin, KELVIN_RANGE, LUMINANCE_709};
@@ -41,7 +41,7 @@ pub struct Light {
 }
 
 /// The geometry of a light: what a change to needs a re-render.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum LightKind {
     Point {
         position: Vec3,

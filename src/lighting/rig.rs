@@ -19,7 +19,7 @@ pub enum LightType {
 }
 
 /// The area light shapes, by name.
-pub const AREA_LIGHT_TYPES: [&str; 3] = ["quad", "disk", "sphere"];
+pub const AREA_LIGHT_TYPES: [&str; 4] = ["quad", "disk", "sphere", "mesh"];
 
 impl LightType {
     pub fn name(&self) -> &'static str {

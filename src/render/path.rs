@@ -76,14 +76,16 @@ pub(super) fn trace_path(
             return;
         };
         if let Some(emitter) = h.emitter {
-            // An emitter reflects nothing: the path ends on it.
             if emitter.emits && (depth == 0 || since_shaded_mirrors > 0) {
                 visit(PathEvent::Emission {
                     light: emitter.light,
                     throughput,
                 });
             }
-            return;
+            // An emitter of its own reflects nothing: the path ends on it.
+            if !emitter.reflects {
+                return;
+            }
         }
         bounces += 1;
         if bounces > render.max_bounces {

@@ -27,7 +27,7 @@ use crate::geometry::{
     mikktspace_tangents, Camera, NormalMap, Shading, Shape, ShapeGeometry, TriangleMesh,
 };
 use crate::image::texture::{Filter, Texture, Wrap};
-use crate::light::{Cone, Light, LightKind};
+use crate::light::{Cone, EmissiveMesh, Emitter, Light, LightKind};
 use crate::material::{metallic_roughness, Material, NamedMaterial, PbrMaps};
 use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
 use std::path::Path;
@@ -37,7 +37,11 @@ use std::sync::Arc;
 pub const LUMENS_PER_WATT: f32 = 683.0;
 
 /// The extensions the importer reads.
-pub const READ_EXTENSIONS: [&str; 2] = ["KHR_lights_punctual", "KHR_texture_transform"];
+pub const READ_EXTENSIONS: [&str; 3] = [
+    "KHR_lights_punctual",
+    "KHR_texture_transform",
+    "KHR_materials_emissive_strength",
+];
 
 /// How light intensities in the file are read.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -386,17 +390,16 @@ impl Walk<'_> {
                 .into_iter()
                 .map(|t| if flip { [t[0], t[2], t[1]] } else { t })
                 .collect();
+            let mesh = Arc::new(TriangleMesh {
+                uvs,
+                normal_map,
+                tangents,
+                ..TriangleMesh::new(positions, normals, triangles)
+            });
+            self.emission(&primitive.material(), &mesh, &what);
             self.out.shapes.push(Shape {
                 material,
-                geometry: ShapeGeometry::Mesh {
-                    mesh: Arc::new(TriangleMesh {
-                        uvs,
-                        normal_map,
-                        tangents,
-                        ..TriangleMesh::new(positions, normals, triangles)
-                    }),
-                    shading,
-                },
+                geometry: ShapeGeometry::Mesh { mesh, shading },
             });
         }
         Ok(())
@@ -587,6 +590,35 @@ impl Walk<'_> {
         Ok(())
     }
 
+    /// An emissive material's primitive (about to be the next shape) as a mesh light: radiance
+    /// `emissiveFactor × KHR_materials_emissive_strength` W/m²/sr (its largest channel the
+    /// light's radiance, the factor over it its colour), one-sided unless `doubleSided`, named
+    /// after the material.
+    fn emission(&mut self, material: &gltf::Material, mesh: &TriangleMesh, what: &str) {
+        let factor = Vec3::from_array(material.emissive_factor())
+            * material.emissive_strength().unwrap_or(1.0);
+        let radiance = factor.max_element();
+        if !(radiance > 0.0 && radiance.is_finite()) || factor.min_element() < 0.0 {
+            return;
+        }
+        let triangles = (0..mesh.triangles.len()).map(|t| mesh.corners(t)).collect();
+        let shape = self.out.shapes.len();
+        let Some(emitter) = EmissiveMesh::new(triangles, material.double_sided(), Some(shape))
+        else {
+            self.out
+                .ignored
+                .push(format!("{what}: its emission (the mesh has no area)"));
+            return;
+        };
+        let name = self.unique_light_name(Some(material.name().unwrap_or("emission")));
+        self.out.lights.push(Light {
+            name,
+            kind: LightKind::Area(Emitter::Mesh(Arc::new(emitter))),
+            intensity: radiance,
+            color: factor / radiance,
+        });
+    }
+
     /// `name` made a valid layer name, unique among the lights so far.
     fn unique_light_name(&self, name: Option<&str>) -> String {
         let base: String = match name {
@@ -774,9 +806,6 @@ fn pbr(
         if present {
             notes.push(format!("{texture} (not modelled)"));
         }
-    }
-    if material.emissive_factor().iter().any(|&e| e > 0.0) {
-        notes.push("emission (no emissive surfaces yet)".into());
     }
     let maps = (base_color.is_some() || metallic_roughness_map.is_some()).then_some(PbrMaps {
         base_color,

@@ -4,13 +4,16 @@
 use super::check::{present, Check, Present, Table};
 use super::raw::{RawAmbient, RawLight, S};
 use crate::error::Result;
-use crate::light::{Ambient, Cone, Emitter, Light, LightKind, Occlusion};
+use crate::geometry::load_obj;
+use crate::light::{Ambient, Cone, EmissiveMesh, Emitter, Light, LightKind, Occlusion};
 use glam::Vec3;
+use std::path::Path;
+use std::sync::Arc;
 
 type LightTable<'a> = Table<'a, RawLight>;
 
 /// The keys present in a light table, for [`Check::only`].
-fn keys(l: &RawLight) -> [Option<Present>; 17] {
+fn keys(l: &RawLight) -> [Option<Present>; 18] {
     [
         present("name", &l.name),
         present("type", &l.kind),
@@ -29,13 +32,14 @@ fn keys(l: &RawLight) -> [Option<Present>; 17] {
         present("v", &l.v),
         present("radius", &l.radius),
         present("two_sided", &l.two_sided),
+        present("file", &l.file),
     ]
 }
 
 impl Check<'_> {
     /// Light `i`: its name, its type's keys, its scale (`intensity` or `irradiance`, by type)
     /// and its colour.
-    pub(super) fn light(&self, l: &S<RawLight>, i: usize) -> Result<Light> {
+    pub(super) fn light(&self, l: &S<RawLight>, i: usize, base: &Path) -> Result<Light> {
         let t = Table::new(l, format!("light[{i}]"));
         let name = self.light_name(&t)?;
         let kind_raw = self.required(&t.raw.kind, &t.span, &t.key("type"))?;
@@ -44,12 +48,13 @@ impl Check<'_> {
             "directional" => (self.directional_light(&t)?, &t.raw.irradiance),
             "spot" => (self.spot_light(&t)?, &t.raw.intensity),
             "quad" | "disk" | "sphere" => (self.area_light(&t)?, &t.raw.radiance),
+            "mesh" => (self.mesh_light(&t, base)?, &t.raw.radiance),
             other => {
                 return Err(self.error(
                     &kind_raw.span(),
                     &t.key("type"),
                     format!(
-                    "unknown light type '{other}' (point, directional, spot, quad, disk, sphere)"
+                    "unknown light type '{other}' (point, directional, spot, quad, disk, sphere, mesh)"
                 ),
                 ))
             }
@@ -298,6 +303,26 @@ impl Check<'_> {
             },
         };
         Ok(LightKind::Area(emitter))
+    }
+
+    /// `type = "mesh"`: the triangles of an OBJ `file` (relative to `base`), each facing by its
+    /// winding (one-sided unless `two_sided`), scaled by `radiance`; it reflects nothing.
+    fn mesh_light(&self, t: &LightTable, base: &Path) -> Result<LightKind> {
+        let allowed = ["name", "type", "file", "radiance", "color", "two_sided"];
+        self.only(&t.prefix, &keys(t.raw), &allowed, "a mesh light")?;
+        let file = self.required(&t.raw.file, &t.span, &t.key("file"))?;
+        let mesh = load_obj(&base.join(file.get_ref()))
+            .map_err(|e| self.error(&file.span(), &t.key("file"), e))?;
+        let triangles = (0..mesh.triangles.len()).map(|k| mesh.corners(k)).collect();
+        let two_sided = t.raw.two_sided.as_ref().is_some_and(|b| *b.get_ref());
+        let emitter = EmissiveMesh::new(triangles, two_sided, None).ok_or_else(|| {
+            self.error(
+                &file.span(),
+                &t.key("file"),
+                "the mesh has no area to emit from",
+            )
+        })?;
+        Ok(LightKind::Area(Emitter::Mesh(Arc::new(emitter))))
     }
 
     /// `[ambient]`: its colour.

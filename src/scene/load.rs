@@ -8,6 +8,7 @@ use super::{
 };
 use crate::error::Result;
 use crate::geometry::Camera;
+use crate::light::{Emitter, LightKind};
 use glam::Vec3;
 use std::path::Path;
 
@@ -30,8 +31,12 @@ pub(super) fn load(source: &Source, base: &Path) -> Result<Scene> {
         |m, i| check.material(m, i, base),
         |m| &m.name,
     )?;
-    let mut lights =
-        check.uniquely_named(&raw.light, "light", |l, i| check.light(l, i), |l| &l.name)?;
+    let mut lights = check.uniquely_named(
+        &raw.light,
+        "light",
+        |l, i| check.light(l, i, base),
+        |l| &l.name,
+    )?;
     // glTF files first: their materials join the scene's (a [[material]] of the same name
     // replaces the file's), their lights the scene's (renamed where a name is taken).
     let mut shapes = Vec::new();
@@ -63,11 +68,18 @@ pub(super) fn load(source: &Source, base: &Path) -> Result<Scene> {
                 },
             )
             .collect();
+        let offset = shapes.len();
         shapes.extend(g.shapes.into_iter().map(|mut shape| {
             shape.material = remap[shape.material];
             shape
         }));
         for mut light in g.lights {
+            // An emissive surface's light names its shape: now `offset` further on.
+            if let LightKind::Area(Emitter::Mesh(mesh)) = &mut light.kind {
+                if let Some(s) = mesh.shape {
+                    std::sync::Arc::make_mut(mesh).shape = Some(offset + s);
+                }
+            }
             let base_name = light.name.clone();
             let mut k = 2;
             while lights.iter().any(|l| l.name == light.name) {

@@ -126,6 +126,7 @@ pub struct RawLight {
     pub v: Option<S<Vec3Raw>>,
     pub radius: Option<S<f64>>,
     pub two_sided: Option<S<bool>>,
+    pub file: Option<S<String>>,
 }
 
 #[derive(Deserialize)]

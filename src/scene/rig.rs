@@ -12,8 +12,8 @@ impl Scene {
         self.lights
             .iter()
             .enumerate()
-            .filter_map(|(i, l)| match l.kind {
-                LightKind::Area(e) => Some((i, e)),
+            .filter_map(|(i, l)| match &l.kind {
+                LightKind::Area(e) => Some((i, e.clone())),
                 _ => None,
             })
             .collect()
@@ -26,7 +26,7 @@ impl Scene {
             .iter()
             .map(|l| LightSetting {
                 name: l.name.clone(),
-                kind: match l.kind {
+                kind: match &l.kind {
                     LightKind::Point { .. } => LightType::Point,
                     LightKind::Directional { .. } => LightType::Directional,
                     LightKind::Spot { .. } => LightType::Spot,
