@@ -5,8 +5,8 @@ Blender's own glTF exporter, so that `scenes/gltf/*.glb` are files a real export
 - cornell.glb: the Cornell box from its published geometry (Cornell University Program of
   Computer Graphics, "Cornell Box Data", in mm, here in metres), with the usual RGB versions of
   its measured reflectances (white 0.73, red [0.63, 0.065, 0.05], green [0.14, 0.45, 0.091]),
-  lit by a point light 10 cm under the ceiling's light opening (area lights are not modelled
-  yet) and a weak fill;
+  lit by its published area light (an emissive quad 0.1 mm under the ceiling, which the
+  exporter writes as an emissive material: relight reads it as a mesh light) and a weak fill;
 - studio.glb: a checker-textured floor, a gold sphere (metallic 1, roughness 0.3), a red
   dielectric cube turned and scaled, a blue rough sphere; a spot, a point and a sun;
 - shelf.glb: a row of five spheres from rough to smooth dielectric (roughness 1 … 0.1) and a
@@ -210,10 +210,16 @@ def cornell():
         poly(f"short_{i}", flip(face), white)
     for i, face in enumerate(tall):
         poly(f"tall_{i}", flip(face), white)
-    # The light opening is 343–213 × 227–332 mm in the ceiling: a point light 10 cm under its
-    # centre (closer, the ceiling's hot spot makes the bounces noisy), and a weak fill near
-    # the camera.
-    light("ceiling_light", "POINT", (278 * mm, 448.8 * mm, -279.5 * mm), 15.0, (1.0, 0.85, 0.6))
+    # The published light: 343–213 × 227–332 mm at y = 548.7, facing down, an emission of
+    # radiance 350 W/m²/sr (about the 15 W of a lamp: π·L·A = π·350·0.01365 = 15 W), warm; and a
+    # weak fill near the camera.
+    lamp = bpy.data.materials.new("ceiling_light")
+    lamp.use_nodes = True
+    bsdf = lamp.node_tree.nodes["Principled BSDF"]
+    bsdf.inputs["Base Color"].default_value = (0.78, 0.78, 0.78, 1.0)
+    bsdf.inputs["Emission Color"].default_value = (1.0, 0.85, 0.6, 1.0)
+    bsdf.inputs["Emission Strength"].default_value = 350.0
+    poly("ceiling_light", flip([(343.0, 548.7, 227.0), (343.0, 548.7, 332.0), (213.0, 548.7, 332.0), (213.0, 548.7, 227.0)]), lamp)
     light("fill", "POINT", (278 * mm, 273 * mm, 500 * mm), 3.0, (0.6, 0.7, 1.0))
     camera("camera", (278 * mm, 273 * mm, 800 * mm), (278 * mm, 273 * mm, 0.0), 39.3, 400, 400)
 

@@ -10,7 +10,9 @@ default: candela and lux back to watts at 683 lm/W, so a point light of I cd bec
 P = 4π·I/683 W lamp and a sun of E lx an E/683 W/m² sun), renders each light alone with Cycles
 (CPU, direct lighting only: `max_bounces = 0`, as relight's default `max_bounces = 1`; box
 pixel filter of one pixel, as relight's; black world; hard shadows: every lamp's radius and
-the sun's angle set to 0), twice with two seeds for the noise floor, and renders the same
+the sun's angle set to 0; an emissive material, which relight reads as a mesh light named
+after it, alone by setting every other one's Emission Strength to 0), twice with two seeds
+for the noise floor, and renders the same
 light with `relight direct` (the glTF wrapped in a scene file of the same size, the other
 lights disabled by a lighting file). Prints per light: relative RMSE
 sqrt(Σ(relight − cycles)²/Σ cycles²) over pixels where either is nonzero, the same against the
@@ -106,14 +108,26 @@ def render_cycles(glb: Path, light: str, width: int, height: int, spp: int, seed
     # The importer names lamp objects after the nodes; relight made the same names layer-safe.
     def safe(n):
         return "".join(c if c.isalnum() or c in "_-" else "_" for c in n)
+    # An emissive material is a mesh light in relight, named after the material: it is "on"
+    # when its Principled BSDF keeps its Emission Strength, "off" at strength 0.
+    emissive = {}
+    for m in bpy.data.materials:
+        nodes = m.node_tree.nodes if m.use_nodes and m.node_tree else []
+        for n in nodes:
+            if n.type == "BSDF_PRINCIPLED" and n.inputs["Emission Strength"].default_value > 0:
+                emissive[safe(m.name)] = n.inputs["Emission Strength"]
     chosen = [o for o in lamps if safe(o.name) == light]
-    if len(chosen) != 1:
-        raise SystemExit(f"{glb}: light {light} not found among {[o.name for o in lamps]}")
+    if len(chosen) != 1 and light not in emissive:
+        raise SystemExit(f"{glb}: light {light} not found among {[o.name for o in lamps]} "
+                         f"or the emissive materials {sorted(emissive)}")
     for o in lamps:
-        o.hide_render = o is not chosen[0]
+        o.hide_render = not chosen or o is not chosen[0]
         o.data.shadow_soft_size = 0.0
         if o.data.type == "SUN":
             o.data.angle = 0.0
+    for name, strength in emissive.items():
+        if name != light:
+            strength.default_value = 0.0
     world = bpy.data.worlds.new("black")
     world.use_nodes = True
     world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.0

@@ -16,8 +16,9 @@
 //!   made unique with `_2`, `_3`, ….
 //! - **Materials**: `pbrMetallicRoughness` → [`metallic_roughness`], the specification's
 //!   reference model (`gltf_pbr`), with the base colour, metallic–roughness and normal textures
-//!   on `TEXCOORD_0`, each with its sampler and `KHR_texture_transform`. The occlusion texture
-//!   (the renderer traces occlusion), emission and alpha are ignored, each with a note.
+//!   on `TEXCOORD_0`, each with its sampler and `KHR_texture_transform`. An emissive material
+//!   makes each of its primitives a mesh light (`emission`). The occlusion and emissive
+//!   textures and alpha are ignored, each with a note.
 //!   `doubleSided` needs nothing: every surface is two-sided.
 //! - **Extensions**: those of [`READ_EXTENSIONS`] are read; any other extension the file
 //!   *requires* is an error, any other it uses is listed by [`GltfScene::ignored`].
