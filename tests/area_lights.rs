@@ -17,6 +17,17 @@ use relight::Scene;
 /// at height `eye_height`, one pixel at the centre (sampler `center`: every sample looks at
 /// the origin), lit by the light table `light`; the centre pixel's radiance, one value per seed.
 fn floor_radiance(light: &str, eye_height: f32, spp: u32, seeds: u32) -> Vec<f64> {
+    floor_radiance_in(light, eye_height, spp, seeds, std::path::Path::new("."))
+}
+
+/// [`floor_radiance`] with the scene's files relative to `base`.
+fn floor_radiance_in(
+    light: &str,
+    eye_height: f32,
+    spp: u32,
+    seeds: u32,
+    base: &std::path::Path,
+) -> Vec<f64> {
     (0..seeds)
         .map(|seed| {
             let text = format!(
@@ -25,7 +36,7 @@ fn floor_radiance(light: &str, eye_height: f32, spp: u32, seeds: u32) -> Vec<f64
             ) + &lambert("floor", [0.5; 3])
                 + &quad([-50.0, 0.0, 50.0], [100.0, 0.0, 0.0], [0.0, 0.0, -100.0], "floor")
                 + light;
-            let image = basis(&scene(&text)).term_image(0).to_owned();
+            let image = basis(&scene_in(&text, base)).term_image(0).to_owned();
             image[[0, 0, 0]] as f64
         })
         .collect()
@@ -53,6 +64,15 @@ fn assert_close(what: &str, values: &[f64], want: f64) {
     );
 }
 
+/// The irradiance at unit radiance under a corner of a parallel a × b rectangle at height c:
+/// L/2·[X/√(1+X²)·atan(Y/√(1+X²)) + Y/√(1+Y²)·atan(X/√(1+Y²))], X = a/c, Y = b/c (the
+/// form factor of a differential area to a parallel rectangle, times π).
+fn corner_irradiance(a: f64, b: f64, c: f64) -> f64 {
+    let (x, y) = (a / c, b / c);
+    0.5 * (x / (1.0 + x * x).sqrt() * (y / (1.0 + x * x).sqrt()).atan()
+        + y / (1.0 + y * y).sqrt() * (x / (1.0 + y * y).sqrt()).atan())
+}
+
 /// A disk of radius r at height h, facing down, over the point: E = π L r²/(r² + h²).
 #[test]
 fn a_disk_lights_its_axis_with_its_form_factor() {
@@ -72,7 +92,7 @@ fn a_disk_lights_its_axis_with_its_form_factor() {
 }
 
 /// A rectangle a × b parallel to the floor at height c with a corner straight above the
-/// point: E = L/2·[X/√(1+X²)·atan(Y/√(1+X²)) + Y/√(1+Y²)·atan(X/√(1+Y²))], X = a/c, Y = b/c.
+/// point: [`corner_irradiance`].
 #[test]
 fn a_rectangle_lights_the_point_under_its_corner_with_its_form_factor() {
     let (a, b, c) = (1.5f64, 0.8f64, 1.2f64);
@@ -80,11 +100,8 @@ fn a_rectangle_lights_the_point_under_its_corner_with_its_form_factor() {
         "[[light]]\nname = \"panel\"\ntype = \"quad\"\ncorner = [0.0, {c:?}, 0.0]\nu = [{a:?}, 0.0, 0.0]\nv = [0.0, 0.0, {b:?}]\nradiance = 1.0\n\n"
     );
     let values = floor_radiance(&light, 0.5, 256, 8);
-    let (x, y) = (a / c, b / c);
-    let e = 0.5
-        * (x / (1.0 + x * x).sqrt() * (y / (1.0 + x * x).sqrt()).atan()
-            + y / (1.0 + y * y).sqrt() * (x / (1.0 + y * y).sqrt()).atan());
-    assert_close("rectangle", &values, 0.5 / std::f64::consts::PI * e);
+    let want = 0.5 / std::f64::consts::PI * corner_irradiance(a, b, c);
+    assert_close("rectangle", &values, want);
 }
 
 /// A uniform sphere of radius r and radiance L that a receiver sees whole lights it as a point
@@ -455,22 +472,9 @@ fn a_mesh_light_is_its_triangles() {
     std::fs::write(dir.path().join("panel.obj"), obj).unwrap();
     let light =
         "[[light]]\nname = \"panel\"\ntype = \"mesh\"\nfile = \"panel.obj\"\nradiance = 1.0\n\n";
-    let values: Vec<f64> = (0..8)
-        .map(|seed| {
-            let text = format!(
-                "[render]\nwidth = 1\nheight = 1\nspp = 256\nsampler = \"center\"\nseed = {seed}\n\n\
-                 [camera]\nposition = [0.0, 0.5, 0.0]\nlook_at = [0.0, 0.0, 0.0]\nup = [0.0, 0.0, -1.0]\nfov_y = 1.0\n\n"
-            ) + &lambert("floor", [0.5; 3])
-                + &quad([-50.0, 0.0, 50.0], [100.0, 0.0, 0.0], [0.0, 0.0, -100.0], "floor")
-                + light;
-            basis(&scene_in(&text, dir.path())).term_image(0)[[0, 0, 0]] as f64
-        })
-        .collect();
-    let (x, y) = (a / c, b / c);
-    let e = 0.5
-        * (x / (1.0 + x * x).sqrt() * (y / (1.0 + x * x).sqrt()).atan()
-            + y / (1.0 + y * y).sqrt() * (x / (1.0 + y * y).sqrt()).atan());
-    assert_close("mesh rectangle", &values, 0.5 / std::f64::consts::PI * e);
+    let values = floor_radiance_in(light, 0.5, 256, 8, dir.path());
+    let want = 0.5 / std::f64::consts::PI * corner_irradiance(a, b, c);
+    assert_close("mesh rectangle", &values, want);
     // Seen from below, its front: radiance 1 in its term.
     let text = "[render]\nwidth = 4\nheight = 4\nspp = 4\n\n[camera]\nposition = [0.75, 0.0, 0.4]\nlook_at = [0.75, 1.2, 0.4]\nup = [0.0, 0.0, -1.0]\nfov_y = 20.0\n\n"
         .to_string()

@@ -118,3 +118,32 @@ impl Emitter {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Triangles of areas 1 and 3: u below 1/4 picks the first, rescaled over its share; a
+    /// degenerate triangle is dropped; no area at all is no mesh.
+    #[test]
+    fn a_mesh_picks_triangles_by_area() {
+        let small = [
+            Vec3::ZERO,
+            Vec3::new(2.0, 0.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+        ];
+        let large = [
+            Vec3::ZERO,
+            Vec3::new(6.0, 0.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+        ];
+        let flat = [Vec3::ZERO, Vec3::X, Vec3::X * 2.0];
+        let mesh = EmissiveMesh::new(vec![small, flat, large], false, None).unwrap();
+        assert_eq!((mesh.triangles.len(), mesh.area), (2, 4.0));
+        assert_eq!(mesh.pick(0.125), (0, 0.5));
+        assert_eq!(mesh.pick(0.625), (1, 0.5));
+        assert_eq!(mesh.pick(0.0).0, 0);
+        assert!(mesh.pick(0.999_999).1 < 1.0);
+        assert!(EmissiveMesh::new(vec![flat], false, None).is_none());
+    }
+}

@@ -39,6 +39,11 @@ impl<'a, R> Table<'a, R> {
     pub(crate) fn key(&self, k: &str) -> String {
         format!("{}.{k}", self.prefix)
     }
+
+    /// Where `value` is in the file, or the whole table where it is absent (a default).
+    pub(crate) fn span_of<T>(&self, value: &Option<S<T>>) -> Range<usize> {
+        value.as_ref().map_or(self.span.clone(), |v| v.span())
+    }
 }
 
 impl Check<'_> {

@@ -138,25 +138,15 @@ impl Check<'_> {
         // inner = outer is a hard-edged cone (glTF's ramp is then Δcos = 0.001 wide): what
         // Blender writes for a spot of blend 0.
         if inner > outer {
-            let span = t
-                .raw
-                .inner_cone
-                .as_ref()
-                .map_or(t.span.clone(), |v| v.span());
             return Err(self.error(
-                &span,
+                &t.span_of(&t.raw.inner_cone),
                 &t.key("inner_cone"),
                 format!("must be at most outer_cone ({outer}°), got {inner}°"),
             ));
         }
         if outer == 0.0 {
-            let span = t
-                .raw
-                .outer_cone
-                .as_ref()
-                .map_or(t.span.clone(), |v| v.span());
             return Err(self.error(
-                &span,
+                &t.span_of(&t.raw.outer_cone),
                 &t.key("outer_cone"),
                 "must be above 0 degrees (a cone of no width sends nothing)",
             ));

@@ -155,13 +155,8 @@ impl Check<'_> {
             Some(v) => self.color(v, &t.key("base_color"))?,
         };
         if base.max_element() > 1.0 {
-            let span = t
-                .raw
-                .base_color
-                .as_ref()
-                .map_or(t.span.clone(), |v| v.span());
             return Err(self.error(
-                &span,
+                &t.span_of(&t.raw.base_color),
                 &t.key("base_color"),
                 format!("must lie in [0, 1], got {base}"),
             ));
