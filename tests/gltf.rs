@@ -648,8 +648,10 @@ fn a_normal_map_bends_the_normal_as_the_closed_form() {
     let (red, green) = ([204u8, 128, 230], [128u8, 204, 230]);
     let decode = |t: [u8; 3]| Vec3::from_array(t.map(|c| 2.0 * c as f32 / 255.0 - 1.0)).as_dvec3();
     type Frame = [glam::DVec3; 3]; // T, B, N
+    // name, texel, the map's scale, a TANGENT for every vertex, the node, the expected frame
+    type Case = (&'static str, [u8; 3], f32, Option<[f32; 4]>, Value, Frame);
     let (x, y, z) = (glam::DVec3::X, glam::DVec3::Y, glam::DVec3::Z);
-    let cases: Vec<(&str, [u8; 3], f32, Option<[f32; 4]>, Value, Frame)> = vec![
+    let cases: Vec<Case> = vec![
         ("mikktspace, red", red, 1.0, None, json!({}), [x, y, z]),
         ("mikktspace, green", green, 1.0, None, json!({}), [x, y, z]),
         ("scale 0.5", red, 0.5, None, json!({}), [x, y, z]),
@@ -728,7 +730,9 @@ fn a_texture_transform_moves_the_lookup() {
     use relight::material::Brdf;
     let texels: [[u8; 3]; 4] = [[200, 50, 10], [10, 200, 50], [50, 10, 200], [128, 128, 128]];
     let material = json!({"baseColorFactor": [1.0, 1.0, 1.0, 1.0], "metallicFactor": 0.0, "roughnessFactor": 0.5});
-    let cases: Vec<(&str, Value, fn(usize, usize) -> usize)> = vec![
+    // The texel shown at (column, row) of the quad.
+    type Shown = fn(usize, usize) -> usize;
+    let cases: Vec<(&str, Value, Shown)> = vec![
         ("offset", json!({"offset": [0.5, 0.0]}), |c, r| {
             r * 2 + (1 - c)
         }),

@@ -37,7 +37,7 @@ pub enum Stream {
     Continue = 3,
     /// BRDF-sampled directions for `direct`'s environment estimate (MIS with the map's).
     EnvironmentBrdf = 4,
-    /// Points on an area light (one stream per light: [`light_sample`]).
+    /// Points on an area light (one stream per light: `light_sample`).
     AreaLight = 5,
     /// Directions for ambient occlusion.
     AmbientOcclusion = 6,
