@@ -484,3 +484,48 @@ fn a_mesh_light_is_its_triangles() {
     let info = relight::Plan::new(&scene_in(&text, dir.path())).to_string();
     assert!(info.contains("area light"), "{info}");
 }
+
+/// On a glossy surface an area light is estimated from a point on it and a BRDF direction,
+/// combined by MIS: unbiased, so a Blinn–Phong floor under a quad light equals the 512²
+/// midpoint quadrature of `∫ f(wo, wi) cosθ cosθ'/d² dA` over the light (f from the
+/// material itself; the quadrature is independent of any sampling). Tolerance: four standard
+/// errors of 8 seeds (the midpoint rule on this smooth integrand is far more accurate).
+#[test]
+fn a_glossy_surface_sees_an_area_light_without_bias() {
+    use relight::material::{Brdf, Frame};
+    let light = "[[light]]\nname = \"panel\"\ntype = \"quad\"\ncorner = [-0.2, 1.0, -0.7]\nu = [0.4, 0.0, 0.0]\nv = [0.0, 0.0, 0.4]\nradiance = 1.0\n\n";
+    let eye = glam::DVec3::new(0.0, 0.5, 1.0);
+    let text = |seed: u32| {
+        format!(
+            "[render]\nwidth = 1\nheight = 1\nspp = 256\nsampler = \"center\"\nseed = {seed}\n\n\
+             [camera]\nposition = [{:?}, {:?}, {:?}]\nlook_at = [0.0, 0.0, 0.0]\nfov_y = 1.0\n\n",
+            eye.x, eye.y, eye.z
+        ) + "[[material]]\nname = \"gloss\"\ntype = \"blinn_phong\"\ndiffuse = [0.1, 0.1, 0.1]\nspecular = [0.6, 0.6, 0.6]\nexponent = 60.0\n\n"
+            + &quad([-50.0, 0.0, 50.0], [100.0, 0.0, 0.0], [0.0, 0.0, -100.0], "gloss")
+            + light
+    };
+    let values: Vec<f64> = (0..8)
+        .map(|seed| basis(&scene(&text(seed))).term_image(0)[[0, 0, 0]] as f64)
+        .collect();
+    let scene0 = scene(&text(0));
+    let material = &scene0.materials[0].model;
+    let frame = Frame::from_normal(glam::Vec3::Y);
+    let wo = frame.local_from_world(eye.normalize().as_vec3());
+    let n = 512;
+    let mut sum = 0.0f64;
+    for i in 0..n {
+        for j in 0..n {
+            let q = glam::DVec3::new(
+                -0.2 + 0.4 * (i as f64 + 0.5) / n as f64,
+                1.0,
+                -0.7 + 0.4 * (j as f64 + 0.5) / n as f64,
+            );
+            let d2 = q.length_squared();
+            let wi = q / d2.sqrt();
+            let f = material.eval(wo, frame.local_from_world(wi.as_vec3()))[0] as f64;
+            sum += f * wi.y * wi.y / d2; // cosθ = cosθ' = wi.y (both planes horizontal)
+        }
+    }
+    let want = sum * 0.16 / (n * n) as f64; // the light's area
+    assert_close("glossy floor", &values, want);
+}

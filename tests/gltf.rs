@@ -648,7 +648,7 @@ fn a_normal_map_bends_the_normal_as_the_closed_form() {
     let (red, green) = ([204u8, 128, 230], [128u8, 204, 230]);
     let decode = |t: [u8; 3]| Vec3::from_array(t.map(|c| 2.0 * c as f32 / 255.0 - 1.0)).as_dvec3();
     type Frame = [glam::DVec3; 3]; // T, B, N
-    // name, texel, the map's scale, a TANGENT for every vertex, the node, the expected frame
+                                   // name, texel, the map's scale, a TANGENT for every vertex, the node, the expected frame
     type Case = (&'static str, [u8; 3], f32, Option<[f32; 4]>, Value, Frame);
     let (x, y, z) = (glam::DVec3::X, glam::DVec3::Y, glam::DVec3::Z);
     let cases: Vec<Case> = vec![

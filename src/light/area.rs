@@ -62,6 +62,33 @@ impl Emitter {
     }
 }
 
+impl Emitter {
+    /// The solid-angle pdf with which [`sample`](Self::sample) from `p` picks direction `wi`
+    /// that meets the emitter at `hit` (unit normal `normal` there, either side): d²/(|cos|·A)
+    /// for a quad, disk or mesh, 1/Ω for a sphere (0 from inside it).
+    pub fn pdf(&self, p: Vec3, wi: Vec3, hit: Vec3, normal: Vec3) -> f32 {
+        match *self {
+            Emitter::Sphere { center, radius } => {
+                let dc = super::length(center - p);
+                if dc <= radius {
+                    return 0.0;
+                }
+                let s2 = (radius / dc) * (radius / dc);
+                let one_minus_cos_max = s2 / (1.0 + (1.0 - s2).max(0.0).sqrt());
+                1.0 / (std::f32::consts::TAU * one_minus_cos_max)
+            }
+            _ => {
+                let d = super::length(hit - p);
+                let cosine = wi.dot(normal).abs();
+                if cosine == 0.0 {
+                    return 0.0;
+                }
+                d * d / (cosine * self.area())
+            }
+        }
+    }
+}
+
 /// A point `point` of a planar emitter with unit normal `n` and area `area`, seen from `p`.
 #[inline]
 fn planar(p: Vec3, point: Vec3, n: Vec3, area: f32, two_sided: bool) -> Option<Incident> {

@@ -7,7 +7,7 @@ use super::sampler::{light_sample, stream_sample, Stream};
 use super::{EnvironmentPlan, Estimator, TransferPath};
 use crate::environment::MapSampler;
 use crate::geometry::{offset_origin, SceneGeometry, SurfaceHit};
-use crate::light::{LightKind, Occlusion, SHADOW_SHORTENING};
+use crate::light::{Incident, LightKind, Occlusion, SHADOW_SHORTENING};
 use crate::lighting::EnvironmentSetting;
 use crate::material::{sample_cosine, Brdf, Frame, Material};
 use crate::scene::Scene;
@@ -124,8 +124,9 @@ impl ShadeContext<'_> {
         }
     }
 
-    /// The sample pair `estimator` uses at path vertex `depth` of sample `index` of pixel
-    /// `pixel`: an area light's point on its emitter (its own stream); other terms use none.
+    /// The sample pairs `estimator` uses at path vertex `depth` of sample `index` of pixel
+    /// `pixel`: an area light's point on its emitter and its BRDF direction (its own streams),
+    /// ambient occlusion's direction; other terms use none.
     #[inline]
     pub fn estimator_sample(
         &self,
@@ -133,38 +134,49 @@ impl ShadeContext<'_> {
         pixel: u32,
         index: u32,
         depth: u32,
-    ) -> (f32, f32) {
+    ) -> [(f32, f32); 2] {
+        let render = &self.scene.render;
         match estimator {
             Estimator::DirectLight { light }
                 if matches!(self.scene.lights[light].kind, LightKind::Area(_)) =>
             {
-                let render = &self.scene.render;
-                light_sample(render.sampler, render.seed, pixel, index, light, depth)
+                let u = |stream| {
+                    light_sample(
+                        render.sampler,
+                        render.seed,
+                        pixel,
+                        index,
+                        light,
+                        depth,
+                        stream,
+                    )
+                };
+                [u(Stream::AreaLight), u(Stream::AreaLightBrdf)]
             }
             Estimator::Ambient if self.scene.ambient.is_some_and(|a| a.occlusion.is_some()) => {
-                let render = &self.scene.render;
-                stream_sample(
+                let u = stream_sample(
                     render.sampler,
                     render.seed,
                     pixel,
                     index,
                     Stream::AmbientOcclusion,
                     depth,
-                )
+                );
+                [u, (0.5, 0.5)]
             }
-            _ => (0.5, 0.5),
+            _ => [(0.5, 0.5); 2],
         }
     }
 
     /// The radiance of one light or ambient term at a hit, seen along `wo` (towards the camera);
-    /// `u` is the term's sample pair ([`estimator_sample`](Self::estimator_sample)).
+    /// `u` are the term's sample pairs ([`estimator_sample`](Self::estimator_sample)).
     #[inline]
     pub fn estimate(
         &self,
         estimator: Estimator,
         hit: &SurfaceHit,
         wo: Vec3,
-        u: (f32, f32),
+        u: [(f32, f32); 2],
     ) -> Vec3 {
         let material = &*self.scene.materials[hit.material].at(hit.uv);
         match estimator {
@@ -173,7 +185,7 @@ impl ShadeContext<'_> {
                 Some(occlusion) => {
                     let mut sum = 0.0;
                     self.for_each_point(hit, wo, |point, weight| {
-                        sum += self.unoccluded_share(point, occlusion, u) * weight
+                        sum += self.unoccluded_share(point, occlusion, u[0]) * weight
                     });
                     material.ambient_albedo() * sum
                 }
@@ -182,7 +194,14 @@ impl ShadeContext<'_> {
                 let kind = &self.scene.lights[light].kind;
                 let mut sum = Vec3::ZERO;
                 self.for_each_point(hit, wo, |point, weight| {
-                    sum += self.direct_light(kind, material, point, u) * weight
+                    sum += match kind {
+                        // A glossy lobe sees a small emitter badly through points on it alone:
+                        // its own direction too, combined by MIS.
+                        LightKind::Area(emitter) if material.has_specular() => {
+                            self.area_light_mis(light, emitter, material, point, u)
+                        }
+                        _ => self.direct_light(kind, material, point, u[0]),
+                    } * weight
                 });
                 sum
             }
@@ -203,6 +222,57 @@ impl ShadeContext<'_> {
         }
     }
 
+    /// Area light `light` at a glossy point: one point on the emitter (`u[0]`) and one BRDF
+    /// direction (`u[1]`), each weighted by the balance heuristic (Veach 1997, §9.2) between
+    /// the emitter's solid-angle pdf and the BRDF's. The BRDF direction counts where its ray's
+    /// first hit is this light's emitting surface.
+    fn area_light_mis(
+        &self,
+        light: usize,
+        emitter: &crate::light::Emitter,
+        material: &Material,
+        point: &ShadingPoint,
+        u: [(f32, f32); 2],
+    ) -> Vec3 {
+        let frame = Frame::from_normal(point.shading_normal);
+        let wo_local = frame.local_from_world(point.wo);
+        let mut sum = Vec3::ZERO;
+        if let Some(incident) = emitter.sample(point.position, u[0]) {
+            let lit = self.lit_by(
+                &LightKind::Area(emitter.clone()),
+                material,
+                point,
+                &incident,
+            );
+            if lit != Vec3::ZERO {
+                let p_light = 1.0 / incident.irradiance;
+                let p_brdf = material.pdf(wo_local, frame.local_from_world(incident.wi));
+                sum += lit * (p_light / (p_light + p_brdf));
+            }
+        }
+        let Some((wi_local, throughput)) = material.sample(wo_local, u[1]) else {
+            return sum;
+        };
+        let wi = frame.world_from_local(wi_local);
+        let Some(origin) = point.shadow_origin(wi) else {
+            return sum;
+        };
+        let Some(hit) = self.geometry.closest(origin, wi) else {
+            return sum;
+        };
+        match hit.emitter {
+            Some(e) if e.light == light && e.emits => {
+                let p_light = emitter.pdf(point.position, wi, hit.position, hit.geometric_normal);
+                if p_light > 0.0 {
+                    let p_brdf = material.pdf(wo_local, wi_local);
+                    sum += throughput * (p_brdf / (p_brdf + p_light));
+                }
+            }
+            _ => {}
+        }
+        sum
+    }
+
     /// `f(wo, wi) · cosθi · E(d) · V` for a light at unit intensity (an area light: one
     /// sample of it, at `u`).
     #[inline]
@@ -213,9 +283,21 @@ impl ShadeContext<'_> {
         point: &ShadingPoint,
         u: (f32, f32),
     ) -> Vec3 {
-        let Some(incident) = kind.sample(point.position, u) else {
-            return Vec3::ZERO;
-        };
+        match kind.sample(point.position, u) {
+            Some(incident) => self.lit_by(kind, material, point, &incident),
+            None => Vec3::ZERO,
+        }
+    }
+
+    /// `f(wo, wi) · cosθi · E · V` for the light `kind` arriving as `incident`.
+    #[inline]
+    fn lit_by(
+        &self,
+        kind: &LightKind,
+        material: &Material,
+        point: &ShadingPoint,
+        incident: &Incident,
+    ) -> Vec3 {
         let Some(origin) = point.shadow_origin(incident.wi) else {
             return Vec3::ZERO;
         };

@@ -41,6 +41,8 @@ pub enum Stream {
     AreaLight = 5,
     /// Directions for ambient occlusion.
     AmbientOcclusion = 6,
+    /// BRDF directions towards an area light (MIS with its points; one stream per light).
+    AreaLightBrdf = 7,
 }
 
 /// A 2D point in [0, 1)² for sample `sample` of pixel `pixel` in estimator stream `stream` at
@@ -61,7 +63,8 @@ pub fn stream_sample(
     sample_2d(sampler, s, sample)
 }
 
-/// [`stream_sample`] for area light `light`'s own stream: its points on the emitter.
+/// [`stream_sample`] for area light `light`'s own `stream` (`AreaLight`: its points on the
+/// emitter; `AreaLightBrdf`: the BRDF's directions towards it).
 #[inline]
 pub fn light_sample(
     sampler: PixelSampler,
@@ -70,8 +73,9 @@ pub fn light_sample(
     sample: u32,
     light: usize,
     depth: u32,
+    stream: Stream,
 ) -> (f32, f32) {
-    let stream = hash(Stream::AreaLight as u32 + (depth << 8)) ^ hash(!(light as u32));
+    let stream = hash(stream as u32 + (depth << 8)) ^ hash(!(light as u32));
     sample_2d(sampler, hash(pixel_seed(seed, pixel) ^ stream), sample)
 }
 
