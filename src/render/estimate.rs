@@ -198,7 +198,7 @@ impl ShadeContext<'_> {
                         // A glossy lobe sees a small emitter badly through points on it alone:
                         // its own direction too, combined by MIS.
                         LightKind::Area(emitter) if material.has_specular() => {
-                            self.area_light_mis(light, emitter, material, point, u)
+                            self.area_light_mis(light, kind, emitter, material, point, u)
                         }
                         _ => self.direct_light(kind, material, point, u[0]),
                     } * weight
@@ -225,10 +225,11 @@ impl ShadeContext<'_> {
     /// Area light `light` at a glossy point: one point on the emitter (`u[0]`) and one BRDF
     /// direction (`u[1]`), each weighted by the balance heuristic (Veach 1997, §9.2) between
     /// the emitter's solid-angle pdf and the BRDF's. The BRDF direction counts where its ray's
-    /// first hit is this light's emitting surface.
+    /// first hit is this light's emitting surface. `kind` is the light, `LightKind::Area(emitter)`.
     fn area_light_mis(
         &self,
         light: usize,
+        kind: &LightKind,
         emitter: &crate::light::Emitter,
         material: &Material,
         point: &ShadingPoint,
@@ -238,12 +239,7 @@ impl ShadeContext<'_> {
         let wo_local = frame.local_from_world(point.wo);
         let mut sum = Vec3::ZERO;
         if let Some(incident) = emitter.sample(point.position, u[0]) {
-            let lit = self.lit_by(
-                &LightKind::Area(emitter.clone()),
-                material,
-                point,
-                &incident,
-            );
+            let lit = self.lit_by(kind, material, point, &incident);
             if lit != Vec3::ZERO {
                 let p_light = 1.0 / incident.irradiance;
                 let p_brdf = material.pdf(wo_local, frame.local_from_world(incident.wi));
