@@ -146,18 +146,14 @@ impl Lighting {
                 self.error(&change.span(), "ambient", "the basis has no ambient term")
             })?;
             let change = change.get_ref();
-            for (key, value) in [
-                ("occlusion", &change.occlusion),
-                ("occlusion_distance", &change.occlusion_distance),
-            ] {
-                if let Some(v) = value {
-                    return Err(self.error(
-                        &v.span(),
-                        &format!("ambient.{key}"),
-                        format!("changing the ambient {key} needs a re-render (`relight render`)"),
-                    ));
-                }
-            }
+            self.refuse_rerender(
+                "ambient",
+                "the ambient",
+                &[
+                    ("occlusion", &change.occlusion),
+                    ("occlusion_distance", &change.occlusion_distance),
+                ],
+            )?;
             if let Some(c) = &change.color {
                 ambient.color = self.check().color(c, "ambient.color")?;
             }
@@ -199,6 +195,24 @@ impl Lighting {
         })
     }
 
+    /// An error at the first of `keys` (named `prefix.<key>`) the file gives: each is part of
+    /// the basis (`whose` it is: "a light's", "the ambient"), so changing it needs a re-render.
+    fn refuse_rerender(
+        &self,
+        prefix: &str,
+        whose: &str,
+        keys: &[(&str, &Option<Spanned<toml::Value>>)],
+    ) -> Result<()> {
+        match keys.iter().find_map(|(k, v)| v.as_ref().map(|v| (k, v))) {
+            Some((key, v)) => Err(self.error(
+                &v.span(),
+                &format!("{prefix}.{key}"),
+                format!("changing {whose} {key} needs a re-render (`relight render`)"),
+            )),
+            None => Ok(()),
+        }
+    }
+
     /// Applies `[light.<name>]` (keys named `prefix.<key>`) to `light`: its scale key (by
     /// type), colour and switch; keys that need a re-render are errors.
     fn apply_light(
@@ -207,28 +221,24 @@ impl Lighting {
         prefix: &str,
         light: &mut LightSetting,
     ) -> Result<()> {
-        for (key, value) in [
-            ("position", &change.position),
-            ("direction", &change.direction),
-            ("attenuation", &change.attenuation),
-            ("range", &change.range),
-            ("inner_cone", &change.inner_cone),
-            ("outer_cone", &change.outer_cone),
-            ("corner", &change.corner),
-            ("u", &change.u),
-            ("v", &change.v),
-            ("radius", &change.radius),
-            ("two_sided", &change.two_sided),
-            ("type", &change.kind),
-        ] {
-            if let Some(v) = value {
-                return Err(self.error(
-                    &v.span(),
-                    &format!("{prefix}.{key}"),
-                    format!("changing a light's {key} needs a re-render (`relight render`)"),
-                ));
-            }
-        }
+        self.refuse_rerender(
+            prefix,
+            "a light's",
+            &[
+                ("position", &change.position),
+                ("direction", &change.direction),
+                ("attenuation", &change.attenuation),
+                ("range", &change.range),
+                ("inner_cone", &change.inner_cone),
+                ("outer_cone", &change.outer_cone),
+                ("corner", &change.corner),
+                ("u", &change.u),
+                ("v", &change.v),
+                ("radius", &change.radius),
+                ("two_sided", &change.two_sided),
+                ("type", &change.kind),
+            ],
+        )?;
         let scales = [
             ("intensity", &change.intensity),
             ("irradiance", &change.irradiance),
