@@ -1,5 +1,6 @@
 //! Superposition and homogeneity, as properties over random small scenes (proptest, 256 cases
-//! each): random spheres of Lambert and Phong materials on a ground plane, 1–4 point and
+//! each): random spheres of Lambert, Phong and subsurface (dipole, optionally coated)
+//! materials on a ground plane, 1–4 point and
 //! directional lights with random attenuation, an optional ambient term.
 
 mod common;
@@ -13,6 +14,8 @@ use relight::{render_direct, BasisSet, NoProgress, Plan, Scene};
 enum MaterialSpec {
     Lambert([f32; 3]),
     Phong([f32; 3], [f32; 3], f32),
+    /// A preset of the paper's table (by index), millimetres per unit, a coat's roughness.
+    Subsurface(usize, f32, Option<f32>),
 }
 
 #[derive(Clone, Debug)]
@@ -41,6 +44,8 @@ fn material() -> impl Strategy<Value = MaterialSpec> {
         rgb(0.0, 1.0).prop_map(MaterialSpec::Lambert),
         (rgb(0.0, 0.6), rgb(0.0, 0.4), 1.0f32..200.0)
             .prop_map(|(d, s, n)| MaterialSpec::Phong(d, s, n)),
+        (0usize..12, 1.0f32..100.0, prop::option::of(0.05f32..0.5))
+            .prop_map(|(p, s, c)| MaterialSpec::Subsurface(p, s, c)),
     ]
 }
 
@@ -102,6 +107,12 @@ fn build(spec: &SceneSpec) -> Scene {
         text += &match *m {
             MaterialSpec::Lambert(a) => lambert(&format!("m{i}"), a),
             MaterialSpec::Phong(d, s, n) => phong(&format!("m{i}"), d, s, n),
+            MaterialSpec::Subsurface(p, scale, coat) => subsurface(
+                &format!("m{i}"),
+                relight::material::subsurface::PRESETS[p].name,
+                scale,
+                coat,
+            ),
         };
     }
     text += &ground(-1.0, "m0");
@@ -200,7 +211,10 @@ proptest! {
     /// relight(w1 + w2) = relight(w1) + relight(w2) within the rounding bound.
     /// Bound: each relight of K terms errs by at most γ_K · Σ|w B| (γ_K = K·u/(1 − K·u) ≤ 1.01·K·u
     /// here), forming w1 + w2 in f32 adds u · Σ|w1 + w2||B|, and the final sum R1 + R2 one more
-    /// u · |R1 + R2|. All are ≤ (2K + 3)·1.01·u · Σ_k (|w1_k| + |w2_k|)|B_k|.
+    /// u · |R1 + R2|. All are ≤ (2K + 3)·1.01·u · Σ_k (|w1_k| + |w2_k|)|B_k|. A product that
+    /// lands among the subnormals errs absolutely instead, by at most 2⁻¹⁵⁰ (half the smallest
+    /// subnormal; sums of subnormals are exact): 3K products, so 3K·2⁻¹⁵⁰ more. (Subsurface
+    /// light far along the dipole's tail is that small.)
     #[test]
     fn superposition_of_weights_within_rounding_bound(
         (spec, w1, w2) in scene_spec().prop_flat_map(|s| {
@@ -214,7 +228,7 @@ proptest! {
         let k = basis.terms.len() as f64;
         let scale = magnitude(&basis, &[&w1, &w2]);
         for i in 0..r12.len() {
-            let bound = (2.0 * k + 3.0) * 1.01 * U * scale[i];
+            let bound = (2.0 * k + 3.0) * 1.01 * U * scale[i] + 3.0 * k * 2f64.powi(-150);
             let err = (r12[i] as f64 - (r1[i] + r2[i]) as f64).abs();
             prop_assert!(err <= bound, "float {}: {} vs {} + {} (err {:e} > bound {:e})", i, r12[i], r1[i], r2[i], err, bound);
         }

@@ -10,6 +10,9 @@ use glam::{Vec3, Vec3A};
 use obvhs::{bvh2::Bvh2, ray::Ray, ray::RayHit, BvhBuildParams};
 use std::time::Duration;
 
+/// The most hits [`SceneGeometry::probe`] reports along one segment.
+pub const MAX_PROBE_HITS: usize = 8;
+
 /// The scene's primitives in BVH order and the BVH over them.
 pub struct SceneGeometry {
     primitives: Vec<Placed>,
@@ -143,6 +146,58 @@ impl SceneGeometry {
         let placed = &self.primitives[hit.primitive_id as usize];
         let local = placed.primitive.local_hit(origin, direction, hit.t);
         Some(self.surface_hit(placed, &local, origin, -direction))
+    }
+
+    /// Calls `each` with every surface of material `material` that the segment from `start`
+    /// along unit `direction`, of length `length`, crosses, in order, at most
+    /// [`MAX_PROBE_HITS`] of them. Each hit keeps its surface's own orientation (outward for a
+    /// sphere; by the winding for triangles and quads), not turned towards the segment:
+    /// subsurface scattering needs the side light enters from.
+    pub fn probe(
+        &self,
+        start: Vec3,
+        direction: Vec3,
+        length: f32,
+        material: usize,
+        mut each: impl FnMut(SurfaceHit),
+    ) {
+        let Some(bvh) = &self.bvh else {
+            return;
+        };
+        let (mut origin, mut left) = (start, length);
+        let (mut previous, mut reported): (Option<Vec3>, usize) = (None, 0);
+        // Other surfaces on the way are stepped over too, within a bound on the work.
+        for _ in 0..MAX_PROBE_HITS * 4 {
+            let mut hit = RayHit::none();
+            let found = bvh.ray_traverse(make_ray(origin, direction, left), &mut hit, |ray, id| {
+                self.primitives[id].primitive.intersect(ray)
+            });
+            if !found {
+                return;
+            }
+            let placed = &self.primitives[hit.primitive_id as usize];
+            let local = placed.primitive.local_hit(origin, direction, hit.t);
+            let step = local.error_scale.max(local.position.abs().max_element()) / 65536.0;
+            // The same surface met again from just past it (a grazing segment) is not a second hit.
+            let again = previous.is_some_and(|p| p.distance(local.position) <= 4.0 * step);
+            let ours = self
+                .shapes
+                .get(placed.shape as usize)
+                .is_some_and(|s| s.material == material);
+            if ours && !again {
+                each(self.surface_hit(placed, &local, origin, local.normal));
+                reported += 1;
+                if reported == MAX_PROBE_HITS {
+                    return;
+                }
+            }
+            previous = Some(local.position);
+            left -= hit.t + step;
+            if left <= 0.0 {
+                return;
+            }
+            origin = local.position + direction * step;
+        }
     }
 
     /// Whether the segment from `origin` along unit `direction` up to `distance` is free.

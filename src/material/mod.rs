@@ -8,7 +8,8 @@
 //! The models: [`Lambert`], [`Phong`], [`BlinnPhong`], [`TorranceSparrow`] (microfacets: Beckmann
 //! or GGX, Smith or V-groove masking, conductor or dielectric Fresnel, optional diffuse base) and
 //! [`Measured`] (MERL tables), and the perfect [`Mirror`] (a delta: paths reflect on, see
-//! `render/path.rs`). Each file opens with its formula, parameters and paper. Phong and Blinn–Phong
+//! `render/path.rs`), and [`Subsurface`] (the dipole BSSRDF: the light that enters and leaves
+//! elsewhere is the renderer's, see `render/subsurface.rs`). Each file opens with its formula, parameters and paper. Phong and Blinn–Phong
 //! share their diffuse base and lobe-or-cosine mixture sampling (`diffuse_lobe.rs`).
 
 mod blinn_phong;
@@ -21,6 +22,7 @@ pub mod microfacet;
 mod mirror;
 mod pbr;
 mod phong;
+pub mod subsurface;
 mod torrance_sparrow;
 
 pub use crate::image::texture::Texture;
@@ -33,6 +35,7 @@ pub use microfacet::{Distribution, Masking};
 pub use mirror::Mirror;
 pub use pbr::{metallic_roughness, GltfPbr, PbrMaps};
 pub use phong::Phong;
+pub use subsurface::{Subsurface, SubsurfaceEntry};
 pub use torrance_sparrow::{TorranceSparrow, TorranceSparrowParams, MIN_ALPHA};
 
 use glam::Vec3;
@@ -143,6 +146,9 @@ pub enum Material {
     GltfPbr(GltfPbr),
     Measured(Measured),
     Mirror(Mirror),
+    Subsurface(Subsurface),
+    /// Where light enters a [`Subsurface`] surface (the renderer's, never in a scene file).
+    SubsurfaceEntry(SubsurfaceEntry),
 }
 
 /// Applies `$body` to the model inside any [`Material`]: the one place that lists the variants
@@ -157,6 +163,8 @@ macro_rules! each_model {
             Material::GltfPbr($m) => $body,
             Material::Measured($m) => $body,
             Material::Mirror($m) => $body,
+            Material::Subsurface($m) => $body,
+            Material::SubsurfaceEntry($m) => $body,
         }
     };
 }
@@ -172,6 +180,8 @@ impl Material {
             Material::GltfPbr(_) => "gltf_pbr",
             Material::Measured(_) => "measured",
             Material::Mirror(_) => "mirror",
+            Material::Subsurface(_) => "subsurface",
+            Material::SubsurfaceEntry(_) => "subsurface_entry",
         }
     }
 }

@@ -10,6 +10,7 @@ use crate::basis::{Background, BasisMeta, BasisSet};
 use crate::error::{Error, Result};
 use crate::geometry::{SceneGeometry, SurfaceHit};
 use crate::image::buffer;
+use crate::material::Material;
 use crate::scene::Scene;
 use crate::sh::eval_into;
 use glam::{DVec3, Vec3};
@@ -177,6 +178,7 @@ impl<'a> TermRenderer<'a> {
             }
             PathEvent::Vertex {
                 hit,
+                material,
                 wo,
                 throughput,
                 depth,
@@ -187,10 +189,10 @@ impl<'a> TermRenderer<'a> {
                         .estimator_sample(estimator, id.pixel, id.index, depth);
                     add(
                         sum,
-                        throughput * self.context.estimate(estimator, hit, wo, u),
+                        throughput * self.context.estimate(estimator, hit, material, wo, u),
                     );
                 }
-                self.sh_vertex(pixel, id, hit, wo, throughput, depth);
+                self.sh_vertex(pixel, id, (hit, material), wo, throughput, depth);
             }
         }
     }
@@ -216,7 +218,7 @@ impl<'a> TermRenderer<'a> {
         &self,
         pixel: &mut PixelSums,
         id: SampleId,
-        hit: &SurfaceHit,
+        (hit, material): (&SurfaceHit, &Material),
         wo: Vec3,
         throughput: Vec3,
         depth: u32,
@@ -234,8 +236,15 @@ impl<'a> TermRenderer<'a> {
             Stream::ShTransfer,
             depth,
         );
-        self.context
-            .estimate_sh(transfer, hit, wo, u, &mut pixel.scratch, &mut pixel.sh);
+        self.context.estimate_sh(
+            transfer,
+            hit,
+            material,
+            wo,
+            u,
+            &mut pixel.scratch,
+            &mut pixel.sh,
+        );
         for (sum, v) in pixel.sums[self.sh_range.clone()].iter_mut().zip(&pixel.sh) {
             add(sum, throughput * *v);
         }

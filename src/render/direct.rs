@@ -16,6 +16,7 @@ use crate::error::Result;
 use crate::geometry::{SceneGeometry, SurfaceHit};
 use crate::image::Image;
 use crate::lighting::Rig;
+use crate::material::Material;
 use crate::scene::Scene;
 use glam::Vec3;
 
@@ -109,10 +110,11 @@ impl DirectRenderer<'_> {
                 }
                 PathEvent::Vertex {
                     hit,
+                    material,
                     wo,
                     throughput,
                     depth,
-                } => self.vertex(&mut sum, id, hit, wo, throughput, depth),
+                } => self.vertex(&mut sum, id, (hit, material), wo, throughput, depth),
                 // The emitter's own radiance, at its weight (a light not lit is not listed).
                 PathEvent::Emission { light, throughput } => {
                     let lit = self
@@ -139,7 +141,7 @@ impl DirectRenderer<'_> {
         &self,
         sum: &mut [f64; 3],
         id: SampleId,
-        hit: &SurfaceHit,
+        (hit, material): (&SurfaceHit, &Material),
         wo: Vec3,
         throughput: Vec3,
         depth: u32,
@@ -149,7 +151,7 @@ impl DirectRenderer<'_> {
             let u = self
                 .context
                 .estimator_sample(estimator, id.pixel, id.index, depth);
-            let v = throughput * self.context.estimate(estimator, hit, wo, u);
+            let v = throughput * self.context.estimate(estimator, hit, material, wo, u);
             for c in 0..3 {
                 sum[c] += weight[c] as f64 * v[c] as f64;
             }
@@ -167,9 +169,15 @@ impl DirectRenderer<'_> {
                 )
             };
             let (u_light, u_brdf) = (u(Stream::EnvironmentLight), u(Stream::EnvironmentBrdf));
-            let v = self
-                .context
-                .estimate_environment(env, self.shadows, hit, wo, u_light, u_brdf);
+            let v = self.context.estimate_environment(
+                env,
+                self.shadows,
+                hit,
+                material,
+                wo,
+                u_light,
+                u_brdf,
+            );
             add(sum, throughput * v);
         }
     }

@@ -168,17 +168,17 @@ impl ShadeContext<'_> {
         }
     }
 
-    /// The radiance of one light or ambient term at a hit, seen along `wo` (towards the camera);
-    /// `u` are the term's sample pairs ([`estimator_sample`](Self::estimator_sample)).
+    /// The radiance of one light or ambient term at a hit shaded as `material`, seen along `wo`
+    /// (towards the camera); `u` are the term's sample pairs ([`estimator_sample`](Self::estimator_sample)).
     #[inline]
     pub fn estimate(
         &self,
         estimator: Estimator,
         hit: &SurfaceHit,
+        material: &Material,
         wo: Vec3,
         u: [(f32, f32); 2],
     ) -> Vec3 {
-        let material = &*self.scene.materials[hit.material].at(hit.uv);
         match estimator {
             Estimator::Ambient => match self.scene.ambient.and_then(|a| a.occlusion) {
                 None => material.ambient_albedo(),
@@ -348,12 +348,12 @@ impl ShadeContext<'_> {
         &self,
         transfer: &ShTransfer,
         hit: &SurfaceHit,
+        material: &Material,
         wo: Vec3,
         u: (f32, f32),
         y: &mut [f32],
         out: &mut [Vec3],
     ) {
-        let material = &*self.scene.materials[hit.material].at(hit.uv);
         let path = transfer.paths[hit.material];
         self.for_each_point(hit, wo, |point, weight| {
             if path == TransferPath::ClosedForm {
@@ -394,11 +394,11 @@ impl ShadeContext<'_> {
         light: &EnvironmentLight,
         shadows: bool,
         hit: &SurfaceHit,
+        material: &Material,
         wo: Vec3,
         u_light: (f32, f32),
         u_brdf: (f32, f32),
     ) -> Vec3 {
-        let material = &*self.scene.materials[hit.material].at(hit.uv);
         let rotation = light.setting.rotation;
         let light_pdf = |wi: Vec3| light.sampler.pdf(rotation.transpose() * wi);
         let (local_direction, map_pdf, map_radiance) = light.sampler.sample(u_light.0, u_light.1);

@@ -8,12 +8,13 @@ mod path;
 mod plan;
 mod progress;
 mod sampler;
+mod subsurface;
 
 pub use basis_render::render_basis;
 pub use direct::render_direct;
 pub use plan::{EnvironmentPlan, Estimator, Features, Plan, TermPlan, TransferPath};
 pub use progress::{NoProgress, Progress};
-pub use sampler::{pixel_offset, stream_sample, Stream};
+pub use sampler::{pixel_offset, stream_sample, Stream, ENTRY_DEPTH};
 
 /// The most worker threads accepted: far more than any machine's cores (each thread is an OS
 /// thread with its own stack; 100000 of them exhaust the system before any work starts).

@@ -16,9 +16,10 @@
 //! mirror it is light that vertex's transfer saw as blocked by the mirror.
 
 use super::estimate::ShadeContext;
-use super::{stream_sample, Stream};
+use super::subsurface::sample_entry;
+use super::{stream_sample, Stream, ENTRY_DEPTH};
 use crate::geometry::{offset_origin, SurfaceHit};
-use crate::material::{Brdf, Frame, Material};
+use crate::material::{Brdf, Frame, Material, Subsurface};
 use glam::Vec3;
 
 /// What a path meets, in order.
@@ -27,6 +28,9 @@ pub(super) enum PathEvent<'a> {
     /// the shaded vertices before this one (0: the first surface the camera sees, past mirrors).
     Vertex {
         hit: &'a SurfaceHit,
+        /// The model to shade with: the hit's material, or where light enters a translucent
+        /// surface, the entry pseudo-surface.
+        material: &'a Material,
         wo: Vec3,
         throughput: Vec3,
         depth: u32,
@@ -92,23 +96,59 @@ pub(super) fn trace_path(
             return;
         }
         let material = &*context.scene.materials[h.material].at(h.uv);
-        let next = match material.delta_reflectance() {
+        let (weight, next_direction, from) = match material.delta_reflectance() {
             Some(reflectance) => {
                 since_shaded_mirrors += 1;
-                (reflectance, mirror(direction, h.shading_normal))
+                (reflectance, mirror(direction, h.shading_normal), h)
             }
             None => {
                 let wo = -direction;
-                visit(PathEvent::Vertex {
-                    hit: &h,
-                    wo,
-                    throughput,
-                    depth,
-                });
+                let shaded = match material {
+                    Material::Subsurface(s) => subsurface_vertex(
+                        context,
+                        id,
+                        &h,
+                        (material, s),
+                        wo,
+                        throughput,
+                        depth,
+                        &mut visit,
+                    ),
+                    _ => {
+                        visit(PathEvent::Vertex {
+                            hit: &h,
+                            material,
+                            wo,
+                            throughput,
+                            depth,
+                        });
+                        Shaded::Surface
+                    }
+                };
                 if bounces == render.max_bounces {
                     return;
                 }
-                let Some(next) = continuation(context, id, &h, material, wo, depth) else {
+                let next = match shaded {
+                    Shaded::Surface => continuation(context, id, &h, material, wo, depth)
+                        .map(|(weight, direction)| (weight, direction, h)),
+                    Shaded::Entry {
+                        entry,
+                        material,
+                        weight,
+                    } => continuation(
+                        context,
+                        id,
+                        &entry,
+                        &material,
+                        entry.shading_normal,
+                        depth + ENTRY_DEPTH,
+                    )
+                    .map(|(w, direction)| (w * weight, direction, entry)),
+                    Shaded::Coat { weight } => continuation(context, id, &h, material, wo, depth)
+                        .map(|(w, direction)| (w * weight, direction, h)),
+                    Shaded::Nothing => None,
+                };
+                let Some(next) = next else {
                     return;
                 };
                 (depth, since_shaded_mirrors) = (depth + 1, 0);
@@ -117,13 +157,90 @@ pub(super) fn trace_path(
         };
         // A direction below the geometric surface (possible where shading normals are
         // interpolated) cannot leave it: the path ends.
-        if next.1.dot(h.geometric_normal) <= 0.0 || next.0 == Vec3::ZERO {
+        if next_direction.dot(from.geometric_normal) <= 0.0 || weight == Vec3::ZERO {
             return;
         }
-        throughput *= next.0;
-        direction = next.1;
-        let origin = offset_origin(h.position, h.geometric_normal, h.error_scale);
+        throughput *= weight;
+        direction = next_direction;
+        let origin = offset_origin(from.position, from.geometric_normal, from.error_scale);
         hit = context.geometry.closest(origin, direction);
+    }
+}
+
+/// How a shaded vertex's path may go on.
+enum Shaded {
+    /// From the surface, by its material's sample.
+    Surface,
+    /// From where light entered a translucent surface, times `weight` (the subsurface step's).
+    Entry {
+        entry: SurfaceHit,
+        material: Material,
+        weight: Vec3,
+    },
+    /// From a translucent surface's coat, times `weight` (2: the coin that chose it).
+    Coat { weight: Vec3 },
+    /// Not at all.
+    Nothing,
+}
+
+/// A translucent surface at `h` (`material`, which is `s`): its coat (if any) shaded as a vertex, then the point where
+/// light enters below it (`render/subsurface.rs`) shaded as a vertex of its own, with the
+/// subsurface weight in its throughput. The path goes on from one of the two: from inside
+/// without a coat, else by a fair coin (`Stream::SubsurfaceBranch`).
+#[allow(clippy::too_many_arguments)]
+fn subsurface_vertex(
+    context: &ShadeContext,
+    id: SampleId,
+    h: &SurfaceHit,
+    (material, s): (&Material, &Subsurface),
+    wo: Vec3,
+    throughput: Vec3,
+    depth: u32,
+    visit: &mut impl FnMut(PathEvent),
+) -> Shaded {
+    let coated = s.coat.is_some();
+    if coated {
+        visit(PathEvent::Vertex {
+            hit: h,
+            material,
+            wo,
+            throughput,
+            depth,
+        });
+    }
+    let entry = sample_entry(context, id, h, s, wo, depth).map(|e| {
+        let material = Material::SubsurfaceEntry(s.entry());
+        visit(PathEvent::Vertex {
+            hit: &e.hit,
+            material: &material,
+            wo: e.hit.shading_normal,
+            throughput: throughput * e.weight,
+            depth: depth + ENTRY_DEPTH,
+        });
+        (e, material)
+    });
+    let render = &context.scene.render;
+    let inside = !coated
+        || stream_sample(
+            render.sampler,
+            render.seed,
+            id.pixel,
+            id.index,
+            Stream::SubsurfaceBranch,
+            depth,
+        )
+        .0 < 0.5;
+    let coin = if coated { 2.0 } else { 1.0 };
+    match (inside, entry) {
+        (true, Some((e, material))) => Shaded::Entry {
+            entry: e.hit,
+            material,
+            weight: e.weight * coin,
+        },
+        (true, None) => Shaded::Nothing,
+        (false, _) => Shaded::Coat {
+            weight: Vec3::splat(coin),
+        },
     }
 }
 

@@ -43,7 +43,17 @@ pub enum Stream {
     AmbientOcclusion = 6,
     /// BRDF directions towards an area light (MIS with its points; one stream per light).
     AreaLightBrdf = 7,
+    /// The probe of the subsurface step: its axis and channel, and which hit on it.
+    SubsurfaceChoice = 8,
+    /// The probe's radius and angle about its axis.
+    SubsurfaceRadius = 9,
+    /// Whether a coated translucent surface's path goes on from its coat or from inside.
+    SubsurfaceBranch = 10,
 }
+
+/// What is added to a vertex's depth for the point where light enters below it (the
+/// subsurface step), so that the entry point's estimators draw their own sequences.
+pub const ENTRY_DEPTH: u32 = 1 << 16;
 
 /// A 2D point in [0, 1)² for sample `sample` of pixel `pixel` in estimator stream `stream` at
 /// path vertex `depth` (0: where the camera ray lands), seeded from (scene seed, pixel, stream,

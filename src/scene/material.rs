@@ -3,15 +3,17 @@
 use super::check::{present, Check, Present, Table};
 use super::raw::{RawMaterial, Vec3Raw, S};
 use crate::error::Result;
+use crate::material::subsurface::{find_preset, PRESETS, PRESET_IOR};
 use crate::material::{
     metallic_roughness, BlinnPhong, Distribution, Fresnel, Lambert, Masking, Material, Measured,
-    Mirror, NamedMaterial, Phong, TorranceSparrow, TorranceSparrowParams, MIN_ALPHA,
+    Mirror, NamedMaterial, Phong, Subsurface, TorranceSparrow, TorranceSparrowParams, MIN_ALPHA,
 };
 use glam::Vec3;
 use std::path::Path;
 
 /// The material types, for the `unknown material type` message.
-const TYPES: &str = "lambert, phong, blinn_phong, torrance_sparrow, gltf_pbr, measured, mirror";
+const TYPES: &str =
+    "lambert, phong, blinn_phong, torrance_sparrow, gltf_pbr, measured, mirror, subsurface";
 
 /// Default `alpha` of a `torrance_sparrow` material (Mitsuba 3's default).
 const DEFAULT_ALPHA: f64 = 0.1;
@@ -19,7 +21,7 @@ const DEFAULT_ALPHA: f64 = 0.1;
 type MaterialTable<'a> = Table<'a, RawMaterial>;
 
 /// The keys present in a material table, for [`Check::only`].
-fn keys(m: &RawMaterial) -> [Option<Present>; 19] {
+fn keys(m: &RawMaterial) -> [Option<Present>; 23] {
     [
         present("name", &m.name),
         present("type", &m.kind),
@@ -40,6 +42,10 @@ fn keys(m: &RawMaterial) -> [Option<Present>; 19] {
         present("base_color", &m.base_color),
         present("metallic", &m.metallic),
         present("roughness", &m.roughness),
+        present("preset", &m.preset),
+        present("sigma_s_prime", &m.sigma_s_prime),
+        present("sigma_a", &m.sigma_a),
+        present("scale", &m.scale),
     ]
 }
 
@@ -61,6 +67,14 @@ fn type_keys(kind: &str) -> Option<&'static [&'static str]> {
         "gltf_pbr" => &["base_color", "metallic", "roughness"],
         "measured" => &["file"],
         "mirror" => &["reflectance"],
+        "subsurface" => &[
+            "preset",
+            "sigma_s_prime",
+            "sigma_a",
+            "ior",
+            "scale",
+            "alpha",
+        ],
         _ => return None,
     })
 }
@@ -112,6 +126,7 @@ impl Check<'_> {
             "mirror" => Material::Mirror(Mirror {
                 reflectance: self.required_color(t, &m.reflectance, "reflectance")?,
             }),
+            "subsurface" => Material::Subsurface(self.subsurface(t)?),
             _ => Material::Measured(self.measured(t, base)?),
         })
     }
@@ -169,6 +184,91 @@ impl Check<'_> {
         let metallic = fraction(&t.raw.metallic, "metallic")?;
         let roughness = fraction(&t.raw.roughness, "roughness")?;
         Ok(metallic_roughness(base, metallic, roughness))
+    }
+
+    /// `subsurface`: a `preset` (Jensen et al. 2001's measured media) or both `sigma_s_prime`
+    /// and `sigma_a` (mm⁻¹), `ior` (default 1.3), `scale` (mm per scene unit, default 1) and,
+    /// with `alpha`, a GGX dielectric coat of that roughness.
+    fn subsurface(&self, t: &MaterialTable) -> Result<Subsurface> {
+        let m = t.raw;
+        let (sigma_s_prime, sigma_a) = match (&m.preset, &m.sigma_s_prime, &m.sigma_a) {
+            (Some(p), None, None) => {
+                let Some(preset) = find_preset(p.get_ref()) else {
+                    let names: Vec<_> = PRESETS.iter().map(|p| p.name).collect();
+                    return Err(self.error(
+                        &p.span(),
+                        &t.key("preset"),
+                        format!("unknown preset '{}' ({})", p.get_ref(), names.join(", ")),
+                    ));
+                };
+                (
+                    Vec3::from(preset.sigma_s_prime),
+                    Vec3::from(preset.sigma_a),
+                )
+            }
+            (None, Some(s), Some(a)) => {
+                let what = "coefficients (mm⁻¹)";
+                let s_value = self.non_negative_vec3(s, &t.key("sigma_s_prime"), what)?;
+                let a_value = self.non_negative_vec3(a, &t.key("sigma_a"), what)?;
+                if (s_value + a_value).min_element() <= 0.0 {
+                    return Err(self.error(
+                        &s.span(),
+                        &t.key("sigma_s_prime"),
+                        "sigma_s_prime + sigma_a must be positive in every channel (a medium that neither scatters nor absorbs has no profile)",
+                    ));
+                }
+                (s_value, a_value)
+            }
+            (Some(p), _, _) => {
+                return Err(self.error(
+                    &p.span(),
+                    &t.key("preset"),
+                    "give either a `preset` or `sigma_s_prime` and `sigma_a`, not both",
+                ))
+            }
+            (None, None, _) => {
+                return Err(self.error(
+                    &t.span,
+                    &t.key("sigma_s_prime"),
+                    "missing required key: a subsurface material needs a `preset` or `sigma_s_prime` and `sigma_a`",
+                ))
+            }
+            (None, Some(_), None) => {
+                return Err(self.error(
+                    &t.span,
+                    &t.key("sigma_a"),
+                    "missing required key: `sigma_s_prime` needs `sigma_a` beside it",
+                ))
+            }
+        };
+        let positive = |v: &Option<S<f64>>, key: &str, default: f32| -> Result<f32> {
+            let Some(v) = v else {
+                return Ok(default);
+            };
+            let x = self.finite(v, &t.key(key))?;
+            if x <= 0.0 {
+                return Err(self.error(
+                    &v.span(),
+                    &t.key(key),
+                    format!("must be positive, got {x}"),
+                ));
+            }
+            Ok(x)
+        };
+        let ior = positive(&m.ior, "ior", PRESET_IOR)?;
+        let scale = positive(&m.scale, "scale", 1.0)?;
+        let coat = match &m.alpha {
+            None => None,
+            Some(_) => Some(TorranceSparrow::new(TorranceSparrowParams {
+                distribution: Distribution::Ggx,
+                alpha: self.alpha(t)?,
+                masking: Masking::Smith,
+                fresnel: Fresnel::Dielectric { ior },
+                specular_reflectance: Vec3::ONE,
+                diffuse_reflectance: Vec3::ZERO,
+            })),
+        };
+        Ok(Subsurface::new(sigma_s_prime, sigma_a, ior, scale, coat))
     }
 
     /// A required colour key.

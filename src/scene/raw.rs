@@ -85,6 +85,11 @@ pub struct RawMaterial {
     pub base_color: Option<S<Vec3Raw>>,
     pub metallic: Option<S<f64>>,
     pub roughness: Option<S<f64>>,
+    // subsurface
+    pub preset: Option<S<String>>,
+    pub sigma_s_prime: Option<S<Vec3Raw>>,
+    pub sigma_a: Option<S<Vec3Raw>>,
+    pub scale: Option<S<f64>>,
 }
 
 #[derive(Deserialize)]

@@ -39,6 +39,15 @@ pub fn phong(name: &str, diffuse: [f32; 3], specular: [f32; 3], exponent: f32) -
     )
 }
 
+/// A `subsurface` material of a preset, `scale` mm per unit, with a GGX coat of roughness
+/// `coat` if given.
+pub fn subsurface(name: &str, preset: &str, scale: f32, coat: Option<f32>) -> String {
+    let coat = coat.map_or(String::new(), |a| format!("alpha = {a:?}\n"));
+    format!(
+        "[[material]]\nname = \"{name}\"\ntype = \"subsurface\"\npreset = \"{preset}\"\nscale = {scale:?}\n{coat}\n"
+    )
+}
+
 pub fn sphere(center: [f32; 3], radius: f32, material: &str) -> String {
     format!("[[shape]]\ntype = \"sphere\"\ncenter = {}\nradius = {radius:?}\nmaterial = \"{material}\"\n\n", v(center))
 }
