@@ -1,7 +1,7 @@
 //! Basis render cost of each material relative to Lambertian, on one scene: two spheres of the
 //! material under test on a Lambertian floor, a point light, a sun, ambient and the city map
 //! (SH order 4, shadowed transfer), 240×180 at 16 spp. Also the cost of interreflection
-//! (`max_bounces` 2 and 3) on the Lambertian scene. The median of 5 renders per row; prints a
+//! (`max_bounces` 2 and 3) on the Lambertian scene, and of subsurface scattering. The median of 5 renders per row; prints a
 //! table. Run with `cargo bench --bench materials`.
 
 mod common;
@@ -76,6 +76,9 @@ fn main() {
         ("mirror", "type = \"mirror\"\nreflectance = [0.9, 0.9, 0.9]", 1),
         ("lambert, max_bounces = 2", "type = \"lambert\"\nalbedo = [0.7, 0.6, 0.5]", 2),
         ("lambert, max_bounces = 3", "type = \"lambert\"\nalbedo = [0.7, 0.6, 0.5]", 3),
+        ("subsurface (marble, 10 mm per unit)", "type = \"subsurface\"\npreset = \"marble\"\nscale = 10.0", 1),
+        ("subsurface (skin1, coat α = 0.3)", "type = \"subsurface\"\npreset = \"skin1\"\nscale = 10.0\nalpha = 0.3", 1),
+        ("subsurface (marble), max_bounces = 2", "type = \"subsurface\"\npreset = \"marble\"\nscale = 10.0", 2),
     ];
     println!(
         "Basis render, 240×180, 16 spp, 2 lights + ambient + SH order 4 (25 terms), median of 5:\n"

@@ -62,6 +62,9 @@ pub struct Features {
     pub area_lights: Vec<usize>,
     /// Whether the ambient term is seen through the geometry (`[ambient] occlusion`).
     pub ambient_occlusion: bool,
+    /// The translucent materials that shapes use: name, their diffusion length 1/σtr per
+    /// channel in scene units (`f32::INFINITY` without absorption), their probe radius.
+    pub subsurface: Vec<(String, [f32; 3], f32)>,
 }
 
 /// The list of terms to render and the features they need.
@@ -153,9 +156,16 @@ impl Features {
     fn of(scene: &Scene) -> Self {
         let mut f = Features::default();
         for shape in &scene.shapes {
-            let material = &scene.materials[shape.material].model;
+            let named = &scene.materials[shape.material];
+            let material = &named.model;
             if !f.materials.contains(&material.type_name()) {
                 f.materials.push(material.type_name());
+            }
+            if let crate::material::Material::Subsurface(s) = material {
+                if !f.subsurface.iter().any(|(n, ..)| *n == named.name) {
+                    let length = s.diffusion_length();
+                    f.subsurface.push((named.name.clone(), length, s.r_max()));
+                }
             }
             f.specular |= material.has_specular();
             match &shape.geometry {
@@ -250,6 +260,14 @@ impl Plan {
                 f,
                 "SH transfer: {closed} material(s) in closed form A_l, {} sampled",
                 env.paths.len() - closed
+            )?;
+        }
+        for (name, length, r_max) in &self.features.subsurface {
+            let l = length.map(|l| format!("{l:.3}"));
+            writeln!(
+                f,
+                "subsurface: {name}: dipole, diffusion length 1/σtr = {} / {} / {} units (RGB), probe radius {r_max:.3}; per sample 1 probe and every term at the entry point",
+                l[0], l[1], l[2]
             )?;
         }
         if !self.features.shading.is_empty() {

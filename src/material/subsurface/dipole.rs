@@ -106,6 +106,11 @@ impl Dipole {
         self.covered
     }
 
+    /// `σtr = √(3σa·σt′)` (mm⁻¹): the profile's decay rate.
+    pub fn sigma_tr(&self) -> f64 {
+        self.sigma_tr
+    }
+
     /// The radius beyond which radii are not sampled (mm).
     pub fn r_max(&self) -> f64 {
         self.r_max

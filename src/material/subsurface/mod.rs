@@ -142,6 +142,13 @@ impl Subsurface {
         (self.dipoles[c].sample_radius(u as f64) / self.scale as f64) as f32
     }
 
+    /// The diffusion length `1/σtr` per channel, in scene units (infinite without absorption):
+    /// how far light travels inside before it is mostly absorbed.
+    pub fn diffusion_length(&self) -> [f32; 3] {
+        self.dipoles
+            .map(|d| (1.0 / (d.sigma_tr() * self.scale as f64)) as f32)
+    }
+
     /// The largest radius any channel samples, in scene units.
     pub fn r_max(&self) -> f32 {
         let r = self.dipoles.iter().map(|d| d.r_max()).fold(0.0, f64::max);
