@@ -64,7 +64,7 @@ fn main() {
         phong.eval(wo, wi)
     })
     .expect("MERL file");
-    let rows: [(&str, &str, u32); 11] = [
+    let rows: [(&str, &str, u32); 14] = [
         ("lambert", "type = \"lambert\"\nalbedo = [0.7, 0.6, 0.5]", 1),
         ("phong n = 50", "type = \"phong\"\ndiffuse = [0.5, 0.1, 0.1]\nspecular = [0.4, 0.4, 0.4]\nexponent = 50.0", 1),
         ("blinn_phong n = 200", "type = \"blinn_phong\"\ndiffuse = [0.5, 0.1, 0.1]\nspecular = [0.4, 0.4, 0.4]\nexponent = 200.0", 1),
