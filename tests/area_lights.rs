@@ -249,31 +249,11 @@ fn area_lights_relight_as_direct_renders_them() {
         + "[[light]]\nname = \"spot\"\ntype = \"disk\"\nposition = [-1.2, 1.0, 0.6]\ndirection = [1.0, -1.0, -0.3]\nradius = 0.25\nradiance = 6.0\n\n";
     let scene = scene(&text);
     let basis = basis(&scene);
-    let lighting = relight::Lighting::from_toml(
+    let lit = assert_relit_equals_direct(
+        &scene,
+        &basis,
         "[light.panel]\nradiance = 7.5\ncolor = [1.0, 0.5, 0.25]\n\n[light.bulb]\nenabled = false\n\n[light.spot]\nexposure = 1.0\n",
-        "l.toml",
-    )
-    .unwrap();
-    let rig = lighting.apply(&basis.rig).unwrap();
-    let relit = basis.relight_rig(&rig).unwrap();
-    let plan = relight::Plan::new(&scene);
-    let direct = relight::render_direct(&scene, &plan, &rig, &relight::NoProgress).unwrap();
-    let weights = rig.weights(&plan.term_ids());
-    let k = weights.len() as f64;
-    let mut lit = 0;
-    for ((y, x, c), &d) in direct.data.indexed_iter() {
-        let bound: f64 = (0..basis.terms.len())
-            .map(|t| (weights[t][c] as f64 * basis.term_image(t)[[y, x, c]] as f64).abs())
-            .sum::<f64>()
-            * (k + 3.0)
-            * U;
-        let r = relit.data[[y, x, c]] as f64;
-        assert!(
-            (r - d as f64).abs() <= bound,
-            "({x}, {y}, {c}): relit {r} vs direct {d} (bound {bound})"
-        );
-        lit += usize::from(d > 0.0);
-    }
+    );
     assert!(lit > 500, "{lit}");
     // A lighting file's `intensity` on an area light is refused: it is scaled by radiance.
     let e = relight::Lighting::from_toml("[light.panel]\nintensity = 2.0\n", "l.toml")

@@ -228,31 +228,11 @@ fn the_relit_basis_equals_direct() {
         + &ambient([0.1, 0.12, 0.15]);
     let scene = scene(&text);
     let basis = basis(&scene);
-    let lighting = relight::Lighting::from_toml(
+    let lit = assert_relit_equals_direct(
+        &scene,
+        &basis,
         "[light.lamp]\nintensity = 3.0\ncolor = [1.0, 0.5, 0.25]\n\n[light.sun]\nexposure = 1.0\n",
-        "l.toml",
-    )
-    .unwrap();
-    let rig = lighting.apply(&basis.rig).unwrap();
-    let relit = basis.relight_rig(&rig).unwrap();
-    let plan = relight::Plan::new(&scene);
-    let direct = relight::render_direct(&scene, &plan, &rig, &relight::NoProgress).unwrap();
-    let weights = rig.weights(&plan.term_ids());
-    let k = weights.len() as f64;
-    let mut lit = 0;
-    for ((y, x, c), &d) in direct.data.indexed_iter() {
-        let bound: f64 = (0..basis.terms.len())
-            .map(|t| (weights[t][c] as f64 * basis.term_image(t)[[y, x, c]] as f64).abs())
-            .sum::<f64>()
-            * (k + 3.0)
-            * U;
-        let r = relit.data[[y, x, c]] as f64;
-        assert!(
-            (r - d as f64).abs() <= bound,
-            "({x}, {y}, {c}): relit {r} vs direct {d} (bound {bound})"
-        );
-        lit += (d > 0.0) as usize;
-    }
+    );
     assert!(lit > 100, "only {lit} lit values");
 }
 

@@ -5,7 +5,7 @@
 
 use super::estimate::{ShTransfer, ShadeContext};
 use super::path::{trace_path, PathEvent, SampleId};
-use super::{pixel_offset, stream_sample, Estimator, Plan, Progress, Stream, TILE};
+use super::{pixel_offset, Estimator, Plan, Progress, Stream, TILE};
 use crate::basis::{Background, BasisMeta, BasisSet};
 use crate::error::{Error, Result};
 use crate::geometry::{SceneGeometry, SurfaceHit};
@@ -226,16 +226,10 @@ impl<'a> TermRenderer<'a> {
         let Some(transfer) = &self.transfer else {
             return;
         };
-        let render = &self.context.scene.render;
         pixel.sh.fill(Vec3::ZERO);
-        let u = stream_sample(
-            render.sampler,
-            render.seed,
-            id.pixel,
-            id.index,
-            Stream::ShTransfer,
-            depth,
-        );
+        let u = self
+            .context
+            .sample(id.pixel, id.index, Stream::ShTransfer, depth);
         self.context.estimate_sh(
             transfer,
             hit,

@@ -10,7 +10,7 @@
 use super::basis_render::{add, for_each_sample, render_tiles, Tile};
 use super::estimate::{EnvironmentLight, ShadeContext};
 use super::path::{trace_path, PathEvent, SampleId};
-use super::{stream_sample, Estimator, Plan, Progress, Stream};
+use super::{Estimator, Plan, Progress, Stream};
 use crate::environment::MapSampler;
 use crate::error::Result;
 use crate::geometry::{SceneGeometry, SurfaceHit};
@@ -157,17 +157,7 @@ impl DirectRenderer<'_> {
             }
         }
         if let Some(env) = &self.environment {
-            let render = &self.context.scene.render;
-            let u = |stream| {
-                stream_sample(
-                    render.sampler,
-                    render.seed,
-                    id.pixel,
-                    id.index,
-                    stream,
-                    depth,
-                )
-            };
+            let u = |stream| self.context.sample(id.pixel, id.index, stream, depth);
             let (u_light, u_brdf) = (u(Stream::EnvironmentLight), u(Stream::EnvironmentBrdf));
             let v = self.context.estimate_environment(
                 env,

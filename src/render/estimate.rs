@@ -85,6 +85,14 @@ impl ShadingPoint {
 }
 
 impl ShadeContext<'_> {
+    /// The pair of `stream` for sample `index` of pixel `pixel` at path vertex `depth`, with
+    /// the scene's sampler and seed.
+    #[inline]
+    pub fn sample(&self, pixel: u32, index: u32, stream: Stream, depth: u32) -> (f32, f32) {
+        let render = &self.scene.render;
+        stream_sample(render.sampler, render.seed, pixel, index, stream, depth)
+    }
+
     /// The points a hit is shaded at, with their weights: the hit itself, or for Gouraud the
     /// triangle's vertices with barycentric weights (each term evaluated at the vertices and
     /// interpolated: a fixed linear combination, so still linear in every light).
@@ -154,14 +162,7 @@ impl ShadeContext<'_> {
                 [u(Stream::AreaLight), u(Stream::AreaLightBrdf)]
             }
             Estimator::Ambient if self.scene.ambient.is_some_and(|a| a.occlusion.is_some()) => {
-                let u = stream_sample(
-                    render.sampler,
-                    render.seed,
-                    pixel,
-                    index,
-                    Stream::AmbientOcclusion,
-                    depth,
-                );
+                let u = self.sample(pixel, index, Stream::AmbientOcclusion, depth);
                 [u, (0.5, 0.5)]
             }
             _ => [(0.5, 0.5); 2],

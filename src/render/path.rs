@@ -17,7 +17,7 @@
 
 use super::estimate::ShadeContext;
 use super::subsurface::sample_entry;
-use super::{stream_sample, Stream, ENTRY_DEPTH};
+use super::{Stream, ENTRY_DEPTH};
 use crate::geometry::{offset_origin, SurfaceHit};
 use crate::material::{Brdf, Frame, Material, Subsurface};
 use glam::Vec3;
@@ -167,7 +167,9 @@ pub(super) fn trace_path(
     }
 }
 
-/// How a shaded vertex's path may go on.
+/// How a shaded vertex's path may go on. (Lives on the stack for one vertex: the size of the
+/// entry's hit costs nothing, a box would cost an allocation per sample.)
+#[allow(clippy::large_enum_variant)]
 enum Shaded {
     /// From the surface, by its material's sample.
     Surface,
@@ -219,17 +221,11 @@ fn subsurface_vertex(
         });
         (e, material)
     });
-    let render = &context.scene.render;
     let inside = !coated
-        || stream_sample(
-            render.sampler,
-            render.seed,
-            id.pixel,
-            id.index,
-            Stream::SubsurfaceBranch,
-            depth,
-        )
-        .0 < 0.5;
+        || context
+            .sample(id.pixel, id.index, Stream::SubsurfaceBranch, depth)
+            .0
+            < 0.5;
     let coin = if coated { 2.0 } else { 1.0 };
     match (inside, entry) {
         (true, Some((e, material))) => Shaded::Entry {
@@ -261,15 +257,7 @@ fn continuation(
     wo: Vec3,
     depth: u32,
 ) -> Option<(Vec3, Vec3)> {
-    let render = &context.scene.render;
-    let u = stream_sample(
-        render.sampler,
-        render.seed,
-        id.pixel,
-        id.index,
-        Stream::Continue,
-        depth,
-    );
+    let u = context.sample(id.pixel, id.index, Stream::Continue, depth);
     let frame = Frame::from_normal(h.shading_normal);
     let (wi, weight) = material.sample(frame.local_from_world(wo), u)?;
     Some((weight, frame.world_from_local(wi)))

@@ -19,7 +19,7 @@
 
 use super::estimate::ShadeContext;
 use super::path::SampleId;
-use super::{stream_sample, Stream};
+use super::Stream;
 use crate::geometry::SurfaceHit;
 use crate::material::{Frame, Subsurface};
 use glam::Vec3;
@@ -44,17 +44,7 @@ pub(super) fn sample_entry(
     wo: Vec3,
     depth: u32,
 ) -> Option<Entry> {
-    let render = &context.scene.render;
-    let sample = |stream| {
-        stream_sample(
-            render.sampler,
-            render.seed,
-            id.pixel,
-            id.index,
-            stream,
-            depth,
-        )
-    };
+    let sample = |stream| context.sample(id.pixel, id.index, stream, depth);
     let (u_axis, mut u_pick) = sample(Stream::SubsurfaceChoice);
     let (u_radius, u_angle) = sample(Stream::SubsurfaceRadius);
     let frame = Frame::from_normal(h.shading_normal);
@@ -106,7 +96,7 @@ pub(super) fn sample_entry(
         pdf += AXIS_PROBABILITY[a] * cosines[a] * density;
     }
     let pdf = pdf / found as f32;
-    if !(pdf > 0.0) {
+    if pdf.is_nan() || pdf <= 0.0 {
         return None;
     }
     let distance = d.length();

@@ -201,3 +201,31 @@ pub fn sh_scene_text(sh_order: u32, lights: bool) -> String {
 
 pub mod server;
 pub mod webdriver;
+
+/// Relights `basis` (of `scene`) with the lighting file text `lighting` and renders the same
+/// lighting with `direct`; asserts every value agrees within the rounding bound of
+/// `tests/linearity.rs`, (K + 3)·u·Σ_k |w_k B_k|, and returns how many values are lit (> 0).
+pub fn assert_relit_equals_direct(scene: &Scene, basis: &BasisSet, lighting: &str) -> usize {
+    let lighting = relight::Lighting::from_toml(lighting, "l.toml").unwrap();
+    let rig = lighting.apply(&basis.rig).unwrap();
+    let relit = basis.relight_rig(&rig).unwrap();
+    let plan = Plan::new(scene);
+    let direct = relight::render_direct(scene, &plan, &rig, &NoProgress).unwrap();
+    let weights = rig.weights(&plan.term_ids());
+    let k = weights.len() as f64;
+    let mut lit = 0;
+    for ((y, x, c), &d) in direct.data.indexed_iter() {
+        let bound: f64 = (0..basis.terms.len())
+            .map(|t| (weights[t][c] as f64 * basis.term_image(t)[[y, x, c]] as f64).abs())
+            .sum::<f64>()
+            * (k + 3.0)
+            * U;
+        let r = relit.data[[y, x, c]] as f64;
+        assert!(
+            (r - d as f64).abs() <= bound,
+            "({x}, {y}, {c}): relit {r} vs direct {d} (bound {bound})"
+        );
+        lit += usize::from(d > 0.0);
+    }
+    lit
+}
