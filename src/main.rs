@@ -3,6 +3,7 @@
 
 use clap::{Parser, Subcommand};
 use commands::compress::CompressArgs;
+use commands::merge::MergeArgs;
 use commands::relight::{ApplyArgs, DirectArgs, SweepArgs};
 use commands::render::RenderArgs;
 use commands::sh::ShCommand;
@@ -31,6 +32,8 @@ struct Cli {
 enum Command {
     /// Render the basis of a scene: one image per term, into an OpenEXR file.
     Render(RenderArgs),
+    /// Join the shards of a sharded render (`render --shard I/N`) into one basis.
+    Merge(MergeArgs),
     /// Measure the speed/accuracy trade of a scene's knobs (spp, SH order, precision, rank)
     /// against a high-spp reference; write trade.csv, trade.png and trade.md.
     Trade(TradeArgs),
@@ -97,6 +100,7 @@ fn main() -> ExitCode {
 fn run(command: &Command) -> anyhow::Result<()> {
     match command {
         Command::Render(args) => commands::render::run(args),
+        Command::Merge(args) => commands::merge::run(args),
         Command::Trade(args) => commands::trade::run(args),
         Command::Apply(args) => commands::relight::apply(args),
         Command::Direct(args) => commands::relight::direct(args),

@@ -6,6 +6,8 @@
 mod compress;
 mod file;
 mod kernel;
+mod merge;
+mod shard;
 
 pub use compress::{
     compress, lighting_scales, relative_rmse, truncation_error, Decomposition, Mixing, Rank,
@@ -15,6 +17,8 @@ pub use file::{
     SINGLE_PART_VERSION,
 };
 pub use kernel::{relight_into, BasisValue};
+pub use merge::Merger;
+pub use shard::{Shard, MAX_SHARDS, TILE};
 
 use crate::error::{Error, Result};
 use crate::image::Image;
@@ -31,6 +35,11 @@ pub struct BasisMeta {
     pub height: u32,
     pub spp: u32,
     pub seed: u64,
+    /// The render's fingerprint (`render::fingerprint`; absent in files of older releases).
+    pub fingerprint: Option<u64>,
+    /// For one shard of a sharded render, which (the other tiles are zero); `None` for a
+    /// whole basis.
+    pub shard: Option<Shard>,
 }
 
 /// A rendered basis: `data[[k, y, x, c]]` is channel c of pixel (x, y) of term `terms[k]`, or,

@@ -33,6 +33,12 @@ pub fn run(path: &Path) -> Result<()> {
         m.seed,
         basis.terms.len()
     );
+    if let Some(shard) = m.shard {
+        println!(
+            "shard {shard} of a sharded render: only every {}th tile is rendered (`relight merge` joins the parts)",
+            shard.count
+        );
+    }
     if let Some(mixing) = &basis.mixing {
         println!(
             "compressed: rank {} of {} terms ({} component images pc.0…pc.{}), truncation error {:.3e}",

@@ -4,6 +4,7 @@
 pub mod compress;
 pub mod demo;
 pub mod info;
+pub mod merge;
 pub mod relight;
 pub mod render;
 pub mod sh;

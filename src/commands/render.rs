@@ -5,9 +5,10 @@ use super::{checked, precision, Bar};
 use anyhow::Result;
 use clap::Args;
 use relight::basis::Layout;
+use relight::render::{render_basis_with, RenderOptions, Shard};
 use relight::scene::ShOrder;
-use relight::{render_basis, Plan, Scene};
-use std::path::PathBuf;
+use relight::{Plan, Scene};
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// `relight render`: clap has checked each value and their combinations.
@@ -43,6 +44,14 @@ pub struct RenderArgs {
     /// per layer (reads a subset of terms faster).
     #[arg(long, value_enum, default_value_t = Layout::Single)]
     pub layout: Layout,
+    /// Render only shard I of N (every N-th tile): `I/N`, or `auto` / `auto/N` for the index
+    /// of a Slurm job array or a Kubernetes Indexed Job; `relight merge` joins the parts.
+    #[arg(long, value_name = "I/N|auto[/N]")]
+    pub shard: Option<String>,
+    /// Keep every finished tile in OUTPUT.tiles/ and reuse the tiles found there: a killed
+    /// render run again with --resume continues where it stopped, bit for bit.
+    #[arg(long)]
+    pub resume: bool,
 }
 
 impl RenderArgs {
@@ -54,6 +63,16 @@ impl RenderArgs {
 
 pub fn run(args: &RenderArgs) -> Result<()> {
     relight::basis::check_basis_path(&args.output)?;
+    let shard = match &args.shard {
+        None => None,
+        Some(spec) => Some(
+            Shard::resolve(spec, &|name| std::env::var(name).ok())
+                .map_err(|e| anyhow::anyhow!("--shard: {e}"))?,
+        ),
+    };
+    if args.shard.is_some() && args.f16 {
+        anyhow::bail!("--shard writes f32 parts, so that the merge is exact: give --f16 to `relight merge` instead");
+    }
     let scene = &mut Scene::load_with_camera(&args.scene, args.camera.as_deref())?;
     if let Some(target) = args.target() {
         if args.trade.is_none() {
@@ -83,12 +102,30 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         scene.render.sh_order = ShOrder::Fixed(l);
     }
     let plan = Plan::new(scene);
+    let checkpoints = args.resume.then(|| checkpoint_folder(&args.output));
+    let options = RenderOptions {
+        shard,
+        checkpoints: checkpoints.clone(),
+    };
     let start = Instant::now();
-    let basis = render_basis(scene, &plan, &Bar::new("render"))?;
+    let (basis, report) = render_basis_with(scene, &plan, &options, &Bar::new("render"))?;
     let elapsed = start.elapsed();
     basis.save_as(&args.output, precision(args.f16), args.layout)?;
+    if let Some(dir) = &checkpoints {
+        std::fs::remove_dir_all(dir).map_err(|e| {
+            anyhow::anyhow!("{}: cannot remove the checkpoints: {e}", dir.display())
+        })?;
+    }
+    let share = match shard {
+        None => String::new(),
+        Some(shard) => format!(", shard {shard}: {} tiles", report.tiles),
+    };
+    let resumed = match report.resumed {
+        0 => String::new(),
+        n => format!(", {n} tiles resumed from checkpoints"),
+    };
     println!(
-        "wrote {} ({} terms, {}×{}, {} spp) in {:.2} s",
+        "wrote {} ({} terms, {}×{}, {} spp{share}{resumed}) in {:.2} s",
         args.output.display(),
         basis.terms.len(),
         basis.meta.width,
@@ -97,4 +134,11 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         elapsed.as_secs_f64()
     );
     Ok(())
+}
+
+/// Where `render --resume` keeps the tiles of `output`: `<output>.tiles/` beside it.
+fn checkpoint_folder(output: &Path) -> PathBuf {
+    let mut name = output.as_os_str().to_owned();
+    name.push(".tiles");
+    PathBuf::from(name)
 }

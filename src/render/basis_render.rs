@@ -3,9 +3,12 @@
 //! divided by `spp` once. Each pixel depends only on (scene, seed, pixel), so the result is
 //! bit-identical whatever the number of threads.
 
+use super::checkpoint::Checkpoints;
 use super::estimate::{ShTransfer, ShadeContext};
+use super::fingerprint::fingerprint;
 use super::path::{trace_path, PathEvent, SampleId};
 use super::{pixel_offset, Estimator, Plan, Progress, Stream, TILE};
+use crate::basis::Shard;
 use crate::basis::{Background, BasisMeta, BasisSet};
 use crate::error::{Error, Result};
 use crate::geometry::{SceneGeometry, SurfaceHit};
@@ -17,21 +20,60 @@ use glam::{DVec3, Vec3};
 use ndarray::{Array3, Array4};
 use rayon::prelude::*;
 use std::ops::Range;
+use std::path::PathBuf;
 
 /// Floats per pixel of the background (direction term): the mean escaped direction (weighted by
 /// throughput) and the RGB throughput of the escaping samples (their fraction, times the
 /// reflectances of any mirrors on the way).
 const BACKGROUND_FLOATS: usize = 6;
 
+/// How a basis render is split and kept: which share of the tiles it renders (`None`: all,
+/// and the basis is not marked as a shard), and the folder of per-tile checkpoints it
+/// resumes from and writes to, if any.
+#[derive(Clone, Debug, Default)]
+pub struct RenderOptions {
+    pub shard: Option<Shard>,
+    pub checkpoints: Option<PathBuf>,
+}
+
+/// What a render did besides its basis: how many of its tiles came from checkpoints.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RenderReport {
+    pub tiles: usize,
+    pub resumed: usize,
+}
+
 /// Renders every term of `plan` for `scene`.
 pub fn render_basis(scene: &Scene, plan: &Plan, progress: &dyn Progress) -> Result<BasisSet> {
+    render_basis_with(scene, plan, &RenderOptions::default(), progress).map(|(b, _)| b)
+}
+
+/// Renders the share `options.shard` (or all) of every term of `plan` for `scene` (the other tiles stay
+/// zero), resuming from and writing `options.checkpoints` if given. The checkpoint folder is
+/// left for the caller to remove once the basis is safely written.
+pub fn render_basis_with(
+    scene: &Scene,
+    plan: &Plan,
+    options: &RenderOptions,
+    progress: &dyn Progress,
+) -> Result<(BasisSet, RenderReport)> {
     let layout = PixelLayout::new(plan);
     check_memory_budget(scene, &layout)?;
+    let fingerprint = fingerprint(scene, plan);
+    let checkpoints = options
+        .checkpoints
+        .as_deref()
+        .map(|dir| Checkpoints::open(dir, fingerprint, layout.floats))
+        .transpose()?;
     let geometry = SceneGeometry::with_emitters(&scene.shapes, &scene.emitters());
     let renderer = TermRenderer::new(scene, plan, &geometry, layout);
-    let tiles = render_tiles(scene, layout.floats, progress, |x, y, out| {
-        renderer.pixel(x, y, out)
-    });
+    let (tiles, report) = render_share(
+        scene,
+        layout.floats,
+        progress,
+        (options.shard.unwrap_or(Shard::WHOLE), checkpoints.as_ref()),
+        |x, y, out| renderer.pixel(x, y, out),
+    )?;
     let (data, background) = assemble(&tiles, &layout, scene);
     check_finite(&data, scene, plan)?;
     let meta = BasisMeta {
@@ -39,15 +81,18 @@ pub fn render_basis(scene: &Scene, plan: &Plan, progress: &dyn Progress) -> Resu
         height: scene.render.height,
         spp: scene.render.spp,
         seed: scene.render.seed,
+        fingerprint: Some(fingerprint),
+        shard: options.shard,
     };
-    Ok(BasisSet {
+    let basis = BasisSet {
         meta,
         rig: scene.rig(),
         terms: plan.term_ids(),
         data,
         background,
         mixing: None,
-    })
+    };
+    Ok((basis, report))
 }
 
 /// What a pixel's floats hold: `k` RGB terms, then the background floats if there is one.
@@ -352,28 +397,78 @@ pub(super) fn render_tiles<F>(
 where
     F: Fn(u32, u32, &mut [f32]) + Sync,
 {
+    render_share(
+        scene,
+        floats_per_pixel,
+        progress,
+        (Shard::WHOLE, None),
+        pixel,
+    )
+    .expect("no checkpoints, no errors")
+    .0
+}
+
+/// Runs `pixel(x, y, out)` for every pixel of the tiles of `shard`, in parallel over tiles;
+/// with `checkpoints`, a tile finished by an earlier run is read back instead, and every tile
+/// rendered is written there as soon as it is done.
+fn render_share<F>(
+    scene: &Scene,
+    floats_per_pixel: usize,
+    progress: &dyn Progress,
+    (shard, checkpoints): (Shard, Option<&Checkpoints>),
+    pixel: F,
+) -> Result<(Vec<Tile>, RenderReport)>
+where
+    F: Fn(u32, u32, &mut [f32]) + Sync,
+{
     let (width, height) = (scene.render.width, scene.render.height);
     let origins: Vec<(u32, u32)> = (0..height.div_ceil(TILE))
         .flat_map(|ty| (0..width.div_ceil(TILE)).map(move |tx| (tx * TILE, ty * TILE)))
+        .enumerate()
+        .filter(|(t, _)| shard.owns(*t))
+        .map(|(_, origin)| origin)
         .collect();
-    progress.start(width as u64 * height as u64);
-    origins
+    let pixels: u64 = origins
+        .iter()
+        .map(|&(x0, y0)| (TILE.min(width - x0) * TILE.min(height - y0)) as u64)
+        .sum();
+    progress.start(pixels);
+    let resumed = std::sync::atomic::AtomicUsize::new(0);
+    let tiles = origins
         .into_par_iter()
         .map(|(x0, y0)| {
             let (tw, th) = (TILE.min(width - x0), TILE.min(height - y0));
+            if let Some(tile) = checkpoints
+                .map(|c| c.load(x0, y0, tw, th))
+                .transpose()?
+                .flatten()
+            {
+                resumed.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                progress.advance((tw * th) as u64);
+                return Ok(tile);
+            }
             let mut values = vec![0.0f32; (tw * th) as usize * floats_per_pixel];
             for (i, out) in values.chunks_exact_mut(floats_per_pixel).enumerate() {
                 pixel(x0 + i as u32 % tw, y0 + i as u32 / tw, out);
             }
-            progress.advance((tw * th) as u64);
-            Tile {
+            let tile = Tile {
                 x0,
                 y0,
                 width: tw,
                 values,
+            };
+            if let Some(c) = checkpoints {
+                c.save(&tile)?;
             }
+            progress.advance((tw * th) as u64);
+            Ok(tile)
         })
-        .collect()
+        .collect::<Result<Vec<Tile>>>()?;
+    let report = RenderReport {
+        tiles: tiles.len(),
+        resumed: resumed.into_inner(),
+    };
+    Ok((tiles, report))
 }
 
 /// Calls `shade(id, origin, direction)` for each of the pixel's `spp` camera rays.

@@ -2,16 +2,20 @@
 //! basis renderer (rayon over tiles) and `direct`, the plain one-configuration renderer.
 
 mod basis_render;
+mod checkpoint;
 mod direct;
 mod estimate;
+mod fingerprint;
 mod path;
 mod plan;
 mod progress;
 mod sampler;
 mod subsurface;
 
-pub use basis_render::render_basis;
+pub use crate::basis::{Shard, MAX_SHARDS, TILE};
+pub use basis_render::{render_basis, render_basis_with, RenderOptions, RenderReport};
 pub use direct::render_direct;
+pub use fingerprint::fingerprint;
 pub use plan::{EnvironmentPlan, Estimator, Features, Plan, TermPlan, TransferPath};
 pub use progress::{NoProgress, Progress};
 pub use sampler::{pixel_offset, stream_sample, Stream, ENTRY_DEPTH};
@@ -28,6 +32,3 @@ pub fn check_threads(n: usize) -> std::result::Result<usize, String> {
         Err(format!("must be between 1 and {MAX_THREADS}, not {n}"))
     }
 }
-
-/// Side of the square tiles the image is split into for rayon.
-pub const TILE: u32 = 16;

@@ -4,7 +4,7 @@
 //! reader prefixes with the file and the layer.
 
 use super::Precision;
-use crate::basis::{BasisMeta, BasisSet, Mixing};
+use crate::basis::{BasisMeta, BasisSet, Mixing, Shard};
 use crate::environment::LatLong;
 use crate::error::{Error, Result};
 use crate::light::{parse_window, window_name};
@@ -72,6 +72,18 @@ pub(super) fn image_attributes(basis: &BasisSet, version: i32) -> Attributes {
         key("seed"),
         AttributeValue::Text(Text::from(basis.meta.seed.to_string().as_str())),
     );
+    if let Some(f) = basis.meta.fingerprint {
+        other.insert(
+            key("fingerprint"),
+            AttributeValue::Text(Text::from(format!("{f:016x}").as_str())),
+        );
+    }
+    if let Some(shard) = basis.meta.shard {
+        other.insert(
+            key("shard"),
+            AttributeValue::Text(Text::from(shard.to_string().as_str())),
+        );
+    }
     if let Some(env) = &basis.rig.environment {
         other.insert(key("env.scale"), AttributeValue::F32(env.scale));
         other.insert(
@@ -169,11 +181,13 @@ pub(super) fn term_table(basis: &BasisSet, path: &Path) -> Result<Attributes> {
     Ok(table)
 }
 
-/// The version, spp and seed of a basis file's image attributes.
+/// The version, spp, seed, fingerprint and shard of a basis file's image attributes.
 pub(super) struct Header {
     pub version: i32,
     pub spp: u32,
     pub seed: u64,
+    pub fingerprint: Option<u64>,
+    pub shard: Option<Shard>,
 }
 
 impl Header {
@@ -199,7 +213,28 @@ impl Header {
                 .map_err(|_| format!("relight.seed '{t}' is not an integer"))?,
             _ => return Err("relight.seed attribute is missing".into()),
         };
-        Ok(Header { version, spp, seed })
+        let fingerprint = match global("fingerprint") {
+            None => None,
+            Some(AttributeValue::Text(t)) => Some(
+                u64::from_str_radix(&t.to_string(), 16)
+                    .map_err(|_| format!("relight.fingerprint '{t}' is not 16 hex digits"))?,
+            ),
+            Some(_) => return Err("relight.fingerprint is not text".into()),
+        };
+        let shard = match global("shard") {
+            None => None,
+            Some(AttributeValue::Text(t)) => {
+                Some(Shard::parse(&t.to_string()).map_err(|e| format!("relight.shard: {e}"))?)
+            }
+            Some(_) => return Err("relight.shard is not text".into()),
+        };
+        Ok(Header {
+            version,
+            spp,
+            seed,
+            fingerprint,
+            shard,
+        })
     }
 
     pub fn meta(&self, width: usize, height: usize) -> BasisMeta {
@@ -208,6 +243,8 @@ impl Header {
             height: height as u32,
             spp: self.spp,
             seed: self.seed,
+            fingerprint: self.fingerprint,
+            shard: self.shard,
         }
     }
 }
