@@ -398,3 +398,134 @@ fn a_killed_render_resumes_to_the_uninterrupted_basis() {
         "resumed",
     );
 }
+
+/// The directory of the `relight` binary under test, for `PATH`.
+fn binary_dir() -> std::path::PathBuf {
+    Path::new(env!("CARGO_BIN_EXE_relight"))
+        .parent()
+        .unwrap()
+        .to_path_buf()
+}
+
+fn path_with_binary() -> String {
+    format!(
+        "{}:{}",
+        binary_dir().display(),
+        std::env::var("PATH").unwrap_or_default()
+    )
+}
+
+/// `deploy/slurm/render.sbatch` run as the tasks of an array `--array=0-2` would run it (the
+/// variables Slurm sets, the binary on PATH), then `merge.sbatch`: the basis equals a single
+/// render.
+#[test]
+fn the_slurm_scripts_render_and_merge_the_basis() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::create_dir(d.join("scene")).unwrap();
+    write_scene(&d.join("scene"), "scene.toml", 2, 1);
+    ok(relight(
+        d,
+        &["render", "scene/scene.toml", "-o", "whole.exr"],
+        &[],
+    ));
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let run = |script: &str, env: &[(&str, String)]| {
+        let out = Command::new("bash")
+            .arg(repo.join("deploy/slurm").join(script))
+            .current_dir(d)
+            .env("PATH", path_with_binary())
+            .env("RELIGHT_DATA", d)
+            .envs(env.iter().map(|(k, v)| (*k, v.as_str())))
+            .output()
+            .unwrap();
+        ok(out)
+    };
+    for id in 0..3 {
+        run(
+            "render.sbatch",
+            &[
+                ("SLURM_ARRAY_TASK_ID", id.to_string()),
+                ("SLURM_ARRAY_TASK_MIN", "0".into()),
+                ("SLURM_ARRAY_TASK_COUNT", "3".into()),
+                ("SLURM_CPUS_PER_TASK", "1".into()),
+            ],
+        );
+    }
+    run("merge.sbatch", &[]);
+    let whole = BasisSet::load(&d.join("whole.exr")).unwrap();
+    assert_identical(
+        &BasisSet::load(&d.join("basis.exr")).unwrap(),
+        &whole,
+        "Slurm scripts",
+    );
+}
+
+/// The shell command of a Job manifest's container (`args: - >-` folded lines, joined by
+/// spaces as YAML folds them).
+fn job_command(manifest: &str) -> String {
+    let mut lines = manifest
+        .lines()
+        .skip_while(|l| !l.trim_start().starts_with("- >-"));
+    let first = lines.next().expect("a folded args block");
+    let indent = first.len() - first.trim_start().len();
+    lines
+        .take_while(|l| l.len() - l.trim_start().len() > indent)
+        .map(str::trim)
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// The Kubernetes manifests' commands, run as the Job's pods would run them (index in
+/// `JOB_COMPLETION_INDEX`, the volume at /data replaced by a folder): every index of the
+/// render Job, then the merge Job, give the single render's basis; and the count in the
+/// command matches the Job's `completions`.
+#[test]
+fn the_kubernetes_jobs_render_and_merge_the_basis() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::create_dir(d.join("scene")).unwrap();
+    write_scene(&d.join("scene"), "scene.toml", 2, 1);
+    ok(relight(
+        d,
+        &["render", "scene/scene.toml", "-o", "whole.exr"],
+        &[],
+    ));
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let render = std::fs::read_to_string(repo.join("deploy/kubernetes/render-job.yaml")).unwrap();
+    let merge = std::fs::read_to_string(repo.join("deploy/kubernetes/merge-job.yaml")).unwrap();
+    let completions: u32 = render
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("completions:"))
+        .unwrap()
+        .trim()
+        .parse()
+        .unwrap();
+    let command = job_command(&render);
+    assert!(
+        command.contains(&format!("--shard auto/{completions}")),
+        "{command}"
+    );
+    let at = |c: &str| c.replace("/data", &d.display().to_string());
+    for index in 0..completions {
+        let out = Command::new("sh")
+            .args(["-c", &at(&command)])
+            .env("PATH", path_with_binary())
+            .env("JOB_COMPLETION_INDEX", index.to_string())
+            .output()
+            .unwrap();
+        ok(out);
+    }
+    let out = Command::new("sh")
+        .args(["-c", &at(&job_command(&merge))])
+        .env("PATH", path_with_binary())
+        .output()
+        .unwrap();
+    ok(out);
+    let whole = BasisSet::load(&d.join("whole.exr")).unwrap();
+    assert_identical(
+        &BasisSet::load(&d.join("basis.exr")).unwrap(),
+        &whole,
+        "Kubernetes Jobs",
+    );
+}
