@@ -79,7 +79,8 @@ def fit(spps, errors):
 
 
 def spp_for(c, a, error):
-    return (c / error) ** (1.0 / a)
+    """The spp at which the fit reaches `error`; at least 1 (a render has whole samples)."""
+    return max(1.0, (c / error) ** (1.0 / a))
 
 
 def shadow_rays_per_hit(scene: dict):
