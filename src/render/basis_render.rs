@@ -231,7 +231,7 @@ impl<'a> TermRenderer<'a> {
                 for (sum, &estimator) in pixel.sums.iter_mut().zip(&self.simple) {
                     let u = self
                         .context
-                        .estimator_sample(estimator, id.pixel, id.index, depth);
+                        .estimator_sample(estimator, material, id.pixel, id.index, depth);
                     add(
                         sum,
                         throughput * self.context.estimate(estimator, hit, material, wo, u),

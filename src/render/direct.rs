@@ -150,7 +150,7 @@ impl DirectRenderer<'_> {
             // The weight multiplies in f64, as the relight's sum is compared with it.
             let u = self
                 .context
-                .estimator_sample(estimator, id.pixel, id.index, depth);
+                .estimator_sample(estimator, material, id.pixel, id.index, depth);
             let v = throughput * self.context.estimate(estimator, hit, material, wo, u);
             for c in 0..3 {
                 sum[c] += weight[c] as f64 * v[c] as f64;

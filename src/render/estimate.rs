@@ -133,12 +133,15 @@ impl ShadeContext<'_> {
     }
 
     /// The sample pairs `estimator` uses at path vertex `depth` of sample `index` of pixel
-    /// `pixel`: an area light's point on its emitter and its BRDF direction (its own streams),
-    /// ambient occlusion's direction; other terms use none.
+    /// `pixel` on `material`: an area light's point on its emitter and, where the material has
+    /// a specular lobe (MIS), its BRDF direction (their own streams); ambient occlusion's
+    /// direction; other terms use none. (A Sobol point costs a loop over the index's bits:
+    /// one not used is not computed.)
     #[inline]
     pub fn estimator_sample(
         &self,
         estimator: Estimator,
+        material: &Material,
         pixel: u32,
         index: u32,
         depth: u32,
@@ -159,7 +162,12 @@ impl ShadeContext<'_> {
                         stream,
                     )
                 };
-                [u(Stream::AreaLight), u(Stream::AreaLightBrdf)]
+                let brdf = if material.has_specular() {
+                    u(Stream::AreaLightBrdf)
+                } else {
+                    (0.5, 0.5)
+                };
+                [u(Stream::AreaLight), brdf]
             }
             Estimator::Ambient if self.scene.ambient.is_some_and(|a| a.occlusion.is_some()) => {
                 let u = self.sample(pixel, index, Stream::AmbientOcclusion, depth);
