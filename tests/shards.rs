@@ -415,11 +415,9 @@ fn path_with_binary() -> String {
     )
 }
 
-/// `deploy/slurm/render.sbatch` run as the tasks of an array `--array=0-2` would run it (the
-/// variables Slurm sets, the binary on PATH), then `merge.sbatch`: the basis equals a single
-/// render.
-#[test]
-fn the_slurm_scripts_render_and_merge_the_basis() {
+/// A folder laid out as the deploy scripts expect (`scene/scene.toml`), with a single render
+/// of the scene beside it (`whole.exr`), and the repository.
+fn shared_storage() -> (tempfile::TempDir, &'static Path) {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     std::fs::create_dir(d.join("scene")).unwrap();
@@ -429,7 +427,16 @@ fn the_slurm_scripts_render_and_merge_the_basis() {
         &["render", "scene/scene.toml", "-o", "whole.exr"],
         &[],
     ));
-    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+    (dir, Path::new(env!("CARGO_MANIFEST_DIR")))
+}
+
+/// `deploy/slurm/render.sbatch` run as the tasks of an array `--array=0-2` would run it (the
+/// variables Slurm sets, the binary on PATH), then `merge.sbatch`: the basis equals a single
+/// render.
+#[test]
+fn the_slurm_scripts_render_and_merge_the_basis() {
+    let (dir, repo) = shared_storage();
+    let d = dir.path();
     let run = |script: &str, env: &[(&str, String)]| {
         let out = Command::new("bash")
             .arg(repo.join("deploy/slurm").join(script))
@@ -482,16 +489,8 @@ fn job_command(manifest: &str) -> String {
 /// command matches the Job's `completions`.
 #[test]
 fn the_kubernetes_jobs_render_and_merge_the_basis() {
-    let dir = tempfile::tempdir().unwrap();
+    let (dir, repo) = shared_storage();
     let d = dir.path();
-    std::fs::create_dir(d.join("scene")).unwrap();
-    write_scene(&d.join("scene"), "scene.toml", 2, 1);
-    ok(relight(
-        d,
-        &["render", "scene/scene.toml", "-o", "whole.exr"],
-        &[],
-    ));
-    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
     let render = std::fs::read_to_string(repo.join("deploy/kubernetes/render-job.yaml")).unwrap();
     let merge = std::fs::read_to_string(repo.join("deploy/kubernetes/merge-job.yaml")).unwrap();
     let completions: u32 = render
