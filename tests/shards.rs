@@ -60,24 +60,14 @@ fn write_scene(dir: &Path, name: &str, spp: u32, seed: u32) {
     std::fs::write(dir.join(name), text).unwrap();
 }
 
-/// Asserts two bases hold the same terms, settings and floats, bit for bit.
+/// Asserts two bases hold the same terms, settings and floats, bit for bit (a single render
+/// has no fingerprint: only shards and checkpointed renders carry one).
 fn assert_identical(a: &BasisSet, b: &BasisSet, what: &str) {
     assert_eq!(a.terms, b.terms, "{what}");
+    assert_eq!(a.rig, b.rig, "{what}");
     assert_eq!(
-        (
-            a.meta.width,
-            a.meta.height,
-            a.meta.spp,
-            a.meta.seed,
-            a.meta.fingerprint
-        ),
-        (
-            b.meta.width,
-            b.meta.height,
-            b.meta.spp,
-            b.meta.seed,
-            b.meta.fingerprint
-        ),
+        (a.meta.width, a.meta.height, a.meta.spp, a.meta.seed),
+        (b.meta.width, b.meta.height, b.meta.spp, b.meta.seed),
         "{what}"
     );
     let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
@@ -381,6 +371,7 @@ fn a_killed_render_resumes_to_the_uninterrupted_basis() {
         &[],
     ));
     assert!(e.contains("another scene or other settings"), "{e}");
+    assert_eq!(count(&tiles), done, "a refused run adds no tile of its own");
     let out = ok(relight(
         d,
         &["render", "s.toml", "--resume", "-o", "resumed.exr"],

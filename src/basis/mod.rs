@@ -35,7 +35,7 @@ pub struct BasisMeta {
     pub height: u32,
     pub spp: u32,
     pub seed: u64,
-    /// The render's fingerprint (`render::fingerprint`; absent in files of older releases).
+    /// The render's fingerprint (`render::fingerprint`), for shards and checkpointed renders.
     pub fingerprint: Option<u64>,
     /// For one shard of a sharded render, which (the other tiles are zero); `None` for a
     /// whole basis.

@@ -48,9 +48,10 @@ pub fn render_basis(scene: &Scene, plan: &Plan, progress: &dyn Progress) -> Resu
     render_basis_with(scene, plan, &RenderOptions::default(), progress).map(|(b, _)| b)
 }
 
-/// Renders the share `options.shard` (or all) of every term of `plan` for `scene` (the other tiles stay
-/// zero), resuming from and writing `options.checkpoints` if given. The checkpoint folder is
-/// left for the caller to remove once the basis is safely written.
+/// Renders the share `options.shard` (or all) of every term of `plan` for `scene` (the other
+/// tiles stay zero), resuming from and writing `options.checkpoints` if given; a shard or a
+/// checkpointed render carries the render's fingerprint. The checkpoint folder is left for
+/// the caller to remove once the basis is safely written.
 pub fn render_basis_with(
     scene: &Scene,
     plan: &Plan,
@@ -59,12 +60,13 @@ pub fn render_basis_with(
 ) -> Result<(BasisSet, RenderReport)> {
     let layout = PixelLayout::new(plan);
     check_memory_budget(scene, &layout)?;
-    let fingerprint = fingerprint(scene, plan);
-    let checkpoints = options
-        .checkpoints
-        .as_deref()
-        .map(|dir| Checkpoints::open(dir, fingerprint, layout.floats))
-        .transpose()?;
+    // Only shards and checkpoints need it (hashing a large map or mesh takes a moment).
+    let fingerprint = (options.shard.is_some() || options.checkpoints.is_some())
+        .then(|| fingerprint(scene, plan));
+    let checkpoints = match (&options.checkpoints, fingerprint) {
+        (Some(dir), Some(f)) => Some(Checkpoints::open(dir, f, layout.floats)?),
+        _ => None,
+    };
     let geometry = SceneGeometry::with_emitters(&scene.shapes, &scene.emitters());
     let renderer = TermRenderer::new(scene, plan, &geometry, layout);
     let (tiles, report) = render_share(
@@ -81,7 +83,7 @@ pub fn render_basis_with(
         height: scene.render.height,
         spp: scene.render.spp,
         seed: scene.render.seed,
-        fingerprint: Some(fingerprint),
+        fingerprint,
         shard: options.shard,
     };
     let basis = BasisSet {

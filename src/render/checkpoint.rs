@@ -28,11 +28,51 @@ impl Checkpoints {
     pub fn open(dir: &Path, fingerprint: u64, floats_per_pixel: usize) -> Result<Self> {
         std::fs::create_dir_all(dir)
             .map_err(|e| Error::file(dir, format!("cannot create the checkpoint folder: {e}")))?;
-        Ok(Checkpoints {
+        let checkpoints = Checkpoints {
             dir: dir.to_path_buf(),
             fingerprint,
             floats_per_pixel,
-        })
+        };
+        checkpoints.check_all()?;
+        Ok(checkpoints)
+    }
+
+    /// Refuses the folder before anything is rendered if any tile in it belongs to another
+    /// render (so that a refused run writes no tile of its own there either).
+    fn check_all(&self) -> Result<()> {
+        let entries = std::fs::read_dir(&self.dir).map_err(|e| {
+            Error::file(&self.dir, format!("cannot read the checkpoint folder: {e}"))
+        })?;
+        for entry in entries.flatten() {
+            let name = entry.file_name();
+            let name = name.to_string_lossy();
+            if !(name.starts_with("tile_") && name.ends_with(".bin")) {
+                continue;
+            }
+            let path = entry.path();
+            let mut header = [0u8; 16];
+            let read = std::fs::File::open(&path)
+                .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut header));
+            let ours = read.is_ok()
+                && &header[..8] == MAGIC
+                && u64::from_le_bytes(header[8..16].try_into().expect("8 bytes"))
+                    == self.fingerprint;
+            if !ours {
+                return Err(self.refusal(
+                    &path,
+                    "this checkpoint was written by a render of another scene or other settings",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The error for a checkpoint file that cannot be used.
+    fn refusal(&self, path: &Path, why: &str) -> Error {
+        Error::file(
+            path,
+            format!("{why}; delete {} to render afresh", self.dir.display()),
+        )
     }
 
     fn path(&self, x0: u32, y0: u32) -> PathBuf {

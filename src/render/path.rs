@@ -185,9 +185,9 @@ enum Shaded {
     Nothing,
 }
 
-/// A translucent surface at `h` (`material`, which is `s`): its coat (if any) shaded as a vertex, then the point where
-/// light enters below it (`render/subsurface.rs`) shaded as a vertex of its own, with the
-/// subsurface weight in its throughput. The path goes on from one of the two: from inside
+/// A translucent surface at `h` (`material`, which is `s`): its coat (if any) shaded as a
+/// vertex, then the point where light enters below it (`render/subsurface.rs`) shaded as a
+/// vertex of its own, with the subsurface weight in its throughput. The path goes on from one of the two: from inside
 /// without a coat, else by a fair coin (`Stream::SubsurfaceBranch`).
 #[allow(clippy::too_many_arguments)]
 fn subsurface_vertex(
