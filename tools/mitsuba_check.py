@@ -640,7 +640,7 @@ def main(argv=None):
     ap.add_argument("-o", "--out", type=Path, default=Path("mitsuba-check"),
                     help="output directory (with --all: one subdirectory per scene)")
     ap.add_argument("--variant", default="scalar_rgb",
-                    help="Mitsuba variant (default scalar_rgb; llvm_ad_rgb with the system libLLVM 15 aborts here: 'LLVM ERROR: Cannot select ... fmaximum')")
+                    help="Mitsuba variant (default scalar_rgb; llvm_ad_rgb needs libLLVM >= 16, e.g. apt-get install libllvm19 and DRJIT_LIBLLVM_PATH=/usr/lib/x86_64-linux-gnu/libLLVM-19.so: with 14 or 15 it aborts, 'LLVM ERROR: Cannot select ... fmaximum')")
     ap.add_argument("--joint", action="store_true",
                     help="render all emitters together (Mitsuba then samples one light at random "
                          "per sample: noisier); default: each emitter alone, then summed")
