@@ -254,6 +254,8 @@ fn bad_subsurface_keys_are_one_line_errors() {
         ),
         ("preset = \"marble\"\nscale = 0.0", "must be positive"),
         ("preset = \"marble\"\nior = -1.3", "must be positive"),
+        ("preset = \"marble\"\nior = 0.9", "must lie in [1, 3]"),
+        ("preset = \"marble\"\nior = 1e30", "must lie in [1, 3]"),
         ("preset = \"marble\"\nalbedo = [1.0, 1.0, 1.0]", "albedo"),
         ("", "needs a `preset`"),
     ] {

@@ -256,6 +256,13 @@ impl Check<'_> {
             Ok(x)
         };
         let ior = positive(&m.ior, "ior", PRESET_IOR)?;
+        if !(1.0..=3.0).contains(&ior) {
+            return Err(self.error(
+                &t.span_of(&m.ior),
+                &t.key("ior"),
+                format!("must lie in [1, 3] for a subsurface material (the range of the dipole's diffuse Fresnel fit), got {ior}"),
+            ));
+        }
         let scale = positive(&m.scale, "scale", 1.0)?;
         let coat = match &m.alpha {
             None => None,

@@ -85,7 +85,8 @@ pub struct Subsurface {
 
 impl Subsurface {
     /// The medium with these coefficients (mm⁻¹; per channel σs′ + σa > 0, both ≥ 0), index
-    /// `ior` > 0, `scale` mm per scene unit (> 0) and an optional coat.
+    /// `ior` in [1, 3] (the range of the paper's `F_dr` fit), `scale` mm per scene unit (> 0)
+    /// and an optional coat.
     ///
     /// # Panics
     /// On coefficients or indices outside those ranges (the scene loader reports them first).
@@ -97,7 +98,8 @@ impl Subsurface {
         coat: Option<TorranceSparrow>,
     ) -> Self {
         assert!(sigma_s_prime.min_element() >= 0.0 && sigma_a.min_element() >= 0.0);
-        assert!((sigma_s_prime + sigma_a).min_element() > 0.0 && ior > 0.0 && scale > 0.0);
+        assert!((sigma_s_prime + sigma_a).min_element() > 0.0 && scale > 0.0);
+        assert!((1.0..=3.0).contains(&ior), "ior {ior} outside [1, 3]");
         let dipoles =
             [0, 1, 2].map(|c| Dipole::new(sigma_s_prime[c] as f64, sigma_a[c] as f64, ior as f64));
         Subsurface {
