@@ -82,6 +82,8 @@ pub fn targets() -> Vec<Target> {
         "scenes/demo.toml",
         "scenes/materials.toml",
         "scenes/shading.toml",
+        "scenes/subsurface.toml",
+        "scenes/area_lights.toml",
     ];
     vec![
         Target {
