@@ -369,7 +369,9 @@ fn a_quads_penumbra_matches_a_quadrature() {
     let light = "[[light]]\nname = \"panel\"\ntype = \"quad\"\ncorner = [-0.5, 2.0, -0.5]\nu = [1.0, 0.0, 0.0]\nv = [0.0, 0.0, 1.0]\nradiance = 1.0\n\n";
     let occluder = quad([0.0, 1.0, -1.0], [1.0, 0.0, 0.0], [0.0, 0.0, 2.0], "floor");
     let n = 1024;
-    let quadrature = |px: f64| -> f64 {
+    // The irradiance at (px, 0, 0) by the midpoint rule over the light, with or without the
+    // occluder.
+    let quadrature = |px: f64, occluded: bool| -> f64 {
         let mut sum = 0.0;
         for i in 0..n {
             for j in 0..n {
@@ -381,7 +383,7 @@ fn a_quads_penumbra_matches_a_quadrature() {
                 let d = q - glam::DVec3::new(px, 0.0, 0.0);
                 // The segment crosses y = 1 halfway: is it on the occluder there?
                 let mid = glam::DVec3::new(px, 0.0, 0.0) + d * 0.5;
-                if (0.0..=1.0).contains(&mid.x) && (-1.0..=1.0).contains(&mid.z) {
+                if occluded && (0.0..=1.0).contains(&mid.x) && (-1.0..=1.0).contains(&mid.z) {
                     continue;
                 }
                 let d2 = d.length_squared();
@@ -390,22 +392,8 @@ fn a_quads_penumbra_matches_a_quadrature() {
         }
         sum / (n * n) as f64 // the light's area is 1
     };
-    let full = {
-        // The unshadowed irradiance under the light's centre bounds the quadrature error.
-        let mut sum = 0.0;
-        for i in 0..n {
-            for j in 0..n {
-                let q = glam::DVec3::new(
-                    -0.5 + (i as f64 + 0.5) / n as f64,
-                    2.0,
-                    -0.5 + (j as f64 + 0.5) / n as f64,
-                );
-                let d2 = q.length_squared();
-                sum += q.y * q.y / (d2 * d2);
-            }
-        }
-        sum / (n * n) as f64
-    };
+    // The unshadowed irradiance under the light's centre bounds the quadrature error.
+    let full = quadrature(0.0, false);
     let lit = 0.5 / std::f64::consts::PI * full;
     for px in [-0.6f64, -0.3, 0.0, 0.3, 0.6] {
         let values: Vec<f64> = (0..8)
@@ -420,7 +408,7 @@ fn a_quads_penumbra_matches_a_quadrature() {
                 basis(&scene(&text)).term_image(0)[[0, 0, 0]] as f64
             })
             .collect();
-        let want = 0.5 / std::f64::consts::PI * quadrature(px);
+        let want = 0.5 / std::f64::consts::PI * quadrature(px, true);
         let (mean, error) = mean_and_error(&values);
         let quadrature_error = lit * 2e-3;
         assert!(

@@ -1,7 +1,7 @@
 //! `relight merge`: the shards of a sharded render (`render --shard`) joined into one basis,
 //! read one at a time (`relight::basis::Merger`).
 
-use super::precision;
+use super::{basis_summary, precision};
 use anyhow::Result;
 use clap::Args;
 use relight::basis::{Layout, Merger};
@@ -38,12 +38,9 @@ pub fn run(args: &MergeArgs) -> Result<()> {
     let basis = merger.expect("clap requires a part").finish()?;
     basis.save_as(&args.output, precision(args.f16), args.layout)?;
     println!(
-        "wrote {} ({} terms, {}×{}, {} spp) from {} shards",
+        "wrote {} ({}) from {} shards",
         args.output.display(),
-        basis.terms.len(),
-        basis.meta.width,
-        basis.meta.height,
-        basis.meta.spp,
+        basis_summary(&basis),
         args.parts.len()
     );
     Ok(())

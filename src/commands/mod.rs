@@ -14,6 +14,17 @@ pub mod view;
 use ::relight::Precision;
 use indicatif::{ProgressBar, ProgressStyle};
 
+/// What `render` and `merge` say about the basis they wrote: `N terms, W×H, S spp`.
+pub fn basis_summary(basis: &::relight::BasisSet) -> String {
+    format!(
+        "{} terms, {}×{}, {} spp",
+        basis.terms.len(),
+        basis.meta.width,
+        basis.meta.height,
+        basis.meta.spp
+    )
+}
+
 /// `--f16` as a precision.
 pub fn precision(f16: bool) -> Precision {
     if f16 {

@@ -1,7 +1,7 @@
 //! `relight render`: the basis of a scene, at settings given, or picked from a measured trade
 //! by `--quality` / `--target-error` (`relight::trade::choose`).
 
-use super::{checked, precision, Bar};
+use super::{basis_summary, checked, precision, Bar};
 use anyhow::Result;
 use clap::Args;
 use relight::basis::Layout;
@@ -125,12 +125,9 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         n => format!(", {n} tiles resumed from checkpoints"),
     };
     println!(
-        "wrote {} ({} terms, {}×{}, {} spp{share}{resumed}) in {:.2} s",
+        "wrote {} ({}{share}{resumed}) in {:.2} s",
         args.output.display(),
-        basis.terms.len(),
-        basis.meta.width,
-        basis.meta.height,
-        basis.meta.spp,
+        basis_summary(&basis),
         elapsed.as_secs_f64()
     );
     Ok(())

@@ -291,11 +291,23 @@ mod tests {
         assert!((a.r_max() / b.r_max() - 10.0).abs() < 1e-4);
     }
 
+    /// The table is usable as the loader uses it: twelve distinct names, each found by
+    /// name, each a medium `Subsurface::new` accepts (σ ≥ 0, σs′ + σa > 0 per channel).
     #[test]
-    fn presets_hold_the_papers_media() {
+    fn every_preset_is_found_by_name_and_is_a_valid_medium() {
         assert_eq!(PRESETS.len(), 12);
-        let marble = find_preset("marble").unwrap();
-        assert_eq!(marble.sigma_a, [0.0021, 0.0041, 0.0071]);
+        for p in &PRESETS {
+            assert!(std::ptr::eq(find_preset(p.name).unwrap(), p), "{}", p.name);
+            let (s, a) = (Vec3::from(p.sigma_s_prime), Vec3::from(p.sigma_a));
+            assert!(
+                s.min_element() >= 0.0 && a.min_element() >= 0.0,
+                "{}",
+                p.name
+            );
+            assert!((s + a).min_element() > 0.0, "{}", p.name);
+            let medium = Subsurface::new(s, a, PRESET_IOR, 1.0, None);
+            assert!(medium.r_max().is_finite(), "{}", p.name);
+        }
         assert!(find_preset("jade").is_none());
     }
 }
