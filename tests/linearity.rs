@@ -1,6 +1,6 @@
 //! Superposition and homogeneity, as properties over random small scenes (proptest, 256 cases
-//! each): random spheres of Lambert, Phong and subsurface (dipole, optionally coated)
-//! materials on a ground plane, 1–4 point and
+//! each): random spheres of Lambert, Phong, subsurface (dipole, optionally coated) and
+//! fluorescent materials on a ground plane, 1–4 point and
 //! directional lights with random attenuation, an optional ambient term.
 
 mod common;
@@ -8,6 +8,7 @@ use common::*;
 use ndarray::Axis;
 use proptest::prelude::*;
 use relight::lighting::Weight;
+use relight::material::shift_channels;
 use relight::{render_direct, BasisSet, NoProgress, Plan, Scene};
 
 #[derive(Clone, Debug)]
@@ -16,6 +17,9 @@ enum MaterialSpec {
     Phong([f32; 3], [f32; 3], f32),
     /// A preset of the paper's table (by index), millimetres per unit, a coat's roughness.
     Subsurface(usize, f32, Option<f32>),
+    /// A Lambertian base's albedo and the re-emission shares as fractions of what each
+    /// absorbed channel leaves (so every column sums to at most 1).
+    Fluorescent([f32; 3], [[f32; 3]; 3]),
 }
 
 #[derive(Clone, Debug)]
@@ -46,6 +50,11 @@ fn material() -> impl Strategy<Value = MaterialSpec> {
             .prop_map(|(d, s, n)| MaterialSpec::Phong(d, s, n)),
         (0usize..12, 1.0f32..100.0, prop::option::of(0.05f32..0.5))
             .prop_map(|(p, s, c)| MaterialSpec::Subsurface(p, s, c)),
+        (
+            rgb(0.0, 0.6),
+            [rgb(0.0, 0.33), rgb(0.0, 0.33), rgb(0.0, 0.33)]
+        )
+            .prop_map(|(a, m)| MaterialSpec::Fluorescent(a, m)),
     ]
 }
 
@@ -113,6 +122,16 @@ fn build(spec: &SceneSpec) -> Scene {
                 scale,
                 coat,
             ),
+            MaterialSpec::Fluorescent(a, m) => {
+                let rows: Vec<String> = (0..3)
+                    .map(|j| v([0, 1, 2].map(|i| m[j][i] * (1.0 - a[i]))))
+                    .collect();
+                lambert(&format!("m{i}_base"), a)
+                    + &format!(
+                        "[[material]]\nname = \"m{i}\"\ntype = \"fluorescent\"\nbase = \"m{i}_base\"\nreradiation = [{}]\n\n",
+                        rows.join(", ")
+                    )
+            }
         };
     }
     text += &ground(-1.0, "m0");
@@ -164,6 +183,20 @@ fn weights_strategy(k: usize) -> impl Strategy<Value = Vec<Weight>> {
     prop::collection::vec(rgb(-10.0, 10.0), k)
 }
 
+/// Weights of the basis's terms from weights of its sources (the terms of a light of their
+/// own, first in the basis): a cross term takes its source's, channels shifted.
+fn expand(basis: &BasisSet, sources: &[Weight]) -> Vec<Weight> {
+    basis
+        .terms
+        .iter()
+        .map(|t| {
+            let (of, shift) = t.of();
+            let k = basis.terms.iter().position(|s| *s == of).unwrap();
+            shift_channels(sources[k].into(), shift).to_array()
+        })
+        .collect()
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(256))]
 
@@ -197,7 +230,7 @@ proptest! {
         let basis = basis(&build(&spec));
         let mut rig = basis.rig.clone();
         rig.environment.iter_mut().for_each(|e| e.enabled = false);
-        let keep: Vec<usize> = (0..basis.terms.len()).filter(|&k| !matches!(basis.terms[k], relight::TermId::Sh { .. })).collect();
+        let keep: Vec<usize> = (0..basis.terms.len()).filter(|&k| !matches!(basis.terms[k].of().0, relight::TermId::Sh { .. })).collect();
         let without = BasisSet {
             terms: keep.iter().map(|&k| basis.terms[k]).collect(),
             data: basis.data.select(Axis(0), &keep),
@@ -223,6 +256,7 @@ proptest! {
         })
     ) {
         let basis = basis(&build(&spec));
+        let (w1, w2) = (expand(&basis, &w1), expand(&basis, &w2));
         let sum: Vec<Weight> = w1.iter().zip(&w2).map(|(a, b)| [a[0] + b[0], a[1] + b[1], a[2] + b[2]]).collect();
         let (r12, r1, r2) = (relit(&basis, &sum), relit(&basis, &w1), relit(&basis, &w2));
         let k = basis.terms.len() as f64;
@@ -269,7 +303,7 @@ proptest! {
         let mut rig = basis.rig.clone();
         rig.lights[j].enabled = false;
         let with_disabled = relit(&basis, &rig.weights(&basis.terms));
-        let keep: Vec<usize> = (0..basis.terms.len()).filter(|&k| k != j).collect();
+        let keep: Vec<usize> = (0..basis.terms.len()).filter(|&k| basis.terms[k].of().0 != relight::TermId::Light(j)).collect();
         let without = BasisSet {
             terms: keep.iter().map(|&k| basis.terms[k]).collect(),
             data: basis.data.select(Axis(0), &keep),

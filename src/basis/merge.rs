@@ -128,6 +128,7 @@ impl Merger {
             )));
         }
         self.basis.meta.shard = None;
-        Ok(self.basis)
+        // As a whole render does: only now are the cross terms' images complete.
+        Ok(self.basis.without_zero_crosses())
     }
 }

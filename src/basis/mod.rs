@@ -136,6 +136,38 @@ impl BasisSet {
         image.into()
     }
 
+    /// The basis without its cross terms (`cross1.`, `cross2.`: fluorescence) whose images are
+    /// exactly zero: their light never reaches a fluorescent surface that the camera sees, so
+    /// dropping them changes no relit pixel. The other terms keep their order and bits. (Not
+    /// for a compressed basis, whose images are components: returned as it is.)
+    pub fn without_zero_crosses(self) -> BasisSet {
+        if self.mixing.is_some() {
+            return self;
+        }
+        let keep: Vec<usize> = (0..self.terms.len())
+            .filter(|&k| {
+                !matches!(self.terms[k], TermId::Cross { .. })
+                    || self.stored_image(k).iter().any(|&v| v != 0.0)
+            })
+            .collect();
+        if keep.len() == self.terms.len() {
+            return self;
+        }
+        let (_, h, w, c) = self.data.dim();
+        let n = h * w * c;
+        let source = self.data.as_slice().expect("basis data in standard layout");
+        let mut values = crate::image::buffer::zeroed(keep.len() * n);
+        for (out, &k) in values.chunks_exact_mut(n).zip(&keep) {
+            out.copy_from_slice(&source[k * n..(k + 1) * n]);
+        }
+        BasisSet {
+            terms: keep.iter().map(|&k| self.terms[k]).collect(),
+            data: Array4::from_shape_vec((keep.len(), h, w, c), values)
+                .expect("kept images × height × width × 3"),
+            ..self
+        }
+    }
+
     /// Stored image `j` of `data` as (height, width, 3): term j, or component j when compressed.
     pub fn stored_image(&self, j: usize) -> ArrayView3<'_, f32> {
         self.data.slice(s![j, .., .., ..])

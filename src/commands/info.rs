@@ -49,8 +49,58 @@ pub fn run(path: &Path) -> Result<()> {
             mixing.truncation_error()
         );
     }
+    if let Some(line) = fluorescence_line(&basis) {
+        println!("{line}");
+    }
     for (name, w) in basis.layer_names().iter().zip(basis.default_weights()) {
         println!("  {name:<24} default weight [{}, {}, {}]", w[0], w[1], w[2]);
     }
     Ok(())
+}
+
+/// Which terms' light fluorescence moves between channels (they have `cross1.`/`cross2.`
+/// terms) and which not (their cross terms were exactly zero and dropped); `None` for a basis
+/// without cross terms.
+fn fluorescence_line(basis: &BasisSet) -> Option<String> {
+    use relight::TermId;
+    let names = basis.rig.light_names();
+    let crossed: Vec<TermId> = basis
+        .terms
+        .iter()
+        .filter(|t| matches!(t, TermId::Cross { .. }))
+        .map(|t| t.of().0)
+        .collect();
+    if crossed.is_empty() {
+        return None;
+    }
+    let (with, without): (Vec<TermId>, Vec<TermId>) = basis
+        .terms
+        .iter()
+        .filter(|t| t.source().is_some())
+        .partition(|t| crossed.contains(t));
+    // SH bands are counted, not listed (there may be 81).
+    let list = |terms: &[TermId]| {
+        let mut names: Vec<String> = terms
+            .iter()
+            .filter(|t| !matches!(t, TermId::Sh { .. }))
+            .map(|t| t.layer_name(&names))
+            .collect();
+        let sh = terms
+            .iter()
+            .filter(|t| matches!(t, TermId::Sh { .. }))
+            .count();
+        if sh > 0 {
+            names.push(format!("{sh} SH terms"));
+        }
+        if names.is_empty() {
+            "none".to_string()
+        } else {
+            names.join(", ")
+        }
+    };
+    Some(format!(
+        "fluorescence: cross-channel terms for {}; not needed (their light reaches no fluorescent surface the camera sees) for {}",
+        list(&with),
+        list(&without)
+    ))
 }

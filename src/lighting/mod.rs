@@ -10,4 +10,4 @@ mod term;
 
 pub use rig::{AmbientSetting, EnvironmentSetting, LightSetting, LightType, Rig, Weight};
 pub use sweep::{Sweep, SweepParameter};
-pub use term::TermId;
+pub use term::{Source, TermId};

@@ -4,6 +4,7 @@
 use super::TermId;
 use crate::environment::LatLong;
 use crate::light::EnvironmentSource;
+use crate::material::shift_channels;
 use crate::sh::{ShRgb, Window};
 use glam::{Mat3, Vec3};
 use std::sync::Arc;
@@ -197,12 +198,18 @@ impl Rig {
     /// The environment's coefficients, if any of `terms` needs them.
     fn sh_weights(&self, terms: &[TermId]) -> Vec<Vec3> {
         match &self.environment {
-            Some(env) if terms.iter().any(|t| matches!(t, TermId::Sh { .. })) => env.coefficients(),
+            Some(env) if terms.iter().any(|t| matches!(t.of().0, TermId::Sh { .. })) => {
+                env.coefficients()
+            }
             _ => Vec::new(),
         }
     }
 
     fn weight_with(&self, term: TermId, sh: &[Vec3]) -> Weight {
+        if let (of, shift @ 1..) = term.of() {
+            let w = Vec3::from(self.weight_with(of, sh));
+            return shift_channels(w, shift).to_array();
+        }
         let (scaled, enabled) = match term {
             TermId::Sh { .. } => (
                 term.sh_index()
@@ -218,6 +225,7 @@ impl Rig {
             TermId::Ambient => self
                 .ambient
                 .map_or((Vec3::ZERO, false), |a| (a.color, a.enabled)),
+            TermId::Cross { .. } => unreachable!("cross terms take their source's weight"),
         };
         if enabled {
             scaled.to_array()

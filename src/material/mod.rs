@@ -9,11 +9,14 @@
 //! or GGX, Smith or V-groove masking, conductor or dielectric Fresnel, optional diffuse base) and
 //! [`Measured`] (MERL tables), and the perfect [`Mirror`] (a delta: paths reflect on, see
 //! `render/path.rs`), and [`Subsurface`] (the dipole BSSRDF: the light that enters and leaves
-//! elsewhere is the renderer's, see `render/subsurface.rs`). Each file opens with its formula, parameters and paper. Phong and Blinn–Phong
+//! elsewhere is the renderer's, see `render/subsurface.rs`), and [`Fluorescent`] (a base material that re-emits light in other
+//! channels: a matrix BRDF, see `channels.rs`). Each file opens with its formula, parameters and paper. Phong and Blinn–Phong
 //! share their diffuse base and lobe-or-cosine mixture sampling (`diffuse_lobe.rs`).
 
 mod blinn_phong;
+mod channels;
 mod diffuse_lobe;
+pub mod fluorescent;
 mod frame;
 pub mod fresnel;
 mod lambert;
@@ -27,6 +30,8 @@ mod torrance_sparrow;
 
 pub use crate::image::texture::Texture;
 pub use blinn_phong::BlinnPhong;
+pub use channels::{shift_channels, ChannelMap};
+pub use fluorescent::Fluorescent;
 pub use frame::Frame;
 pub use fresnel::Fresnel;
 pub use lambert::Lambert;
@@ -147,6 +152,8 @@ pub enum Material {
     Measured(Measured),
     Mirror(Mirror),
     Subsurface(Subsurface),
+    /// A base material that re-emits light in other channels (fluorescence).
+    Fluorescent(Fluorescent),
     /// Where light enters a [`Subsurface`] surface (the renderer's, never in a scene file).
     SubsurfaceEntry(SubsurfaceEntry),
 }
@@ -164,6 +171,7 @@ macro_rules! each_model {
             Material::Measured($m) => $body,
             Material::Mirror($m) => $body,
             Material::Subsurface($m) => $body,
+            Material::Fluorescent($m) => $body,
             Material::SubsurfaceEntry($m) => $body,
         }
     };
@@ -181,6 +189,7 @@ impl Material {
             Material::Measured(_) => "measured",
             Material::Mirror(_) => "mirror",
             Material::Subsurface(_) => "subsurface",
+            Material::Fluorescent(_) => "fluorescent",
             Material::SubsurfaceEntry(_) => "subsurface_entry",
         }
     }

@@ -13,7 +13,7 @@ use crate::basis::{Background, BasisMeta, BasisSet};
 use crate::error::{Error, Result};
 use crate::geometry::{SceneGeometry, SurfaceHit};
 use crate::image::buffer;
-use crate::material::Material;
+use crate::material::{ChannelMap, Material};
 use crate::scene::Scene;
 use crate::sh::eval_into;
 use glam::{DVec3, Vec3};
@@ -94,6 +94,11 @@ pub fn render_basis_with(
         background,
         mixing: None,
     };
+    // A shard's cross terms are zero outside its tiles: only a whole basis can tell.
+    let basis = match options.shard {
+        None => basis.without_zero_crosses(),
+        Some(_) => basis,
+    };
     Ok((basis, report))
 }
 
@@ -138,13 +143,17 @@ fn check_memory_budget(scene: &Scene, layout: &PixelLayout) -> Result<()> {
 }
 
 /// What every pixel reads, prepared once per render: the shading context, the estimators of
-/// the terms before the SH ones, and the SH range and transfer.
+/// the terms before the SH ones, the SH range and transfer, and how many channel shifts each
+/// term of a light of its own has images for (3 with fluorescence: itself, `cross1.`, `cross2.`,
+/// the cross terms `shift · sources` further on).
 struct TermRenderer<'a> {
     context: ShadeContext<'a>,
     layout: PixelLayout,
     simple: Vec<Estimator>,
     sh_range: Range<usize>,
     transfer: Option<ShTransfer>,
+    shifts: usize,
+    sources: usize,
 }
 
 /// One pixel's running sums (f64, per term) and the scratch the SH estimators write into:
@@ -152,6 +161,9 @@ struct TermRenderer<'a> {
 struct PixelSums {
     sums: Vec<[f64; 3]>,
     sh: Vec<Vec3>,
+    /// With fluorescence: the white surface's SH transfer and each band's channel map.
+    sh_white: Vec<Vec3>,
+    sh_maps: Vec<ChannelMap>,
     scratch: Vec<f32>,
     escaped: DVec3,
     escaped_direction: Vec3,
@@ -176,15 +188,20 @@ impl<'a> TermRenderer<'a> {
             simple,
             sh_range,
             transfer: plan.environment.as_ref().map(ShTransfer::new),
+            shifts: plan.shifts,
+            sources: plan.source_terms(),
         }
     }
 
     /// Renders pixel (x, y) into `out`: every sample's path, then the means.
     fn pixel(&self, x: u32, y: u32, out: &mut [f32]) {
         let sh_terms = self.sh_range.len();
+        let fluorescent_sh = if self.shifts > 1 { sh_terms } else { 0 };
         let mut pixel = PixelSums {
             sums: vec![[0.0f64; 3]; self.layout.k],
             sh: vec![Vec3::ZERO; sh_terms],
+            sh_white: vec![Vec3::ZERO; fluorescent_sh],
+            sh_maps: vec![ChannelMap::ZERO; fluorescent_sh],
             scratch: vec![0.0f32; sh_terms],
             escaped: DVec3::ZERO,
             escaped_direction: Vec3::ZERO,
@@ -201,11 +218,13 @@ impl<'a> TermRenderer<'a> {
     #[inline]
     fn record(&self, pixel: &mut PixelSums, id: SampleId, event: PathEvent) {
         match event {
+            // Only mirrors on the way: the diagonal is all there is.
             PathEvent::Escape {
                 direction,
                 throughput,
                 direct_view: true,
             } => {
+                let throughput = throughput.shifts[0];
                 pixel.escaped += throughput.as_dvec3();
                 pixel.escaped_direction += direction * throughput.element_sum();
             }
@@ -220,7 +239,12 @@ impl<'a> TermRenderer<'a> {
                     .iter()
                     .position(|&e| e == Estimator::DirectLight { light });
                 if let Some(term) = term {
-                    add(&mut pixel.sums[term], throughput);
+                    for s in 0..self.shifts {
+                        add(
+                            &mut pixel.sums[s * self.sources + term],
+                            throughput.shifts[s],
+                        );
+                    }
                 }
             }
             PathEvent::Vertex {
@@ -230,31 +254,47 @@ impl<'a> TermRenderer<'a> {
                 throughput,
                 depth,
             } => {
-                for (sum, &estimator) in pixel.sums.iter_mut().zip(&self.simple) {
+                for (t, &estimator) in self.simple.iter().enumerate() {
                     let u = self
                         .context
                         .estimator_sample(estimator, material, id.pixel, id.index, depth);
-                    add(
-                        sum,
-                        throughput * self.context.estimate(estimator, hit, material, wo, u),
-                    );
+                    if self.shifts == 1 {
+                        let v = self.context.estimate(estimator, hit, material, wo, u);
+                        add(&mut pixel.sums[t], throughput.shifts[0] * v);
+                    } else {
+                        let v = self.context.estimate_map(estimator, hit, material, wo, u);
+                        self.add_shifts(&mut pixel.sums, t, &throughput, &v);
+                    }
                 }
                 self.sh_vertex(pixel, id, (hit, material), wo, throughput, depth);
             }
         }
     }
 
-    /// The environment through a mirror, seen from a shaded vertex: its SH series in that
-    /// direction, added to the SH terms.
+    /// Adds the shifts of `throughput · v` to source term `t` and its cross terms.
     #[inline]
-    fn escape_after_vertex(&self, pixel: &mut PixelSums, direction: Vec3, throughput: Vec3) {
+    fn add_shifts(&self, sums: &mut [[f64; 3]], t: usize, throughput: &ChannelMap, v: &ChannelMap) {
+        for s in 0..self.shifts {
+            add(
+                &mut sums[s * self.sources + t],
+                throughput.product_shift(v, s),
+            );
+        }
+    }
+
+    /// The environment through a mirror, seen from a shaded vertex: its SH series in that
+    /// direction, added to the SH terms (the same in every channel: each shift of the
+    /// throughput goes to its own terms).
+    #[inline]
+    fn escape_after_vertex(&self, pixel: &mut PixelSums, direction: Vec3, throughput: ChannelMap) {
         if let Some(transfer) = &self.transfer {
             eval_into(transfer.order, direction, &mut pixel.scratch);
-            for (sum, &y) in pixel.sums[self.sh_range.clone()]
-                .iter_mut()
-                .zip(&pixel.scratch)
-            {
-                add(sum, throughput * y);
+            for s in 0..self.shifts {
+                let start = s * self.sources;
+                let range = start + self.sh_range.start..start + self.sh_range.end;
+                for (sum, &y) in pixel.sums[range].iter_mut().zip(&pixel.scratch) {
+                    add(sum, throughput.shifts[s] * y);
+                }
             }
         }
     }
@@ -267,16 +307,32 @@ impl<'a> TermRenderer<'a> {
         id: SampleId,
         (hit, material): (&SurfaceHit, &Material),
         wo: Vec3,
-        throughput: Vec3,
+        throughput: ChannelMap,
         depth: u32,
     ) {
         let Some(transfer) = &self.transfer else {
             return;
         };
-        pixel.sh.fill(Vec3::ZERO);
         let u = self
             .context
             .sample(id.pixel, id.index, Stream::ShTransfer, depth);
+        if self.shifts > 1 {
+            self.context.estimate_sh_map(
+                transfer,
+                hit,
+                material,
+                wo,
+                u,
+                &mut pixel.scratch,
+                (&mut pixel.sh, &mut pixel.sh_white),
+                &mut pixel.sh_maps,
+            );
+            for (j, v) in pixel.sh_maps.iter().enumerate() {
+                self.add_shifts(&mut pixel.sums, self.sh_range.start + j, &throughput, v);
+            }
+            return;
+        }
+        pixel.sh.fill(Vec3::ZERO);
         self.context.estimate_sh(
             transfer,
             hit,
@@ -286,6 +342,7 @@ impl<'a> TermRenderer<'a> {
             &mut pixel.scratch,
             &mut pixel.sh,
         );
+        let throughput = throughput.shifts[0];
         for (sum, v) in pixel.sums[self.sh_range.clone()].iter_mut().zip(&pixel.sh) {
             add(sum, throughput * *v);
         }

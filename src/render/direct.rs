@@ -16,7 +16,7 @@ use crate::error::Result;
 use crate::geometry::{SceneGeometry, SurfaceHit};
 use crate::image::Image;
 use crate::lighting::Rig;
-use crate::material::Material;
+use crate::material::{shift_channels, ChannelMap, Lambert, Material};
 use crate::scene::Scene;
 use glam::Vec3;
 
@@ -46,6 +46,7 @@ pub fn render_direct(
         lit: lit_terms(plan, rig),
         environment: environment_light(plan, rig),
         shadows: plan.environment.as_ref().is_some_and(|e| e.shadows),
+        fluorescent: plan.shifts > 1,
     };
     let tiles = render_tiles(scene, 3, progress, |x, y, out| renderer.pixel(x, y, out));
     let image = assemble(&tiles, scene);
@@ -90,6 +91,9 @@ struct DirectRenderer<'a> {
     lit: Vec<(Estimator, [f32; 3])>,
     environment: Option<EnvironmentLight<'a>>,
     shadows: bool,
+    /// Whether light changes channel on the way (fluorescence): throughputs and estimates are
+    /// channel maps, not only their diagonals.
+    fluorescent: bool,
 }
 
 impl DirectRenderer<'_> {
@@ -105,7 +109,7 @@ impl DirectRenderer<'_> {
                     ..
                 } => {
                     if let Some(env) = &self.environment {
-                        add(&mut sum, throughput * env.setting.radiance(direction));
+                        add(&mut sum, throughput.apply(env.setting.radiance(direction)));
                     }
                 }
                 PathEvent::Vertex {
@@ -122,9 +126,7 @@ impl DirectRenderer<'_> {
                         .iter()
                         .find(|(e, _)| *e == Estimator::DirectLight { light });
                     if let Some((_, weight)) = lit {
-                        for c in 0..3 {
-                            sum[c] += weight[c] as f64 * throughput[c] as f64;
-                        }
+                        add_weighted(&mut sum, &throughput, weight, self.fluorescent);
                     }
                 }
             });
@@ -143,32 +145,61 @@ impl DirectRenderer<'_> {
         id: SampleId,
         (hit, material): (&SurfaceHit, &Material),
         wo: Vec3,
-        throughput: Vec3,
+        throughput: ChannelMap,
         depth: u32,
     ) {
-        for &(estimator, weight) in &self.lit {
-            // The weight multiplies in f64, as the relight's sum is compared with it.
+        for (estimator, weight) in &self.lit {
             let u = self
                 .context
-                .estimator_sample(estimator, material, id.pixel, id.index, depth);
-            let v = throughput * self.context.estimate(estimator, hit, material, wo, u);
-            for c in 0..3 {
-                sum[c] += weight[c] as f64 * v[c] as f64;
-            }
+                .estimator_sample(*estimator, material, id.pixel, id.index, depth);
+            let v = if self.fluorescent {
+                throughput * self.context.estimate_map(*estimator, hit, material, wo, u)
+            } else {
+                throughput.scaled(self.context.estimate(*estimator, hit, material, wo, u))
+            };
+            add_weighted(sum, &v, weight, self.fluorescent);
         }
         if let Some(env) = &self.environment {
             let u = |stream| self.context.sample(id.pixel, id.index, stream, depth);
             let (u_light, u_brdf) = (u(Stream::EnvironmentLight), u(Stream::EnvironmentBrdf));
-            let v = self.context.estimate_environment(
-                env,
-                self.shadows,
-                hit,
-                material,
-                wo,
-                u_light,
-                u_brdf,
-            );
-            add(sum, throughput * v);
+            let estimate = |material: &Material| {
+                self.context.estimate_environment(
+                    env,
+                    self.shadows,
+                    hit,
+                    material,
+                    wo,
+                    u_light,
+                    u_brdf,
+                )
+            };
+            let mut v = estimate(material);
+            // Fluorescence: the white surface's estimate (the light of each input channel),
+            // moved by the crossing albedos.
+            if let Material::Fluorescent(m) = material {
+                if m.crosses() {
+                    let white = estimate(&WHITE);
+                    v += m.crossing(1) * shift_channels(white, 1)
+                        + m.crossing(2) * shift_channels(white, 2);
+                }
+            }
+            add(sum, throughput.apply(v));
+        }
+    }
+}
+
+/// The white Lambertian surface: a fluorescent surface's re-emission per unit of its albedo.
+const WHITE: Material = Material::Lambert(Lambert { albedo: Vec3::ONE });
+
+/// `sum += Σ_s v_s ⊙ shift(weight, s)` in f64 (the weight multiplies in f64, as the relight's
+/// sum is compared with it): each shift of `v` meets the weight's channels it answers; without
+/// `fluorescent`, `v` is diagonal and only `v_0 ⊙ weight` is summed.
+#[inline]
+fn add_weighted(sum: &mut [f64; 3], v: &ChannelMap, weight: &[f32; 3], fluorescent: bool) {
+    let shifts = if fluorescent { 3 } else { 1 };
+    for (s, v) in v.shifts[..shifts].iter().enumerate() {
+        for c in 0..3 {
+            sum[c] += weight[(c + s) % 3] as f64 * v[c] as f64;
         }
     }
 }

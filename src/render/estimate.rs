@@ -9,10 +9,13 @@ use crate::environment::MapSampler;
 use crate::geometry::{offset_origin, SceneGeometry, SurfaceHit};
 use crate::light::{Incident, LightKind, Occlusion, SHADOW_SHORTENING};
 use crate::lighting::EnvironmentSetting;
-use crate::material::{sample_cosine, Brdf, Frame, Material};
+use crate::material::{sample_cosine, shift_channels, Brdf, ChannelMap, Frame, Lambert, Material};
 use crate::scene::Scene;
 use crate::sh::{eval_into, lambert_convolution};
 use glam::Vec3;
+
+/// The white Lambertian surface: a fluorescent surface's re-emission per unit of its albedo.
+const WHITE: Material = Material::Lambert(Lambert { albedo: Vec3::ONE });
 
 /// What the estimators read: the scene and its BVH.
 pub struct ShadeContext<'a> {
@@ -215,6 +218,61 @@ impl ShadeContext<'_> {
                 sum
             }
             Estimator::Sh { .. } => unreachable!("SH terms are estimated together by estimate_sh"),
+        }
+    }
+
+    /// [`estimate`](Self::estimate) as a channel map: diagonal, except on a fluorescent
+    /// surface, whose re-emission in other channels is the white Lambertian surface's estimate
+    /// times the crossing albedos (the same samples `u`).
+    #[inline]
+    pub fn estimate_map(
+        &self,
+        estimator: Estimator,
+        hit: &SurfaceHit,
+        material: &Material,
+        wo: Vec3,
+        u: [(f32, f32); 2],
+    ) -> ChannelMap {
+        let own = self.estimate(estimator, hit, material, wo, u);
+        match material {
+            Material::Fluorescent(m) if m.crosses() => {
+                let white = self.estimate(estimator, hit, &WHITE, wo, u);
+                fluorescent_map(own, white, m)
+            }
+            _ => ChannelMap::diagonal(own),
+        }
+    }
+
+    /// [`estimate_sh`](Self::estimate_sh) as channel maps, into `out` (zeroed first):
+    /// diagonal, except on a fluorescent surface (as [`estimate_map`](Self::estimate_map));
+    /// `white` is scratch of `out`'s length.
+    #[allow(clippy::too_many_arguments)]
+    pub fn estimate_sh_map(
+        &self,
+        transfer: &ShTransfer,
+        hit: &SurfaceHit,
+        material: &Material,
+        wo: Vec3,
+        u: (f32, f32),
+        y: &mut [f32],
+        (own, white): (&mut [Vec3], &mut [Vec3]),
+        out: &mut [ChannelMap],
+    ) {
+        own.fill(Vec3::ZERO);
+        self.estimate_sh(transfer, hit, material, wo, u, y, own);
+        match material {
+            Material::Fluorescent(m) if m.crosses() => {
+                white.fill(Vec3::ZERO);
+                self.estimate_sh(transfer, hit, &WHITE, wo, u, y, white);
+                for ((o, &a), &w) in out.iter_mut().zip(own.iter()).zip(white.iter()) {
+                    *o = fluorescent_map(a, w, m);
+                }
+            }
+            _ => {
+                for (o, &a) in out.iter_mut().zip(own.iter()) {
+                    *o = ChannelMap::diagonal(a);
+                }
+            }
         }
     }
 
@@ -447,5 +505,19 @@ impl ShadeContext<'_> {
             None => false,
             Some(origin) => !shadows || self.geometry.unoccluded(origin, wi, f32::INFINITY),
         }
+    }
+}
+
+/// A fluorescent surface's estimate as a channel map: `own` (its channel-preserving part) on
+/// the diagonal, and for shift s the crossing albedo times the white surface's estimate in the
+/// channel the light comes from.
+#[inline]
+fn fluorescent_map(own: Vec3, white: Vec3, m: &crate::material::Fluorescent) -> ChannelMap {
+    ChannelMap {
+        shifts: [
+            own,
+            m.crossing(1) * shift_channels(white, 1),
+            m.crossing(2) * shift_channels(white, 2),
+        ],
     }
 }

@@ -19,7 +19,7 @@ use super::estimate::ShadeContext;
 use super::subsurface::sample_entry;
 use super::{Stream, ENTRY_DEPTH};
 use crate::geometry::{offset_origin, SurfaceHit};
-use crate::material::{Brdf, Frame, Material, Subsurface};
+use crate::material::{Brdf, ChannelMap, Frame, Material, Subsurface};
 use glam::Vec3;
 
 /// What a path meets, in order.
@@ -32,18 +32,22 @@ pub(super) enum PathEvent<'a> {
         /// surface, the entry pseudo-surface.
         material: &'a Material,
         wo: Vec3,
-        throughput: Vec3,
+        throughput: ChannelMap,
         depth: u32,
     },
     /// The path meets the emitting side of area light `light`, seen by the camera directly or
     /// through mirrors only (after a shaded vertex its light is that vertex's direct term):
     /// the light's unit radiance times `throughput`.
-    Emission { light: usize, throughput: Vec3 },
+    Emission {
+        light: usize,
+        throughput: ChannelMap,
+    },
     /// The path leaves the scene along `direction` after mirrors (or none). `direct_view`: no
-    /// shaded vertex before, so this is what the camera sees of the environment.
+    /// shaded vertex before, so this is what the camera sees of the environment (and
+    /// `throughput` is diagonal: only mirrors are on the way).
     Escape {
         direction: Vec3,
-        throughput: Vec3,
+        throughput: ChannelMap,
         direct_view: bool,
     },
 }
@@ -65,7 +69,7 @@ pub(super) fn trace_path(
     mut visit: impl FnMut(PathEvent),
 ) {
     let render = &context.scene.render;
-    let (mut direction, mut throughput) = (direction, Vec3::ONE);
+    let (mut direction, mut throughput) = (direction, ChannelMap::IDENTITY);
     let mut hit = context.geometry.closest(origin, direction);
     let (mut bounces, mut depth, mut since_shaded_mirrors) = (0u32, 0u32, 0u32);
     loop {
@@ -99,7 +103,11 @@ pub(super) fn trace_path(
         let (weight, next_direction, from) = match material.delta_reflectance() {
             Some(reflectance) => {
                 since_shaded_mirrors += 1;
-                (reflectance, mirror(direction, h.shading_normal), h)
+                (
+                    ChannelMap::diagonal(reflectance),
+                    mirror(direction, h.shading_normal),
+                    h,
+                )
             }
             None => {
                 let wo = -direction;
@@ -143,9 +151,9 @@ pub(super) fn trace_path(
                         entry.shading_normal,
                         depth + ENTRY_DEPTH,
                     )
-                    .map(|(w, direction)| (w * weight, direction, entry)),
+                    .map(|(w, direction)| (ChannelMap::diagonal(weight) * w, direction, entry)),
                     Shaded::Coat { weight } => continuation(context, id, &h, material, wo, depth)
-                        .map(|(w, direction)| (w * weight, direction, h)),
+                        .map(|(w, direction)| (w.scaled(weight), direction, h)),
                     Shaded::Nothing => None,
                 };
                 let Some(next) = next else {
@@ -157,10 +165,14 @@ pub(super) fn trace_path(
         };
         // A direction below the geometric surface (possible where shading normals are
         // interpolated) cannot leave it: the path ends.
-        if next_direction.dot(from.geometric_normal) <= 0.0 || weight == Vec3::ZERO {
+        if next_direction.dot(from.geometric_normal) <= 0.0 || weight == ChannelMap::ZERO {
             return;
         }
-        throughput *= weight;
+        throughput = if weight.is_diagonal() {
+            throughput.scaled(weight.shifts[0])
+        } else {
+            throughput * weight
+        };
         direction = next_direction;
         let origin = offset_origin(from.position, from.geometric_normal, from.error_scale);
         hit = context.geometry.closest(origin, direction);
@@ -196,7 +208,7 @@ fn subsurface_vertex(
     h: &SurfaceHit,
     (material, s): (&Material, &Subsurface),
     wo: Vec3,
-    throughput: Vec3,
+    throughput: ChannelMap,
     depth: u32,
     visit: &mut impl FnMut(PathEvent),
 ) -> Shaded {
@@ -216,7 +228,7 @@ fn subsurface_vertex(
             hit: &e.hit,
             material: &material,
             wo: e.hit.shading_normal,
-            throughput: throughput * e.weight,
+            throughput: throughput.scaled(e.weight),
             depth: depth + ENTRY_DEPTH,
         });
         (e, material)
@@ -247,7 +259,8 @@ fn mirror(direction: Vec3, n: Vec3) -> Vec3 {
 }
 
 /// Where the path goes on from the shaded vertex `h` (its `depth`-th): the material's importance
-/// sample, as (`f·cosθ/pdf`, world direction), or `None` where the sample carries nothing.
+/// sample, as (`f·cosθ/pdf`, world direction), or `None` where the sample carries nothing. A
+/// fluorescent material's weight moves light between channels; every other one is diagonal.
 #[inline]
 fn continuation(
     context: &ShadeContext,
@@ -256,9 +269,15 @@ fn continuation(
     material: &Material,
     wo: Vec3,
     depth: u32,
-) -> Option<(Vec3, Vec3)> {
+) -> Option<(ChannelMap, Vec3)> {
     let u = context.sample(id.pixel, id.index, Stream::Continue, depth);
     let frame = Frame::from_normal(h.shading_normal);
-    let (wi, weight) = material.sample(frame.local_from_world(wo), u)?;
+    let wo = frame.local_from_world(wo);
+    let (wi, weight) = match material {
+        Material::Fluorescent(m) => m.sample_map(wo, u)?,
+        _ => material
+            .sample(wo, u)
+            .map(|(wi, w)| (wi, ChannelMap::diagonal(w)))?,
+    };
     Some((weight, frame.world_from_local(wi)))
 }

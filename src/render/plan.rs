@@ -65,6 +65,8 @@ pub struct Features {
     /// The translucent materials that shapes use: name, their diffusion length 1/σtr per
     /// channel in scene units (`f32::INFINITY` without absorption), their probe radius.
     pub subsurface: Vec<(String, [f32; 3], f32)>,
+    /// The fluorescent materials that shapes use and that move light between channels.
+    pub fluorescent: Vec<String>,
 }
 
 /// The list of terms to render and the features they need.
@@ -75,6 +77,10 @@ pub struct Plan {
     pub features: Features,
     /// `[render] max_bounces`: 1 is direct lighting; more continues paths (see `render/path.rs`).
     pub max_bounces: u32,
+    /// 3 where a fluorescent surface moves light between channels (every term of a light of
+    /// its own is followed by its `cross1.` and `cross2.` terms, in two blocks after them),
+    /// else 1.
+    pub shifts: usize,
 }
 
 impl Plan {
@@ -121,8 +127,23 @@ impl Plan {
                 }
             }
         }
+        let features = Features::of(scene);
+        let shifts = if features.fluorescent.is_empty() {
+            1
+        } else {
+            3
+        };
+        let crosses: Vec<(TermId, Estimator)> = (1..shifts as u8)
+            .flat_map(|shift| {
+                ids.iter().map(move |&(id, estimator)| {
+                    let of = id.source().expect("a term of its own light");
+                    (TermId::Cross { of, shift }, estimator)
+                })
+            })
+            .collect();
         let terms = ids
             .into_iter()
+            .chain(crosses)
             .map(|(id, estimator)| TermPlan {
                 id,
                 layer: id.layer_name(&names),
@@ -132,9 +153,15 @@ impl Plan {
         Plan {
             terms,
             environment,
-            features: Features::of(scene),
+            features,
             max_bounces: scene.render.max_bounces,
+            shifts,
         }
+    }
+
+    /// The number of terms of a light of their own (before any cross terms).
+    pub fn source_terms(&self) -> usize {
+        self.terms.len() / self.shifts
     }
 
     pub fn term_ids(&self) -> Vec<TermId> {
@@ -147,8 +174,9 @@ impl Plan {
             .terms
             .iter()
             .position(|t| matches!(t.estimator, Estimator::Sh { .. }))
-            .unwrap_or(self.terms.len());
-        start..self.terms.len()
+            .unwrap_or(self.terms.len())
+            .min(self.source_terms());
+        start..self.source_terms()
     }
 }
 
@@ -165,6 +193,11 @@ impl Features {
                 if !f.subsurface.iter().any(|(n, ..)| *n == named.name) {
                     let length = s.diffusion_length();
                     f.subsurface.push((named.name.clone(), length, s.r_max()));
+                }
+            }
+            if let crate::material::Material::Fluorescent(m) = material {
+                if m.crosses() && !f.fluorescent.contains(&named.name) {
+                    f.fluorescent.push(named.name.clone());
                 }
             }
             f.specular |= material.has_specular();
@@ -199,8 +232,7 @@ impl Plan {
     /// The term count, a line per light or ambient term and one for all SH terms.
     fn fmt_terms(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(f, "terms: {}", self.terms.len())?;
-        for t in self
-            .terms
+        for t in self.terms[..self.source_terms()]
             .iter()
             .filter(|t| !matches!(t.estimator, Estimator::Sh { .. }))
         {
@@ -233,6 +265,14 @@ impl Plan {
             writeln!(
                 f,
                 "    {occlusion}; camera rays that escape: exact direction term"
+            )?;
+        }
+        if self.shifts > 1 {
+            writeln!(
+                f,
+                "  cross1.* cross2.* ({} terms) fluorescence ({}) moves light between channels: each term above gets two cross-channel terms, estimated with it at fluorescent surfaces; a cross term its light never brings to a fluorescent surface is exactly zero and is dropped after the render (`relight info BASIS` lists the ones kept)",
+                self.terms.len() - self.source_terms(),
+                self.features.fluorescent.join(", ")
             )?;
         }
         Ok(())

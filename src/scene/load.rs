@@ -31,6 +31,7 @@ pub(super) fn load(source: &Source, base: &Path) -> Result<Scene> {
         |m, i| check.material(m, i, base),
         |m| &m.name,
     )?;
+    check.resolve_fluorescent(&raw.material, &mut materials)?;
     let mut lights = check.uniquely_named(
         &raw.light,
         "light",

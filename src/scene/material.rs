@@ -3,17 +3,22 @@
 use super::check::{present, Check, Present, Table};
 use super::raw::{RawMaterial, Vec3Raw, S};
 use crate::error::Result;
+use crate::material::fluorescent::BLACK_LIGHT;
 use crate::material::subsurface::{find_preset, PRESETS, PRESET_IOR};
 use crate::material::{
-    metallic_roughness, BlinnPhong, Distribution, Fresnel, Lambert, Masking, Material, Measured,
-    Mirror, NamedMaterial, Phong, Subsurface, TorranceSparrow, TorranceSparrowParams, MIN_ALPHA,
+    metallic_roughness, BlinnPhong, Brdf, Distribution, Fluorescent, Fresnel, Lambert, Masking,
+    Material, Measured, Mirror, NamedMaterial, Phong, Subsurface, TorranceSparrow,
+    TorranceSparrowParams, MIN_ALPHA,
 };
 use glam::Vec3;
 use std::path::Path;
 
 /// The material types, for the `unknown material type` message.
-const TYPES: &str =
-    "lambert, phong, blinn_phong, torrance_sparrow, gltf_pbr, measured, mirror, subsurface";
+const TYPES: &str = "lambert, phong, blinn_phong, torrance_sparrow, gltf_pbr, measured, mirror, subsurface, fluorescent";
+
+/// How far past 1 a fluorescent column (base albedo + re-emitted shares of one absorbed
+/// channel) may sum: the rounding of a few decimal inputs to f32 (a few ulps of 1), not more.
+const COLUMN_SLACK: f32 = 1e-6;
 
 /// Default `alpha` of a `torrance_sparrow` material (Mitsuba 3's default).
 const DEFAULT_ALPHA: f64 = 0.1;
@@ -21,7 +26,7 @@ const DEFAULT_ALPHA: f64 = 0.1;
 type MaterialTable<'a> = Table<'a, RawMaterial>;
 
 /// The keys present in a material table, for [`Check::only`].
-fn keys(m: &RawMaterial) -> [Option<Present>; 23] {
+fn keys(m: &RawMaterial) -> [Option<Present>; 25] {
     [
         present("name", &m.name),
         present("type", &m.kind),
@@ -46,6 +51,8 @@ fn keys(m: &RawMaterial) -> [Option<Present>; 23] {
         present("sigma_s_prime", &m.sigma_s_prime),
         present("sigma_a", &m.sigma_a),
         present("scale", &m.scale),
+        present("base", &m.base),
+        present("reradiation", &m.reradiation),
     ]
 }
 
@@ -75,6 +82,7 @@ fn type_keys(kind: &str) -> Option<&'static [&'static str]> {
             "scale",
             "alpha",
         ],
+        "fluorescent" => &["base", "reradiation", "preset"],
         _ => return None,
     })
 }
@@ -127,6 +135,11 @@ impl Check<'_> {
                 reflectance: self.required_color(t, &m.reflectance, "reflectance")?,
             }),
             "subsurface" => Material::Subsurface(self.subsurface(t)?),
+            // The base is another material's: `resolve_fluorescent` puts it in.
+            "fluorescent" => Material::Fluorescent(Fluorescent::new(
+                Material::Lambert(Lambert { albedo: Vec3::ZERO }),
+                self.reradiation(t)?,
+            )),
             _ => Material::Measured(self.measured(t, base)?),
         })
     }
@@ -276,6 +289,117 @@ impl Check<'_> {
             })),
         };
         Ok(Subsurface::new(sigma_s_prime, sigma_a, ior, scale, coat))
+    }
+
+    /// `fluorescent`'s re-emission matrix: `reradiation` (three rows, one per emitted channel,
+    /// of the shares of each absorbed channel) or `preset = "black_light"`.
+    fn reradiation(&self, t: &MaterialTable) -> Result<[[f32; 3]; 3]> {
+        let m = t.raw;
+        match (&m.reradiation, &m.preset) {
+            (Some(rows), None) => {
+                let key = t.key("reradiation");
+                if rows.get_ref().len() != 3 {
+                    return Err(self.error(
+                        &rows.span(),
+                        &key,
+                        format!(
+                            "must be 3 rows (emitted R, G, B) of 3 shares (absorbed R, G, B), got {} rows",
+                            rows.get_ref().len()
+                        ),
+                    ));
+                }
+                let mut matrix = [[0.0; 3]; 3];
+                for (row, raw) in matrix.iter_mut().zip(rows.get_ref()) {
+                    let v = self.non_negative_vec3(&S::new(rows.span(), *raw), &key, "shares")?;
+                    *row = v.to_array();
+                }
+                Ok(matrix)
+            }
+            (None, Some(p)) if p.get_ref() == "black_light" => Ok(BLACK_LIGHT),
+            (None, Some(p)) => Err(self.error(
+                &p.span(),
+                &t.key("preset"),
+                format!("unknown preset '{}' (black_light)", p.get_ref()),
+            )),
+            (Some(_), Some(p)) => Err(self.error(
+                &p.span(),
+                &t.key("preset"),
+                "give either `reradiation` or a `preset`, not both",
+            )),
+            (None, None) => Err(self.error(
+                &t.span,
+                &t.key("reradiation"),
+                "missing required key: a fluorescent material needs `reradiation` or `preset = \"black_light\"`",
+            )),
+        }
+    }
+
+    /// Gives each `fluorescent` material of `raw` (the `[[material]]` tables, whose models are
+    /// `materials`, in order) its `base`: another of them, by name, that is not a mirror, a
+    /// translucent or a fluorescent material; and checks that per absorbed channel the base's
+    /// albedo and the re-emitted shares sum to at most 1.
+    pub(super) fn resolve_fluorescent(
+        &self,
+        raw: &[S<RawMaterial>],
+        materials: &mut [NamedMaterial],
+    ) -> Result<()> {
+        for (i, m) in raw.iter().enumerate() {
+            let Material::Fluorescent(f) = &materials[i].model else {
+                continue;
+            };
+            let t = Table::new(m, format!("material[{i}]"));
+            let key = t.key("base");
+            let name = self.required(&t.raw.base, &t.span, &key)?;
+            let span = name.span();
+            let Some(j) = materials.iter().position(|b| b.name == *name.get_ref()) else {
+                return Err(self.error(
+                    &span,
+                    &key,
+                    format!("no material is called '{}'", name.get_ref()),
+                ));
+            };
+            let base = &materials[j];
+            let unusable = match &base.model {
+                Material::Mirror(_) => Some("a mirror (a delta is never shaded)"),
+                Material::Subsurface(_) => Some("a subsurface material"),
+                Material::Fluorescent(_) => Some("fluorescent itself"),
+                _ => None,
+            };
+            if let Some(what) = unusable {
+                return Err(self.error(
+                    &span,
+                    &key,
+                    format!("'{}' is {what}: the base must be a reflectance model (lambert, phong, blinn_phong, torrance_sparrow, gltf_pbr, measured)", base.name),
+                ));
+            }
+            if base.maps.is_some() {
+                return Err(self.error(
+                    &span,
+                    &key,
+                    format!(
+                        "'{}' is textured (glTF): a fluorescent base must be uniform",
+                        base.name
+                    ),
+                ));
+            }
+            let albedo = base.model.ambient_albedo();
+            for (c, channel) in ["red", "green", "blue"].iter().enumerate() {
+                let column: f32 = f.reradiation.iter().map(|row| row[c]).sum();
+                if albedo[c] + column > 1.0 + COLUMN_SLACK {
+                    return Err(self.error(
+                        &t.span_of(&t.raw.reradiation),
+                        &t.key("reradiation"),
+                        format!(
+                            "of absorbed {channel}, the base '{}' reflects {} and this re-emits {column}: together past 1 (light would be created); lower the shares or the base's {channel}",
+                            base.name, albedo[c]
+                        ),
+                    ));
+                }
+            }
+            let model = Material::Fluorescent(Fluorescent::new(base.model.clone(), f.reradiation));
+            materials[i].model = model;
+        }
+        Ok(())
     }
 
     /// A required colour key.

@@ -90,6 +90,9 @@ pub struct RawMaterial {
     pub sigma_s_prime: Option<S<Vec3Raw>>,
     pub sigma_a: Option<S<Vec3Raw>>,
     pub scale: Option<S<f64>>,
+    // fluorescent
+    pub base: Option<S<String>>,
+    pub reradiation: Option<S<Vec<Vec3Raw>>>,
 }
 
 #[derive(Deserialize)]

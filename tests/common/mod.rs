@@ -211,7 +211,7 @@ pub fn assert_relit_equals_direct(scene: &Scene, basis: &BasisSet, lighting: &st
     let relit = basis.relight_rig(&rig).unwrap();
     let plan = Plan::new(scene);
     let direct = relight::render_direct(scene, &plan, &rig, &NoProgress).unwrap();
-    let weights = rig.weights(&plan.term_ids());
+    let weights = rig.weights(&basis.terms);
     let k = weights.len() as f64;
     let mut lit = 0;
     for ((y, x, c), &d) in direct.data.indexed_iter() {

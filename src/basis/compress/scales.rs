@@ -3,7 +3,7 @@
 
 use crate::basis::BasisSet;
 use crate::error::{Error, Result};
-use crate::lighting::TermId;
+use crate::lighting::{Source, TermId};
 
 /// The nearest power of two (in the log), within 2⁻⁴⁰ … 2⁴⁰.
 fn power_of_two(s: f64) -> f64 {
@@ -29,8 +29,13 @@ pub fn lighting_scales(basis: &BasisSet, norms: &[f64]) -> Vec<f64> {
         .map(|w| w.iter().map(|&c| c as f64 * c as f64).sum::<f64>() / 3.0)
         .collect();
     // SH terms: the RMS over their band, which a rotation of the environment preserves.
+    // (A cross term of an SH band rotates with its band: its own group.)
     let band = |t: usize| match basis.terms[t] {
-        TermId::Sh { l, .. } => Some(l),
+        TermId::Sh { l, .. } => Some((l, 0)),
+        TermId::Cross {
+            of: Source::Sh { l, .. },
+            shift,
+        } => Some((l, shift)),
         _ => None,
     };
     let sizes: Vec<f64> = (0..squares.len())

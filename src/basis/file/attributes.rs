@@ -138,6 +138,8 @@ pub(super) fn term_attributes(
                 .unwrap_or(Vec3::ZERO);
             ("sh", c, true)
         }
+        // Informational: a reader takes the weight from the source term.
+        TermId::Cross { .. } => ("cross", Vec3::from(rig.weight(term)), true),
     };
     a.insert(key("term"), AttributeValue::Text(Text::from(kind)));
     a.insert(
@@ -373,6 +375,11 @@ pub(super) fn read_term(
     rig: &mut Rig,
     sh_defaults: &mut Vec<(usize, Vec3)>,
 ) -> std::result::Result<TermId, String> {
+    if name.starts_with("cross") {
+        return TermId::from_layer_name(name, rig).ok_or_else(|| {
+            "is not cross1.<term> or cross2.<term> of a term listed before it".into()
+        });
+    }
     let color = match get("color") {
         Some(AttributeValue::FloatVec3((r, g, b))) => Vec3::new(*r, *g, *b),
         _ => return Err("relight.color attribute is missing".into()),
@@ -393,9 +400,9 @@ pub(super) fn read_term(
         sh_defaults.push((term.sh_index().expect("an SH term"), color));
         return Ok(term);
     }
-    let light = name
-        .strip_prefix("light.")
-        .ok_or("unknown term kind (expected light.<name>, ambient or sh.<l>.<m>)")?;
+    let light = name.strip_prefix("light.").ok_or(
+        "unknown term kind (expected light.<name>, ambient, sh.<l>.<m> or cross<s>.<term>)",
+    )?;
     let kind = match get("light_type") {
         Some(AttributeValue::Text(t)) => {
             LightType::parse(&t.to_string()).ok_or_else(|| format!("unknown light type '{t}'"))?
