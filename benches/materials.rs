@@ -1,7 +1,8 @@
 //! Basis render cost of each material relative to Lambertian, on one scene: two spheres of the
 //! material under test on a Lambertian floor, a point light, a sun, ambient and the city map
 //! (SH order 4, shadowed transfer), 240×180 at 16 spp. Also the cost of interreflection
-//! (`max_bounces` 2 and 3) on the Lambertian scene, and of subsurface scattering. The median of 5 renders per row; prints a
+//! (`max_bounces` 2 and 3) on the Lambertian scene, of subsurface scattering and of fluorescence
+//! (whose cross-channel terms triple the term count). The median of 5 renders per row; prints a
 //! table. Run with `cargo bench --bench materials`.
 
 mod common;
@@ -38,7 +39,8 @@ fn scene(body: &str, max_bounces: u32, base: &std::path::Path) -> Scene {
     common::two_spheres_under_city(&render, &material, LIGHTS, "none")
 }
 
-fn median_seconds(scene: &Scene) -> f64 {
+/// The median render time and the basis's term count.
+fn median_seconds(scene: &Scene) -> (f64, usize) {
     let plan = Plan::new(scene);
     render_basis(scene, &plan, &NoProgress).expect("warm-up render");
     let mut times: Vec<f64> = (0..5)
@@ -49,8 +51,15 @@ fn median_seconds(scene: &Scene) -> f64 {
         })
         .collect();
     times.sort_by(f64::total_cmp);
-    times[2]
+    let terms = render_basis(scene, &plan, &NoProgress)
+        .expect("render")
+        .terms
+        .len();
+    (times[2], terms)
 }
+
+/// A fluorescent "m" (the black_light preset) over a Lambertian base "m_base".
+const FLUORESCENT: &str = "type = \"fluorescent\"\nbase = \"m_base\"\npreset = \"black_light\"\n\n[[material]]\nname = \"m_base\"\ntype = \"lambert\"\nalbedo = [0.7, 0.6, 0.1]";
 
 fn main() {
     let dir = tempfile::tempdir().expect("temp dir");
@@ -64,7 +73,7 @@ fn main() {
         phong.eval(wo, wi)
     })
     .expect("MERL file");
-    let rows: [(&str, &str, u32); 14] = [
+    let rows: [(&str, &str, u32); 16] = [
         ("lambert", "type = \"lambert\"\nalbedo = [0.7, 0.6, 0.5]", 1),
         ("phong n = 50", "type = \"phong\"\ndiffuse = [0.5, 0.1, 0.1]\nspecular = [0.4, 0.4, 0.4]\nexponent = 50.0", 1),
         ("blinn_phong n = 200", "type = \"blinn_phong\"\ndiffuse = [0.5, 0.1, 0.1]\nspecular = [0.4, 0.4, 0.4]\nexponent = 200.0", 1),
@@ -79,18 +88,20 @@ fn main() {
         ("subsurface (marble, 10 mm per unit)", "type = \"subsurface\"\npreset = \"marble\"\nscale = 10.0", 1),
         ("subsurface (skin1, coat α = 0.3)", "type = \"subsurface\"\npreset = \"skin1\"\nscale = 10.0\nalpha = 0.3", 1),
         ("subsurface (marble), max_bounces = 2", "type = \"subsurface\"\npreset = \"marble\"\nscale = 10.0", 2),
+        ("fluorescent (black_light over lambert)", FLUORESCENT, 1),
+        ("fluorescent (black_light over lambert), max_bounces = 2", FLUORESCENT, 2),
     ];
     println!(
-        "Basis render, 240×180, 16 spp, 2 lights + ambient + SH order 4 (25 terms), median of 5:\n"
+        "Basis render, 240×180, 16 spp, 2 lights + ambient + SH order 4 (28 terms of their own), median of 5:\n"
     );
-    println!("| material of the two spheres | basis render | relative to lambert |");
-    println!("|---|---|---|");
+    println!("| material of the two spheres | terms | basis render | relative to lambert |");
+    println!("|---|---|---|---|");
     let mut lambert = None;
     for (name, material, bounces) in rows {
-        let seconds = median_seconds(&scene(material, bounces, dir.path()));
+        let (seconds, terms) = median_seconds(&scene(material, bounces, dir.path()));
         let base = *lambert.get_or_insert(seconds);
         println!(
-            "| {name} | {:.0} ms | {:.2}× |",
+            "| {name} | {terms} | {:.0} ms | {:.2}× |",
             seconds * 1e3,
             seconds / base
         );

@@ -1,7 +1,8 @@
 //! Low-rank bases (`relight::basis::compress`): exact at full rank, error falling with the rank
 //! and matching the singular-value prediction, linear in the weights, a file that reads back bit
-//! for bit, and the CLI's one-line errors. Two real rendered bases: the demo scene at 64×48
-//! (K = 4) and a scene with an inline order-3 SH environment, two lights and ambient (K = 19).
+//! for bit, and the CLI's one-line errors. Three real rendered bases: the demo scene at 64×48
+//! (K = 4), a scene with an inline order-3 SH environment, two lights and ambient (K = 19), and
+//! the fluorescence scene (K = 6: two lights and their cross-channel terms).
 //!
 //! Notation for the rounding bounds (u = 2⁻²⁴; per float i of channel c). The decomposition
 //! scales the terms by powers of two D; the stored mixing is M = D⁻¹·Ṽ_r and the components are
@@ -49,8 +50,26 @@ fn sh_basis() -> &'static BasisSet {
     })
 }
 
-fn bases() -> [(&'static str, &'static BasisSet); 2] {
-    [("demo", demo_basis()), ("sh", sh_basis())]
+/// `scenes/fluorescence.toml` at 48×24, 4 spp: 2 lights and their 4 cross terms, whose weights
+/// are the lights' with channels rotated.
+fn fluorescent_basis() -> &'static BasisSet {
+    static BASIS: OnceLock<BasisSet> = OnceLock::new();
+    BASIS.get_or_init(|| {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes");
+        let mut scene = Scene::load(&Path::new(dir).join("fluorescence.toml")).unwrap();
+        (scene.render.width, scene.render.height, scene.render.spp) = (48, 24, 4);
+        let basis = basis(&scene);
+        assert_eq!(basis.terms.len(), 6);
+        basis
+    })
+}
+
+fn bases() -> [(&'static str, &'static BasisSet); 3] {
+    [
+        ("demo", demo_basis()),
+        ("sh", sh_basis()),
+        ("fluorescent", fluorescent_basis()),
+    ]
 }
 
 fn data(basis: &BasisSet) -> &[f32] {

@@ -86,3 +86,34 @@ fn shipped_lighting_applies_to_the_demo_scene() {
         .unwrap();
     assert_eq!(rig.lights[2].intensity, 2.5);
 }
+
+/// Every lighting file in `scenes/lighting/` names the scene it is for on its first line
+/// (`# For scenes/<name>.toml: …`) and applies to that scene's basis, changing its image.
+#[test]
+fn shipped_lighting_files_apply_to_the_scene_they_name() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut count = 0;
+    for entry in std::fs::read_dir(root.join("scenes/lighting")).unwrap() {
+        let path = entry.unwrap().path();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let first = text.lines().next().unwrap_or_default();
+        let scene_path = first
+            .strip_prefix("# For ")
+            .and_then(|rest| rest.split(':').next())
+            .unwrap_or_else(|| panic!("{}: first line names no scene", path.display()));
+        let scene = Scene::load(&root.join(scene_path)).unwrap_or_else(|e| panic!("{e}"));
+        let basis = render_small(&scene, &path);
+        let rig = Lighting::load(&path)
+            .unwrap()
+            .apply(&basis.rig)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert_ne!(
+            basis.relight_rig(&rig).unwrap(),
+            basis.relight_rig(&basis.rig).unwrap(),
+            "{} changes nothing",
+            path.display()
+        );
+        count += 1;
+    }
+    assert!(count >= 3, "{count} lighting files");
+}

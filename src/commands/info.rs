@@ -98,9 +98,12 @@ fn fluorescence_line(basis: &BasisSet) -> Option<String> {
             names.join(", ")
         }
     };
-    Some(format!(
-        "fluorescence: cross-channel terms for {}; not needed (their light reaches no fluorescent surface the camera sees) for {}",
-        list(&with),
-        list(&without)
-    ))
+    let mut line = format!("fluorescence: cross-channel terms for {}", list(&with));
+    if !without.is_empty() {
+        line += &format!(
+            "; none for {} (their light reaches no fluorescent surface the camera sees)",
+            list(&without)
+        );
+    }
+    Some(line)
 }

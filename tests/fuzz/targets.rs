@@ -84,6 +84,7 @@ pub fn targets() -> Vec<Target> {
         "scenes/shading.toml",
         "scenes/subsurface.toml",
         "scenes/area_lights.toml",
+        "scenes/fluorescence.toml",
     ];
     vec![
         Target {
