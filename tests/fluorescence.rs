@@ -116,7 +116,8 @@ fn relit_equals_direct_under_any_light_colour() {
 /// a fluorescent sphere returns `(BASE + M)[c][r]·L` in channel c: the white furnace with
 /// channels crossed. The sampled transfer is exact here (cosine sampling of a Lambertian base:
 /// every sample weighs the albedo), so the tolerance is rounding: 1e-5 relative of the SH
-/// coefficient 2√π·L times Y₀₀ and the kernel's sums.
+/// coefficient 2√π·L times Y₀₀ and the kernel's sums. `direct`, which samples the map, agrees
+/// within its noise.
 #[test]
 fn a_red_furnace_lights_green_by_the_matrix() {
     let l = 3.0f32;
@@ -126,15 +127,39 @@ fn a_red_furnace_lights_green_by_the_matrix() {
         + &fluorescent("glow", BASE, M)
         + &sphere([0.0, 0.0, 0.0], 1.0, "glow")
         + &format!("[environment]\nsh = [[{c00:?}, 0.0, 0.0]]\nshadows = false\n");
-    let basis = basis(&scene(&text));
+    let mut scene = scene(&text);
+    let basis = basis(&scene);
     let image = basis.relight_rig(&basis.rig).unwrap();
+    let expected = |c: usize| (if c == 0 { BASE[0] } else { 0.0 } + M[c][0]) * l;
     for c in 0..3 {
-        let own = if c == 0 { BASE[0] } else { 0.0 };
-        let expected = (own + M[c][0]) * l;
         let got = image.data[[4, 4, c]];
         assert!(
-            (got - expected).abs() <= 1e-5 * l,
-            "channel {c}: {got} vs {expected}"
+            (got - expected(c)).abs() <= 1e-5 * l,
+            "channel {c}: {got} vs {}",
+            expected(c)
+        );
+    }
+    // `direct` samples the map and the BRDF (MIS), a Monte-Carlo estimate: over 8 seeds its
+    // mean is within 4 standard errors of the closed form (plus the f32 rounding above).
+    let plan = Plan::new(&scene);
+    scene.render.spp = 16;
+    let samples: Vec<[f32; 3]> = (0..8)
+        .map(|seed| {
+            scene.render.seed = seed;
+            let image =
+                relight::render_direct(&scene, &plan, &basis.rig, &relight::NoProgress).unwrap();
+            [0, 1, 2].map(|c| image.data[[4, 4, c]])
+        })
+        .collect();
+    for c in 0..3 {
+        let n = samples.len() as f32;
+        let mean = samples.iter().map(|s| s[c]).sum::<f32>() / n;
+        let var = samples.iter().map(|s| (s[c] - mean).powi(2)).sum::<f32>() / (n - 1.0);
+        let bound = 4.0 * (var / n).sqrt() + 1e-5 * l;
+        assert!(
+            (mean - expected(c)).abs() <= bound,
+            "direct, channel {c}: {mean} vs {} (bound {bound})",
+            expected(c)
         );
     }
 }
