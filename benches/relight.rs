@@ -407,9 +407,12 @@ fn background(size: usize) -> Background {
             }
         }
     }
+    // Each pixel's footprint: half its angular size, as a render at several spp stores it.
+    let footprint = ndarray::Array3::from_elem((size, size, 3), half / size as f32);
     Background {
         directions,
         throughput,
+        footprint: Some(footprint),
     }
 }
 

@@ -166,6 +166,7 @@ fn an_environment_map_goes_to_a_second_part_of_its_own_size() {
         "sh.1.-1",
         "env.direction",
         "env.throughput",
+        "env.footprint",
     ] {
         for c in ["R", "G", "B"] {
             let name = format!("{layer}.{c}");
@@ -221,7 +222,12 @@ fn multipart_layout_keeps_one_part_per_layer() {
     let expected: Vec<&str> = FIXTURE_TERMS
         .iter()
         .copied()
-        .chain(["env.direction", "env.throughput", "env.map"])
+        .chain([
+            "env.direction",
+            "env.throughput",
+            "env.footprint",
+            "env.map",
+        ])
         .collect();
     assert_eq!(names, expected);
     assert!(parts.iter().all(|p| p.2 == ["B", "G", "R"]), "{parts:?}");

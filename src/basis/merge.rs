@@ -108,6 +108,9 @@ impl Merger {
                     into.throughput
                         .slice_mut(window)
                         .assign(&from.throughput.slice(window));
+                    if let (Some(into), Some(from)) = (&mut into.footprint, &from.footprint) {
+                        into.slice_mut(window).assign(&from.slice(window));
+                    }
                 }
             }
         }

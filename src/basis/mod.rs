@@ -98,10 +98,18 @@ pub struct BasisSet {
 /// resolution rather than through SH. Per pixel, `directions` is the mean unit direction of the
 /// escaping camera samples and `throughput` their fraction; the relit pixel gains
 /// `throughput ⊙ L_env(direction)`, which is linear in the environment.
+///
+/// `footprint` (in R, G and B alike) is the half-width in radians of the square of directions
+/// the pixel's escaping samples cover, `√(3/2)` times their RMS angular distance from the mean
+/// (exact for samples spread uniformly over a square): the map is averaged over that square
+/// rather than looked up at its centre, so that a sun inside a pixel counts by the share of the
+/// pixel it covers, as `direct` counts it (see [`crate::environment::LatLong::box_average`]).
+/// `None` in files written before it: the map is looked up at the mean direction.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Background {
     pub directions: Array3<f32>,
     pub throughput: Array3<f32>,
+    pub footprint: Option<Array3<f32>>,
 }
 
 /// Component weights gathered on the stack up to this rank (more allocate).
@@ -276,10 +284,33 @@ impl BasisSet {
                 let throughput = background.throughput.as_slice().ok_or_else(|| {
                     Error::Invalid("background must be in standard layout".into())
                 })?;
+                let row = 3 * self.meta.width as usize;
+                // With footprints and a map: each pixel's square of directions, averaged.
+                if let (Some(footprint), Some(_)) = (&background.footprint, &env.map) {
+                    let footprint = footprint.as_slice().ok_or_else(|| {
+                        Error::Invalid("background must be in standard layout".into())
+                    })?;
+                    out.as_mut_slice()
+                        .par_chunks_mut(row)
+                        .zip(directions.par_chunks(row))
+                        .zip(throughput.par_chunks(row))
+                        .zip(footprint.par_chunks(row))
+                        .for_each(|(((o, d), t), f)| {
+                            for p in 0..t.len() / 3 {
+                                if t[3 * p..3 * p + 3] != [0.0; 3] {
+                                    let d = glam::Vec3::from_slice(&d[3 * p..]);
+                                    let l = env.radiance_box(d, f[3 * p]);
+                                    for c in 0..3 {
+                                        o[3 * p + c] += t[3 * p + c] * l[c];
+                                    }
+                                }
+                            }
+                        });
+                    return Ok(());
+                }
                 // Rows in parallel; each row's escaping pixels in batches of BATCH, whose map
                 // lookups run several at a time (EnvironmentSetting::radiance_many).
                 const BATCH: usize = 64;
-                let row = 3 * self.meta.width as usize;
                 out.as_mut_slice()
                     .par_chunks_mut(row)
                     .zip(directions.par_chunks(row))

@@ -7,6 +7,57 @@ use super::texel::{fast_texels, LANES, UNDECIDED};
 use glam::Vec3;
 use std::f64::consts::PI;
 
+/// The most texels [`LatLong::box_average`] reads along each axis of its square.
+pub const BOX_TEXELS: usize = 32;
+
+/// The texels from `floor(a)` to `ceil(b)` along one axis, in groups of `stride` so that at most
+/// [`BOX_TEXELS`] are read.
+struct Spans {
+    first: i64,
+    count: i64,
+    stride: i64,
+}
+
+fn spans(a: f64, b: f64) -> Spans {
+    let first = a.floor() as i64;
+    let count = ((b.ceil() as i64) - first).max(1);
+    let stride = (count + BOX_TEXELS as i64 - 1) / BOX_TEXELS as i64;
+    Spans {
+        first,
+        count,
+        stride,
+    }
+}
+
+impl Spans {
+    /// Each group's representative texel (its middle one, wrapped modulo `size` if `wrap`,
+    /// else clamped) with the part `(from, to)` of `[a, b]` the group overlaps.
+    fn iter(
+        &self,
+        a: f64,
+        b: f64,
+        wrap: bool,
+        size: usize,
+    ) -> impl Iterator<Item = (usize, (f64, f64))> + '_ {
+        let n = size as i64;
+        let groups = (self.count + self.stride - 1) / self.stride;
+        (0..groups).filter_map(move |g| {
+            let start = self.first + g * self.stride;
+            let (from, to) = ((start as f64).max(a), ((start + self.stride) as f64).min(b));
+            if to <= from {
+                return None;
+            }
+            let middle = (start + self.stride / 2).min(self.first + self.count - 1);
+            let texel = if wrap {
+                middle.rem_euclid(n)
+            } else {
+                middle.clamp(0, n - 1)
+            };
+            Some((texel as usize, (from, to)))
+        })
+    }
+}
+
 /// A lat-long map of RGB radiance, row-major, row 0 at the top (+y).
 #[derive(Clone, Debug, PartialEq)]
 pub struct LatLong {
@@ -70,6 +121,42 @@ impl LatLong {
     pub fn lookup(&self, d: Vec3) -> Vec3 {
         let (i, j) = self.texel_of(d);
         self.data[j * self.width + i]
+    }
+
+    /// The map averaged over the square of directions of half-width `half_width` (radians)
+    /// about unit direction `d`: `∫ L dω / ∫ dω` over the texels the square overlaps, each
+    /// weighted by the exact solid angle of its overlap (the square spans `±half_width` in θ
+    /// and `±half_width / sin θ` in φ, at most the whole circle). A linear function of the
+    /// texels with weights that sum to 1. Half-width 0 is [`LatLong::lookup`], bit for bit.
+    /// Past [`BOX_TEXELS`] texels along an axis, groups of texels are represented by their
+    /// middle one (weighted by the group's overlap), so the cost stays bounded.
+    pub fn box_average(&self, d: Vec3, half_width: f32) -> Vec3 {
+        if half_width <= 0.0 {
+            return self.lookup(d);
+        }
+        let (u, v) = uv_of(d);
+        let (w, h) = (self.width as f64, self.height as f64);
+        let half = half_width as f64;
+        let sin = (PI * v).sin().max(1e-9);
+        let (y0, y1) = (((v - half / PI) * h).max(0.0), ((v + half / PI) * h).min(h));
+        let du = (half / (2.0 * PI * sin)).min(0.5);
+        let (x0, x1) = ((u - du) * w, (u + du) * w);
+        let mut sum = glam::DVec3::ZERO;
+        let mut total = 0.0;
+        let (rows, columns) = (spans(y0, y1), spans(x0, x1));
+        for (j, (ya, yb)) in rows.iter(y0, y1, false, self.height) {
+            // The exact solid angle per unit φ of rows y..y' is cos θ(y) − cos θ(y').
+            let row_weight = (PI * ya / h).cos() - (PI * yb / h).cos();
+            for (i, (xa, xb)) in columns.iter(x0, x1, true, self.width) {
+                let weight = row_weight * (xb - xa);
+                sum += self.data[j * self.width + i].as_dvec3() * weight;
+                total += weight;
+            }
+        }
+        if total <= 0.0 {
+            return self.lookup(d);
+        }
+        (sum / total).as_vec3()
     }
 
     /// `out[k] = self.lookup(dirs[k])`, bit for bit, 2–3× faster for many directions: the

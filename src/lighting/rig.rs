@@ -131,6 +131,22 @@ impl EnvironmentSetting {
         l * self.scale
     }
 
+    /// The radiance arriving from the square of directions of half-width `half_width` about
+    /// unit world direction `d`, averaged: the map's
+    /// [`box_average`](crate::environment::LatLong::box_average) (rotated, scaled; zero when
+    /// disabled), or the SH function at `d` where there is no map (SH is smooth already).
+    pub fn radiance_box(&self, d: Vec3, half_width: f32) -> Vec3 {
+        if !self.enabled {
+            return Vec3::ZERO;
+        }
+        let local = self.rotation.transpose() * d;
+        let l = match &self.map {
+            Some(map) => map.box_average(local, half_width),
+            None => self.sh.eval(local),
+        };
+        l * self.scale
+    }
+
     /// `out[k] = self.radiance(dirs[k])`, bit for bit, for many directions at once (a map's
     /// texels are found in batches:
     /// [`LatLong::lookup_many`](crate::environment::LatLong::lookup_many)).

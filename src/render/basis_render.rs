@@ -23,9 +23,13 @@ use std::ops::Range;
 use std::path::PathBuf;
 
 /// Floats per pixel of the background (direction term): the mean escaped direction (weighted by
-/// throughput) and the RGB throughput of the escaping samples (their fraction, times the
-/// reflectances of any mirrors on the way).
-const BACKGROUND_FLOATS: usize = 6;
+/// throughput), the RGB throughput of the escaping samples (their fraction, times the
+/// reflectances of any mirrors on the way) and the half-width of their footprint.
+const BACKGROUND_FLOATS: usize = 7;
+
+/// The footprint half-width per RMS angular distance: samples uniform over a square of
+/// half-width h lie at RMS distance h·√(2/3) from its centre.
+const FOOTPRINT_PER_RMS: f64 = 1.224_744_871_391_589;
 
 /// How a basis render is split and kept: which share of the tiles it renders (`None`: all,
 /// and the basis is not marked as a shard), and the folder of per-tile checkpoints it
@@ -167,6 +171,9 @@ struct PixelSums {
     scratch: Vec<f32>,
     escaped: DVec3,
     escaped_direction: Vec3,
+    /// `Σ throughput · direction` in f64: how far it falls short of `Σ throughput` measures
+    /// the spread of the escaping directions (the footprint).
+    escaped_resultant: DVec3,
 }
 
 impl<'a> TermRenderer<'a> {
@@ -205,6 +212,7 @@ impl<'a> TermRenderer<'a> {
             scratch: vec![0.0f32; sh_terms],
             escaped: DVec3::ZERO,
             escaped_direction: Vec3::ZERO,
+            escaped_resultant: DVec3::ZERO,
         };
         for_each_sample(&self.context, x, y, |id, origin, direction| {
             trace_path(&self.context, id, origin, direction, |event| {
@@ -227,6 +235,10 @@ impl<'a> TermRenderer<'a> {
                 let throughput = throughput.shifts[0];
                 pixel.escaped += throughput.as_dvec3();
                 pixel.escaped_direction += direction * throughput.element_sum();
+                // Unit in f64 (an f32 unit vector is unit only to 6e-8, which alone would
+                // read as a spread of 3e-4 rad).
+                pixel.escaped_resultant +=
+                    direction.as_dvec3().normalize_or_zero() * throughput.element_sum() as f64;
             }
             PathEvent::Escape {
                 direction,
@@ -360,9 +372,27 @@ impl<'a> TermRenderer<'a> {
         if self.layout.background {
             let d = pixel.escaped_direction.normalize_or_zero();
             let e = pixel.escaped / spp;
-            out[k * 3..].copy_from_slice(&[d.x, d.y, d.z, e.x as f32, e.y as f32, e.z as f32]);
+            let footprint = footprint(pixel.escaped_resultant, pixel.escaped.element_sum());
+            out[k * 3..]
+                .copy_from_slice(&[d.x, d.y, d.z, e.x as f32, e.y as f32, e.z as f32, footprint]);
         }
     }
+}
+
+/// The footprint half-width of unit directions whose weighted sum is `resultant` and whose
+/// weights sum to `total`: with R = |resultant|/total, their mean squared chord distance from
+/// the mean direction is 2(1 − R) (≈ the squared angle), times [`FOOTPRINT_PER_RMS`]. Below
+/// 1 − R = 1e-12 (a spread of 1.4e-6 rad, far below any map's texel) it is the f64 rounding of
+/// the sum itself, and the footprint is 0: one sample, or all samples along one direction.
+fn footprint(resultant: DVec3, total: f64) -> f32 {
+    if total <= 0.0 {
+        return 0.0;
+    }
+    let shortfall = 1.0 - resultant.length() / total;
+    if shortfall < 1e-12 {
+        return 0.0;
+    }
+    ((2.0 * shortfall).sqrt() * FOOTPRINT_PER_RMS) as f32
 }
 
 /// The tiles gathered into the term images and, with an environment, the background.
@@ -383,6 +413,7 @@ fn assemble(
     .expect("k × height × width × 3 values");
     let mut directions = Array3::<f32>::zeros((height, width, 3));
     let mut throughput = Array3::<f32>::zeros((height, width, 3));
+    let mut footprint = Array3::<f32>::zeros((height, width, 3));
     for tile in tiles {
         for (x, y, pixel) in tile.pixels(layout.floats) {
             for (term, rgb) in pixel[..k * 3].chunks_exact(3).enumerate() {
@@ -394,6 +425,7 @@ fn assemble(
                 for c in 0..3 {
                     directions[[y, x, c]] = pixel[k * 3 + c];
                     throughput[[y, x, c]] = pixel[k * 3 + 3 + c];
+                    footprint[[y, x, c]] = pixel[k * 3 + 6];
                 }
             }
         }
@@ -401,6 +433,7 @@ fn assemble(
     let background = layout.background.then_some(Background {
         directions,
         throughput,
+        footprint: Some(footprint),
     });
     (data, background)
 }

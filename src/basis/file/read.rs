@@ -34,6 +34,7 @@ struct Roles<'a> {
     map: Option<LatLong>,
     directions: Option<Array3<f32>>,
     throughput: Option<Array3<f32>>,
+    footprint: Option<Array3<f32>>,
 }
 
 /// What the weighted layers turn into.
@@ -91,7 +92,8 @@ pub fn load(path: &Path) -> Result<BasisSet> {
         let env = read_environment(&global, sh_defaults, roles.map).map_err(bad)?;
         rig.environment = Some(env);
     }
-    let background = background(roles.directions, roles.throughput).map_err(bad)?;
+    let background =
+        background(roles.directions, roles.throughput, roles.footprint).map_err(bad)?;
     let k = weighted.images.len();
     let mut data = Array4::from_shape_vec(
         (k, height, width, 3),
@@ -134,17 +136,28 @@ fn weighted(
     tabled(&get, layers, rig, sh_defaults)
 }
 
-/// The direction term from its two layers, which come together or not at all.
+/// The direction term from its two layers, which come together or not at all, and its
+/// footprint (absent in files written before it).
 fn background(
     directions: Option<Array3<f32>>,
     throughput: Option<Array3<f32>>,
+    footprint: Option<Array3<f32>>,
 ) -> std::result::Result<Option<Background>, String> {
-    match (directions, throughput) {
-        (Some(directions), Some(throughput)) => Ok(Some(Background {
+    if let Some(f) = &footprint {
+        if let Some(v) = f.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
+            return Err(format!(
+                "env.footprint holds {v}: half-widths must be finite and non-negative"
+            ));
+        }
+    }
+    match (directions, throughput, footprint) {
+        (Some(directions), Some(throughput), footprint) => Ok(Some(Background {
             directions,
             throughput,
+            footprint,
         })),
-        (None, None) => Ok(None),
+        (None, None, None) => Ok(None),
+        (None, None, Some(_)) => Err("env.footprint needs env.direction and env.throughput".into()),
         _ => Err("env.direction and env.throughput must come together".into()),
     }
 }
@@ -307,6 +320,7 @@ fn roles(
         match layer.name.as_str() {
             "env.direction" => roles.directions = Some(layer.rgb),
             "env.throughput" => roles.throughput = Some(layer.rgb),
+            "env.footprint" => roles.footprint = Some(layer.rgb),
             _ => roles.weighted.push(layer),
         }
     }

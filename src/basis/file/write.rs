@@ -92,6 +92,13 @@ fn planes<'a>(basis: &'a BasisSet, path: &Path, precision: Precision) -> Result<
             image: b.throughput.view(),
             precision,
         });
+        if let Some(footprint) = &b.footprint {
+            planes.push(Plane {
+                name: Text::from("env.footprint"),
+                image: footprint.view(),
+                precision: Precision::F32,
+            });
+        }
     }
     Ok(planes)
 }
