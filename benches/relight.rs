@@ -153,6 +153,8 @@ fn synthetic_basis(size: usize, terms: Vec<TermId>, rig: Rig) -> BasisSet {
             height: size as u32,
             spp: 1,
             seed: 0,
+            fingerprint: None,
+            shard: None,
         },
         rig,
         terms,

@@ -286,41 +286,41 @@ impl BasisSet {
                 })?;
                 let row = 3 * self.meta.width as usize;
                 // With footprints and a map: each pixel's square of directions, averaged.
-                if let (Some(footprint), Some(_)) = (&background.footprint, &env.map) {
-                    let footprint = footprint.as_slice().ok_or_else(|| {
+                let footprint = match (&background.footprint, &env.map) {
+                    (Some(f), Some(_)) => Some(f.as_slice().ok_or_else(|| {
                         Error::Invalid("background must be in standard layout".into())
-                    })?;
-                    out.as_mut_slice()
-                        .par_chunks_mut(row)
-                        .zip(directions.par_chunks(row))
-                        .zip(throughput.par_chunks(row))
-                        .zip(footprint.par_chunks(row))
-                        .for_each(|(((o, d), t), f)| {
-                            for p in 0..t.len() / 3 {
-                                if t[3 * p..3 * p + 3] != [0.0; 3] {
-                                    let d = glam::Vec3::from_slice(&d[3 * p..]);
-                                    let l = env.radiance_box(d, f[3 * p]);
-                                    for c in 0..3 {
-                                        o[3 * p + c] += t[3 * p + c] * l[c];
-                                    }
-                                }
-                            }
-                        });
-                    return Ok(());
-                }
+                    })?),
+                    _ => None,
+                };
                 // Rows in parallel; each row's escaping pixels in batches of BATCH, whose map
-                // lookups run several at a time (EnvironmentSetting::radiance_many).
+                // lookups run several at a time (EnvironmentSetting::radiance_many, or
+                // radiance_box_many with footprints).
                 const BATCH: usize = 64;
                 out.as_mut_slice()
                     .par_chunks_mut(row)
                     .zip(directions.par_chunks(row))
                     .zip(throughput.par_chunks(row))
-                    .for_each(|((o, d), t)| {
+                    .enumerate()
+                    .for_each(|(y, ((o, d), t))| {
+                        let f = footprint.map(|f| &f[y * row..(y + 1) * row]);
                         let mut pixels = [0usize; BATCH];
                         let mut dirs = [glam::Vec3::ZERO; BATCH];
+                        let mut widths = [0.0f32; BATCH];
                         let mut radiance = [glam::Vec3::ZERO; BATCH];
                         let mut add = |count: usize, pixels: &[usize], dirs: &[glam::Vec3]| {
-                            env.radiance_many(&dirs[..count], &mut radiance[..count]);
+                            match f {
+                                None => env.radiance_many(&dirs[..count], &mut radiance[..count]),
+                                Some(f) => {
+                                    for (w, &p) in widths.iter_mut().zip(&pixels[..count]) {
+                                        *w = f[3 * p];
+                                    }
+                                    env.radiance_box_many(
+                                        &dirs[..count],
+                                        &widths[..count],
+                                        &mut radiance[..count],
+                                    );
+                                }
+                            }
                             for (&p, l) in pixels[..count].iter().zip(&radiance) {
                                 for c in 0..3 {
                                     o[3 * p + c] += t[3 * p + c] * l[c];

@@ -3,12 +3,12 @@
 //! v = (j + ½)/H, φ = 2πu, θ = πv, and holds the radiance arriving from
 //! `(sin φ sin θ, cos θ, −cos φ sin θ)`: u = 0 faces −z, u = ¼ faces +x, the top row faces +y.
 
-use super::texel::{fast_texels, LANES, UNDECIDED};
+use super::texel::{fast_texels, fast_uv, LANES, UNDECIDED};
 use glam::Vec3;
 use std::f64::consts::PI;
 
 /// The most texels [`LatLong::box_average`] reads along each axis of its square.
-pub const BOX_TEXELS: usize = 32;
+pub const BOX_TEXELS: usize = 16;
 
 /// The texels from `floor(a)` to `ceil(b)` along one axis, in groups of `stride` so that at most
 /// [`BOX_TEXELS`] are read.
@@ -134,19 +134,113 @@ impl LatLong {
         if half_width <= 0.0 {
             return self.lookup(d);
         }
-        let (u, v) = uv_of(d);
+        self.box_at(uv_of(d), d.y, half_width)
+    }
+
+    /// `out[k]` = the average over the square of half-width `half_widths[k]` about `dirs[k]`,
+    /// as [`LatLong::box_average`] but with the square's centre from the polynomial angles of
+    /// `texel.rs` (within 2.5·10⁻⁸ rad, eight directions at a time), which moves its edges by
+    /// no more than that; a half-width of 0 is still [`LatLong::lookup`], bit for bit.
+    ///
+    /// # Panics
+    /// If the slices differ in length.
+    pub fn box_average_many(&self, dirs: &[Vec3], half_widths: &[f32], out: &mut [Vec3]) {
+        assert!(
+            dirs.len() == out.len() && dirs.len() == half_widths.len(),
+            "box_average_many: slice lengths differ"
+        );
+        let mut batches = dirs.chunks_exact(LANES);
+        for (b, d) in (&mut batches).enumerate() {
+            let d: &[Vec3; LANES] = d.try_into().expect("a whole batch");
+            let range = b * LANES..(b + 1) * LANES;
+            let widths = &half_widths[range.clone()];
+            if widths.iter().all(|&w| w <= 0.0) {
+                // Points only (one sample per pixel): the batched exact lookup.
+                self.lookup_many(d, &mut out[range]);
+                continue;
+            }
+            let (u, v) = fast_uv(d);
+            for k in 0..LANES {
+                out[range.start + k] = if widths[k] <= 0.0 {
+                    self.lookup(d[k])
+                } else {
+                    self.box_at((u[k], v[k]), d[k].y, widths[k])
+                };
+            }
+        }
+        let done = dirs.len() - dirs.len() % LANES;
+        for i in done..dirs.len() {
+            out[i] = self.box_average(dirs[i], half_widths[i]);
+        }
+    }
+
+    /// The box average about the direction at `(u, v)` whose y component is `y`.
+    #[inline(always)]
+    fn box_at(&self, (u, v): (f64, f64), y: f32, half_width: f32) -> Vec3 {
         let (w, h) = (self.width as f64, self.height as f64);
         let half = half_width as f64;
-        let sin = (PI * v).sin().max(1e-9);
-        let (y0, y1) = (((v - half / PI) * h).max(0.0), ((v + half / PI) * h).min(h));
-        let du = (half / (2.0 * PI * sin)).min(0.5);
-        let (x0, x1) = ((u - du) * w, (u + du) * w);
+        // sin θ from the direction itself (θ = acos y), cheaper than sin(πv).
+        let y = (y as f64).clamp(-1.0, 1.0);
+        let sin = (1.0 - y * y).sqrt().max(1e-9);
+        // The square in texel units: rows y0..y1, columns x0..x1 (x0 > −w: du ≤ w/2).
+        let (cy, cx) = (v * h, u * w);
+        let dv = half * (h / PI);
+        let du = (half * (w / (2.0 * PI)) / sin).min(0.5 * w);
+        let (y0, y1) = ((cy - dv).max(0.0), (cy + dv).min(h));
+        let (x0, x1) = (cx - du, cx + du);
+        // Floors by truncation of non-negative values (no libm call).
+        let j0 = y0 as i64;
+        let i0 = (x0 + w) as i64 - self.width as i64;
+        let (row_split, column_split) = ((j0 + 1) as f64, (i0 + 1) as f64);
+        // Columns here lie within one width of the map (x0 > −w, x1 < 2w): wrapped by one
+        // comparison, not a division.
+        let n = self.width as i64;
+        let texel = |j: i64, i: i64| {
+            let j = j.clamp(0, self.height as i64 - 1) as usize;
+            let i = if i < 0 {
+                i + n
+            } else if i >= n {
+                i - n
+            } else {
+                i
+            };
+            self.data[j * self.width + i as usize].as_dvec3()
+        };
+        if y1 <= row_split + 1.0 && x1 <= column_split + 1.0 {
+            // A square within 2×2 texels (most footprints; one texel is the case where the
+            // second row's and column's overlaps are 0, and gives that texel exactly): the
+            // overlaps directly, without branches, and each row's solid angle per unit φ,
+            // ∫ sin θ dθ over its part, as its length times sin θ at its middle by the
+            // first-order expansion about the centre (θ_c, with sin θ_c = `sin`,
+            // cos θ_c = y): off by under (Δθ)²/2 relative, 2e-6 for a square two texels of a
+            // 1024-row map high.
+            let theta_c = PI * v;
+            let (ya, yb) = (y1.min(row_split), y0.max(row_split));
+            let row = |from: f64, to: f64| {
+                let length = (to - from).max(0.0);
+                length * (sin + y * (PI * (from + to) / (2.0 * h) - theta_c))
+            };
+            let (r0, r1) = (row(y0, ya), row(yb, y1));
+            let (c0, c1) = (x1.min(column_split) - x0, (x1 - column_split).max(0.0));
+            let sum = (texel(j0, i0) * c0 + texel(j0, i0 + 1) * c1) * r0
+                + (texel(j0 + 1, i0) * c0 + texel(j0 + 1, i0 + 1) * c1) * r1;
+            let total = (r0 + r1) * (c0 + c1);
+            if total > 0.0 {
+                return (sum * (1.0 / total)).as_vec3();
+            }
+            return texel(j0, i0).as_vec3();
+        }
         let mut sum = glam::DVec3::ZERO;
         let mut total = 0.0;
         let (rows, columns) = (spans(y0, y1), spans(x0, x1));
         for (j, (ya, yb)) in rows.iter(y0, y1, false, self.height) {
-            // The exact solid angle per unit φ of rows y..y' is cos θ(y) − cos θ(y').
-            let row_weight = (PI * ya / h).cos() - (PI * yb / h).cos();
+            // The exact solid angle per unit φ of rows y..y' is cos θ(y) − cos θ(y'); within
+            // one row it is a common factor, which the normalisation cancels.
+            let row_weight = if rows.count == 1 {
+                1.0
+            } else {
+                (PI * ya / h).cos() - (PI * yb / h).cos()
+            };
             for (i, (xa, xb)) in columns.iter(x0, x1, true, self.width) {
                 let weight = row_weight * (xb - xa);
                 sum += self.data[j * self.width + i].as_dvec3() * weight;
@@ -154,7 +248,10 @@ impl LatLong {
             }
         }
         if total <= 0.0 {
-            return self.lookup(d);
+            // No overlap at all (a square of zero area): the texel under the centre.
+            let i = ((u * w) as usize).min(self.width - 1);
+            let j = ((v * h) as usize).min(self.height - 1);
+            return self.data[j * self.width + i];
         }
         (sum / total).as_vec3()
     }

@@ -128,6 +128,39 @@ fn fast_texels_portable(dirs: &[Vec3; LANES], width: usize, height: usize) -> [u
     out
 }
 
+/// `(u, v)` of each unit direction of the batch (as `uv_of`, within 2.5·10⁻⁸ rad: the
+/// polynomial angles), for box averages, whose edges need no more; as two arrays, so that the
+/// lanes vectorise.
+pub(super) fn fast_uv(dirs: &[Vec3; LANES]) -> ([f64; LANES], [f64; LANES]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked just above).
+        return unsafe { fast_uv_avx2(dirs) };
+    }
+    fast_uv_portable(dirs)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn fast_uv_avx2(dirs: &[Vec3; LANES]) -> ([f64; LANES], [f64; LANES]) {
+    fast_uv_portable(dirs)
+}
+
+#[inline(always)]
+fn fast_uv_portable(dirs: &[Vec3; LANES]) -> ([f64; LANES], [f64; LANES]) {
+    let (mut u, mut v) = ([0.0; LANES], [0.0; LANES]);
+    for k in 0..LANES {
+        let d = dirs[k];
+        let (x, y, z) = (d.x as f64, d.y as f64, d.z as f64);
+        let theta = acos(y.clamp(-1.0, 1.0));
+        let phi = atan2(x, -z);
+        let phi = if phi < 0.0 { phi + TAU } else { phi };
+        u[k] = (phi / TAU).min(1.0 - f64::EPSILON);
+        v[k] = theta / PI;
+    }
+    (u, v)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

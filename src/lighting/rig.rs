@@ -147,6 +147,37 @@ impl EnvironmentSetting {
         l * self.scale
     }
 
+    /// `out[k] = self.radiance_box(dirs[k], half_widths[k])` for many directions at once, the
+    /// map's squares centred by the polynomial angles
+    /// ([`LatLong::box_average_many`](crate::environment::LatLong::box_average_many)).
+    ///
+    /// # Panics
+    /// If the slices differ in length.
+    pub fn radiance_box_many(&self, dirs: &[Vec3], half_widths: &[f32], out: &mut [Vec3]) {
+        assert!(
+            dirs.len() == out.len() && dirs.len() == half_widths.len(),
+            "radiance_box_many: slice lengths differ"
+        );
+        let Some(map) = self.map.as_ref().filter(|_| self.enabled) else {
+            for (o, (d, h)) in out.iter_mut().zip(dirs.iter().zip(half_widths)) {
+                *o = self.radiance_box(*d, *h);
+            }
+            return;
+        };
+        let inverse = self.rotation.transpose();
+        let mut local = [Vec3::ZERO; RADIANCE_BATCH];
+        for ((o, d), h) in out
+            .chunks_mut(RADIANCE_BATCH)
+            .zip(dirs.chunks(RADIANCE_BATCH))
+            .zip(half_widths.chunks(RADIANCE_BATCH))
+        {
+            let local = &mut local[..d.len()];
+            local.iter_mut().zip(d).for_each(|(l, d)| *l = inverse * *d);
+            map.box_average_many(local, h, o);
+        }
+        out.iter_mut().for_each(|o| *o *= self.scale);
+    }
+
     /// `out[k] = self.radiance(dirs[k])`, bit for bit, for many directions at once (a map's
     /// texels are found in batches:
     /// [`LatLong::lookup_many`](crate::environment::LatLong::lookup_many)).
