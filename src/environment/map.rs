@@ -8,7 +8,7 @@ use glam::Vec3;
 use std::f64::consts::PI;
 
 /// The most texels [`LatLong::box_average`] reads along each axis of its square.
-pub const BOX_TEXELS: usize = 16;
+const BOX_TEXELS: usize = 16;
 
 /// The texels from `floor(a)` to `ceil(b)` along one axis, in groups of `stride` so that at most
 /// [`BOX_TEXELS`] are read.
@@ -128,8 +128,9 @@ impl LatLong {
     /// weighted by the exact solid angle of its overlap (the square spans `±half_width` in θ
     /// and `±half_width / sin θ` in φ, at most the whole circle). A linear function of the
     /// texels with weights that sum to 1. Half-width 0 is [`LatLong::lookup`], bit for bit.
-    /// Past [`BOX_TEXELS`] texels along an axis, groups of texels are represented by their
-    /// middle one (weighted by the group's overlap), so the cost stays bounded.
+    /// Within 2×2 texels each row's solid angle is taken to first order in θ (off by under
+    /// 2·10⁻⁶ relative); past 16 texels along an axis, groups of texels are represented by
+    /// their middle one (weighted by the group's overlap), so the cost stays bounded.
     pub fn box_average(&self, d: Vec3, half_width: f32) -> Vec3 {
         if half_width <= 0.0 {
             return self.lookup(d);
