@@ -193,36 +193,27 @@ fn a_light_that_reaches_no_fluorescent_surface_gets_no_cross_terms() {
 /// has exactly the terms it had before, and its basis the same bits as the plain material's.
 #[test]
 fn a_scene_without_crossing_fluorescence_has_its_plain_terms() {
-    let plain = scene(
-        &(header(12, 8, 2, "sobol", [0.0, 0.0, 3.0], [0.0, 0.0, 0.0])
-            + &lambert("glow", [0.3, 0.2, 0.1])
-            + &sphere([0.0, 0.0, 0.0], 1.0, "glow")
-            + &point(
-                "key",
-                [1.0, 2.0, 3.0],
-                10.0,
-                [1.0, 0.5, 0.2],
-                [0.0, 0.0, 1.0],
-            )
-            + &ambient([0.1, 0.1, 0.1])),
-    );
-    let diagonal = scene(
-        &(header(12, 8, 2, "sobol", [0.0, 0.0, 3.0], [0.0, 0.0, 0.0])
-            + &fluorescent(
-                "glow",
-                [0.1, 0.1, 0.1],
-                [[0.2, 0.0, 0.0], [0.0, 0.1, 0.0], [0.0, 0.0, 0.0]],
-            )
-            + &sphere([0.0, 0.0, 0.0], 1.0, "glow")
-            + &point(
-                "key",
-                [1.0, 2.0, 3.0],
-                10.0,
-                [1.0, 0.5, 0.2],
-                [0.0, 0.0, 1.0],
-            )
-            + &ambient([0.1, 0.1, 0.1])),
-    );
+    let with = |material: String| {
+        scene(
+            &(header(12, 8, 2, "sobol", [0.0, 0.0, 3.0], [0.0, 0.0, 0.0])
+                + &material
+                + &sphere([0.0, 0.0, 0.0], 1.0, "glow")
+                + &point(
+                    "key",
+                    [1.0, 2.0, 3.0],
+                    10.0,
+                    [1.0, 0.5, 0.2],
+                    [0.0, 0.0, 1.0],
+                )
+                + &ambient([0.1, 0.1, 0.1])),
+        )
+    };
+    let plain = with(lambert("glow", [0.3, 0.2, 0.1]));
+    let diagonal = with(fluorescent(
+        "glow",
+        [0.1, 0.1, 0.1],
+        [[0.2, 0.0, 0.0], [0.0, 0.1, 0.0], [0.0, 0.0, 0.0]],
+    ));
     let (a, b) = (Plan::new(&plain), Plan::new(&diagonal));
     assert_eq!(a.shifts, 1);
     assert_eq!(a.terms, b.terms);
