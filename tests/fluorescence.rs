@@ -220,8 +220,12 @@ fn a_scene_without_crossing_fluorescence_has_its_plain_terms() {
     assert!(a.terms.iter().all(|t| t.id.source().is_some()));
     let (ba, bb) = (basis(&plain), basis(&diagonal));
     assert_eq!(ba.terms, bb.terms);
-    // Same albedo (0.1 + 0.2, 0.1 + 0.1, 0.1) = (0.3, 0.2, 0.1) for the ambient term, the
-    // light's through the mixture sampler's f/π: equal within a rounding.
+    // The same albedo (0.1 + 0.2, 0.1 + 0.1, 0.1) = (0.3, 0.2, 0.1) both ways, but reached by
+    // different f32 operations: the ambient term's base + diag sum (one rounding, u), the
+    // light's `base/π + diag/π` against `albedo/π` (two products and a sum against one
+    // product: 3u), each then times the same cosine and falloff (same roundings both ways).
+    // So at most 4u relative apart from the rounding of the inputs 0.1, 0.2, 0.3 themselves,
+    // which `0.1 + 0.2 = 0.3` in f32 misses by one ulp (2u): 8u = 4ε covers both.
     for (x, y) in ba.data.iter().zip(bb.data.iter()) {
         assert!((x - y).abs() <= 4.0 * f32::EPSILON * x.abs(), "{x} vs {y}");
     }

@@ -92,11 +92,7 @@ fn fluorescence_line(basis: &BasisSet) -> Option<String> {
         if sh > 0 {
             names.push(format!("{sh} SH terms"));
         }
-        if names.is_empty() {
-            "none".to_string()
-        } else {
-            names.join(", ")
-        }
+        names.join(", ")
     };
     let mut line = format!("fluorescence: cross-channel terms for {}", list(&with));
     if !without.is_empty() {

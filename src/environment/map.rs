@@ -13,6 +13,8 @@ const BOX_TEXELS: usize = 16;
 /// The texels from `floor(a)` to `ceil(b)` along one axis, in groups of `stride` so that at most
 /// [`BOX_TEXELS`] are read.
 struct Spans {
+    a: f64,
+    b: f64,
     first: i64,
     count: i64,
     stride: i64,
@@ -23,6 +25,8 @@ fn spans(a: f64, b: f64) -> Spans {
     let count = ((b.ceil() as i64) - first).max(1);
     let stride = (count + BOX_TEXELS as i64 - 1) / BOX_TEXELS as i64;
     Spans {
+        a,
+        b,
         first,
         count,
         stride,
@@ -32,13 +36,8 @@ fn spans(a: f64, b: f64) -> Spans {
 impl Spans {
     /// Each group's representative texel (its middle one, wrapped modulo `size` if `wrap`,
     /// else clamped) with the part `(from, to)` of `[a, b]` the group overlaps.
-    fn iter(
-        &self,
-        a: f64,
-        b: f64,
-        wrap: bool,
-        size: usize,
-    ) -> impl Iterator<Item = (usize, (f64, f64))> + '_ {
+    fn iter(&self, wrap: bool, size: usize) -> impl Iterator<Item = (usize, (f64, f64))> + '_ {
+        let (a, b) = (self.a, self.b);
         let n = size as i64;
         let groups = (self.count + self.stride - 1) / self.stride;
         (0..groups).filter_map(move |g| {
@@ -234,7 +233,7 @@ impl LatLong {
         let mut sum = glam::DVec3::ZERO;
         let mut total = 0.0;
         let (rows, columns) = (spans(y0, y1), spans(x0, x1));
-        for (j, (ya, yb)) in rows.iter(y0, y1, false, self.height) {
+        for (j, (ya, yb)) in rows.iter(false, self.height) {
             // The exact solid angle per unit φ of rows y..y' is cos θ(y) − cos θ(y'); within
             // one row it is a common factor, which the normalisation cancels.
             let row_weight = if rows.count == 1 {
@@ -242,7 +241,7 @@ impl LatLong {
             } else {
                 (PI * ya / h).cos() - (PI * yb / h).cos()
             };
-            for (i, (xa, xb)) in columns.iter(x0, x1, true, self.width) {
+            for (i, (xa, xb)) in columns.iter(true, self.width) {
                 let weight = row_weight * (xb - xa);
                 sum += self.data[j * self.width + i].as_dvec3() * weight;
                 total += weight;

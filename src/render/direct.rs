@@ -8,7 +8,7 @@
 //! sampling), so it is the ground truth for SH truncation.
 
 use super::basis_render::{add, for_each_sample, render_tiles, Tile};
-use super::estimate::{EnvironmentLight, ShadeContext};
+use super::estimate::{fluorescent_map, EnvironmentLight, ShadeContext, WHITE};
 use super::path::{trace_path, PathEvent, SampleId};
 use super::{Estimator, Plan, Progress, Stream};
 use crate::environment::MapSampler;
@@ -16,7 +16,7 @@ use crate::error::Result;
 use crate::geometry::{SceneGeometry, SurfaceHit};
 use crate::image::Image;
 use crate::lighting::Rig;
-use crate::material::{shift_channels, ChannelMap, Lambert, Material};
+use crate::material::{ChannelMap, Material};
 use crate::scene::Scene;
 use glam::Vec3;
 
@@ -173,23 +173,19 @@ impl DirectRenderer<'_> {
                     u_brdf,
                 )
             };
-            let mut v = estimate(material);
+            let own = estimate(material);
             // Fluorescence: the white surface's estimate (the light of each input channel),
-            // moved by the crossing albedos.
-            if let Material::Fluorescent(m) = material {
-                if m.crosses() {
-                    let white = estimate(&WHITE);
-                    v += m.crossing(1) * shift_channels(white, 1)
-                        + m.crossing(2) * shift_channels(white, 2);
+            // moved by the crossing albedos; the map's shifts summed are the radiance.
+            let v = match material {
+                Material::Fluorescent(m) if m.crosses() => {
+                    fluorescent_map(own, estimate(&WHITE), m).apply(Vec3::ONE)
                 }
-            }
+                _ => own,
+            };
             add(sum, throughput.apply(v));
         }
     }
 }
-
-/// The white Lambertian surface: a fluorescent surface's re-emission per unit of its albedo.
-const WHITE: Material = Material::Lambert(Lambert { albedo: Vec3::ONE });
 
 /// `sum += Σ_s v_s ⊙ shift(weight, s)` in f64 (the weight multiplies in f64, as the relight's
 /// sum is compared with it): each shift of `v` meets the weight's channels it answers; without

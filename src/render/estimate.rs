@@ -15,7 +15,7 @@ use crate::sh::{eval_into, lambert_convolution};
 use glam::Vec3;
 
 /// The white Lambertian surface: a fluorescent surface's re-emission per unit of its albedo.
-const WHITE: Material = Material::Lambert(Lambert { albedo: Vec3::ONE });
+pub(super) const WHITE: Material = Material::Lambert(Lambert { albedo: Vec3::ONE });
 
 /// What the estimators read: the scene and its BVH.
 pub struct ShadeContext<'a> {
@@ -512,7 +512,11 @@ impl ShadeContext<'_> {
 /// the diagonal, and for shift s the crossing albedo times the white surface's estimate in the
 /// channel the light comes from.
 #[inline]
-fn fluorescent_map(own: Vec3, white: Vec3, m: &crate::material::Fluorescent) -> ChannelMap {
+pub(super) fn fluorescent_map(
+    own: Vec3,
+    white: Vec3,
+    m: &crate::material::Fluorescent,
+) -> ChannelMap {
     ChannelMap {
         shifts: [
             own,

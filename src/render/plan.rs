@@ -168,15 +168,15 @@ impl Plan {
         self.terms.iter().map(|t| t.id).collect()
     }
 
-    /// The range of term indices holding the SH terms (empty without an environment).
+    /// The range of term indices holding the SH terms of their own (empty without an
+    /// environment; their cross terms, with fluorescence, come after every source term).
     pub fn sh_terms(&self) -> std::ops::Range<usize> {
-        let start = self
-            .terms
+        let n = self.source_terms();
+        let start = self.terms[..n]
             .iter()
             .position(|t| matches!(t.estimator, Estimator::Sh { .. }))
-            .unwrap_or(self.terms.len())
-            .min(self.source_terms());
-        start..self.source_terms()
+            .unwrap_or(n);
+        start..n
     }
 }
 
