@@ -8,6 +8,7 @@ mod file;
 mod kernel;
 mod merge;
 mod shard;
+mod wavelet;
 
 pub use compress::{
     compress, lighting_scales, relative_rmse, truncation_error, Decomposition, Mixing, Rank,
@@ -19,10 +20,12 @@ pub use file::{
 pub use kernel::{relight_into, BasisValue};
 pub use merge::Merger;
 pub use shard::{Shard, MAX_SHARDS, TILE};
+pub use crate::environment::WaveletSettings;
+pub use wavelet::{select, SparseValue, WaveletTransport};
 
 use crate::error::{Error, Result};
 use crate::image::Image;
-use crate::lighting::{Rig, TermId, Weight};
+use crate::lighting::{CubeLight, Rig, TermId, Weight};
 use ndarray::{s, Array3, Array4, ArrayView3, CowArray, Ix3};
 use rayon::prelude::*;
 use std::borrow::Cow;
@@ -92,6 +95,9 @@ pub struct BasisSet {
     /// How the K terms map to the r component images of a compressed basis; `None`: `data`
     /// holds one image per term.
     pub mixing: Option<Mixing>,
+    /// The environment's transport on a cube map's Haar wavelets, for a scene whose
+    /// environment uses `basis = "wavelet"` (it then has no SH terms); `None` otherwise.
+    pub wavelet: Option<WaveletTransport>,
 }
 
 /// The environment direction term: camera rays that escape see the environment itself, at full
@@ -272,9 +278,48 @@ impl BasisSet {
         self.add_background(rig, out)
     }
 
+    /// Adds what the environment of `rig` gives besides the weighted terms to `out`: its
+    /// direction term and, for a wavelet basis, its wavelet transport (nothing without an
+    /// environment, or with it disabled).
+    pub fn add_background(&self, rig: &Rig, out: &mut Image) -> Result<()> {
+        self.add_direction_term(rig, out)?;
+        if let Some(w) = &self.wavelet {
+            self.add_wavelet(rig, &w.values, &mut CubeLight::default(), out)?;
+        }
+        Ok(())
+    }
+
+    /// Adds the wavelet transport of `rig`'s environment to `out`: the light vector computed
+    /// into `light` (its buffers are reused), met by every pixel's row with `values` (the
+    /// transport's own, or the same values in f16). Nothing without a wavelet transport or an
+    /// enabled environment.
+    pub fn add_wavelet<V: SparseValue>(
+        &self,
+        rig: &Rig,
+        values: &[[V; 3]],
+        light: &mut CubeLight,
+        out: &mut Image,
+    ) -> Result<()> {
+        self.check_image_size(out)?;
+        let (Some(w), Some(env)) = (&self.wavelet, &rig.environment) else {
+            return Ok(());
+        };
+        if !env.enabled {
+            return Ok(());
+        }
+        if env.map.is_none() {
+            return Err(Error::Invalid(
+                "a wavelet basis relights from an environment map, and the lighting has none".into(),
+            ));
+        }
+        light.compute(env, w.settings.cube());
+        w.add_into(values, &light.coefficients, self.meta.width as usize, out.as_mut_slice());
+        Ok(())
+    }
+
     /// Adds the environment's direction term of `rig` to `out` (nothing without an environment,
     /// or with it disabled).
-    pub fn add_background(&self, rig: &Rig, out: &mut Image) -> Result<()> {
+    pub fn add_direction_term(&self, rig: &Rig, out: &mut Image) -> Result<()> {
         self.check_image_size(out)?;
         if let (Some(background), Some(env)) = (&self.background, &rig.environment) {
             if env.enabled {

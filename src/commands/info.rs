@@ -16,7 +16,14 @@ pub fn run(path: &Path) -> Result<()> {
         for note in &scene.notes {
             println!("{note}");
         }
-        println!("{}", Plan::new(&scene));
+        let plan = Plan::new(&scene);
+        println!("{plan}");
+        if let Some(bytes) = relight::render::wavelet_bytes(&scene, &plan) {
+            println!(
+                "wavelet transport memory bound: {} while rendering (16 bytes per kept coefficient per pixel)",
+                relight::io::size(bytes)
+            );
+        }
         return Ok(());
     }
     // The hint goes after the error so the line still starts with the path (`error: PATH: …`).
@@ -47,6 +54,20 @@ pub fn run(path: &Path) -> Result<()> {
             mixing.rank,
             mixing.rank - 1,
             mixing.truncation_error()
+        );
+    }
+    if let Some(w) = &basis.wavelet {
+        let s = w.settings;
+        let pixels = (m.width * m.height).max(1) as f64;
+        println!(
+            "wavelet environment: 6×{0}×{0} cube ({1} Haar coefficients), {2} stored ({3:.1} per pixel, cut at threshold {4}, at most {5}), {6} in memory",
+            s.size,
+            6 * s.size * s.size,
+            w.entries(),
+            w.entries() as f64 / pixels,
+            s.threshold,
+            s.kept,
+            relight::io::size(w.bytes() as u128)
         );
     }
     if let Some(line) = fluorescence_line(&basis) {

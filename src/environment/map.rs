@@ -116,6 +116,35 @@ impl LatLong {
         (i, j)
     }
 
+    /// The share of the map's power (luminance × solid angle) that arrives from its brightest
+    /// texels covering `fraction` of the sphere's solid angle (the texel that crosses the mark
+    /// counts by the part inside it): about `fraction` for a uniform map, near 1 for a sun.
+    /// 0 for a black map.
+    pub fn power_share(&self, fraction: f64) -> f64 {
+        let mut texels: Vec<(f64, f64)> = (0..self.data.len())
+            .map(|k| {
+                let omega = self.texel_solid_angle(k / self.width);
+                (super::LUMINANCE.dot(self.data[k]) as f64, omega)
+            })
+            .collect();
+        let total: f64 = texels.iter().map(|(l, o)| l * o).sum();
+        if total <= 0.0 {
+            return 0.0;
+        }
+        texels.sort_by(|a, b| b.0.total_cmp(&a.0));
+        let mut left = fraction * 4.0 * PI;
+        let mut power = 0.0;
+        for (l, o) in texels {
+            let take = o.min(left);
+            power += l * take;
+            left -= take;
+            if left <= 0.0 {
+                break;
+            }
+        }
+        power / total
+    }
+
     /// The radiance arriving from unit direction `d` (nearest texel: the map at full resolution).
     pub fn lookup(&self, d: Vec3) -> Vec3 {
         let (i, j) = self.texel_of(d);

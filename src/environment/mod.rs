@@ -1,7 +1,9 @@
 //! Environment lighting: lat-long radiance maps (`map.rs`), their files (`file.rs`: OpenEXR and
 //! Radiance `.hdr`), a procedural clear sky (`sky.rs`), power-preserving downsampling
 //! (`resample.rs`), importance sampling ∝ luminance × solid angle (`sampling.rs`) and the
-//! texel of a direction by polynomial angles with an exact fallback (`texel.rs`).
+//! texel of a direction by polynomial angles with an exact fallback (`texel.rs`); the cube map
+//! of the wavelet basis (`cube.rs`: exact texel solid angles, resampling onto it) and the 2D Haar
+//! transform of its faces (`haar.rs`).
 //!
 //! ```
 //! use relight::environment::{MapSampler, Sky};
@@ -11,13 +13,16 @@
 //! assert!(pdf > 0.0 && radiance == map.lookup(direction));
 //! ```
 
+mod cube;
 mod file;
+pub mod haar;
 mod map;
 mod resample;
 mod sampling;
 mod sky;
 mod texel;
 
+pub use cube::{Cube, MapSplat, Texel, WaveletSettings, MAX_CUBE_SIZE};
 pub use file::{load_map, save_map, NEGATIVE_TOLERANCE};
 pub use map::{direction_of, uv_of, LatLong};
 pub use sampling::{MapSampler, LUMINANCE};

@@ -4,7 +4,7 @@
 //! ringing. Its basis terms are `sh.<l>.<m>` (transfer of `Y_lm`) plus the exact direction term
 //! for camera rays that escape.
 
-use crate::environment::LatLong;
+use crate::environment::{LatLong, WaveletSettings};
 use crate::sh::{ShRgb, Window};
 use glam::Mat3;
 use std::sync::Arc;
@@ -28,6 +28,23 @@ pub struct Environment {
     /// The lighting is rotated by this matrix: light from ω arrives from `rotation · ω`.
     pub rotation: Mat3,
     pub window: Window,
+    /// `basis`: which basis carries its transport (SH terms, or the wavelet transport).
+    pub basis: BasisChoice,
+    /// `cube_size`, `wavelet_threshold`, `wavelet_kept`: the wavelet basis's knobs (used when
+    /// the basis is, or `auto` picks, the wavelet basis).
+    pub wavelet: WaveletSettings,
+}
+
+/// `[environment] basis`: the basis of the environment's transport.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum BasisChoice {
+    /// SH terms `sh.<l>.<m>` (the default).
+    #[default]
+    Sh,
+    /// Haar wavelets on a cube map: all-frequency, for suns and windows.
+    Wavelet,
+    /// The wavelet basis where the map's power is concentrated (a sun), else SH.
+    Auto,
 }
 
 /// The names of the SH windows in scene, lighting and basis files.

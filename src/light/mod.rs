@@ -25,7 +25,7 @@ pub use crate::geometry::{EmissiveMesh, Emitter};
 pub use area::SHADOW_SHORTENING;
 
 pub use blackbody::{blackbody_rgb, blackbody_xyz, check_kelvin, KELVIN_RANGE, LUMINANCE_709};
-pub use environment::{parse_window, window_name, Environment, EnvironmentSource};
+pub use environment::{parse_window, window_name, BasisChoice, Environment, EnvironmentSource};
 
 use glam::Vec3;
 

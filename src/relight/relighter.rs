@@ -7,8 +7,9 @@ use crate::basis::{relight_into, BasisSet, Precision};
 use crate::error::{Error, Result};
 use crate::image::buffer;
 use crate::image::Image;
-use crate::lighting::{Rig, Sweep, Weight};
+use crate::lighting::{CubeLight, Rig, Sweep, Weight};
 use half::f16;
+use std::sync::Mutex;
 
 /// A basis ready for repeated relighting.
 ///
@@ -33,12 +34,27 @@ pub struct Relighter<'a> {
     basis: &'a BasisSet,
     /// The basis images as f16, when relighting from half floats.
     half: Option<Vec<f16>>,
+    /// The wavelet transport's values as f16, when relighting from half floats.
+    half_wavelet: Option<Vec<[f16; 3]>>,
+    /// The wavelet light vector's buffers, kept from frame to frame.
+    light: Mutex<CubeLight>,
 }
 
 impl<'a> Relighter<'a> {
-    /// Prepares `basis`; for [`Precision::F16`] converts it once (an error if a value overflows
-    /// f16's 65504, never Inf).
+    /// Prepares `basis`; for [`Precision::F16`] converts it (and a wavelet transport's values)
+    /// once (an error if a value overflows f16's 65504, never Inf).
     pub fn new(basis: &'a BasisSet, precision: Precision) -> Result<Self> {
+        let half_wavelet = match (&basis.wavelet, precision) {
+            (Some(w), Precision::F16) => {
+                if let Some(v) = w.values.iter().flatten().find(|v| v.abs() > f16::MAX.to_f32()) {
+                    return Err(Error::Invalid(format!(
+                        "wavelet transport value {v} overflows f16 (max 65504): relight in f32"
+                    )));
+                }
+                Some(w.values.iter().map(|v| v.map(f16::from_f32)).collect())
+            }
+            _ => None,
+        };
         let half = match precision {
             Precision::F32 => None,
             Precision::F16 => {
@@ -53,7 +69,12 @@ impl<'a> Relighter<'a> {
                 })
             }
         };
-        Ok(Relighter { basis, half })
+        Ok(Relighter {
+            basis,
+            half,
+            half_wavelet,
+            light: Mutex::new(CubeLight::default()),
+        })
     }
 
     pub fn basis(&self) -> &BasisSet {
@@ -81,10 +102,19 @@ impl<'a> Relighter<'a> {
         }
     }
 
-    /// The image of `rig`: its weights, plus the environment's direction term.
+    /// The image of `rig`: its weights, plus the environment's direction term and wavelet
+    /// transport (the light vector's buffers are reused: no allocation after the first frame).
     pub fn relight_rig_into(&self, rig: &Rig, out: &mut Image) -> Result<()> {
         self.relight_into(&rig.weights(&self.basis.terms), out)?;
-        self.basis.add_background(rig, out)
+        self.basis.add_direction_term(rig, out)?;
+        let Some(w) = &self.basis.wavelet else {
+            return Ok(());
+        };
+        let mut light = self.light.lock().unwrap_or_else(|e| e.into_inner());
+        match &self.half_wavelet {
+            Some(half) => self.basis.add_wavelet(rig, half, &mut light, out),
+            None => self.basis.add_wavelet(rig, &w.values, &mut light, out),
+        }
     }
 
     /// Renders every frame of `sweep` (starting from `base`) into one buffer and hands it to

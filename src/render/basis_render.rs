@@ -7,9 +7,11 @@ use super::checkpoint::Checkpoints;
 use super::estimate::{ShTransfer, ShadeContext};
 use super::fingerprint::fingerprint;
 use super::path::{trace_path, PathEvent, SampleId};
+use super::wavelet::{assemble_transport, slot_floats, write_slots, CubeTransfer};
 use super::{pixel_offset, Estimator, Plan, Progress, Stream, TILE};
 use crate::basis::Shard;
-use crate::basis::{Background, BasisMeta, BasisSet};
+use crate::basis::{Background, BasisMeta, BasisSet, WaveletTransport};
+use crate::environment::WaveletSettings;
 use crate::error::{Error, Result};
 use crate::geometry::{SceneGeometry, SurfaceHit};
 use crate::image::buffer;
@@ -64,6 +66,13 @@ pub fn render_basis_with(
 ) -> Result<(BasisSet, RenderReport)> {
     let layout = PixelLayout::new(plan);
     check_memory_budget(scene, &layout)?;
+    if layout.wavelet.is_some() && plan.shifts > 1 {
+        return Err(Error::Invalid(format!(
+            "{}: the wavelet environment basis does not take fluorescence that moves light between channels ({}): use basis = \"sh\"",
+            scene.name,
+            plan.features.fluorescent.join(", ")
+        )));
+    }
     // Only shards and checkpoints need it (hashing a large map or mesh takes a moment).
     let fingerprint = (options.shard.is_some() || options.checkpoints.is_some())
         .then(|| fingerprint(scene, plan));
@@ -82,6 +91,14 @@ pub fn render_basis_with(
     )?;
     let (data, background) = assemble(&tiles, &layout, scene);
     check_finite(&data, scene, plan)?;
+    let wavelet = layout.wavelet.map(|settings| {
+        let (width, height) = (scene.render.width as usize, scene.render.height as usize);
+        let offset = layout.wavelet_offset();
+        assemble_transport(&tiles, (offset, layout.floats), (width, height), settings)
+    });
+    if let Some(w) = &wavelet {
+        check_finite_transport(w, scene)?;
+    }
     let meta = BasisMeta {
         width: scene.render.width,
         height: scene.render.height,
@@ -97,6 +114,7 @@ pub fn render_basis_with(
         data,
         background,
         mixing: None,
+        wavelet,
     };
     // A shard's cross terms are zero outside its tiles: only a whole basis can tell.
     let basis = match options.shard {
@@ -106,11 +124,13 @@ pub fn render_basis_with(
     Ok((basis, report))
 }
 
-/// What a pixel's floats hold: `k` RGB terms, then the background floats if there is one.
+/// What a pixel's floats hold: `k` RGB terms, then the background floats if there is one,
+/// then the wavelet slots if the environment is in the wavelet basis.
 #[derive(Clone, Copy)]
 struct PixelLayout {
     k: usize,
     background: bool,
+    wavelet: Option<WaveletSettings>,
     floats: usize,
 }
 
@@ -119,19 +139,28 @@ impl PixelLayout {
     fn new(plan: &Plan) -> Self {
         let k = plan.terms.len();
         let background = plan.environment.is_some();
-        let floats = k * 3 + if background { BACKGROUND_FLOATS } else { 0 };
+        let wavelet = plan.environment.as_ref().and_then(|e| e.wavelet);
+        let floats = k * 3
+            + if background { BACKGROUND_FLOATS } else { 0 }
+            + wavelet.as_ref().map_or(0, slot_floats);
         PixelLayout {
             k,
             background,
+            wavelet,
             floats,
         }
+    }
+
+    /// Where the wavelet slots start in a pixel's floats.
+    fn wavelet_offset(&self) -> usize {
+        self.k * 3 + if self.background { BACKGROUND_FLOATS } else { 0 }
     }
 }
 
 /// A basis needs at least one term, and its images must fit the memory budget (checked before
 /// anything is allocated).
 fn check_memory_budget(scene: &Scene, layout: &PixelLayout) -> Result<()> {
-    if layout.k == 0 {
+    if layout.k == 0 && layout.wavelet.is_none() {
         return Err(Error::Invalid(format!(
             "{}: the scene has no lights, no [ambient] and no [environment]: a basis would have no terms",
             scene.name
@@ -139,11 +168,24 @@ fn check_memory_budget(scene: &Scene, layout: &PixelLayout) -> Result<()> {
     }
     let (width, height) = (scene.render.width, scene.render.height);
     let bytes = width as u128 * height as u128 * 4 * layout.floats as u128;
-    crate::io::check_budget(
-        &scene.name,
-        &format!("a {width}×{height} basis of {} terms", layout.k),
-        bytes,
-    )
+    let what = match layout.wavelet {
+        None => format!("a {width}×{height} basis of {} terms", layout.k),
+        // The tiles hold every pixel's slots until the render ends: the bound is theirs.
+        Some(w) => format!(
+            "a {width}×{height} basis of {} terms and a wavelet transport of up to {} coefficients per pixel (16 bytes each while rendering; `wavelet_kept` lowers it)",
+            layout.k, w.kept
+        ),
+    };
+    crate::io::check_budget(&scene.name, &what, bytes)
+}
+
+/// The memory bound of the wavelet transport of `plan` for `scene`, in bytes, if it has one:
+/// what the render holds for its slots (16 bytes per kept coefficient and pixel, plus 4 for
+/// the count), stated before anything renders.
+pub fn wavelet_bytes(scene: &Scene, plan: &Plan) -> Option<u128> {
+    let w = plan.environment.as_ref()?.wavelet?;
+    let pixels = scene.render.width as u128 * scene.render.height as u128;
+    Some(pixels * 4 * slot_floats(&w) as u128)
 }
 
 /// What every pixel reads, prepared once per render: the shading context, the estimators of
@@ -156,6 +198,7 @@ struct TermRenderer<'a> {
     simple: Vec<Estimator>,
     sh_range: Range<usize>,
     transfer: Option<ShTransfer>,
+    cube: Option<CubeTransfer>,
     shifts: usize,
     sources: usize,
 }
@@ -174,6 +217,9 @@ struct PixelSums {
     /// `Σ throughput · direction` in f64: how far it falls short of `Σ throughput` measures
     /// the spread of the escaping directions (the footprint).
     escaped_resultant: DVec3,
+    /// With the wavelet basis: each cube texel's transport sums, and the cut's scratch.
+    transport: Vec<[f64; 3]>,
+    cut: (Vec<[f64; 3]>, Vec<(f64, u32)>),
 }
 
 impl<'a> TermRenderer<'a> {
@@ -194,7 +240,15 @@ impl<'a> TermRenderer<'a> {
             layout,
             simple,
             sh_range,
-            transfer: plan.environment.as_ref().map(ShTransfer::new),
+            transfer: plan
+                .environment
+                .as_ref()
+                .filter(|e| e.wavelet.is_none())
+                .map(ShTransfer::new),
+            cube: plan
+                .environment
+                .as_ref()
+                .and_then(|e| e.wavelet.map(|w| CubeTransfer::new(w, e.shadows, scene.render.spp))),
             shifts: plan.shifts,
             sources: plan.source_terms(),
         }
@@ -213,13 +267,15 @@ impl<'a> TermRenderer<'a> {
             escaped: DVec3::ZERO,
             escaped_direction: Vec3::ZERO,
             escaped_resultant: DVec3::ZERO,
+            transport: vec![[0.0; 3]; self.cube.as_ref().map_or(0, |c| c.texels())],
+            cut: (Vec::new(), Vec::new()),
         };
         for_each_sample(&self.context, x, y, |id, origin, direction| {
             trace_path(&self.context, id, origin, direction, |event| {
                 self.record(&mut pixel, id, event)
             });
         });
-        self.write_means(&pixel, out);
+        self.write_means(&mut pixel, out);
     }
 
     /// Adds what one path event contributes to the pixel's sums.
@@ -279,6 +335,17 @@ impl<'a> TermRenderer<'a> {
                     }
                 }
                 self.sh_vertex(pixel, id, (hit, material), wo, throughput, depth);
+                if let Some(cube) = self.cube.as_ref().filter(|c| id.index < c.samples) {
+                    self.context.estimate_cube(
+                        cube,
+                        hit,
+                        material,
+                        wo,
+                        (id.pixel, id.index, depth),
+                        throughput.shifts[0],
+                        &mut pixel.transport,
+                    );
+                }
             }
         }
     }
@@ -299,6 +366,12 @@ impl<'a> TermRenderer<'a> {
     /// throughput goes to its own terms).
     #[inline]
     fn escape_after_vertex(&self, pixel: &mut PixelSums, direction: Vec3, throughput: ChannelMap) {
+        if let Some(cube) = &self.cube {
+            // Relit by the average of the texel it escapes through; every sample escapes, the
+            // sums are divided by the transport's samples: weighted by their share.
+            let share = cube.samples as f32 / self.context.scene.render.spp as f32;
+            add(&mut pixel.transport[cube.bin(direction)], throughput.shifts[0] * share);
+        }
         if let Some(transfer) = &self.transfer {
             eval_into(transfer.order, direction, &mut pixel.scratch);
             for s in 0..self.shifts {
@@ -361,7 +434,7 @@ impl<'a> TermRenderer<'a> {
     }
 
     /// Writes the pixel's means (sums / spp, rounded to f32 once) and its background floats.
-    fn write_means(&self, pixel: &PixelSums, out: &mut [f32]) {
+    fn write_means(&self, pixel: &mut PixelSums, out: &mut [f32]) {
         let k = self.layout.k;
         let spp = self.context.scene.render.spp as f64;
         for (o, s) in out.chunks_exact_mut(3).zip(&pixel.sums) {
@@ -373,8 +446,13 @@ impl<'a> TermRenderer<'a> {
             let d = pixel.escaped_direction.normalize_or_zero();
             let e = pixel.escaped / spp;
             let footprint = footprint(pixel.escaped_resultant, pixel.escaped.element_sum());
-            out[k * 3..]
+            out[k * 3..k * 3 + BACKGROUND_FLOATS]
                 .copy_from_slice(&[d.x, d.y, d.z, e.x as f32, e.y as f32, e.z as f32, footprint]);
+        }
+        if let Some(cube) = &self.cube {
+            let slots = &mut out[self.layout.wavelet_offset()..];
+            let samples = cube.samples as f64;
+            write_slots(&mut pixel.transport, samples, &cube.settings, &mut pixel.cut, slots);
         }
     }
 }
@@ -447,6 +525,21 @@ fn check_finite(data: &Array4<f32>, scene: &Scene, plan: &Plan) -> Result<()> {
         )));
     }
     Ok(())
+}
+
+/// An error naming the first pixel whose wavelet transport is not finite.
+fn check_finite_transport(w: &WaveletTransport, scene: &Scene) -> Result<()> {
+    let Some(k) = w.values.iter().position(|v| v.iter().any(|c| !c.is_finite())) else {
+        return Ok(());
+    };
+    let p = w.rows.partition_point(|&r| r <= k as u64) - 1;
+    let width = scene.render.width as usize;
+    Err(Error::Invalid(format!(
+        "{}: the wavelet transport is not finite at pixel ({}, {}): a value beyond f32's 3.4e38",
+        scene.name,
+        p % width,
+        p / width
+    )))
 }
 
 /// `sum += v`, in f64.

@@ -59,15 +59,15 @@ pub struct EnvironmentLight<'a> {
 }
 
 /// A shading point: where, with which normals, seen from where.
-struct ShadingPoint {
-    position: Vec3,
+pub(super) struct ShadingPoint {
+    pub(super) position: Vec3,
     /// Where the shadow ray starts (before the offset against self-intersection).
     shadow_position: Vec3,
     /// Whether the shading normal is interpolated (Phong-shaded mesh).
     smooth: bool,
     geometric_normal: Vec3,
-    shading_normal: Vec3,
-    wo: Vec3,
+    pub(super) shading_normal: Vec3,
+    pub(super) wo: Vec3,
     error_scale: f32,
 }
 
@@ -75,7 +75,7 @@ impl ShadingPoint {
     /// The shadow-ray origin for light arriving along `wi`, or `None` where light from `wi`
     /// cannot arrive (behind the geometric surface; smooth meshes let the shadow ray decide).
     #[inline]
-    fn shadow_origin(&self, wi: Vec3) -> Option<Vec3> {
+    pub(super) fn shadow_origin(&self, wi: Vec3) -> Option<Vec3> {
         if !self.smooth && wi.dot(self.geometric_normal) <= 0.0 {
             return None;
         }
@@ -99,7 +99,7 @@ impl ShadeContext<'_> {
     /// The points a hit is shaded at, with their weights: the hit itself, or for Gouraud the
     /// triangle's vertices with barycentric weights (each term evaluated at the vertices and
     /// interpolated: a fixed linear combination, so still linear in every light).
-    fn for_each_point(
+    pub(super) fn for_each_point(
         &self,
         hit: &SurfaceHit,
         wo: Vec3,

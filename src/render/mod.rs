@@ -11,9 +11,12 @@ mod plan;
 mod progress;
 mod sampler;
 mod subsurface;
+mod wavelet;
 
 pub use crate::basis::{Shard, MAX_SHARDS, TILE};
-pub use basis_render::{render_basis, render_basis_with, RenderOptions, RenderReport};
+pub use basis_render::{
+    render_basis, render_basis_with, wavelet_bytes, RenderOptions, RenderReport,
+};
 pub use direct::render_direct;
 pub use fingerprint::fingerprint;
 pub use plan::{EnvironmentPlan, Estimator, Features, Plan, TermPlan, TransferPath};

@@ -3,6 +3,7 @@
 //! SH terms exist only with an environment (and take the closed form where the scene allows),
 //! and a specular lobe is evaluated only where a material has one.
 
+use crate::environment::WaveletSettings;
 use crate::geometry::{Shading, ShapeGeometry};
 use crate::lighting::TermId;
 use crate::material::Brdf;
@@ -46,6 +47,10 @@ pub struct EnvironmentPlan {
     pub shadows: bool,
     /// The transfer path per material index.
     pub paths: Vec<TransferPath>,
+    /// With `Some`, the transport is rendered in the wavelet basis on this cube (and there are
+    /// no SH terms); `basis_reason` says why.
+    pub wavelet: Option<WaveletSettings>,
+    pub basis_reason: String,
 }
 
 /// What the scene's materials and shapes need.
@@ -95,7 +100,16 @@ impl Plan {
             ids.push((TermId::Ambient, Estimator::Ambient));
         }
         let environment = scene.environment.as_ref().map(|env| {
-            let (order, order_reason) = scene.sh_order();
+            let (wavelet, basis_reason) = scene.environment_basis();
+            // At most every sample of a pixel estimates the transport.
+            let wavelet = wavelet.map(|w| crate::environment::WaveletSettings {
+                samples: w.samples.min(scene.render.spp),
+                ..w
+            });
+            let (order, order_reason) = match wavelet {
+                Some(_) => (0, "no SH terms: the wavelet basis".to_string()),
+                None => scene.sh_order(),
+            };
             let paths = scene
                 .materials
                 .iter()
@@ -112,9 +126,11 @@ impl Plan {
                 order_reason,
                 shadows: env.shadows,
                 paths,
+                wavelet,
+                basis_reason,
             }
         });
-        if let Some(env) = &environment {
+        if let Some(env) = environment.as_ref().filter(|e| e.wavelet.is_none()) {
             for l in 0..=env.order {
                 for m in -(l as i32)..=l as i32 {
                     let id = TermId::Sh { l, m };
@@ -250,7 +266,9 @@ impl Plan {
             };
             writeln!(f, "  {:<24} {work}", t.layer)?;
         }
-        if let Some(env) = &self.environment {
+        if let Some(w) = self.environment.as_ref().and_then(|e| e.wavelet) {
+            self.fmt_wavelet(f, &w)?;
+        } else if let Some(env) = &self.environment {
             let n = self.sh_terms().len();
             writeln!(
                 f,
@@ -278,6 +296,29 @@ impl Plan {
         Ok(())
     }
 
+    /// The wavelet transport: its cube, cut, work per sample and memory bound.
+    fn fmt_wavelet(&self, f: &mut fmt::Formatter<'_>, w: &WaveletSettings) -> fmt::Result {
+        let env = self.environment.as_ref().expect("a wavelet plan has an environment");
+        let n = w.size;
+        writeln!(
+            f,
+            "  environment: wavelet transport on a 6×{n}×{n} cube map ({} texels, non-standard 2D Haar per face) ({})",
+            6 * n * n,
+            env.basis_reason
+        )?;
+        let occlusion = if env.shadows {
+            "1 shadow ray per texel above the surface"
+        } else {
+            "no occlusion"
+        };
+        writeln!(
+            f,
+            "    the first {} sample(s) per pixel, per shaded vertex: one point in every texel, {occlusion}; per pixel the largest Haar coefficients until at most {}² of the row's energy is left out, at most {}",
+            w.samples, w.threshold, w.kept
+        )?;
+        writeln!(f, "    camera rays that escape: exact direction term")
+    }
+
     /// The materials and their lobes, how the SH transfer is computed, the mesh shading modes.
     fn fmt_materials(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let lobes = if self.features.specular {
@@ -290,7 +331,7 @@ impl Plan {
             "materials: {} ({lobes})",
             self.features.materials.join(", ")
         )?;
-        if let Some(env) = &self.environment {
+        if let Some(env) = self.environment.as_ref().filter(|e| e.wavelet.is_none()) {
             let closed = env
                 .paths
                 .iter()

@@ -49,6 +49,19 @@ pub enum Stream {
     SubsurfaceRadius = 9,
     /// Whether a coated translucent surface's path goes on from its coat or from inside.
     SubsurfaceBranch = 10,
+    /// The point inside each cube texel for the wavelet transport (one 2D sequence, rotated
+    /// per texel: [`texel_offset`]).
+    WaveletTexel = 11,
+}
+
+/// The per-texel rotation (Cranley–Patterson) of the [`Stream::WaveletTexel`] sequence of
+/// pixel `pixel` at vertex `depth`: the same for every sample of the pixel, so each texel's
+/// points are the pixel's (0, 2)-sequence shifted, still stratified across the samples.
+#[inline]
+pub fn texel_offset(seed: u64, pixel: u32, depth: u32, texel: u32) -> (f32, f32) {
+    let s = hash(pixel_seed(seed, pixel) ^ hash(Stream::WaveletTexel as u32 + (depth << 8)));
+    let t = hash(s ^ texel.wrapping_mul(0x9e37_79b9));
+    (unit_float(hash(t)), unit_float(hash(t ^ 0x68e3_1da4)))
 }
 
 /// What is added to a vertex's depth for the point where light enters below it (the

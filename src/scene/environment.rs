@@ -5,7 +5,8 @@ use super::check::{present, Check};
 use super::raw::{RawEnvironment, RawRotation, Vec3Raw, S};
 use crate::environment::{load_map, Sky};
 use crate::error::Result;
-use crate::light::{parse_window, Environment, EnvironmentSource};
+use crate::environment::{WaveletSettings, MAX_CUBE_SIZE};
+use crate::light::{parse_window, BasisChoice, Environment, EnvironmentSource};
 use crate::sh::{rotation_from_axis_angle, rotation_from_yaw_pitch_roll, ShRgb, Window};
 use glam::{Mat3, Vec3};
 use std::path::Path;
@@ -33,13 +34,73 @@ impl Check<'_> {
                 "needs one of `file`, `sh` or `type = \"sky\"`",
             )
         })?;
+        let basis = self.basis_choice(raw, &source)?;
         Ok(Environment {
             source,
             scale: self.environment_scale(raw)?.unwrap_or(1.0),
             shadows: raw.shadows.as_ref().is_none_or(|s| *s.get_ref()),
             rotation: self.rotation(raw)?.unwrap_or(Mat3::IDENTITY),
             window: self.window(raw)?.unwrap_or(Window::None),
+            basis,
+            wavelet: self.wavelet_settings(raw)?,
         })
+    }
+
+    /// `basis = "sh" | "wavelet" | "auto"` (default SH); the wavelet basis needs a map.
+    fn basis_choice(&self, raw: &RawEnvironment, source: &EnvironmentSource) -> Result<BasisChoice> {
+        let Some(b) = &raw.basis else {
+            return Ok(BasisChoice::Sh);
+        };
+        let choice = match b.get_ref().as_str() {
+            "sh" => BasisChoice::Sh,
+            "wavelet" => BasisChoice::Wavelet,
+            "auto" => BasisChoice::Auto,
+            other => {
+                return Err(self.error(
+                    &b.span(),
+                    "environment.basis",
+                    format!("unknown basis '{other}' (sh, wavelet, auto)"),
+                ))
+            }
+        };
+        if choice == BasisChoice::Wavelet && matches!(source, EnvironmentSource::Sh(_)) {
+            return Err(self.error(
+                &b.span(),
+                "environment.basis",
+                "the wavelet basis needs a map (`file` or `type = \"sky\"`): inline `sh` is SH already",
+            ));
+        }
+        Ok(choice)
+    }
+
+    /// `cube_size` (a power of two, 2…128), `wavelet_threshold` (in [0, 1]), `wavelet_kept`
+    /// (1…6N²) and `wavelet_samples` (≥ 1; the render uses at most its spp), each defaulting
+    /// to [`WaveletSettings::DEFAULT`].
+    fn wavelet_settings(&self, raw: &RawEnvironment) -> Result<WaveletSettings> {
+        let mut w = WaveletSettings::DEFAULT;
+        if let Some(n) = &raw.cube_size {
+            let size = self.count(n, "environment.cube_size", 2, MAX_CUBE_SIZE as i64)? as usize;
+            if !size.is_power_of_two() {
+                return Err(self.error(
+                    &n.span(),
+                    "environment.cube_size",
+                    format!("must be a power of two (2, 4, … 128), got {size}"),
+                ));
+            }
+            w.size = size;
+        }
+        if let Some(t) = &raw.wavelet_threshold {
+            w.threshold = self.non_negative_at_most(t, "environment.wavelet_threshold", 1.0, "")?;
+        }
+        let texels = 6 * w.size * w.size;
+        w.kept = match &raw.wavelet_kept {
+            Some(k) => self.count(k, "environment.wavelet_kept", 1, texels as i64)? as usize,
+            None => w.kept.min(texels),
+        };
+        if let Some(n) = &raw.wavelet_samples {
+            w.samples = self.count(n, "environment.wavelet_samples", 1, 1 << 20)?;
+        }
+        Ok(w)
     }
 
     /// The radiance source of an `[environment]` table, if it names one; paths are relative to `base`.

@@ -2,7 +2,7 @@
 //! value; a name the rig does not know is an error listing the known ones; a change that needs
 //! a re-render (position, direction, attenuation, type) is an error that says so.
 
-use super::check::Check;
+use super::check::{present, Check};
 use super::raw::{RawEnvironment, Vec3Raw};
 use super::Source;
 use crate::error::{Error, Result};
@@ -312,6 +312,20 @@ impl Lighting {
                 &v.span(),
                 "environment.shadows",
                 "changing occlusion needs a re-render (`relight render`)",
+            ));
+        }
+        let basis_keys = [
+            present("basis", &raw.basis),
+            present("cube_size", &raw.cube_size),
+            present("wavelet_threshold", &raw.wavelet_threshold),
+            present("wavelet_kept", &raw.wavelet_kept),
+            present("wavelet_samples", &raw.wavelet_samples),
+        ];
+        if let Some((key, span)) = basis_keys.into_iter().flatten().next() {
+            return Err(check.error(
+                &span,
+                &format!("environment.{key}"),
+                "changing the environment's basis needs a re-render (`relight render`)",
             ));
         }
         let order = setting.sh.order;

@@ -158,6 +158,12 @@ pub struct RawEnvironment {
     pub enabled: Option<S<bool>>,
     pub rotation: Option<S<RawRotation>>,
     pub window: Option<S<String>>,
+    // The environment basis (scene files only).
+    pub basis: Option<S<String>>,
+    pub cube_size: Option<S<i64>>,
+    pub wavelet_threshold: Option<S<f64>>,
+    pub wavelet_kept: Option<S<i64>>,
+    pub wavelet_samples: Option<S<i64>>,
     // The procedural sky (`type = "sky"`).
     pub zenith: Option<S<Vec3Raw>>,
     pub horizon: Option<S<Vec3Raw>>,

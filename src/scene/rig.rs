@@ -2,7 +2,8 @@
 //! basis) and the SH order its environment is rendered at.
 
 use super::{Scene, ShOrder};
-use crate::light::LightKind;
+use crate::environment::WaveletSettings;
+use crate::light::{BasisChoice, EnvironmentSource, LightKind};
 use crate::lighting::{AmbientSetting, EnvironmentSetting, LightSetting, LightType, Rig};
 use crate::material::{Brdf, LobeWidth};
 
@@ -45,12 +46,55 @@ impl Scene {
             scale: e.scale,
             rotation: e.rotation,
             window: e.window,
-            ..EnvironmentSetting::new(&e.source, self.sh_order().0 as usize)
+            // A wavelet basis has no SH terms: the setting's SH is the constant band only.
+            ..EnvironmentSetting::new(&e.source, self.sh_order_of_rig())
         });
         Rig {
             lights,
             ambient,
             environment,
+        }
+    }
+
+    /// The SH order of the rig's environment setting: the SH terms' order, or 0 for a wavelet
+    /// basis (which has none).
+    fn sh_order_of_rig(&self) -> usize {
+        match self.environment_basis().0 {
+            Some(_) => 0,
+            None => self.sh_order().0 as usize,
+        }
+    }
+
+    /// The wavelet basis's settings if the environment's transport is rendered in it (`None`:
+    /// SH terms, or no environment), and why. `basis = "auto"` takes the wavelet basis when the
+    /// brightest 0.1% of the map's solid angle holds at least [`AUTO_WAVELET_SHARE`] of its
+    /// power (a sun, a window: light SH at any order we store spreads into rings and cannot
+    /// cast a hard shadow), else SH.
+    pub fn environment_basis(&self) -> (Option<WaveletSettings>, String) {
+        let Some(env) = &self.environment else {
+            return (None, "no environment".into());
+        };
+        match (env.basis, &env.source) {
+            (BasisChoice::Sh, _) => (None, "basis = \"sh\"".into()),
+            (BasisChoice::Wavelet, _) => (Some(env.wavelet), "basis = \"wavelet\"".into()),
+            (BasisChoice::Auto, EnvironmentSource::Sh(_)) => {
+                (None, "auto: inline SH coefficients are SH already".into())
+            }
+            (BasisChoice::Auto, EnvironmentSource::Map { map, .. }) => {
+                let share = map.power_share(0.001);
+                let percent = 100.0 * share;
+                if share >= AUTO_WAVELET_SHARE {
+                    (
+                        Some(env.wavelet),
+                        format!("auto: the brightest 0.1% of the map's solid angle holds {percent:.1}% of its power (≥ {:.0}%): a sun SH cannot hold", 100.0 * AUTO_WAVELET_SHARE),
+                    )
+                } else {
+                    (
+                        None,
+                        format!("auto: the brightest 0.1% of the map's solid angle holds {percent:.1}% of its power (< {:.0}%): smooth enough for SH", 100.0 * AUTO_WAVELET_SHARE),
+                    )
+                }
+            }
         }
     }
 
@@ -73,6 +117,10 @@ impl Scene {
         }
     }
 }
+
+/// The share of a map's power in its brightest 0.1% of solid angle from which `basis = "auto"`
+/// takes the wavelet basis.
+pub const AUTO_WAVELET_SHARE: f64 = 0.2;
 
 /// The SH order a lobe needs, or `None` for a diffuse one. A Phong lobe of exponent n attenuates
 /// band l by about exp(−l²/2n): below 5% from l = ⌈√(2n ln 20)⌉ ≈ 2.45√n, kept in 2..=16.

@@ -146,6 +146,7 @@ impl Decomposition {
             terms: basis.terms.clone(),
             data,
             background: basis.background.clone(),
+            wavelet: basis.wavelet.clone(),
             mixing: Some(Mixing {
                 rank: r,
                 matrix,

@@ -167,7 +167,13 @@ pub(super) fn term_table(basis: &BasisSet, path: &Path) -> Result<Attributes> {
             );
         }
     }
-    table.insert(key("terms"), AttributeValue::TextVector(names));
+    // EXR has no empty string vector: a basis of no terms (a wavelet environment alone)
+    // says so by `term_count = 0`.
+    if names.is_empty() {
+        table.insert(key("term_count"), AttributeValue::I32(0));
+    } else {
+        table.insert(key("terms"), AttributeValue::TextVector(names));
+    }
     if let Some(mixing) = &basis.mixing {
         table.insert(key("rank"), AttributeValue::I32(mixing.rank as i32));
         let sigma = mixing.singular_values.iter();
@@ -280,6 +286,7 @@ pub(super) fn read_term_table(
 pub(super) fn table_names(table: &Get) -> std::result::Result<Vec<String>, String> {
     match table("terms") {
         Some(AttributeValue::TextVector(v)) => Ok(v.iter().map(Text::to_string).collect()),
+        _ if matches!(table("term_count"), Some(AttributeValue::I32(0))) => Ok(Vec::new()),
         _ => Err("relight.terms attribute is missing".into()),
     }
 }
@@ -337,8 +344,12 @@ pub(super) fn read_environment(
     for (k, c) in sh_defaults {
         coefficients[k] = c;
     }
-    let sh = ShRgb::from_coefficients(coefficients)
-        .ok_or("the sh.<l>.<m> layers do not form complete bands")?;
+    let sh = match (&map, count) {
+        // A wavelet basis: no SH terms; its setting's SH is the map's constant band.
+        (Some(map), 0) => ShRgb::project(map, 0),
+        _ => ShRgb::from_coefficients(coefficients)
+            .ok_or("the sh.<l>.<m> layers do not form complete bands")?,
+    };
     let scale = match global("env.scale") {
         Some(AttributeValue::F32(v)) if v.is_finite() && *v >= 0.0 => *v,
         Some(_) => return Err("relight.env.scale is not a finite non-negative number".into()),
@@ -456,12 +467,18 @@ pub(super) fn check_storable(basis: &BasisSet, path: &Path, precision: Precision
             format!("refusing to write a basis with a non-finite value ({v})"),
         ));
     }
+    if let Some(w) = &basis.wavelet {
+        w.check((basis.meta.width * basis.meta.height) as usize)
+            .map_err(|e| Error::file(path, e))?;
+    }
     if precision == Precision::F16 {
         let throughput = basis.background.iter().flat_map(|b| b.throughput.iter());
+        let wavelet = basis.wavelet.iter().flat_map(|w| w.values.iter().flatten());
         if let Some(v) = basis
             .data
             .iter()
             .chain(throughput)
+            .chain(wavelet)
             .find(|v| !(v.abs() <= half::f16::MAX.to_f32()))
         {
             return Err(Error::file(

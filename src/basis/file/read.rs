@@ -6,7 +6,7 @@ use super::attributes::{
     Header,
 };
 use super::{MULTIPART_COMPRESSED_VERSION, MULTIPART_VERSION, SINGLE_PART_VERSION};
-use crate::basis::{Background, BasisSet, Mixing};
+use crate::basis::{Background, BasisSet, Mixing, WaveletSettings, WaveletTransport};
 use crate::environment::LatLong;
 use crate::error::{one_line, Error, Result};
 use crate::image::buffer;
@@ -69,7 +69,7 @@ pub fn load(path: &Path) -> Result<BasisSet> {
     let (width, height) = image
         .layer_data
         .iter()
-        .find(|p| !is_map_part(p))
+        .find(|p| !is_map_part(p) && !is_wavelet_part(p))
         .map(|p| (p.size.width(), p.size.height()))
         .ok_or_else(|| bad("the EXR file has no full-resolution part".into()))?;
     let roles = roles(named_layers(&image).map_err(bad)?, (width, height)).map_err(bad)?;
@@ -79,6 +79,7 @@ pub fn load(path: &Path) -> Result<BasisSet> {
         environment: None,
     };
     let mut sh_defaults = Vec::new();
+    let wavelet = read_wavelet(&image, width * height).map_err(bad)?;
     let part0 = &first.attributes.other;
     let weighted = weighted(
         header.version,
@@ -88,7 +89,10 @@ pub fn load(path: &Path) -> Result<BasisSet> {
         &mut sh_defaults,
     )
     .map_err(bad)?;
-    if !sh_defaults.is_empty() {
+    if wavelet.is_some() && roles.map.is_none() {
+        return Err(bad("a wavelet basis needs its env.map part".into()));
+    }
+    if !sh_defaults.is_empty() || wavelet.is_some() {
         let env = read_environment(&global, sh_defaults, roles.map).map_err(bad)?;
         rig.environment = Some(env);
     }
@@ -110,6 +114,7 @@ pub fn load(path: &Path) -> Result<BasisSet> {
         data,
         background,
         mixing: weighted.mixing,
+        wavelet,
     })
 }
 
@@ -202,6 +207,100 @@ fn check_declared_size(path: &Path) -> Result<()> {
     )
 }
 
+/// The part named `name`.
+fn part_named<'a>(image: &'a Image<Layers<AnyChannels<FlatSamples>>>, name: &str) -> Option<&'a Part> {
+    image
+        .layer_data
+        .iter()
+        .find(|p| p.attributes.layer_name.as_ref().is_some_and(|n| n.to_string() == name))
+}
+
+fn is_wavelet_part(part: &Part) -> bool {
+    part.attributes
+        .layer_name
+        .as_ref()
+        .is_some_and(|n| n.to_string().starts_with("wavelet."))
+}
+
+/// The wavelet transport from the parts `wavelet.rows` and `wavelet.entries` (see
+/// `write.rs`), checked whole ([`WaveletTransport::check`]); `None` without them.
+fn read_wavelet(
+    image: &Image<Layers<AnyChannels<FlatSamples>>>,
+    pixels: usize,
+) -> std::result::Result<Option<WaveletTransport>, String> {
+    let (rows, entries) = (part_named(image, "wavelet.rows"), part_named(image, "wavelet.entries"));
+    let (rows, entries) = match (rows, entries) {
+        (None, None) => return Ok(None),
+        (Some(r), Some(e)) => (r, e),
+        _ => return Err("the parts wavelet.rows and wavelet.entries must come together".into()),
+    };
+    let attribute = |name: &str| rows.attributes.other.get(&key(name));
+    let int = |name: &str| match attribute(name) {
+        Some(AttributeValue::I32(v)) if *v > 0 => Ok(*v as usize),
+        _ => Err(format!("relight.{name} is missing or not a positive integer")),
+    };
+    let threshold = match attribute("wavelet.threshold") {
+        Some(AttributeValue::F32(v)) if (0.0..=1.0).contains(v) => *v,
+        _ => return Err("relight.wavelet.threshold is missing or not in [0, 1]".into()),
+    };
+    let total: usize = match attribute("wavelet.entries") {
+        Some(AttributeValue::Text(t)) => t
+            .to_string()
+            .parse()
+            .map_err(|_| format!("relight.wavelet.entries '{t}' is not a count"))?,
+        _ => return Err("relight.wavelet.entries is missing".into()),
+    };
+    let settings = WaveletSettings {
+        size: int("wavelet.size")?,
+        threshold,
+        kept: int("wavelet.kept")?,
+        samples: int("wavelet.samples")? as u32,
+    };
+    fn channel<'p>(part: &'p Part, name: &str) -> std::result::Result<&'p FlatSamples, String> {
+        part.channel_data
+            .list
+            .iter()
+            .find(|c| c.name.to_string() == name)
+            .map(|c| &c.sample_data)
+            .ok_or_else(|| format!("the wavelet parts have no channel '{name}'"))
+    }
+    let counts = match channel(rows, "count")? {
+        FlatSamples::U32(v) if v.len() == pixels => v,
+        _ => return Err(format!("wavelet.rows: count must be {pixels} u32 samples")),
+    };
+    let mut offsets = Vec::with_capacity(pixels + 1);
+    offsets.push(0u64);
+    for &c in counts {
+        offsets.push(offsets.last().expect("starts at 0") + c as u64);
+    }
+    if *offsets.last().expect("pixels + 1 offsets") != total as u64 {
+        return Err(format!("wavelet.rows: the counts do not sum to the {total} entries"));
+    }
+    let indices = match channel(entries, "index")? {
+        FlatSamples::U32(v) if v.len() >= total => v[..total].to_vec(),
+        _ => return Err(format!("wavelet.entries: index must hold {total} u32 samples")),
+    };
+    let rgb: Vec<Vec<f32>> = ["R", "G", "B"]
+        .iter()
+        .map(|c| {
+            let samples = channel(entries, c)?;
+            if samples.len() < total || matches!(samples, FlatSamples::U32(_)) {
+                return Err(format!("wavelet.entries: {c} must hold {total} float samples"));
+            }
+            Ok(samples.values_as_f32().take(total).collect())
+        })
+        .collect::<std::result::Result<_, String>>()?;
+    let values = (0..total).map(|k| [rgb[0][k], rgb[1][k], rgb[2][k]]).collect();
+    let w = WaveletTransport {
+        settings,
+        rows: offsets,
+        indices,
+        values,
+    };
+    w.check(pixels).map_err(|e| e.to_string())?;
+    Ok(Some(w))
+}
+
 fn is_map_part(part: &Part) -> bool {
     part.attributes
         .layer_name
@@ -215,7 +314,7 @@ fn named_layers(
     image: &Image<Layers<AnyChannels<FlatSamples>>>,
 ) -> std::result::Result<Vec<NamedLayer<'_>>, String> {
     let mut layers: Vec<NamedLayer> = Vec::new();
-    for part in &image.layer_data {
+    for part in image.layer_data.iter().filter(|p| !is_wavelet_part(p)) {
         let part_name = part
             .attributes
             .layer_name

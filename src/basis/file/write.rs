@@ -6,7 +6,7 @@ use super::attributes::{
 use super::{
     Layout, Precision, MULTIPART_COMPRESSED_VERSION, MULTIPART_VERSION, SINGLE_PART_VERSION,
 };
-use crate::basis::BasisSet;
+use crate::basis::{BasisSet, WaveletTransport};
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
 use exr::prelude::*;
@@ -26,7 +26,7 @@ struct Plane<'a> {
 /// Writes `basis` to `path` (atomically: a failure leaves no file).
 pub fn save(basis: &BasisSet, path: &Path, precision: Precision, layout: Layout) -> Result<()> {
     check_storable(basis, path, precision)?;
-    if basis.data.dim().0 == 0 {
+    if basis.data.dim().0 == 0 && basis.wavelet.is_none() {
         return Err(Error::file(path, "a basis with no terms cannot be written (the scene has no lights, ambient or environment)"));
     }
     if let Some(mixing) = &basis.mixing {
@@ -52,6 +52,9 @@ pub fn save(basis: &BasisSet, path: &Path, precision: Precision, layout: Layout)
             &[plane],
             Attributes::new(),
         ));
+    }
+    if let Some(w) = &basis.wavelet {
+        parts.extend(wavelet_parts(w, basis, precision));
     }
     let (width, height) = (basis.meta.width as usize, basis.meta.height as usize);
     let mut attributes = ImageAttributes::new(IntegerBounds::from_dimensions((width, height)));
@@ -101,6 +104,74 @@ fn planes<'a>(basis: &'a BasisSet, path: &Path, precision: Precision) -> Result<
         }
     }
     Ok(planes)
+}
+
+/// Entries per scan line of the `wavelet.entries` part.
+pub(super) const ENTRY_ROW: usize = 4096;
+
+/// The wavelet transport as two parts: `wavelet.rows` at the basis's size, channel `count`
+/// (u32: each pixel's number of entries), and `wavelet.entries`, the entries of every pixel in
+/// pixel order, [`ENTRY_ROW`] per scan line (the last padded with zeros), channels `index`
+/// (u32) and `R`, `G`, `B` (at the basis precision). The settings are attributes of
+/// `wavelet.rows`: `relight.wavelet.size` (i32), `.threshold` (f32), `.kept` (i32), `.samples` (i32),
+/// `.entries` (text, decimal u64).
+fn wavelet_parts(w: &WaveletTransport, basis: &BasisSet, precision: Precision) -> [Part; 2] {
+    let (width, height) = (basis.meta.width as usize, basis.meta.height as usize);
+    let counts: Vec<u32> = w.rows.windows(2).map(|r| (r[1] - r[0]) as u32).collect();
+    let mut rows_attributes = Attributes::new();
+    rows_attributes.insert(key("wavelet.size"), AttributeValue::I32(w.settings.size as i32));
+    rows_attributes.insert(key("wavelet.threshold"), AttributeValue::F32(w.settings.threshold));
+    rows_attributes.insert(key("wavelet.kept"), AttributeValue::I32(w.settings.kept as i32));
+    rows_attributes.insert(key("wavelet.samples"), AttributeValue::I32(w.settings.samples as i32));
+    rows_attributes.insert(
+        key("wavelet.entries"),
+        AttributeValue::Text(Text::from(w.entries().to_string().as_str())),
+    );
+    let encoding = Encoding {
+        compression: Compression::ZIP16,
+        blocks: Blocks::ScanLines,
+        line_order: LineOrder::Increasing,
+    };
+    let named = |name: &str, other: Attributes| {
+        let mut a = LayerAttributes::named(Text::from(name));
+        a.other = other;
+        a
+    };
+    let rows_channels = AnyChannels::sort(SmallVec::from_vec(vec![AnyChannel::new(
+        Text::from("count"),
+        FlatSamples::U32(counts),
+    )]));
+    let rows = Layer::new(
+        (width, height),
+        named("wavelet.rows", rows_attributes),
+        encoding,
+        rows_channels,
+    );
+    let lines = w.entries().div_ceil(ENTRY_ROW).max(1);
+    let padded = lines * ENTRY_ROW;
+    let mut indices = w.indices.clone();
+    indices.resize(padded, 0);
+    let channel = |c: usize| {
+        let mut v: Vec<f32> = w.values.iter().map(|v| v[c]).collect();
+        v.resize(padded, 0.0);
+        match precision {
+            Precision::F32 => FlatSamples::F32(v),
+            Precision::F16 => FlatSamples::F16(v.into_iter().map(f16::from_f32).collect()),
+        }
+    };
+    let entries_channels = AnyChannels::sort(SmallVec::from_vec(vec![
+        AnyChannel::new(Text::from("index"), FlatSamples::U32(indices)),
+        AnyChannel::new(Text::from("R"), channel(0)),
+        AnyChannel::new(Text::from("G"), channel(1)),
+        AnyChannel::new(Text::from("B"), channel(2)),
+    ]));
+    let entries = Layer::new(
+        (ENTRY_ROW, lines),
+        named("wavelet.entries", Attributes::new()),
+        encoding,
+        entries_channels,
+    );
+    [rows, entries]
 }
 
 /// Every plane as channels `<name>.R/G/B` of one part, which carries the term table.
