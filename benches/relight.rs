@@ -161,6 +161,7 @@ fn synthetic_basis(size: usize, terms: Vec<TermId>, rig: Rig) -> BasisSet {
         data: ndarray::Array4::from_shape_vec((k, size, size, 3), data).unwrap(),
         background: None,
         mixing: None,
+        wavelet: None,
     }
 }
 

@@ -21,7 +21,7 @@ pub use kernel::{relight_into, BasisValue};
 pub use merge::Merger;
 pub use shard::{Shard, MAX_SHARDS, TILE};
 pub use crate::environment::WaveletSettings;
-pub use wavelet::{select, SparseValue, WaveletTransport};
+pub use wavelet::{entry, index, select, Entries, WaveletTransport};
 
 use crate::error::{Error, Result};
 use crate::image::Image;
@@ -284,19 +284,19 @@ impl BasisSet {
     pub fn add_background(&self, rig: &Rig, out: &mut Image) -> Result<()> {
         self.add_direction_term(rig, out)?;
         if let Some(w) = &self.wavelet {
-            self.add_wavelet(rig, &w.values, &mut CubeLight::default(), out)?;
+            self.add_wavelet(rig, Entries::F32(&w.entries), &mut CubeLight::default(), out)?;
         }
         Ok(())
     }
 
     /// Adds the wavelet transport of `rig`'s environment to `out`: the light vector computed
-    /// into `light` (its buffers are reused), met by every pixel's row with `values` (the
-    /// transport's own, or the same values in f16). Nothing without a wavelet transport or an
-    /// enabled environment.
-    pub fn add_wavelet<V: SparseValue>(
+    /// into `light` (its buffers are reused), met by every pixel's row, read from `entries`
+    /// (the transport's own, or packed by [`WaveletTransport::pack_f16`]). Nothing without a
+    /// wavelet transport or an enabled environment.
+    pub fn add_wavelet(
         &self,
         rig: &Rig,
-        values: &[[V; 3]],
+        entries: Entries,
         light: &mut CubeLight,
         out: &mut Image,
     ) -> Result<()> {
@@ -313,7 +313,7 @@ impl BasisSet {
             ));
         }
         light.compute(env, w.settings.cube());
-        w.add_into(values, &light.coefficients, self.meta.width as usize, out.as_mut_slice());
+        w.add_into(entries, &light.coefficients, self.meta.width as usize, out.as_mut_slice());
         Ok(())
     }
 

@@ -7,6 +7,7 @@
 
 use crate::environment::WaveletSettings;
 use crate::error::{Error, Result};
+use half::f16;
 use rayon::prelude::*;
 
 /// The cut of one row: `order` holds its nonzero coefficients as (energy, index); what stays
@@ -36,32 +37,33 @@ pub fn select(order: &mut Vec<(f64, u32)>, threshold: f32, kept: usize) {
 }
 
 /// The sparse transport: pixel p (row-major) owns entries `rows[p]..rows[p + 1]`, each a
-/// coefficient index (`< 6N²`, ascending within a row) and its RGB value.
+/// record `[r, g, b, index]` of its RGB value and its coefficient index (`< 6N²`, ascending
+/// within a row) as the bits of an f32 ([`entry`], [`index`]): 16 bytes read as one stream.
 #[derive(Clone, Debug, PartialEq)]
 pub struct WaveletTransport {
     pub settings: WaveletSettings,
     pub rows: Vec<u64>,
-    pub indices: Vec<u32>,
-    pub values: Vec<[f32; 3]>,
+    pub entries: Vec<[f32; 4]>,
 }
 
-/// A stored value type the sparse relight reads: f32, or f16 widened exactly.
-pub trait SparseValue: Copy + Send + Sync {
-    fn widen(self) -> f32;
+/// The record of coefficient `index` with value `v`.
+#[inline]
+pub fn entry(index: u32, v: [f32; 3]) -> [f32; 4] {
+    [v[0], v[1], v[2], f32::from_bits(index)]
 }
 
-impl SparseValue for f32 {
-    #[inline]
-    fn widen(self) -> f32 {
-        self
-    }
+/// The coefficient index of a record.
+#[inline]
+pub fn index(entry: &[f32; 4]) -> u32 {
+    entry[3].to_bits()
 }
 
-impl SparseValue for half::f16 {
-    #[inline]
-    fn widen(self) -> f32 {
-        self.to_f32()
-    }
+/// A transport's entries as the relight reads them: its own f32 records, or the same packed
+/// into 8 bytes, `[r, g, b, index]` as f16 bits and a u16 (cubes of up to 65536 texels, N ≤ 64).
+#[derive(Clone, Copy, Debug)]
+pub enum Entries<'a> {
+    F32(&'a [[f32; 4]]),
+    F16(&'a [[u16; 4]]),
 }
 
 impl WaveletTransport {
@@ -72,13 +74,17 @@ impl WaveletTransport {
     }
 
     /// The number of stored coefficients.
-    pub fn entries(&self) -> usize {
-        self.indices.len()
+    pub fn len(&self) -> usize {
+        self.entries.len()
     }
 
-    /// Bytes held in memory: 8 per row offset, 4 per index, 12 per RGB value.
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+
+    /// Bytes held in memory: 8 per row offset, 16 per entry.
     pub fn bytes(&self) -> usize {
-        self.rows.len() * 8 + self.indices.len() * 16
+        self.rows.len() * 8 + self.entries.len() * 16
     }
 
     /// Checks the structure: `pixels + 1` ascending offsets ending at the entry count, indices
@@ -92,9 +98,7 @@ impl WaveletTransport {
         if self.rows.len() != pixels + 1 || self.rows[0] != 0 {
             return bad(format!("{} row offsets for {pixels} pixels", self.rows.len()));
         }
-        if self.indices.len() != self.values.len()
-            || *self.rows.last().expect("pixels + 1 offsets") != self.indices.len() as u64
-        {
+        if *self.rows.last().expect("pixels + 1 offsets") != self.entries.len() as u64 {
             return bad("the row offsets do not end at the entry count".into());
         }
         let n = s.cube().texels() as u32;
@@ -102,12 +106,12 @@ impl WaveletTransport {
             if self.rows[p + 1] < self.rows[p] {
                 return bad(format!("row offsets fall at pixel {p}"));
             }
-            let row = &self.indices[self.row(p)];
-            if row.iter().any(|&i| i >= n) || row.windows(2).any(|w| w[0] >= w[1]) {
+            let row = &self.entries[self.row(p)];
+            if row.iter().any(|e| index(e) >= n) || row.windows(2).any(|w| index(&w[0]) >= index(&w[1])) {
                 return bad(format!("pixel {p}: indices outside 0..{n} or not ascending"));
             }
         }
-        if let Some(v) = self.values.iter().flatten().find(|v| !v.is_finite()) {
+        if let Some(v) = self.entries.iter().flat_map(|e| &e[..3]).find(|v| !v.is_finite()) {
             return bad(format!("a value is not finite ({v})"));
         }
         Ok(())
@@ -124,8 +128,7 @@ impl WaveletTransport {
                 ..self.settings
             },
             rows: Vec::with_capacity(pixels + 1),
-            indices: Vec::new(),
-            values: Vec::new(),
+            entries: Vec::new(),
         };
         out.rows.push(0);
         let mut order = Vec::new();
@@ -133,18 +136,15 @@ impl WaveletTransport {
             let range = self.row(p);
             order.clear();
             for k in range {
-                let v = self.values[k].map(|c| c as f64);
+                let v = [0, 1, 2].map(|c| self.entries[k][c] as f64);
                 let e = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
                 if e > 0.0 {
                     order.push((e, k as u32));
                 }
             }
             select(&mut order, threshold, kept);
-            for &(_, k) in order.iter() {
-                out.indices.push(self.indices[k as usize]);
-                out.values.push(self.values[k as usize]);
-            }
-            out.rows.push(out.indices.len() as u64);
+            out.entries.extend(order.iter().map(|&(_, k)| self.entries[k as usize]));
+            out.rows.push(out.entries.len() as u64);
         }
         out
     }
@@ -156,33 +156,61 @@ impl WaveletTransport {
         let mut out = WaveletTransport {
             settings: self.settings,
             rows: Vec::with_capacity(pixels + 1),
-            indices: Vec::new(),
-            values: Vec::new(),
+            entries: Vec::new(),
         };
         out.rows.push(0);
         for p in 0..pixels {
             let from = if take(p) { other } else { self };
-            let range = from.row(p);
-            out.indices.extend_from_slice(&from.indices[range.clone()]);
-            out.values.extend_from_slice(&from.values[range]);
-            out.rows.push(out.indices.len() as u64);
+            out.entries.extend_from_slice(&from.entries[from.row(p)]);
+            out.rows.push(out.entries.len() as u64);
         }
         out
     }
 
-    /// `out[p] += Σ_{k ∈ row p} values[k] ⊙ light[indices[k]]` for every pixel (`out`
-    /// interleaved RGB, `width` pixels per row), rows of the image in parallel. Each pixel's
-    /// sum is f32 `mul` then `add` in index order, added to `out` once: scaling `light` by 2ᵏ
-    /// scales it exactly, and its error against the exact sum is at most γ_n · Σ|v·l| for a
-    /// row of n entries (γ_n = n·u/(1 − n·u), u = 2⁻²⁴). No allocation.
-    pub fn add_into<V: SparseValue>(
-        &self,
-        values: &[[V; 3]],
-        light: &[[f32; 3]],
-        width: usize,
-        out: &mut [f32],
-    ) {
-        assert_eq!(values.len(), self.indices.len(), "one value per entry");
+    /// The entries packed into 8 bytes for relighting in f16 (each value rounded once, by at
+    /// most 2⁻¹¹ relative); an error if one overflows f16 or the cube has over 65536 texels.
+    pub fn pack_f16(&self) -> Result<Vec<[u16; 4]>> {
+        if self.settings.cube().texels() > 1 << 16 {
+            return Err(Error::Invalid(format!(
+                "a {0}×{0} cube has over 65536 texels: relight its wavelet transport in f32",
+                self.settings.size
+            )));
+        }
+        if let Some(v) = self
+            .entries
+            .iter()
+            .flat_map(|e| &e[..3])
+            .find(|v| v.abs() > f16::MAX.to_f32())
+        {
+            return Err(Error::Invalid(format!(
+                "wavelet transport value {v} overflows f16 (max 65504): relight in f32"
+            )));
+        }
+        Ok(self
+            .entries
+            .iter()
+            .map(|e| {
+                let h = [0, 1, 2].map(|c| f16::from_f32(e[c]).to_bits());
+                [h[0], h[1], h[2], index(e) as u16]
+            })
+            .collect())
+    }
+
+    /// `out[p] += Σ_{k ∈ row p} value_k ⊙ light[index_k]` for every pixel (`out` interleaved
+    /// RGB, `width` pixels per row; `light` the Haar coefficients, RGB and a 4th lane that is
+    /// not read), image rows in parallel, from `entries` (this transport's own, or packed).
+    /// Each pixel's sum is f32 `mul` then `add` in entry order (f16 values widened exactly,
+    /// eight bytes read per entry, F16C on x86-64 where present, the same operations
+    /// elsewhere), added to `out` once: scaling `light` by 2ᵏ scales it exactly, and its error
+    /// against the exact sum is at most γ_n · Σ|v·l| for a row of n entries
+    /// (γ_n = n·u/(1 − n·u), u = 2⁻²⁴). No allocation.
+    pub fn add_into(&self, entries: Entries, light: &[[f32; 4]], width: usize, out: &mut [f32]) {
+        let count = match entries {
+            Entries::F32(e) => e.len(),
+            Entries::F16(e) => e.len(),
+        };
+        assert_eq!(count, self.entries.len(), "one record per entry");
+        assert_eq!(light.len(), self.settings.cube().texels(), "one light value per texel");
         out.par_chunks_mut(3 * width)
             .enumerate()
             .for_each(|(y, out)| {
@@ -191,17 +219,64 @@ impl WaveletTransport {
                     if range.is_empty() {
                         continue;
                     }
-                    let mut sum = [0.0f32; 3];
-                    for (&i, v) in self.indices[range.clone()].iter().zip(&values[range]) {
-                        let l = light[i as usize];
-                        for c in 0..3 {
-                            sum[c] += v[c].widen() * l[c];
-                        }
-                    }
+                    let sum = match entries {
+                        Entries::F32(e) => row_f32(&e[range], light),
+                        Entries::F16(e) => row_f16(&e[range], light),
+                    };
                     for c in 0..3 {
                         o[c] += sum[c];
                     }
                 }
             });
     }
+}
+
+/// One row's sum from f32 records.
+#[inline]
+fn row_f32(entries: &[[f32; 4]], light: &[[f32; 4]]) -> [f32; 3] {
+    let mut sum = [0.0f32; 3];
+    for e in entries {
+        let l = light[index(e) as usize];
+        for c in 0..3 {
+            sum[c] += e[c] * l[c];
+        }
+    }
+    sum
+}
+
+/// One row's sum from f16 records: F16C (four halves widened by one instruction) where the
+/// CPU has it, else the same products and sums after widening each half.
+#[inline]
+fn row_f16(entries: &[[u16; 4]], light: &[[f32; 4]]) -> [f32; 3] {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("f16c") {
+            // SAFETY: the CPU has F16C (and so SSE2), checked just above.
+            return unsafe { row_f16c(entries, light) };
+        }
+    }
+    let mut sum = [0.0f32; 3];
+    for e in entries {
+        let l = light[e[3] as usize];
+        for c in 0..3 {
+            sum[c] += f16::from_bits(e[c]).to_f32() * l[c];
+        }
+    }
+    sum
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "f16c")]
+unsafe fn row_f16c(entries: &[[u16; 4]], light: &[[f32; 4]]) -> [f32; 3] {
+    use std::arch::x86_64::*;
+    let mut acc = _mm_setzero_ps();
+    for e in entries {
+        // The 4th half is the index's bits: widened and multiplied into a lane never read.
+        let v = _mm_cvtph_ps(_mm_loadl_epi64(e.as_ptr() as *const __m128i));
+        let l = _mm_loadu_ps(light[e[3] as usize].as_ptr());
+        acc = _mm_add_ps(acc, _mm_mul_ps(v, l));
+    }
+    let mut out = [0.0f32; 4];
+    _mm_storeu_ps(out.as_mut_ptr(), acc);
+    [out[0], out[1], out[2]]
 }

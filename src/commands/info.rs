@@ -63,8 +63,8 @@ pub fn run(path: &Path) -> Result<()> {
             "wavelet environment: 6×{0}×{0} cube ({1} Haar coefficients), {2} stored ({3:.1} per pixel, cut at threshold {4}, at most {5}), {6} in memory",
             s.size,
             6 * s.size * s.size,
-            w.entries(),
-            w.entries() as f64 / pixels,
+            w.len(),
+            w.len() as f64 / pixels,
             s.threshold,
             s.kept,
             relight::io::size(w.bytes() as u128)

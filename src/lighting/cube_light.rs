@@ -10,8 +10,8 @@ use std::sync::Arc;
 /// A light vector on a cube and the buffers it is computed in.
 #[derive(Clone, Debug, Default)]
 pub struct CubeLight {
-    /// The Haar coefficients, 6N², RGB.
-    pub coefficients: Vec<[f32; 3]>,
+    /// The Haar coefficients, 6N², RGB and a 4th lane of 0 (records of 16 bytes).
+    pub coefficients: Vec<[f32; 4]>,
     /// The map the splat was prepared for, and the splat (rebuilt for another map or cube).
     splat: Option<(Arc<LatLong>, MapSplat)>,
     bands: Vec<Vec<[f64; 3]>>,
@@ -32,9 +32,9 @@ impl CubeLight {
     /// If `env` has no map (the wavelet basis is made only for map environments).
     pub fn compute(&mut self, env: &EnvironmentSetting, cube: Cube) {
         let n = cube.texels();
-        self.coefficients.resize(n, [0.0; 3]);
+        self.coefficients.resize(n, [0.0; 4]);
         if !env.enabled {
-            self.coefficients.fill([0.0; 3]);
+            self.coefficients.fill([0.0; 4]);
             self.texels.clear();
             return;
         }
@@ -67,7 +67,7 @@ impl CubeLight {
         );
         haar::forward(&mut self.wide, cube.size, &mut self.scratch);
         for (c, w) in self.coefficients.iter_mut().zip(&self.wide) {
-            *c = w.map(|v| v as f32);
+            *c = [w[0] as f32, w[1] as f32, w[2] as f32, 0.0];
         }
     }
 

@@ -3,7 +3,7 @@
 //! for any weights or rig; [`Relighter::sweep`] renders every frame of a [`Sweep`] into one
 //! reused buffer.
 
-use crate::basis::{relight_into, BasisSet, Precision};
+use crate::basis::{relight_into, BasisSet, Entries, Precision};
 use crate::error::{Error, Result};
 use crate::image::buffer;
 use crate::image::Image;
@@ -34,8 +34,8 @@ pub struct Relighter<'a> {
     basis: &'a BasisSet,
     /// The basis images as f16, when relighting from half floats.
     half: Option<Vec<f16>>,
-    /// The wavelet transport's values as f16, when relighting from half floats.
-    half_wavelet: Option<Vec<[f16; 3]>>,
+    /// The wavelet transport's entries packed in f16, when relighting from half floats.
+    half_wavelet: Option<Vec<[u16; 4]>>,
     /// The wavelet light vector's buffers, kept from frame to frame.
     light: Mutex<CubeLight>,
 }
@@ -45,14 +45,7 @@ impl<'a> Relighter<'a> {
     /// once (an error if a value overflows f16's 65504, never Inf).
     pub fn new(basis: &'a BasisSet, precision: Precision) -> Result<Self> {
         let half_wavelet = match (&basis.wavelet, precision) {
-            (Some(w), Precision::F16) => {
-                if let Some(v) = w.values.iter().flatten().find(|v| v.abs() > f16::MAX.to_f32()) {
-                    return Err(Error::Invalid(format!(
-                        "wavelet transport value {v} overflows f16 (max 65504): relight in f32"
-                    )));
-                }
-                Some(w.values.iter().map(|v| v.map(f16::from_f32)).collect())
-            }
+            (Some(w), Precision::F16) => Some(w.pack_f16()?),
             _ => None,
         };
         let half = match precision {
@@ -110,11 +103,12 @@ impl<'a> Relighter<'a> {
         let Some(w) = &self.basis.wavelet else {
             return Ok(());
         };
+        let entries = match &self.half_wavelet {
+            Some(half) => Entries::F16(half),
+            None => Entries::F32(&w.entries),
+        };
         let mut light = self.light.lock().unwrap_or_else(|e| e.into_inner());
-        match &self.half_wavelet {
-            Some(half) => self.basis.add_wavelet(rig, half, &mut light, out),
-            None => self.basis.add_wavelet(rig, &w.values, &mut light, out),
-        }
+        self.basis.add_wavelet(rig, entries, &mut light, out)
     }
 
     /// Renders every frame of `sweep` (starting from `base`) into one buffer and hands it to

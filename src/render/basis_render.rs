@@ -529,7 +529,7 @@ fn check_finite(data: &Array4<f32>, scene: &Scene, plan: &Plan) -> Result<()> {
 
 /// An error naming the first pixel whose wavelet transport is not finite.
 fn check_finite_transport(w: &WaveletTransport, scene: &Scene) -> Result<()> {
-    let Some(k) = w.values.iter().position(|v| v.iter().any(|c| !c.is_finite())) else {
+    let Some(k) = w.entries.iter().position(|e| e[..3].iter().any(|c| !c.is_finite())) else {
         return Ok(());
     };
     let p = w.rows.partition_point(|&r| r <= k as u64) - 1;

@@ -7,7 +7,7 @@
 use super::estimate::ShadeContext;
 use super::sampler::{stream_sample, texel_offset, Stream};
 use super::basis_render::Tile;
-use crate::basis::{select, WaveletTransport};
+use crate::basis::{entry, select, WaveletTransport};
 use crate::environment::{haar, Cube, WaveletSettings};
 use crate::geometry::SurfaceHit;
 use crate::material::{Brdf, Frame, Material};
@@ -197,22 +197,20 @@ pub(super) fn assemble_transport(
         rows.push(rows.last().expect("starts at 0") + c);
     }
     let total = *rows.last().expect("pixels + 1 offsets") as usize;
-    let (mut indices, mut values) = (vec![0u32; total], vec![[0.0f32; 3]; total]);
+    let mut entries = vec![[0.0f32; 4]; total];
     for tile in tiles {
         for (x, y, pixel) in tile.pixels(floats) {
             let p = y * width + x;
             let start = rows[p] as usize;
             let slots = pixel[offset + 1..].chunks_exact(4).take(counts[p] as usize);
             for (j, slot) in slots.enumerate() {
-                indices[start + j] = slot[0].to_bits();
-                values[start + j] = [slot[1], slot[2], slot[3]];
+                entries[start + j] = entry(slot[0].to_bits(), [slot[1], slot[2], slot[3]]);
             }
         }
     }
     WaveletTransport {
         settings,
         rows,
-        indices,
-        values,
+        entries,
     }
 }

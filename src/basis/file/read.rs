@@ -6,7 +6,7 @@ use super::attributes::{
     Header,
 };
 use super::{MULTIPART_COMPRESSED_VERSION, MULTIPART_VERSION, SINGLE_PART_VERSION};
-use crate::basis::{Background, BasisSet, Mixing, WaveletSettings, WaveletTransport};
+use crate::basis::{entry, Background, BasisSet, Mixing, WaveletSettings, WaveletTransport};
 use crate::environment::LatLong;
 use crate::error::{one_line, Error, Result};
 use crate::image::buffer;
@@ -290,12 +290,13 @@ fn read_wavelet(
             Ok(samples.values_as_f32().take(total).collect())
         })
         .collect::<std::result::Result<_, String>>()?;
-    let values = (0..total).map(|k| [rgb[0][k], rgb[1][k], rgb[2][k]]).collect();
+    let entries = (0..total)
+        .map(|k| entry(indices[k], [rgb[0][k], rgb[1][k], rgb[2][k]]))
+        .collect();
     let w = WaveletTransport {
         settings,
         rows: offsets,
-        indices,
-        values,
+        entries,
     };
     w.check(pixels).map_err(|e| e.to_string())?;
     Ok(Some(w))

@@ -6,7 +6,7 @@ use super::attributes::{
 use super::{
     Layout, Precision, MULTIPART_COMPRESSED_VERSION, MULTIPART_VERSION, SINGLE_PART_VERSION,
 };
-use crate::basis::{BasisSet, WaveletTransport};
+use crate::basis::{index, BasisSet, WaveletTransport};
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
 use exr::prelude::*;
@@ -125,7 +125,7 @@ fn wavelet_parts(w: &WaveletTransport, basis: &BasisSet, precision: Precision) -
     rows_attributes.insert(key("wavelet.samples"), AttributeValue::I32(w.settings.samples as i32));
     rows_attributes.insert(
         key("wavelet.entries"),
-        AttributeValue::Text(Text::from(w.entries().to_string().as_str())),
+        AttributeValue::Text(Text::from(w.len().to_string().as_str())),
     );
     let encoding = Encoding {
         compression: Compression::ZIP16,
@@ -147,12 +147,12 @@ fn wavelet_parts(w: &WaveletTransport, basis: &BasisSet, precision: Precision) -
         encoding,
         rows_channels,
     );
-    let lines = w.entries().div_ceil(ENTRY_ROW).max(1);
+    let lines = w.len().div_ceil(ENTRY_ROW).max(1);
     let padded = lines * ENTRY_ROW;
-    let mut indices = w.indices.clone();
+    let mut indices: Vec<u32> = w.entries.iter().map(index).collect();
     indices.resize(padded, 0);
     let channel = |c: usize| {
-        let mut v: Vec<f32> = w.values.iter().map(|v| v[c]).collect();
+        let mut v: Vec<f32> = w.entries.iter().map(|e| e[c]).collect();
         v.resize(padded, 0.0);
         match precision {
             Precision::F32 => FlatSamples::F32(v),

@@ -37,7 +37,7 @@ pub struct Preset {
 }
 
 /// The media measured by Jensen et al. 2001 (Figure 5; all at η = 1.3).
-pub const PRESETS: [Preset; 12] = [
+pub static PRESETS: [Preset; 12] = [
     preset("apple", [2.29, 2.39, 1.97], [0.0030, 0.0034, 0.046]),
     preset("chicken1", [0.15, 0.21, 0.38], [0.015, 0.077, 0.19]),
     preset("chicken2", [0.19, 0.25, 0.32], [0.018, 0.088, 0.20]),
