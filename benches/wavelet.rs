@@ -117,15 +117,14 @@ fn main() {
         );
         println!("| basis | settings | rel. RMSE | MiB | render s | relight ms (f32) | relight ms (f16) |");
         println!("|---|---|---|---|---|---|---|");
-        for order in [2, 4, 6, 8] {
-            let s = city(glossy, size, 64, &format!("window = \"hanning\"\n"));
-            let mut s = s;
+        for (order, window) in [2, 4, 6, 8].into_iter().flat_map(|l| [(l, "none"), (l, "hanning")]) {
+            let mut s = city(glossy, size, 64, &format!("window = \"{window}\"\n"));
             s.render.sh_order = relight::scene::ShOrder::Fixed(order);
             let (basis, t_render) = time(|| render_basis(&s, &Plan::new(&s), &NoProgress).unwrap());
             let image = basis.relight_rig(&basis.rig).unwrap();
             let bytes = basis.data.len() * 4;
             println!(
-                "| SH | L = {order}, {} terms, hanning | {:.4} | {:.1} | {t_render:.1} | {:.2} | {:.2} |",
+                "| SH | L = {order}, {} terms, window {window} | {:.4} | {:.1} | {t_render:.1} | {:.2} | {:.2} |",
                 basis.terms.len(),
                 relative_rmse(&image, &reference, &surface),
                 bytes as f64 / (1 << 20) as f64,
@@ -145,7 +144,7 @@ fn main() {
             );
             let (full, t_render) = time(|| render_basis(&s, &Plan::new(&s), &NoProgress).unwrap());
             let loose: &WaveletTransport = full.wavelet.as_ref().unwrap();
-            for threshold in [0.0, 0.003, 0.01, 0.03, 0.1] {
+            for threshold in [0.0, 0.01, 0.03, 0.1] {
                 let basis = BasisSet {
                     wavelet: Some(loose.cut(threshold, kept)),
                     ..full.clone()

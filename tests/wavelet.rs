@@ -469,3 +469,60 @@ fn auto_and_bad_input() {
         .to_string();
     assert!(error.contains("environment.cube_size") && error.contains("re-render"), "{error}");
 }
+
+/// What the render will hold is stated before it starts and a basis past the memory budget is
+/// refused with the figure; the plan says what it renders.
+#[test]
+fn the_memory_bound_is_stated_and_enforced() {
+    let dir = folder("memory");
+    write_map(&dir, "sky.exr", &sunny_sky(64, 32));
+    let text = two_spheres(1024, 1024, 1) + &wavelet_env("sky.exr", "cube_size = 32\nwavelet_kept = 6144");
+    let scene = scene_in(&text, &dir);
+    let plan = Plan::new(&scene);
+    let bytes = relight::render::wavelet_bytes(&scene, &plan).unwrap();
+    assert_eq!(bytes, 1024 * 1024 * 4 * (1 + 4 * 6144));
+    let error = relight::render_basis(&scene, &plan, &NoProgress).unwrap_err().to_string();
+    assert!(
+        error.contains("wavelet transport of up to 6144 coefficients per pixel")
+            && error.contains("over the memory budget")
+            && !error.contains('\n'),
+        "{error}"
+    );
+    let shown = plan.to_string();
+    assert!(shown.contains("wavelet transport on a 6×32×32 cube map (6144 texels"), "{shown}");
+}
+
+/// An environment turntable over a wavelet basis: every frame is the one-off relight of its
+/// rotated rig, bit for bit, and the hard shadows move (frames differ); compressing the light
+/// terms keeps the transport as it is.
+#[test]
+fn sweeps_and_compression_keep_the_transport() {
+    let dir = folder("sweep");
+    write_map(&dir, "sky.exr", &sunny_sky(128, 64));
+    let text = two_spheres(20, 15, 4) + &wavelet_env("sky.exr", "cube_size = 8");
+    let basis = basis(&scene_in(&text, &dir));
+    let relighter = relight::relight::Relighter::new(&basis, Precision::F32).unwrap();
+    let sweep = relight::lighting::Sweep {
+        parameter: relight::lighting::SweepParameter::EnvironmentRotation { axis: Vec3::Y },
+        from: Vec3::ZERO,
+        to: Vec3::splat(360.0),
+        frames: 5,
+        endpoint: false,
+    };
+    let rigs: Vec<relight::lighting::Rig> = sweep.rigs(&basis.rig).map(|r| r.unwrap()).collect();
+    let mut frames = Vec::new();
+    relighter
+        .sweep(&basis.rig, &sweep, |i, image| {
+            assert_eq!(image.as_slice(), basis.relight_rig(&rigs[i]).unwrap().as_slice(), "frame {i}");
+            frames.push(image.as_slice().to_vec());
+            Ok(())
+        })
+        .unwrap();
+    assert_eq!(frames.len(), 5);
+    assert_ne!(frames[0], frames[1], "the turn moves the light");
+    let compressed = basis.compress(relight::basis::Rank::Fixed(1)).unwrap();
+    assert_eq!(compressed.wavelet, basis.wavelet);
+    let path = dir.join("compressed.exr");
+    compressed.save(&path, Precision::F32).unwrap();
+    assert_eq!(BasisSet::load(&path).unwrap().wavelet, basis.wavelet);
+}

@@ -199,11 +199,12 @@ impl WaveletTransport {
     /// `out[p] += Σ_{k ∈ row p} value_k ⊙ light[index_k]` for every pixel (`out` interleaved
     /// RGB, `width` pixels per row; `light` the Haar coefficients, RGB and a 4th lane that is
     /// not read), image rows in parallel, from `entries` (this transport's own, or packed).
-    /// Each pixel's sum is f32 `mul` then `add` in entry order (f16 values widened exactly,
-    /// eight bytes read per entry, F16C on x86-64 where present, the same operations
-    /// elsewhere), added to `out` once: scaling `light` by 2ᵏ scales it exactly, and its error
-    /// against the exact sum is at most γ_n · Σ|v·l| for a row of n entries
-    /// (γ_n = n·u/(1 − n·u), u = 2⁻²⁴). No allocation.
+    /// Each pixel's sum is f32 `mul` then `add` in four interleaved partial sums (f16 values
+    /// widened exactly, eight bytes read per entry, F16C on x86-64 where present, the same
+    /// operations elsewhere), added to `out` once: scaling `light` by 2ᵏ scales it exactly,
+    /// and its error against the exact sum is at most γ_n · Σ|v·l| for a row of n entries
+    /// (γ_n = n·u/(1 − n·u), u = 2⁻²⁴; any order of n − 1 additions is within it). No
+    /// allocation.
     pub fn add_into(&self, entries: Entries, light: &[[f32; 4]], width: usize, out: &mut [f32]) {
         let count = match entries {
             Entries::F32(e) => e.len(),
@@ -231,17 +232,31 @@ impl WaveletTransport {
     }
 }
 
+/// Independent partial sums per row: entry k goes to sum k mod 4, so that four additions are
+/// in flight rather than one chain (the loop was bound by the adder's latency); the partial
+/// sums are added as (s₀ + s₁) + (s₂ + s₃). A fixed order: the f32, f16 and F16C paths give
+/// the same bits for the same values.
+const LANES: usize = 4;
+
 /// One row's sum from f32 records.
 #[inline]
 fn row_f32(entries: &[[f32; 4]], light: &[[f32; 4]]) -> [f32; 3] {
-    let mut sum = [0.0f32; 3];
-    for e in entries {
-        let l = light[index(e) as usize];
-        for c in 0..3 {
-            sum[c] += e[c] * l[c];
+    let mut sums = [[0.0f32; 3]; LANES];
+    for group in entries.chunks(LANES) {
+        for (sum, e) in sums.iter_mut().zip(group) {
+            let l = light[index(e) as usize];
+            for c in 0..3 {
+                sum[c] += e[c] * l[c];
+            }
         }
     }
-    sum
+    combine(sums)
+}
+
+/// `(s₀ + s₁) + (s₂ + s₃)` per channel.
+#[inline]
+fn combine(s: [[f32; 3]; LANES]) -> [f32; 3] {
+    [0, 1, 2].map(|c| (s[0][c] + s[1][c]) + (s[2][c] + s[3][c]))
 }
 
 /// One row's sum from f16 records: F16C (four halves widened by one instruction) where the
@@ -255,28 +270,93 @@ fn row_f16(entries: &[[u16; 4]], light: &[[f32; 4]]) -> [f32; 3] {
             return unsafe { row_f16c(entries, light) };
         }
     }
-    let mut sum = [0.0f32; 3];
-    for e in entries {
-        let l = light[e[3] as usize];
-        for c in 0..3 {
-            sum[c] += f16::from_bits(e[c]).to_f32() * l[c];
+    let mut sums = [[0.0f32; 3]; LANES];
+    for group in entries.chunks(LANES) {
+        for (sum, e) in sums.iter_mut().zip(group) {
+            let l = light[e[3] as usize];
+            for c in 0..3 {
+                sum[c] += f16::from_bits(e[c]).to_f32() * l[c];
+            }
         }
     }
-    sum
+    combine(sums)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "f16c")]
 unsafe fn row_f16c(entries: &[[u16; 4]], light: &[[f32; 4]]) -> [f32; 3] {
     use std::arch::x86_64::*;
-    let mut acc = _mm_setzero_ps();
-    for e in entries {
-        // The 4th half is the index's bits: widened and multiplied into a lane never read.
-        let v = _mm_cvtph_ps(_mm_loadl_epi64(e.as_ptr() as *const __m128i));
-        let l = _mm_loadu_ps(light[e[3] as usize].as_ptr());
-        acc = _mm_add_ps(acc, _mm_mul_ps(v, l));
+    let mut acc = [_mm_setzero_ps(); LANES];
+    for group in entries.chunks(LANES) {
+        for (a, e) in acc.iter_mut().zip(group) {
+            // The 4th half is the index's bits: widened and multiplied into a lane never read.
+            let v = _mm_cvtph_ps(_mm_loadl_epi64(e.as_ptr() as *const __m128i));
+            let l = _mm_loadu_ps(light[e[3] as usize].as_ptr());
+            *a = _mm_add_ps(*a, _mm_mul_ps(v, l));
+        }
     }
-    let mut out = [0.0f32; 4];
-    _mm_storeu_ps(out.as_mut_ptr(), acc);
-    [out[0], out[1], out[2]]
+    let mut sums = [[0.0f32; 3]; LANES];
+    for (s, a) in sums.iter_mut().zip(acc) {
+        let mut lanes = [0.0f32; 4];
+        _mm_storeu_ps(lanes.as_mut_ptr(), a);
+        *s = [lanes[0], lanes[1], lanes[2]];
+    }
+    combine(sums)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Rows of lengths 0 … 37 (every remainder mod 4) with mixed signs and magnitudes.
+    fn rows() -> Vec<(Vec<[f32; 4]>, Vec<[f32; 4]>)> {
+        let mut x = 12345u64;
+        let mut next = || {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((x >> 40) as f32 / (1u64 << 24) as f32 - 0.5) * 8.0
+        };
+        let light: Vec<[f32; 4]> = (0..64).map(|_| [next(), next(), next(), 0.0]).collect();
+        (0..38)
+            .map(|n| {
+                let entries = (0..n).map(|k| entry((k * 7 % 64) as u32, [next(), next(), next()])).collect();
+                (entries, light.clone())
+            })
+            .collect()
+    }
+
+    /// The F16C path and the portable f16 path give the same bits; the f32 path is within
+    /// γ_n · Σ|v·l| of the exact sum (f64 here, exact enough for products of f32).
+    #[test]
+    fn row_sums_agree_and_are_within_the_bound() {
+        for (entries, light) in rows() {
+            let exact: Vec<f64> = (0..3)
+                .map(|c| entries.iter().map(|e| e[c] as f64 * light[index(e) as usize][c] as f64).sum())
+                .collect();
+            let magnitude: Vec<f64> = (0..3)
+                .map(|c| entries.iter().map(|e| (e[c] as f64 * light[index(e) as usize][c] as f64).abs()).sum())
+                .collect();
+            let n = entries.len() as f64;
+            let u = 1.0 / 16_777_216.0;
+            let sum = row_f32(&entries, &light);
+            for c in 0..3 {
+                assert!((sum[c] as f64 - exact[c]).abs() <= n * u / (1.0 - n * u) * magnitude[c]);
+            }
+            let half: Vec<[u16; 4]> = entries
+                .iter()
+                .map(|e| {
+                    let h = [0, 1, 2].map(|c| f16::from_f32(e[c]).to_bits());
+                    [h[0], h[1], h[2], index(e) as u16]
+                })
+                .collect();
+            let mut portable = [[0.0f32; 3]; LANES];
+            for group in half.chunks(LANES) {
+                for (s, e) in portable.iter_mut().zip(group) {
+                    for c in 0..3 {
+                        s[c] += f16::from_bits(e[c]).to_f32() * light[e[3] as usize][c];
+                    }
+                }
+            }
+            assert_eq!(row_f16(&half, &light).map(f32::to_bits), combine(portable).map(f32::to_bits));
+        }
+    }
 }

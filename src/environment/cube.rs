@@ -1,7 +1,7 @@
 //! The cube map the wavelet environment basis lives on: 6 faces of N×N texels, their exact
 //! solid angles, the texel of a direction, uniform points inside a texel with their Jacobian,
-//! and the resampling of any environment (a lat-long map, or a function such as an SH series)
-//! onto it as each texel's average radiance.
+//! the cube's symmetries as texel permutations, and the resampling of a lat-long map onto it
+//! as each texel's average radiance ([`MapSplat`], which keeps the map's power).
 //!
 //! Face f has major axis `AXES[f]` (+x, −x, +y, −y, +z, −z) and tangents `(TANGENTS[f])`: the
 //! point (s, t) ∈ [−1, 1]² of the face is the direction `axis + s·U + t·V`, normalized. Texel
@@ -209,50 +209,6 @@ impl Cube {
                 .collect(),
         )
     }
-
-    /// The average radiance over each texel of `radiance(ω)` sampled at a centred grid of
-    /// `points × points` points per texel, each weighted by its solid angle (the midpoint rule
-    /// in face coordinates), into `out` (6N² values). Summed in f64 and rounded once, so a
-    /// constant is returned exactly and scaling by 2ᵏ is exact. `radiance` gets batches of
-    /// unit directions and fills their radiance. (For smooth functions; a map with a sun is
-    /// resampled by [`MapSplat`], which keeps its power.)
-    pub fn average_into(
-        &self,
-        points: usize,
-        radiance: impl Fn(&[Vec3], &mut [Vec3]) + Sync,
-        out: &mut [Vec3],
-    ) {
-        assert_eq!(out.len(), self.texels(), "average_into: one value per texel");
-        out.par_chunks_mut(self.size).enumerate().for_each_init(
-            || (Vec::new(), Vec::new(), Vec::new()),
-            |(dirs, weights, values), (row, out)| {
-                let first = row * self.size;
-                for (i, o) in out.iter_mut().enumerate() {
-                    let t = self.texel(first + i);
-                    let (s0, t0, e) = self.corner(t);
-                    let step = e / points as f64;
-                    dirs.clear();
-                    weights.clear();
-                    for b in 0..points {
-                        for a in 0..points {
-                            let (s, u) =
-                                (s0 + (a as f64 + 0.5) * step, t0 + (b as f64 + 0.5) * step);
-                            dirs.push(Self::direction(t.face, s, u).as_vec3());
-                            weights.push(Self::jacobian(s, u));
-                        }
-                    }
-                    values.resize(dirs.len(), Vec3::ZERO);
-                    radiance(dirs, values);
-                    let (mut sum, mut total) = (DVec3::ZERO, 0.0);
-                    for (v, w) in values.iter().zip(weights.iter()) {
-                        sum += v.as_dvec3() * *w;
-                        total += w;
-                    }
-                    *o = (sum / total).as_vec3();
-                }
-            },
-        );
-    }
 }
 
 /// Row bands per [`MapSplat::splat_into`] call, each summed on its own and then added in band
@@ -443,19 +399,39 @@ mod tests {
         assert!(cube.symmetry(Mat3::from_diagonal(Vec3::new(-1.0, 1.0, 1.0))).is_none(), "a mirror");
     }
 
+    /// The splat keeps a map's power exactly (a constant, and a sun of one texel, whatever
+    /// the cube size), gives a constant map texel averages within the rim of sub-texels that
+    /// land next door, and is bit-exact under scaling by 2ᵏ.
     #[test]
-    fn averages_of_a_constant_and_a_linear_function() {
-        let cube = Cube::new(8);
+    fn the_splat_keeps_power() {
+        let mut map = LatLong::constant(256, 128, Vec3::splat(0.5));
+        map.data[40 * 256 + 77] = Vec3::new(3e4, 2e4, 1e4);
+        let power = |m: &LatLong| -> f64 {
+            (0..m.data.len()).map(|k| m.data[k].x as f64 * m.texel_solid_angle(k / m.width)).sum()
+        };
+        for n in [4, 16, 64] {
+            let cube = Cube::new(n);
+            let splat = MapSplat::new(map.width, map.height, cube);
+            let mut out = vec![Vec3::ZERO; cube.texels()];
+            let mut bands = Vec::new();
+            let rotation = Mat3::from_axis_angle(Vec3::new(0.3, 1.0, -0.2).normalize(), 0.7);
+            splat.splat_into(&map, rotation, &mut bands, &mut out);
+            let total: f64 = (0..cube.texels())
+                .map(|k| out[k].x as f64 * cube.solid_angle(cube.texel(k)))
+                .sum();
+            // f64 sums, one f32 rounding per texel: 1e-6 relative.
+            assert!((total / power(&map) - 1.0).abs() < 1e-6, "N = {n}: {total}");
+            let scaled = LatLong { data: map.data.iter().map(|v| *v * 8.0).collect(), ..map.clone() };
+            let mut out8 = vec![Vec3::ZERO; cube.texels()];
+            splat.splat_into(&scaled, rotation, &mut bands, &mut out8);
+            assert!(out.iter().zip(&out8).all(|(a, b)| *a * 8.0 == *b), "2³ exactly");
+        }
+        // A constant map at N = 4 (16 map texels or more across a cube texel): each texel's
+        // average is the constant to within its rim, a 4/16 share of it at the most.
+        let constant = LatLong::constant(256, 128, Vec3::ONE);
+        let cube = Cube::new(4);
         let mut out = vec![Vec3::ZERO; cube.texels()];
-        let c = Vec3::new(0.3, 1.7, 1e-3);
-        cube.average_into(3, |d, v| v.iter_mut().zip(d).for_each(|(v, _)| *v = c), &mut out);
-        assert!(out.iter().all(|&v| v == c), "a constant, exactly");
-        // The solid-angle-weighted sum of ω·x over the sphere is zero; the first moment
-        // ∫ max(x, 0) dω = π.
-        cube.average_into(8, |d, v| v.iter_mut().zip(d).for_each(|(v, d)| *v = Vec3::splat(d.x.max(0.0))), &mut out);
-        let moment: f64 = (0..cube.texels())
-            .map(|k| out[k].x as f64 * cube.solid_angle(cube.texel(k)))
-            .sum();
-        assert!((moment / PI - 1.0).abs() < 1e-4, "{moment}");
+        MapSplat::new(256, 128, cube).splat_into(&constant, Mat3::IDENTITY, &mut Vec::new(), &mut out);
+        assert!(out.iter().all(|v| (v.x - 1.0).abs() < 0.25), "{out:?}");
     }
 }

@@ -53,8 +53,11 @@ impl Judge<'_> {
             let rig = s.rig();
             let mut image = Image::new(s.render.width, s.render.height);
             if i == 0 {
-                relight_seconds = median_seconds(|| basis.relight_rig_into(&rig, &mut image))?;
-                bytes = basis.data.len() as u64 * 4;
+                // A relighter keeps the wavelet light vector's buffers between relights.
+                let relighter = crate::relight::Relighter::new(&basis, Precision::F32)?;
+                relight_seconds = median_seconds(|| relighter.relight_rig_into(&rig, &mut image))?;
+                bytes = basis.data.len() as u64 * 4
+                    + basis.wavelet.as_ref().map_or(0, |w| w.bytes() as u64);
             } else {
                 basis.relight_rig_into(&rig, &mut image)?;
             }
@@ -65,7 +68,7 @@ impl Judge<'_> {
             knob,
             value,
             spp: scene.render.spp,
-            sh_order: Plan::new(scene).environment.map(|e| e.order),
+            sh_order: super::order_of(scene),
             seeds: seeds.max(1),
             render_seconds,
             relight_seconds,

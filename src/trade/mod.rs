@@ -8,8 +8,11 @@
 //! - **spp** 1, 2, 4 … `max_spp`, for the scene's QMC sampler (Owen-scrambled Sobol) and for
 //!   independent random samples, averaged over `seeds` seeds: basis render time against error;
 //!   the log-log slope of each is the sampler's convergence rate;
-//! - **SH order** 0 … `max_order` (scenes with an `[environment]`): render time against the
-//!   truncation plus noise error;
+//! - **SH order** 0 … `max_order` (scenes with an `[environment]` in SH): render time against
+//!   the truncation plus noise error;
+//! - for an environment in the wavelet basis instead, the **cube size** N = 4, 8, … up to the
+//!   scene's (render time against error), and the **wavelet threshold** of the scene's basis
+//!   cut again to 0 … 0.3 (`WaveletTransport::cut`: relight time and bytes against error);
 //! - **precision** f32 / f16 of the basis at relight time;
 //! - **rank** of the low-rank compressed basis ([`Decomposition`]).
 //!
@@ -30,7 +33,7 @@ pub use plot::{plot, PLOT_SIZE};
 pub use report::{read_csv, table, write_csv, CSV_HEADER};
 pub use select::{pick, Pick, Quality};
 
-use crate::basis::{Decomposition, Precision};
+use crate::basis::{BasisSet, Decomposition, Precision};
 use crate::error::Result;
 use crate::image::Image;
 use crate::relight::Relighter;
@@ -78,7 +81,25 @@ pub enum Knob {
     ShOrder,
     Precision,
     Rank,
+    CubeSize,
+    WaveletThreshold,
 }
+
+/// Every knob, in report order.
+const KNOBS: [Knob; 9] = [
+    Knob::Reference,
+    Knob::Direct,
+    Knob::Spp,
+    Knob::SppRandom,
+    Knob::ShOrder,
+    Knob::Precision,
+    Knob::Rank,
+    Knob::CubeSize,
+    Knob::WaveletThreshold,
+];
+
+/// The thresholds the wavelet threshold knob cuts the scene's basis to.
+const THRESHOLDS: [f32; 6] = [0.0, 0.003, 0.01, 0.03, 0.1, 0.3];
 
 impl Knob {
     /// The name in `trade.csv` and the table.
@@ -91,21 +112,13 @@ impl Knob {
             Knob::ShOrder => "sh_order",
             Knob::Precision => "precision",
             Knob::Rank => "rank",
+            Knob::CubeSize => "cube_size",
+            Knob::WaveletThreshold => "wavelet_threshold",
         }
     }
 
     pub fn parse(name: &str) -> Option<Knob> {
-        [
-            Knob::Reference,
-            Knob::Direct,
-            Knob::Spp,
-            Knob::SppRandom,
-            Knob::ShOrder,
-            Knob::Precision,
-            Knob::Rank,
-        ]
-        .into_iter()
-        .find(|k| k.name() == name)
+        KNOBS.into_iter().find(|k| k.name() == name)
     }
 }
 
@@ -201,7 +214,21 @@ pub fn run(scene: &Scene, options: &TradeOptions, status: &mut dyn FnMut(&str)) 
             rows.push(judge.seeded_row(&s, knob, spp.to_string(), options.seeds)?);
         }
     }
-    if scene.environment.is_some() {
+    let wavelet = Plan::new(scene).environment.and_then(|e| e.wavelet);
+    if let (Some(w), Some(env)) = (wavelet, &scene.environment) {
+        for n in (2..=7).map(|k| 1usize << k).filter(|&n| n <= w.size) {
+            status(&format!("cube_size: {n}"));
+            let mut s = scene.clone();
+            let e = s.environment.as_mut().expect("the scene's environment");
+            e.basis = crate::light::BasisChoice::Wavelet;
+            e.wavelet = crate::environment::WaveletSettings {
+                size: n,
+                kept: env.wavelet.kept.min(6 * n * n),
+                ..env.wavelet
+            };
+            rows.push(judge.seeded_row(&s, Knob::CubeSize, n.to_string(), options.seeds)?);
+        }
+    } else if scene.environment.is_some() {
         for l in 0..=options.max_order {
             status(&format!("sh_order: {l}"));
             let mut s = scene.clone();
@@ -279,9 +306,12 @@ impl References {
     }
 }
 
-/// The SH order the plan of `scene` renders, if it has an environment.
-fn order_of(scene: &Scene) -> Option<u32> {
-    Plan::new(scene).environment.map(|e| e.order)
+/// The SH order the plan of `scene` renders, if it has an environment in SH.
+pub(super) fn order_of(scene: &Scene) -> Option<u32> {
+    Plan::new(scene)
+        .environment
+        .filter(|e| e.wavelet.is_none())
+        .map(|e| e.order)
 }
 
 /// The `direct` row: one ordinary render of the scene's lighting at its spp.
@@ -335,8 +365,21 @@ fn precision_and_rank_rows(scene: &Scene, judge: &Judge) -> Result<Vec<TradeRow>
         let relighter = Relighter::new(&basis, precision)?;
         let mut image = new_image();
         let seconds = median_seconds(|| relighter.relight_rig_into(&rig, &mut image))?;
-        let bytes = basis.data.len() as u64 * precision_bytes(precision);
+        let bytes = basis.data.len() as u64 * precision_bytes(precision) + wavelet_bytes(&basis, precision);
         rows.push(row(Knob::Precision, name.into(), seconds, bytes, &image));
+    }
+    if let Some(w) = &basis.wavelet {
+        for threshold in THRESHOLDS {
+            let cut = BasisSet {
+                wavelet: Some(w.cut(threshold, w.settings.kept)),
+                ..basis.clone()
+            };
+            let relighter = Relighter::new(&cut, Precision::F32)?;
+            let mut image = new_image();
+            let seconds = median_seconds(|| relighter.relight_rig_into(&rig, &mut image))?;
+            let bytes = cut.data.len() as u64 * 4 + wavelet_bytes(&cut, Precision::F32);
+            rows.push(row(Knob::WaveletThreshold, threshold.to_string(), seconds, bytes, &image));
+        }
     }
     if basis.terms.len() > 1 {
         let decomposition = Decomposition::new(&basis)?;
@@ -349,6 +392,18 @@ fn precision_and_rank_rows(scene: &Scene, judge: &Judge) -> Result<Vec<TradeRow>
         }
     }
     Ok(rows)
+}
+
+/// The bytes a relight reads of a basis's wavelet transport: 16 per entry in f32, 8 in f16,
+/// and 8 per row offset.
+fn wavelet_bytes(basis: &BasisSet, precision: Precision) -> u64 {
+    basis.wavelet.as_ref().map_or(0, |w| {
+        let per_entry = match precision {
+            Precision::F32 => 16,
+            Precision::F16 => 8,
+        };
+        w.len() as u64 * per_entry + w.rows.len() as u64 * 8
+    })
 }
 
 /// The fitted convergence rates of the spp rows, on all and on smooth pixels, over the rows at
@@ -387,16 +442,11 @@ mod tests {
 
     #[test]
     fn knob_names_round_trip() {
-        for k in [
-            Knob::Reference,
-            Knob::Direct,
-            Knob::Spp,
-            Knob::SppRandom,
-            Knob::ShOrder,
-            Knob::Precision,
-            Knob::Rank,
-        ] {
+        for k in KNOBS {
             assert_eq!(Knob::parse(k.name()), Some(k));
         }
+        let mut names: Vec<_> = KNOBS.iter().map(|k| k.name()).collect();
+        names.dedup();
+        assert_eq!(names.len(), KNOBS.len(), "distinct names");
     }
 }

@@ -90,6 +90,13 @@ fn panels(trade: &Trade) -> Vec<Panel> {
             relight,
         ),
         (Knob::Rank, "compression rank", "relight time (s)", relight),
+        (Knob::CubeSize, "wavelet cube size N", "basis render time (s)", render),
+        (
+            Knob::WaveletThreshold,
+            "wavelet threshold",
+            "relight time (s)",
+            relight,
+        ),
     ] {
         let s = series(knob, x, knob.name(), blue, true);
         if !s.points.is_empty() {

@@ -2,11 +2,11 @@
 //! lighting gives. The page's state travels as lighting TOML and goes through [`Lighting`], the
 //! parser `relight apply` uses, so the page shows exactly what `apply` writes.
 
-use crate::basis::BasisSet;
+use crate::basis::{BasisSet, Entries};
 use crate::error::{Error, Result};
 use crate::image::Image;
 use crate::io::{check_exposure, encode_image, to_srgba8_into, OutputFormat};
-use crate::lighting::Rig;
+use crate::lighting::{CubeLight, Rig};
 use crate::scene::{Lighting, MapCache};
 use crate::sh::yaw_pitch_roll;
 use serde_json::{json, Value};
@@ -32,6 +32,8 @@ pub struct Viewer {
     cache: MapCache,
     /// The relit image, reused from frame to frame.
     frame: Mutex<Image>,
+    /// The wavelet light vector's buffers (and its map's splat), reused from frame to frame.
+    light: Mutex<CubeLight>,
 }
 
 /// Where a frame's time went on the server, in milliseconds.
@@ -41,7 +43,7 @@ pub struct FrameTiming {
     pub lighting: f64,
     /// The weighted sum.
     pub sum: f64,
-    /// The environment's direction term (background and mirrors).
+    /// The environment's direction term (background and mirrors) and wavelet transport.
     pub background: f64,
     /// Display encoding to sRGB bytes.
     pub encode: f64,
@@ -68,6 +70,7 @@ impl Viewer {
             maps,
             cache: MapCache::default(),
             frame,
+            light: Mutex::new(CubeLight::default()),
         })
     }
 
@@ -112,7 +115,12 @@ impl Viewer {
         let mut image = self.frame.lock().unwrap_or_else(|p| p.into_inner());
         self.basis.relight_into(&weights, &mut image)?;
         timing.sum = clock.lap();
-        self.basis.add_background(&rig, &mut image)?;
+        self.basis.add_direction_term(&rig, &mut image)?;
+        if let Some(w) = &self.basis.wavelet {
+            let mut light = self.light.lock().unwrap_or_else(|p| p.into_inner());
+            self.basis
+                .add_wavelet(&rig, Entries::F32(&w.entries), &mut light, &mut image)?;
+        }
         check_finite(&image)?;
         timing.background = clock.lap();
         let mut rgba = Vec::new();
