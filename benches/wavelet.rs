@@ -132,7 +132,11 @@ fn main() {
                 relight_ms(&basis, Precision::F16),
             );
         }
-        let sizes: &[usize] = if quick { &[16, 32] } else { &[16, 32, 64] };
+        // N = 64 renders 4× the rays of N = 32 (8 minutes here): the Lambertian city only.
+        let sizes: &[usize] = match (quick, glossy) {
+            (true, _) | (false, true) => &[16, 32],
+            (false, false) => &[16, 32, 64],
+        };
         for &n in sizes {
             let samples = if n >= 64 { 8 } else { 16 };
             let kept = (6 * n * n).min(2048);

@@ -526,3 +526,16 @@ fn sweeps_and_compression_keep_the_transport() {
     compressed.save(&path, Precision::F32).unwrap();
     assert_eq!(BasisSet::load(&path).unwrap().wavelet, basis.wavelet);
 }
+
+/// A wavelet basis written by this release (`tests/data/basis_v3_wavelet.exr`: 8×6, a point
+/// light and a 6×4×4 cube, f16) still reads: the format's wavelet parts are a contract.
+#[test]
+fn a_stored_wavelet_basis_reads() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/basis_v3_wavelet.exr");
+    let basis = BasisSet::load(&path).unwrap();
+    let w = basis.wavelet.as_ref().expect("a wavelet transport");
+    assert_eq!((w.settings.size, w.settings.threshold, w.len()), (4, 0.05, 727));
+    assert_eq!(basis.layer_names(), ["light.key"]);
+    let image = basis.relight_rig(&basis.rig).unwrap();
+    assert!(image.as_slice().iter().all(|v| v.is_finite()) && image.as_slice().iter().any(|&v| v > 0.0));
+}

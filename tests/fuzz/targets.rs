@@ -183,6 +183,7 @@ pub fn targets() -> Vec<Target> {
                 read("tests/data/basis_v1_multipart.exr"),
                 read("tests/data/basis_v2_multipart_rank2.exr"),
                 read("tests/data/basis_v3_single.exr"),
+                read("tests/data/basis_v3_wavelet.exr"),
             ],
             file_name: "basis.exr",
             run: |path| relight::BasisSet::load(path).map(|_| ()).map_err(|e| e.to_string()),
