@@ -104,9 +104,21 @@ fn main() {
             render_direct(&s, &Plan::new(&s), &s.rig(), &NoProgress).unwrap()
         };
         let surface: Vec<bool> = {
-            let s = city(glossy, size, 1, "basis = \"wavelet\"\ncube_size = 2\nwavelet_samples = 1\n");
+            let s = city(
+                glossy,
+                size,
+                1,
+                "basis = \"wavelet\"\ncube_size = 2\nwavelet_samples = 1\n",
+            );
             let b = render_basis(&s, &Plan::new(&s), &NoProgress).unwrap();
-            let t = b.background.as_ref().unwrap().throughput.as_slice().unwrap().to_vec();
+            let t = b
+                .background
+                .as_ref()
+                .unwrap()
+                .throughput
+                .as_slice()
+                .unwrap()
+                .to_vec();
             t.chunks_exact(3).map(|t| t[0] == 0.0).collect()
         };
         println!(
@@ -117,7 +129,10 @@ fn main() {
         );
         println!("| basis | settings | rel. RMSE | MiB | render s | relight ms (f32) | relight ms (f16) |");
         println!("|---|---|---|---|---|---|---|");
-        for (order, window) in [2, 4, 6, 8].into_iter().flat_map(|l| [(l, "none"), (l, "hanning")]) {
+        for (order, window) in [2, 4, 6, 8]
+            .into_iter()
+            .flat_map(|l| [(l, "none"), (l, "hanning")])
+        {
             let mut s = city(glossy, size, 64, &format!("window = \"{window}\"\n"));
             s.render.sh_order = relight::scene::ShOrder::Fixed(order);
             let (basis, t_render) = time(|| render_basis(&s, &Plan::new(&s), &NoProgress).unwrap());

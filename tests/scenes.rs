@@ -10,7 +10,10 @@ fn render_small(scene: &Scene, path: &Path) -> relight::BasisSet {
     (scene.render.width, scene.render.height, scene.render.spp) = (24, 16, 1);
     let basis = render_basis(&scene, &Plan::new(&scene), &NoProgress).unwrap();
     // A wavelet environment's light is in its transport, not in term images.
-    let transport = basis.wavelet.iter().flat_map(|w| w.entries.iter().flat_map(|e| &e[..3]));
+    let transport = basis
+        .wavelet
+        .iter()
+        .flat_map(|w| w.entries.iter().flat_map(|e| &e[..3]));
     assert!(
         basis.data.iter().chain(transport).any(|v| *v > 0.0),
         "{} renders black",

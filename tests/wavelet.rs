@@ -27,7 +27,9 @@ fn write_map(dir: &Path, name: &str, map: &LatLong) {
 
 /// `[environment]` from map `file` in the wavelet basis with `extra` keys.
 fn wavelet_env(file: &str, extra: &str) -> String {
-    format!("[environment]\nfile = \"{file}\"\nbasis = \"wavelet\"\nwavelet_threshold = 0.0\n{extra}\n")
+    format!(
+        "[environment]\nfile = \"{file}\"\nbasis = \"wavelet\"\nwavelet_threshold = 0.0\n{extra}\n"
+    )
 }
 
 /// A white Lambertian sphere seen from the front, `w × h`.
@@ -41,8 +43,16 @@ fn sphere_scene(dir: &Path, w: u32, h: u32, spp: u32, env: &str) -> Scene {
 
 /// The pixels whose every sample hits a surface.
 fn covered(basis: &BasisSet) -> Vec<usize> {
-    let t = basis.background.as_ref().unwrap().throughput.as_slice().unwrap();
-    (0..t.len() / 3).filter(|&p| t[3 * p..3 * p + 3] == [0.0; 3]).collect()
+    let t = basis
+        .background
+        .as_ref()
+        .unwrap()
+        .throughput
+        .as_slice()
+        .unwrap();
+    (0..t.len() / 3)
+        .filter(|&p| t[3 * p..3 * p + 3] == [0.0; 3])
+        .collect()
 }
 
 /// The wavelet part alone of pixel values under a light vector given per texel (RGB).
@@ -50,9 +60,17 @@ fn relit_texels(basis: &BasisSet, texels: &[[f64; 3]]) -> Vec<f32> {
     let w = basis.wavelet.as_ref().unwrap();
     let mut v = texels.to_vec();
     haar::forward(&mut v, w.settings.size, &mut Vec::new());
-    let light: Vec<[f32; 4]> = v.iter().map(|c| [c[0] as f32, c[1] as f32, c[2] as f32, 0.0]).collect();
+    let light: Vec<[f32; 4]> = v
+        .iter()
+        .map(|c| [c[0] as f32, c[1] as f32, c[2] as f32, 0.0])
+        .collect();
     let mut out = vec![0.0f32; (basis.meta.width * basis.meta.height * 3) as usize];
-    w.add_into(Entries::F32(&w.entries), &light, basis.meta.width as usize, &mut out);
+    w.add_into(
+        Entries::F32(&w.entries),
+        &light,
+        basis.meta.width as usize,
+        &mut out,
+    );
     out
 }
 
@@ -82,14 +100,23 @@ fn white_furnace() {
     let values: Vec<f64> = pixels.iter().map(|&p| relit[3 * p] as f64).collect();
     let (mean, std) = mean_std(&values);
     assert!(std < 0.01, "noise {std}");
-    assert!((mean - 1.0).abs() < 4.0 * std / (values.len() as f64).sqrt() + 1e-6, "mean {mean} ± {std}");
+    assert!(
+        (mean - 1.0).abs() < 4.0 * std / (values.len() as f64).sqrt() + 1e-6,
+        "mean {mean} ± {std}"
+    );
     // Channels alike, and the map's own path (splat, Haar, relight) gives the same furnace
     // to the splat's placement error: a constant map's texel averages are 1 to within the
     // share of a cube texel whose sub-texels land next door (about one map texel's rim).
     let image = basis.relight_rig(&basis.rig).unwrap();
-    let through_map: Vec<f64> = pixels.iter().map(|&p| image.as_slice()[3 * p] as f64).collect();
+    let through_map: Vec<f64> = pixels
+        .iter()
+        .map(|&p| image.as_slice()[3 * p] as f64)
+        .collect();
     let (mean_map, _) = mean_std(&through_map);
-    assert!((mean_map - mean).abs() < 0.01, "through the map {mean_map}, unit light {mean}");
+    assert!(
+        (mean_map - mean).abs() < 0.01,
+        "through the map {mean_map}, unit light {mean}"
+    );
 }
 
 /// The solid-angle integral `∫ ω dω` over the spherical polygon with unit vertices `v`
@@ -125,32 +152,63 @@ fn one_texel_is_a_small_area_light() {
     let pixels = covered(&basis);
     assert!(pixels.len() > 100, "{} covered pixels", pixels.len());
     for t in [
-        relight::environment::Texel { face: 2, i: 3, j: 4 },
-        relight::environment::Texel { face: 2, i: 6, j: 1 },
-        relight::environment::Texel { face: 4, i: 2, j: 7 },
+        relight::environment::Texel {
+            face: 2,
+            i: 3,
+            j: 4,
+        },
+        relight::environment::Texel {
+            face: 2,
+            i: 6,
+            j: 1,
+        },
+        relight::environment::Texel {
+            face: 4,
+            i: 2,
+            j: 7,
+        },
     ] {
         let mut texels = vec![[0.0; 3]; cube.texels()];
         texels[cube.index(t)] = [1.0; 3];
         let relit = relit_texels(&basis, &texels);
         let (s0, t0, e) = cube.corner(t);
         let corner = |a: f64, b: f64| Cube::direction(t.face, a, b).as_vec3();
-        let quad = [corner(s0, t0), corner(s0 + e, t0), corner(s0 + e, t0 + e), corner(s0, t0 + e)];
+        let quad = [
+            corner(s0, t0),
+            corner(s0 + e, t0),
+            corner(s0 + e, t0 + e),
+            corner(s0, t0 + e),
+        ];
         let expected = vector_irradiance(&quad).y.abs() / std::f64::consts::PI;
         // The integrand cos θ · J(s, t) over the texel, on a fine grid: its range.
         let values: Vec<f64> = (0..=16 * 16)
             .map(|k| {
-                let (a, b) = (s0 + e * (k % 17) as f64 / 16.0, t0 + e * (k / 17) as f64 / 16.0);
+                let (a, b) = (
+                    s0 + e * (k % 17) as f64 / 16.0,
+                    t0 + e * (k / 17) as f64 / 16.0,
+                );
                 Cube::direction(t.face, a, b).y * Cube::jacobian(a, b)
             })
             .collect();
-        let (lo, hi) = values.iter().fold((f64::MAX, f64::MIN), |(l, h), &v| (l.min(v), h.max(v)));
+        let (lo, hi) = values
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(l, h), &v| (l.min(v), h.max(v)));
         let mean_integrand = values.iter().sum::<f64>() / values.len() as f64;
         let bound = (hi - lo) / mean_integrand / 12f64.sqrt() / 4.0;
-        let relative: Vec<f64> = pixels.iter().map(|&p| relit[3 * p] as f64 / expected).collect();
+        let relative: Vec<f64> = pixels
+            .iter()
+            .map(|&p| relit[3 * p] as f64 / expected)
+            .collect();
         let (mean, std) = mean_std(&relative);
-        assert!(std <= bound, "texel {t:?}: relative noise {std} above {bound}");
+        assert!(
+            std <= bound,
+            "texel {t:?}: relative noise {std} above {bound}"
+        );
         let standard_error = std / (relative.len() as f64).sqrt();
-        assert!((mean - 1.0).abs() < 4.0 * standard_error + 1e-6, "texel {t:?}: mean {mean} ± {standard_error}");
+        assert!(
+            (mean - 1.0).abs() < 4.0 * standard_error + 1e-6,
+            "texel {t:?}: mean {mean} ± {standard_error}"
+        );
     }
 }
 
@@ -164,20 +222,32 @@ fn one_texel_is_a_small_area_light() {
 fn a_linear_sky_under_any_rotation() {
     let dir = folder("linear");
     let (a, b) = (1.0f32, Vec3::new(0.2, 0.5, -0.3));
-    write_map(&dir, "linear.exr", &LatLong::from_fn(256, 128, |d| Vec3::splat(a + b.dot(d))));
-    let scene = sphere_scene(&dir, 24, 18, 16, &wavelet_env("linear.exr", "cube_size = 16\nshadows = false"));
+    write_map(
+        &dir,
+        "linear.exr",
+        &LatLong::from_fn(256, 128, |d| Vec3::splat(a + b.dot(d))),
+    );
+    let scene = sphere_scene(
+        &dir,
+        24,
+        18,
+        16,
+        &wavelet_env("linear.exr", "cube_size = 16\nshadows = false"),
+    );
     let basis = basis(&scene);
     let pixels = covered(&basis);
     let normals: Vec<Vec3> = {
         // The normal the camera ray through each pixel centre meets.
         let camera = &scene.camera;
-        (0..(24 * 18)).map(|p| {
-            let d = camera.direction((p % 24) as f32 + 0.5, (p / 24) as f32 + 0.5, 24, 18);
-            let o = camera.position;
-            let bq = o.dot(d);
-            let t = -bq - (bq * bq - o.length_squared() + 1.0).max(0.0).sqrt();
-            (o + d * t).normalize()
-        }).collect()
+        (0..(24 * 18))
+            .map(|p| {
+                let d = camera.direction((p % 24) as f32 + 0.5, (p / 24) as f32 + 0.5, 24, 18);
+                let o = camera.position;
+                let bq = o.dot(d);
+                let t = -bq - (bq * bq - o.length_squared() + 1.0).max(0.0).sqrt();
+                (o + d * t).normalize()
+            })
+            .collect()
     };
     for rotation in [
         Mat3::IDENTITY,
@@ -209,7 +279,13 @@ fn scaling_is_exact_and_disabling_omits() {
     write_map(&dir, "sky.exr", &sunny_sky(128, 64));
     let text = two_spheres(20, 15, 4) + &wavelet_env("sky.exr", "cube_size = 8");
     let basis = basis(&scene_in(&text, &dir));
-    let bits = |image: &Image| image.as_slice().iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+    let bits = |image: &Image| {
+        image
+            .as_slice()
+            .iter()
+            .map(|v| v.to_bits())
+            .collect::<Vec<_>>()
+    };
     let base = basis.relight_rig(&basis.rig).unwrap();
     for k in [-3i32, 1, 5] {
         let mut rig = basis.rig.clone();
@@ -219,7 +295,11 @@ fn scaling_is_exact_and_disabling_omits() {
             l.intensity *= 2f32.powi(k);
         }
         let scaled = basis.relight_rig(&rig).unwrap();
-        let expected: Vec<u32> = base.as_slice().iter().map(|v| (v * 2f32.powi(k)).to_bits()).collect();
+        let expected: Vec<u32> = base
+            .as_slice()
+            .iter()
+            .map(|v| (v * 2f32.powi(k)).to_bits())
+            .collect();
         assert_eq!(bits(&scaled), expected, "2^{k}");
     }
     let mut rig = basis.rig.clone();
@@ -229,7 +309,10 @@ fn scaling_is_exact_and_disabling_omits() {
         wavelet: None,
         ..basis.clone()
     };
-    assert_eq!(bits(&basis.relight_rig(&rig).unwrap()), bits(&without.relight_rig(&without.rig).unwrap()));
+    assert_eq!(
+        bits(&basis.relight_rig(&rig).unwrap()),
+        bits(&without.relight_rig(&without.rig).unwrap())
+    );
 }
 
 /// A sky with a small sun: a smooth gradient plus a disc 2000× brighter.
@@ -254,8 +337,16 @@ fn sunny_sky(w: usize, h: usize) -> LatLong {
 #[test]
 fn two_maps_superpose_within_the_rounding_bound() {
     let dir = folder("superpose");
-    let (a, b) = (sunny_sky(128, 64), LatLong::from_fn(128, 64, |d| Vec3::new(0.5 + d.x.abs(), 0.2, 1.0 - 0.5 * d.z)));
-    let sum = LatLong { data: a.data.iter().zip(&b.data).map(|(x, y)| *x + *y).collect(), ..a.clone() };
+    let (a, b) = (
+        sunny_sky(128, 64),
+        LatLong::from_fn(128, 64, |d| {
+            Vec3::new(0.5 + d.x.abs(), 0.2, 1.0 - 0.5 * d.z)
+        }),
+    );
+    let sum = LatLong {
+        data: a.data.iter().zip(&b.data).map(|(x, y)| *x + *y).collect(),
+        ..a.clone()
+    };
     write_map(&dir, "a.exr", &a);
     let text = two_spheres(20, 15, 4) + &wavelet_env("a.exr", "cube_size = 8");
     let basis = basis(&scene_in(&text, &dir));
@@ -271,7 +362,12 @@ fn two_maps_superpose_within_the_rounding_bound() {
     let (la, lb, ls) = (light(&a), light(&b), light(&sum));
     let relit = |l: &[[f32; 4]]| {
         let mut out = vec![0.0f32; (basis.meta.width * basis.meta.height * 3) as usize];
-        w.add_into(Entries::F32(&w.entries), l, basis.meta.width as usize, &mut out);
+        w.add_into(
+            Entries::F32(&w.entries),
+            l,
+            basis.meta.width as usize,
+            &mut out,
+        );
         out
     };
     let (ra, rb, rs) = (relit(&la), relit(&lb), relit(&ls));
@@ -327,14 +423,28 @@ fn a_quarter_turn_is_the_turned_map_exactly() {
         env.rotation = rotation;
         let mut out = Image::new(basis.meta.width, basis.meta.height);
         let w = basis.wavelet.as_ref().unwrap();
-        basis.add_wavelet(&rig, Entries::F32(&w.entries), &mut CubeLight::default(), &mut out).unwrap();
-        out.as_slice().iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+        basis
+            .add_wavelet(
+                &rig,
+                Entries::F32(&w.entries),
+                &mut CubeLight::default(),
+                &mut out,
+            )
+            .unwrap();
+        out.as_slice()
+            .iter()
+            .map(|v| v.to_bits())
+            .collect::<Vec<_>>()
     };
     let (by_rotation, by_map) = (relit(&map, quarter), relit(&turned, Mat3::IDENTITY));
     assert!(by_rotation.iter().any(|&b| b != 0));
     // Which way is which: the turned map, itself turned back, is the map.
     assert_eq!(by_rotation, by_map);
-    assert_ne!(relit(&map, Mat3::IDENTITY), by_map, "the turn changes the image");
+    assert_ne!(
+        relit(&map, Mat3::IDENTITY),
+        by_map,
+        "the turn changes the image"
+    );
 }
 
 /// Against `direct` with the same map (a sun 2000× the sky, shadows): the relit image's error
@@ -352,7 +462,13 @@ fn converges_to_direct_as_the_cube_grows() {
         scene_in(&text, &dir)
     };
     let reference_scene = scene(4, 1024);
-    let reference = render_direct(&reference_scene, &Plan::new(&reference_scene), &reference_scene.rig(), &NoProgress).unwrap();
+    let reference = render_direct(
+        &reference_scene,
+        &Plan::new(&reference_scene),
+        &reference_scene.rig(),
+        &NoProgress,
+    )
+    .unwrap();
     let mut errors = Vec::new();
     for n in [2, 4, 8, 16] {
         let basis = basis(&scene(n, 16));
@@ -367,7 +483,10 @@ fn converges_to_direct_as_the_cube_grows() {
     let slope = (errors[3].1 / errors[1].1).ln() / 4f64.ln();
     println!("relative RMSE by N: {errors:?}, slope {slope:.2} from N = 4 to 16");
     for w in errors.windows(2) {
-        assert!(w[1].1 < w[0].1, "the error must fall as N grows: {errors:?}");
+        assert!(
+            w[1].1 < w[0].1,
+            "the error must fall as N grows: {errors:?}"
+        );
     }
     assert!(errors[3].1 < 0.5 * errors[1].1, "{errors:?}");
 }
@@ -388,10 +507,16 @@ fn file_and_shards() {
     assert_eq!(back.wavelet, whole.wavelet);
     assert_eq!(back.terms, whole.terms);
     let image = whole.relight_rig(&whole.rig).unwrap();
-    assert_eq!(back.relight_rig(&back.rig).unwrap().as_slice(), image.as_slice());
+    assert_eq!(
+        back.relight_rig(&back.rig).unwrap().as_slice(),
+        image.as_slice()
+    );
     whole.save(&path, Precision::F16).unwrap();
     let half = BasisSet::load(&path).unwrap();
-    let (a, b): (&WaveletTransport, &WaveletTransport) = (half.wavelet.as_ref().unwrap(), whole.wavelet.as_ref().unwrap());
+    let (a, b): (&WaveletTransport, &WaveletTransport) = (
+        half.wavelet.as_ref().unwrap(),
+        whole.wavelet.as_ref().unwrap(),
+    );
     assert_eq!(a.rows, b.rows);
     for (x, y) in a.entries.iter().zip(&b.entries) {
         assert_eq!(x[3].to_bits(), y[3].to_bits());
@@ -406,7 +531,9 @@ fn file_and_shards() {
                 shard: Some(relight::basis::Shard { index: i, count: 3 }),
                 checkpoints: None,
             };
-            relight::render::render_basis_with(&scene, &Plan::new(&scene), &options, &NoProgress).unwrap().0
+            relight::render::render_basis_with(&scene, &Plan::new(&scene), &options, &NoProgress)
+                .unwrap()
+                .0
         })
         .collect();
     let mut merger = relight::basis::Merger::new("part2", parts[2].clone()).unwrap();
@@ -435,30 +562,62 @@ fn file_and_shards() {
 fn auto_and_bad_input() {
     let dir = folder("auto");
     write_map(&dir, "sunny.exr", &sunny_sky(256, 128));
-    write_map(&dir, "smooth.exr", &LatLong::from_fn(256, 128, |d| Vec3::splat(1.0 + 0.5 * d.y)));
+    write_map(
+        &dir,
+        "smooth.exr",
+        &LatLong::from_fn(256, 128, |d| Vec3::splat(1.0 + 0.5 * d.y)),
+    );
     let auto = |file: &str| {
-        let text = two_spheres(8, 6, 1) + &format!("[environment]\nfile = \"{file}\"\nbasis = \"auto\"\n");
+        let text =
+            two_spheres(8, 6, 1) + &format!("[environment]\nfile = \"{file}\"\nbasis = \"auto\"\n");
         let scene = scene_in(&text, &dir);
         scene.environment_basis()
     };
     let (sunny, why) = auto("sunny.exr");
     assert!(sunny.is_some() && why.contains("brightest 0.1%"), "{why}");
     let (smooth, why) = auto("smooth.exr");
-    assert!(smooth.is_none() && why.contains("smooth enough for SH"), "{why}");
+    assert!(
+        smooth.is_none() && why.contains("smooth enough for SH"),
+        "{why}"
+    );
     for (extra, key) in [
         ("basis = \"haar\"", "environment.basis"),
-        ("basis = \"wavelet\"\ncube_size = 12", "environment.cube_size"),
-        ("basis = \"wavelet\"\ncube_size = 256", "environment.cube_size"),
-        ("basis = \"wavelet\"\nwavelet_threshold = 2.0", "environment.wavelet_threshold"),
-        ("basis = \"wavelet\"\ncube_size = 4\nwavelet_kept = 97", "environment.wavelet_kept"),
-        ("basis = \"wavelet\"\nwavelet_samples = 0", "environment.wavelet_samples"),
+        (
+            "basis = \"wavelet\"\ncube_size = 12",
+            "environment.cube_size",
+        ),
+        (
+            "basis = \"wavelet\"\ncube_size = 256",
+            "environment.cube_size",
+        ),
+        (
+            "basis = \"wavelet\"\nwavelet_threshold = 2.0",
+            "environment.wavelet_threshold",
+        ),
+        (
+            "basis = \"wavelet\"\ncube_size = 4\nwavelet_kept = 97",
+            "environment.wavelet_kept",
+        ),
+        (
+            "basis = \"wavelet\"\nwavelet_samples = 0",
+            "environment.wavelet_samples",
+        ),
     ] {
-        let text = two_spheres(8, 6, 1) + &format!("[environment]\nfile = \"sunny.exr\"\n{extra}\n");
-        let error = Scene::from_toml(&text, "bad.toml", &dir).unwrap_err().to_string();
-        assert!(error.contains(key) && !error.contains('\n'), "{extra}: {error}");
+        let text =
+            two_spheres(8, 6, 1) + &format!("[environment]\nfile = \"sunny.exr\"\n{extra}\n");
+        let error = Scene::from_toml(&text, "bad.toml", &dir)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains(key) && !error.contains('\n'),
+            "{extra}: {error}"
+        );
     }
-    let text = two_spheres(8, 6, 1) + "[environment]\nsh = [[1.0, 1.0, 1.0]]\nbasis = \"wavelet\"\n";
-    let error = Scene::from_toml(&text, "bad.toml", &dir).unwrap_err().to_string();
+    let text =
+        two_spheres(8, 6, 1) + "[environment]\nsh = [[1.0, 1.0, 1.0]]\nbasis = \"wavelet\"\n";
+    let error = Scene::from_toml(&text, "bad.toml", &dir)
+        .unwrap_err()
+        .to_string();
     assert!(error.contains("needs a map"), "{error}");
     // A lighting file cannot change the basis.
     let text = two_spheres(8, 6, 1) + &wavelet_env("sunny.exr", "cube_size = 4");
@@ -467,7 +626,10 @@ fn auto_and_bad_input() {
         .and_then(|l| l.apply(&basis.rig))
         .unwrap_err()
         .to_string();
-    assert!(error.contains("environment.cube_size") && error.contains("re-render"), "{error}");
+    assert!(
+        error.contains("environment.cube_size") && error.contains("re-render"),
+        "{error}"
+    );
 }
 
 /// What the render will hold is stated before it starts and a basis past the memory budget is
@@ -476,12 +638,15 @@ fn auto_and_bad_input() {
 fn the_memory_bound_is_stated_and_enforced() {
     let dir = folder("memory");
     write_map(&dir, "sky.exr", &sunny_sky(64, 32));
-    let text = two_spheres(1024, 1024, 1) + &wavelet_env("sky.exr", "cube_size = 32\nwavelet_kept = 6144");
+    let text =
+        two_spheres(1024, 1024, 1) + &wavelet_env("sky.exr", "cube_size = 32\nwavelet_kept = 6144");
     let scene = scene_in(&text, &dir);
     let plan = Plan::new(&scene);
     let bytes = relight::render::wavelet_bytes(&scene, &plan).unwrap();
     assert_eq!(bytes, 1024 * 1024 * 4 * (1 + 4 * 6144));
-    let error = relight::render_basis(&scene, &plan, &NoProgress).unwrap_err().to_string();
+    let error = relight::render_basis(&scene, &plan, &NoProgress)
+        .unwrap_err()
+        .to_string();
     assert!(
         error.contains("wavelet transport of up to 6144 coefficients per pixel")
             && error.contains("over the memory budget")
@@ -489,7 +654,10 @@ fn the_memory_bound_is_stated_and_enforced() {
         "{error}"
     );
     let shown = plan.to_string();
-    assert!(shown.contains("wavelet transport on a 6×32×32 cube map (6144 texels"), "{shown}");
+    assert!(
+        shown.contains("wavelet transport on a 6×32×32 cube map (6144 texels"),
+        "{shown}"
+    );
 }
 
 /// An environment turntable over a wavelet basis: every frame is the one-off relight of its
@@ -513,7 +681,11 @@ fn sweeps_and_compression_keep_the_transport() {
     let mut frames = Vec::new();
     relighter
         .sweep(&basis.rig, &sweep, |i, image| {
-            assert_eq!(image.as_slice(), basis.relight_rig(&rigs[i]).unwrap().as_slice(), "frame {i}");
+            assert_eq!(
+                image.as_slice(),
+                basis.relight_rig(&rigs[i]).unwrap().as_slice(),
+                "frame {i}"
+            );
             frames.push(image.as_slice().to_vec());
             Ok(())
         })
@@ -534,8 +706,13 @@ fn a_stored_wavelet_basis_reads() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/basis_v3_wavelet.exr");
     let basis = BasisSet::load(&path).unwrap();
     let w = basis.wavelet.as_ref().expect("a wavelet transport");
-    assert_eq!((w.settings.size, w.settings.threshold, w.len()), (4, 0.05, 727));
+    assert_eq!(
+        (w.settings.size, w.settings.threshold, w.len()),
+        (4, 0.05, 727)
+    );
     assert_eq!(basis.layer_names(), ["light.key"]);
     let image = basis.relight_rig(&basis.rig).unwrap();
-    assert!(image.as_slice().iter().all(|v| v.is_finite()) && image.as_slice().iter().any(|&v| v > 0.0));
+    assert!(
+        image.as_slice().iter().all(|v| v.is_finite()) && image.as_slice().iter().any(|&v| v > 0.0)
+    );
 }

@@ -80,7 +80,9 @@ impl Merger {
         self.copy_tiles(&part, shard);
         if let (Some(into), Some(from)) = (&mut self.basis.wavelet, &part.wavelet) {
             let width = self.basis.meta.width;
-            *into = into.merged(from, |p| shard.owns(tile_of(p as u32 % width, p as u32 / width, width)));
+            *into = into.merged(from, |p| {
+                shard.owns(tile_of(p as u32 % width, p as u32 / width, width))
+            });
         }
         self.from[shard.index as usize] = Some(name.to_string());
         Ok(())

@@ -10,6 +10,7 @@ mod merge;
 mod shard;
 mod wavelet;
 
+pub use crate::environment::WaveletSettings;
 pub use compress::{
     compress, lighting_scales, relative_rmse, truncation_error, Decomposition, Mixing, Rank,
 };
@@ -20,7 +21,6 @@ pub use file::{
 pub use kernel::{relight_into, BasisValue};
 pub use merge::Merger;
 pub use shard::{Shard, MAX_SHARDS, TILE};
-pub use crate::environment::WaveletSettings;
 pub use wavelet::{entry, index, select, Entries, WaveletTransport};
 
 use crate::error::{Error, Result};
@@ -284,7 +284,12 @@ impl BasisSet {
     pub fn add_background(&self, rig: &Rig, out: &mut Image) -> Result<()> {
         self.add_direction_term(rig, out)?;
         if let Some(w) = &self.wavelet {
-            self.add_wavelet(rig, Entries::F32(&w.entries), &mut CubeLight::default(), out)?;
+            self.add_wavelet(
+                rig,
+                Entries::F32(&w.entries),
+                &mut CubeLight::default(),
+                out,
+            )?;
         }
         Ok(())
     }
@@ -309,11 +314,17 @@ impl BasisSet {
         }
         if env.map.is_none() {
             return Err(Error::Invalid(
-                "a wavelet basis relights from an environment map, and the lighting has none".into(),
+                "a wavelet basis relights from an environment map, and the lighting has none"
+                    .into(),
             ));
         }
         light.compute(env, w.settings.cube());
-        w.add_into(entries, &light.coefficients, self.meta.width as usize, out.as_mut_slice());
+        w.add_into(
+            entries,
+            &light.coefficients,
+            self.meta.width as usize,
+            out.as_mut_slice(),
+        );
         Ok(())
     }
 

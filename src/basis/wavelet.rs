@@ -93,10 +93,16 @@ impl WaveletTransport {
         let bad = |m: String| Err(Error::Invalid(format!("wavelet transport: {m}")));
         let s = self.settings;
         if !s.size.is_power_of_two() || s.size > crate::environment::MAX_CUBE_SIZE {
-            return bad(format!("cube size {} is not a power of two up to 128", s.size));
+            return bad(format!(
+                "cube size {} is not a power of two up to 128",
+                s.size
+            ));
         }
         if self.rows.len() != pixels + 1 || self.rows[0] != 0 {
-            return bad(format!("{} row offsets for {pixels} pixels", self.rows.len()));
+            return bad(format!(
+                "{} row offsets for {pixels} pixels",
+                self.rows.len()
+            ));
         }
         if *self.rows.last().expect("pixels + 1 offsets") != self.entries.len() as u64 {
             return bad("the row offsets do not end at the entry count".into());
@@ -107,11 +113,20 @@ impl WaveletTransport {
                 return bad(format!("row offsets fall at pixel {p}"));
             }
             let row = &self.entries[self.row(p)];
-            if row.iter().any(|e| index(e) >= n) || row.windows(2).any(|w| index(&w[0]) >= index(&w[1])) {
-                return bad(format!("pixel {p}: indices outside 0..{n} or not ascending"));
+            if row.iter().any(|e| index(e) >= n)
+                || row.windows(2).any(|w| index(&w[0]) >= index(&w[1]))
+            {
+                return bad(format!(
+                    "pixel {p}: indices outside 0..{n} or not ascending"
+                ));
             }
         }
-        if let Some(v) = self.entries.iter().flat_map(|e| &e[..3]).find(|v| !v.is_finite()) {
+        if let Some(v) = self
+            .entries
+            .iter()
+            .flat_map(|e| &e[..3])
+            .find(|v| !v.is_finite())
+        {
             return bad(format!("a value is not finite ({v})"));
         }
         Ok(())
@@ -143,7 +158,8 @@ impl WaveletTransport {
                 }
             }
             select(&mut order, threshold, kept);
-            out.entries.extend(order.iter().map(|&(_, k)| self.entries[k as usize]));
+            out.entries
+                .extend(order.iter().map(|&(_, k)| self.entries[k as usize]));
             out.rows.push(out.entries.len() as u64);
         }
         out
@@ -211,7 +227,11 @@ impl WaveletTransport {
             Entries::F16(e) => e.len(),
         };
         assert_eq!(count, self.entries.len(), "one record per entry");
-        assert_eq!(light.len(), self.settings.cube().texels(), "one light value per texel");
+        assert_eq!(
+            light.len(),
+            self.settings.cube().texels(),
+            "one light value per texel"
+        );
         out.par_chunks_mut(3 * width)
             .enumerate()
             .for_each(|(y, out)| {
@@ -312,13 +332,17 @@ mod tests {
     fn rows() -> Vec<(Vec<[f32; 4]>, Vec<[f32; 4]>)> {
         let mut x = 12345u64;
         let mut next = || {
-            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((x >> 40) as f32 / (1u64 << 24) as f32 - 0.5) * 8.0
         };
         let light: Vec<[f32; 4]> = (0..64).map(|_| [next(), next(), next(), 0.0]).collect();
         (0..38)
             .map(|n| {
-                let entries = (0..n).map(|k| entry((k * 7 % 64) as u32, [next(), next(), next()])).collect();
+                let entries = (0..n)
+                    .map(|k| entry((k * 7 % 64) as u32, [next(), next(), next()]))
+                    .collect();
                 (entries, light.clone())
             })
             .collect()
@@ -330,10 +354,20 @@ mod tests {
     fn row_sums_agree_and_are_within_the_bound() {
         for (entries, light) in rows() {
             let exact: Vec<f64> = (0..3)
-                .map(|c| entries.iter().map(|e| e[c] as f64 * light[index(e) as usize][c] as f64).sum())
+                .map(|c| {
+                    entries
+                        .iter()
+                        .map(|e| e[c] as f64 * light[index(e) as usize][c] as f64)
+                        .sum()
+                })
                 .collect();
             let magnitude: Vec<f64> = (0..3)
-                .map(|c| entries.iter().map(|e| (e[c] as f64 * light[index(e) as usize][c] as f64).abs()).sum())
+                .map(|c| {
+                    entries
+                        .iter()
+                        .map(|e| (e[c] as f64 * light[index(e) as usize][c] as f64).abs())
+                        .sum()
+                })
                 .collect();
             let n = entries.len() as f64;
             let u = 1.0 / 16_777_216.0;
@@ -356,7 +390,10 @@ mod tests {
                     }
                 }
             }
-            assert_eq!(row_f16(&half, &light).map(f32::to_bits), combine(portable).map(f32::to_bits));
+            assert_eq!(
+                row_f16(&half, &light).map(f32::to_bits),
+                combine(portable).map(f32::to_bits)
+            );
         }
     }
 }

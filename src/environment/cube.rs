@@ -13,7 +13,14 @@ use glam::{DVec3, Mat3, Vec3};
 use rayon::prelude::*;
 
 /// The major axis of each face.
-pub const AXES: [Vec3; 6] = [Vec3::X, Vec3::NEG_X, Vec3::Y, Vec3::NEG_Y, Vec3::Z, Vec3::NEG_Z];
+pub const AXES: [Vec3; 6] = [
+    Vec3::X,
+    Vec3::NEG_X,
+    Vec3::Y,
+    Vec3::NEG_Y,
+    Vec3::Z,
+    Vec3::NEG_Z,
+];
 
 /// The (U, V) tangents of each face: right-handed with the axis (U × V = axis).
 pub const TANGENTS: [(Vec3, Vec3); 6] = [
@@ -195,7 +202,9 @@ impl Cube {
     /// onto itself permute its texels exactly).
     pub fn symmetry(&self, rotation: Mat3) -> Option<Vec<u32>> {
         let m = rotation.to_cols_array();
-        if m.iter().any(|v| v.abs() > 1e-6 && (v.abs() - 1.0).abs() > 1e-6) {
+        if m.iter()
+            .any(|v| v.abs() > 1e-6 && (v.abs() - 1.0).abs() > 1e-6)
+        {
             return None;
         }
         let snapped = Mat3::from_cols_array(&m.map(|v| v.round()));
@@ -266,7 +275,9 @@ impl MapSplat {
             cube,
             directions,
             row_solid_angles,
-            texel_solid_angles: (0..cube.texels()).map(|t| cube.solid_angle(cube.texel(t))).collect(),
+            texel_solid_angles: (0..cube.texels())
+                .map(|t| cube.solid_angle(cube.texel(t)))
+                .collect(),
         }
     }
 
@@ -281,7 +292,11 @@ impl MapSplat {
         out: &mut [Vec3],
     ) {
         let cube = self.cube;
-        assert_eq!((map.width, map.height), (self.width, self.height), "a splat of the map's size");
+        assert_eq!(
+            (map.width, map.height),
+            (self.width, self.height),
+            "a splat of the map's size"
+        );
         assert_eq!(out.len(), cube.texels(), "splat_into: one value per texel");
         let n = cube.texels();
         bands.resize_with(SPLAT_BANDS, Vec::new);
@@ -331,12 +346,18 @@ mod tests {
     fn solid_angles_sum_to_four_pi_and_match_the_jacobian() {
         for n in [1, 2, 8, 32] {
             let cube = Cube::new(n);
-            let total: f64 = (0..cube.texels()).map(|k| cube.solid_angle(cube.texel(k))).sum();
+            let total: f64 = (0..cube.texels())
+                .map(|k| cube.solid_angle(cube.texel(k)))
+                .sum();
             assert!((total - 4.0 * PI).abs() < 1e-12, "N = {n}: {total}");
         }
         // A texel's solid angle against the midpoint rule on a fine grid (error O(h²)).
         let cube = Cube::new(4);
-        let t = Texel { face: 2, i: 0, j: 3 };
+        let t = Texel {
+            face: 2,
+            i: 0,
+            j: 3,
+        };
         let (s0, t0, e) = cube.corner(t);
         let m = 400;
         let h = e / m as f64;
@@ -366,11 +387,18 @@ mod tests {
     #[test]
     fn samples_stay_in_their_texel_and_weigh_its_solid_angle() {
         let cube = Cube::new(8);
-        let t = Texel { face: 5, i: 7, j: 2 };
+        let t = Texel {
+            face: 5,
+            i: 7,
+            j: 2,
+        };
         let m = 64;
         let mut total = 0.0f64;
         for k in 0..m * m {
-            let u = (((k % m) as f32 + 0.5) / m as f32, ((k / m) as f32 + 0.5) / m as f32);
+            let u = (
+                ((k % m) as f32 + 0.5) / m as f32,
+                ((k / m) as f32 + 0.5) / m as f32,
+            );
             let (d, w) = cube.sample(t, u);
             assert_eq!(cube.texel_of(d), t);
             assert!((d.length() - 1.0).abs() < 1e-6);
@@ -385,18 +413,29 @@ mod tests {
     fn cube_rotations_permute_texels() {
         let cube = Cube::new(4);
         let r = Mat3::from_axis_angle(Vec3::Y, std::f32::consts::FRAC_PI_2);
-        let p = cube.symmetry(r).expect("90° about y maps the cube onto itself");
+        let p = cube
+            .symmetry(r)
+            .expect("90° about y maps the cube onto itself");
         let mut seen = p.clone();
         seen.sort();
-        assert!(seen.iter().enumerate().all(|(k, &v)| v as usize == k), "a permutation");
+        assert!(
+            seen.iter().enumerate().all(|(k, &v)| v as usize == k),
+            "a permutation"
+        );
         for k in 0..cube.texels() {
             let moved = r * cube.centre(cube.texel(p[k] as usize));
             assert!((moved - cube.centre(cube.texel(k))).length() < 1e-5);
         }
         let r = Mat3::from_axis_angle(Vec3::ONE.normalize(), 120f32.to_radians());
         assert!(cube.symmetry(r).is_some(), "120° about the diagonal");
-        assert!(cube.symmetry(Mat3::from_rotation_y(10f32.to_radians())).is_none());
-        assert!(cube.symmetry(Mat3::from_diagonal(Vec3::new(-1.0, 1.0, 1.0))).is_none(), "a mirror");
+        assert!(cube
+            .symmetry(Mat3::from_rotation_y(10f32.to_radians()))
+            .is_none());
+        assert!(
+            cube.symmetry(Mat3::from_diagonal(Vec3::new(-1.0, 1.0, 1.0)))
+                .is_none(),
+            "a mirror"
+        );
     }
 
     /// The splat keeps a map's power exactly (a constant, and a sun of one texel, whatever
@@ -407,7 +446,9 @@ mod tests {
         let mut map = LatLong::constant(256, 128, Vec3::splat(0.5));
         map.data[40 * 256 + 77] = Vec3::new(3e4, 2e4, 1e4);
         let power = |m: &LatLong| -> f64 {
-            (0..m.data.len()).map(|k| m.data[k].x as f64 * m.texel_solid_angle(k / m.width)).sum()
+            (0..m.data.len())
+                .map(|k| m.data[k].x as f64 * m.texel_solid_angle(k / m.width))
+                .sum()
         };
         for n in [4, 16, 64] {
             let cube = Cube::new(n);
@@ -421,17 +462,28 @@ mod tests {
                 .sum();
             // f64 sums, one f32 rounding per texel: 1e-6 relative.
             assert!((total / power(&map) - 1.0).abs() < 1e-6, "N = {n}: {total}");
-            let scaled = LatLong { data: map.data.iter().map(|v| *v * 8.0).collect(), ..map.clone() };
+            let scaled = LatLong {
+                data: map.data.iter().map(|v| *v * 8.0).collect(),
+                ..map.clone()
+            };
             let mut out8 = vec![Vec3::ZERO; cube.texels()];
             splat.splat_into(&scaled, rotation, &mut bands, &mut out8);
-            assert!(out.iter().zip(&out8).all(|(a, b)| *a * 8.0 == *b), "2³ exactly");
+            assert!(
+                out.iter().zip(&out8).all(|(a, b)| *a * 8.0 == *b),
+                "2³ exactly"
+            );
         }
         // A constant map at N = 4 (16 map texels or more across a cube texel): each texel's
         // average is the constant to within its rim, a 4/16 share of it at the most.
         let constant = LatLong::constant(256, 128, Vec3::ONE);
         let cube = Cube::new(4);
         let mut out = vec![Vec3::ZERO; cube.texels()];
-        MapSplat::new(256, 128, cube).splat_into(&constant, Mat3::IDENTITY, &mut Vec::new(), &mut out);
+        MapSplat::new(256, 128, cube).splat_into(
+            &constant,
+            Mat3::IDENTITY,
+            &mut Vec::new(),
+            &mut out,
+        );
         assert!(out.iter().all(|v| (v.x - 1.0).abs() < 0.25), "{out:?}");
     }
 }

@@ -83,7 +83,10 @@ pub fn inverse(values: &mut [[f64; 3]], size: usize, scratch: &mut Vec<[f64; 3]>
 }
 
 fn check(len: usize, size: usize) {
-    assert!(size.is_power_of_two(), "a Haar face needs a power-of-two size, got {size}");
+    assert!(
+        size.is_power_of_two(),
+        "a Haar face needs a power-of-two size, got {size}"
+    );
     assert_eq!(len, 6 * size * size, "a cube vector has 6N² entries");
 }
 
@@ -94,7 +97,9 @@ mod tests {
     fn random(n: usize, seed: u64) -> Vec<[f64; 3]> {
         let mut x = seed;
         let mut next = || {
-            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
         (0..n).map(|_| [next(), next(), next()]).collect()
@@ -107,7 +112,10 @@ mod tests {
         for size in [1, 2, 4, 16] {
             let (a, b) = (random(6 * size * size, 1), random(6 * size * size, 2));
             let dot = |a: &[[f64; 3]], b: &[[f64; 3]]| -> f64 {
-                a.iter().zip(b).map(|(x, y)| x[0] * y[0] + x[1] * y[1] + x[2] * y[2]).sum()
+                a.iter()
+                    .zip(b)
+                    .map(|(x, y)| x[0] * y[0] + x[1] * y[1] + x[2] * y[2])
+                    .sum()
             };
             let (mut wa, mut wb) = (a.clone(), b.clone());
             forward(&mut wa, size, &mut scratch);
@@ -153,6 +161,9 @@ mod tests {
         assert_eq!(magnitudes.iter().filter(|&&m| m == 0.5).count(), 3);
         assert_eq!(magnitudes.iter().filter(|&&m| m == 0.25).count(), 3);
         assert_eq!(magnitudes.iter().filter(|&&m| m == 0.125).count(), 4);
-        assert!(v[..size * size].iter().chain(&v[2 * size * size..]).all(|x| *x == [0.0; 3]));
+        assert!(v[..size * size]
+            .iter()
+            .chain(&v[2 * size * size..])
+            .all(|x| *x == [0.0; 3]));
     }
 }

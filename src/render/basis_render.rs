@@ -153,7 +153,12 @@ impl PixelLayout {
 
     /// Where the wavelet slots start in a pixel's floats.
     fn wavelet_offset(&self) -> usize {
-        self.k * 3 + if self.background { BACKGROUND_FLOATS } else { 0 }
+        self.k * 3
+            + if self.background {
+                BACKGROUND_FLOATS
+            } else {
+                0
+            }
     }
 }
 
@@ -245,10 +250,10 @@ impl<'a> TermRenderer<'a> {
                 .as_ref()
                 .filter(|e| e.wavelet.is_none())
                 .map(ShTransfer::new),
-            cube: plan
-                .environment
-                .as_ref()
-                .and_then(|e| e.wavelet.map(|w| CubeTransfer::new(w, e.shadows, scene.render.spp))),
+            cube: plan.environment.as_ref().and_then(|e| {
+                e.wavelet
+                    .map(|w| CubeTransfer::new(w, e.shadows, scene.render.spp))
+            }),
             shifts: plan.shifts,
             sources: plan.source_terms(),
         }
@@ -370,7 +375,10 @@ impl<'a> TermRenderer<'a> {
             // Relit by the average of the texel it escapes through; every sample escapes, the
             // sums are divided by the transport's samples: weighted by their share.
             let share = cube.samples as f32 / self.context.scene.render.spp as f32;
-            add(&mut pixel.transport[cube.bin(direction)], throughput.shifts[0] * share);
+            add(
+                &mut pixel.transport[cube.bin(direction)],
+                throughput.shifts[0] * share,
+            );
         }
         if let Some(transfer) = &self.transfer {
             eval_into(transfer.order, direction, &mut pixel.scratch);
@@ -452,7 +460,13 @@ impl<'a> TermRenderer<'a> {
         if let Some(cube) = &self.cube {
             let slots = &mut out[self.layout.wavelet_offset()..];
             let samples = cube.samples as f64;
-            write_slots(&mut pixel.transport, samples, &cube.settings, &mut pixel.cut, slots);
+            write_slots(
+                &mut pixel.transport,
+                samples,
+                &cube.settings,
+                &mut pixel.cut,
+                slots,
+            );
         }
     }
 }
@@ -529,7 +543,11 @@ fn check_finite(data: &Array4<f32>, scene: &Scene, plan: &Plan) -> Result<()> {
 
 /// An error naming the first pixel whose wavelet transport is not finite.
 fn check_finite_transport(w: &WaveletTransport, scene: &Scene) -> Result<()> {
-    let Some(k) = w.entries.iter().position(|e| e[..3].iter().any(|c| !c.is_finite())) else {
+    let Some(k) = w
+        .entries
+        .iter()
+        .position(|e| e[..3].iter().any(|c| !c.is_finite()))
+    else {
         return Ok(());
     };
     let p = w.rows.partition_point(|&r| r <= k as u64) - 1;

@@ -298,7 +298,10 @@ impl Plan {
 
     /// The wavelet transport: its cube, cut, work per sample and memory bound.
     fn fmt_wavelet(&self, f: &mut fmt::Formatter<'_>, w: &WaveletSettings) -> fmt::Result {
-        let env = self.environment.as_ref().expect("a wavelet plan has an environment");
+        let env = self
+            .environment
+            .as_ref()
+            .expect("a wavelet plan has an environment");
         let n = w.size;
         writeln!(
             f,

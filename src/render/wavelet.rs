@@ -4,9 +4,9 @@
 //! cut to its largest coefficients, which go into fixed slots of the pixel's floats (so tiles,
 //! checkpoints and shards handle them as any other floats) and become the basis's sparse rows.
 
+use super::basis_render::Tile;
 use super::estimate::ShadeContext;
 use super::sampler::{stream_sample, texel_offset, Stream};
-use super::basis_render::Tile;
 use crate::basis::{entry, select, WaveletTransport};
 use crate::environment::{haar, Cube, WaveletSettings};
 use crate::geometry::SurfaceHit;

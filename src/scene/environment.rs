@@ -4,8 +4,8 @@
 use super::check::{present, Check};
 use super::raw::{RawEnvironment, RawRotation, Vec3Raw, S};
 use crate::environment::{load_map, Sky};
-use crate::error::Result;
 use crate::environment::{WaveletSettings, MAX_CUBE_SIZE};
+use crate::error::Result;
 use crate::light::{parse_window, BasisChoice, Environment, EnvironmentSource};
 use crate::sh::{rotation_from_axis_angle, rotation_from_yaw_pitch_roll, ShRgb, Window};
 use glam::{Mat3, Vec3};
@@ -47,7 +47,11 @@ impl Check<'_> {
     }
 
     /// `basis = "sh" | "wavelet" | "auto"` (default SH); the wavelet basis needs a map.
-    fn basis_choice(&self, raw: &RawEnvironment, source: &EnvironmentSource) -> Result<BasisChoice> {
+    fn basis_choice(
+        &self,
+        raw: &RawEnvironment,
+        source: &EnvironmentSource,
+    ) -> Result<BasisChoice> {
         let Some(b) = &raw.basis else {
             return Ok(BasisChoice::Sh);
         };

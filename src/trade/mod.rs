@@ -365,7 +365,8 @@ fn precision_and_rank_rows(scene: &Scene, judge: &Judge) -> Result<Vec<TradeRow>
         let relighter = Relighter::new(&basis, precision)?;
         let mut image = new_image();
         let seconds = median_seconds(|| relighter.relight_rig_into(&rig, &mut image))?;
-        let bytes = basis.data.len() as u64 * precision_bytes(precision) + wavelet_bytes(&basis, precision);
+        let bytes =
+            basis.data.len() as u64 * precision_bytes(precision) + wavelet_bytes(&basis, precision);
         rows.push(row(Knob::Precision, name.into(), seconds, bytes, &image));
     }
     if let Some(w) = &basis.wavelet {
@@ -378,7 +379,13 @@ fn precision_and_rank_rows(scene: &Scene, judge: &Judge) -> Result<Vec<TradeRow>
             let mut image = new_image();
             let seconds = median_seconds(|| relighter.relight_rig_into(&rig, &mut image))?;
             let bytes = cut.data.len() as u64 * 4 + wavelet_bytes(&cut, Precision::F32);
-            rows.push(row(Knob::WaveletThreshold, threshold.to_string(), seconds, bytes, &image));
+            rows.push(row(
+                Knob::WaveletThreshold,
+                threshold.to_string(),
+                seconds,
+                bytes,
+                &image,
+            ));
         }
     }
     if basis.terms.len() > 1 {

@@ -90,7 +90,12 @@ fn panels(trade: &Trade) -> Vec<Panel> {
             relight,
         ),
         (Knob::Rank, "compression rank", "relight time (s)", relight),
-        (Knob::CubeSize, "wavelet cube size N", "basis render time (s)", render),
+        (
+            Knob::CubeSize,
+            "wavelet cube size N",
+            "basis render time (s)",
+            render,
+        ),
         (
             Knob::WaveletThreshold,
             "wavelet threshold",

@@ -473,7 +473,10 @@ pub(super) fn check_storable(basis: &BasisSet, path: &Path, precision: Precision
     }
     if precision == Precision::F16 {
         let throughput = basis.background.iter().flat_map(|b| b.throughput.iter());
-        let wavelet = basis.wavelet.iter().flat_map(|w| w.entries.iter().flat_map(|e| &e[..3]));
+        let wavelet = basis
+            .wavelet
+            .iter()
+            .flat_map(|w| w.entries.iter().flat_map(|e| &e[..3]));
         if let Some(v) = basis
             .data
             .iter()

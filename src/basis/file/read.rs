@@ -208,11 +208,16 @@ fn check_declared_size(path: &Path) -> Result<()> {
 }
 
 /// The part named `name`.
-fn part_named<'a>(image: &'a Image<Layers<AnyChannels<FlatSamples>>>, name: &str) -> Option<&'a Part> {
-    image
-        .layer_data
-        .iter()
-        .find(|p| p.attributes.layer_name.as_ref().is_some_and(|n| n.to_string() == name))
+fn part_named<'a>(
+    image: &'a Image<Layers<AnyChannels<FlatSamples>>>,
+    name: &str,
+) -> Option<&'a Part> {
+    image.layer_data.iter().find(|p| {
+        p.attributes
+            .layer_name
+            .as_ref()
+            .is_some_and(|n| n.to_string() == name)
+    })
 }
 
 fn is_wavelet_part(part: &Part) -> bool {
@@ -228,7 +233,10 @@ fn read_wavelet(
     image: &Image<Layers<AnyChannels<FlatSamples>>>,
     pixels: usize,
 ) -> std::result::Result<Option<WaveletTransport>, String> {
-    let (rows, entries) = (part_named(image, "wavelet.rows"), part_named(image, "wavelet.entries"));
+    let (rows, entries) = (
+        part_named(image, "wavelet.rows"),
+        part_named(image, "wavelet.entries"),
+    );
     let (rows, entries) = match (rows, entries) {
         (None, None) => return Ok(None),
         (Some(r), Some(e)) => (r, e),
@@ -237,7 +245,9 @@ fn read_wavelet(
     let attribute = |name: &str| rows.attributes.other.get(&key(name));
     let int = |name: &str| match attribute(name) {
         Some(AttributeValue::I32(v)) if *v > 0 => Ok(*v as usize),
-        _ => Err(format!("relight.{name} is missing or not a positive integer")),
+        _ => Err(format!(
+            "relight.{name} is missing or not a positive integer"
+        )),
     };
     let threshold = match attribute("wavelet.threshold") {
         Some(AttributeValue::F32(v)) if (0.0..=1.0).contains(v) => *v,
@@ -274,18 +284,26 @@ fn read_wavelet(
         offsets.push(offsets.last().expect("starts at 0") + c as u64);
     }
     if *offsets.last().expect("pixels + 1 offsets") != total as u64 {
-        return Err(format!("wavelet.rows: the counts do not sum to the {total} entries"));
+        return Err(format!(
+            "wavelet.rows: the counts do not sum to the {total} entries"
+        ));
     }
     let indices = match channel(entries, "index")? {
         FlatSamples::U32(v) if v.len() >= total => v[..total].to_vec(),
-        _ => return Err(format!("wavelet.entries: index must hold {total} u32 samples")),
+        _ => {
+            return Err(format!(
+                "wavelet.entries: index must hold {total} u32 samples"
+            ))
+        }
     };
     let rgb: Vec<Vec<f32>> = ["R", "G", "B"]
         .iter()
         .map(|c| {
             let samples = channel(entries, c)?;
             if samples.len() < total || matches!(samples, FlatSamples::U32(_)) {
-                return Err(format!("wavelet.entries: {c} must hold {total} float samples"));
+                return Err(format!(
+                    "wavelet.entries: {c} must hold {total} float samples"
+                ));
             }
             Ok(samples.values_as_f32().take(total).collect())
         })

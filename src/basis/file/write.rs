@@ -119,10 +119,22 @@ fn wavelet_parts(w: &WaveletTransport, basis: &BasisSet, precision: Precision) -
     let (width, height) = (basis.meta.width as usize, basis.meta.height as usize);
     let counts: Vec<u32> = w.rows.windows(2).map(|r| (r[1] - r[0]) as u32).collect();
     let mut rows_attributes = Attributes::new();
-    rows_attributes.insert(key("wavelet.size"), AttributeValue::I32(w.settings.size as i32));
-    rows_attributes.insert(key("wavelet.threshold"), AttributeValue::F32(w.settings.threshold));
-    rows_attributes.insert(key("wavelet.kept"), AttributeValue::I32(w.settings.kept as i32));
-    rows_attributes.insert(key("wavelet.samples"), AttributeValue::I32(w.settings.samples as i32));
+    rows_attributes.insert(
+        key("wavelet.size"),
+        AttributeValue::I32(w.settings.size as i32),
+    );
+    rows_attributes.insert(
+        key("wavelet.threshold"),
+        AttributeValue::F32(w.settings.threshold),
+    );
+    rows_attributes.insert(
+        key("wavelet.kept"),
+        AttributeValue::I32(w.settings.kept as i32),
+    );
+    rows_attributes.insert(
+        key("wavelet.samples"),
+        AttributeValue::I32(w.settings.samples as i32),
+    );
     rows_attributes.insert(
         key("wavelet.entries"),
         AttributeValue::Text(Text::from(w.len().to_string().as_str())),
