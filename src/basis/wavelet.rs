@@ -328,8 +328,11 @@ unsafe fn row_f16c(entries: &[[u16; 4]], light: &[[f32; 4]]) -> [f32; 3] {
 mod tests {
     use super::*;
 
+    /// A row's records and the light vector it meets.
+    type Row = (Vec<[f32; 4]>, Vec<[f32; 4]>);
+
     /// Rows of lengths 0 … 37 (every remainder mod 4) with mixed signs and magnitudes.
-    fn rows() -> Vec<(Vec<[f32; 4]>, Vec<[f32; 4]>)> {
+    fn rows() -> Vec<Row> {
         let mut x = 12345u64;
         let mut next = || {
             x = x
