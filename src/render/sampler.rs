@@ -50,7 +50,7 @@ pub enum Stream {
     /// Whether a coated translucent surface's path goes on from its coat or from inside.
     SubsurfaceBranch = 10,
     /// The point inside each cube texel for the wavelet transport (one 2D sequence, rotated
-    /// per texel: [`texel_offset`]).
+    /// per texel: `texel_offset`).
     WaveletTexel = 11,
 }
 

@@ -67,7 +67,7 @@ impl Scene {
 
     /// The wavelet basis's settings if the environment's transport is rendered in it (`None`:
     /// SH terms, or no environment), and why. `basis = "auto"` takes the wavelet basis when the
-    /// brightest 0.1% of the map's solid angle holds at least [`AUTO_WAVELET_SHARE`] of its
+    /// brightest 0.1% of the map's solid angle holds at least `AUTO_WAVELET_SHARE` (20%) of its
     /// power (a sun, a window: light SH at any order we store spreads into rings and cannot
     /// cast a hard shadow), else SH.
     pub fn environment_basis(&self) -> (Option<WaveletSettings>, String) {
