@@ -6,8 +6,8 @@
 
 mod common;
 
+use common::{relative_rmse, surface_pixels, time};
 use relight::{render_basis, render_direct, Image, NoProgress, Plan, Scene};
-use std::time::Instant;
 
 const REFERENCE_SPP: u32 = 2048;
 const BASIS_SPP: u32 = 64;
@@ -19,31 +19,6 @@ fn scene(material: &str, order: u32, spp: u32, window: &str) -> Scene {
 
 const LAMBERT: &str = "[[material]]\nname = \"m\"\ntype = \"lambert\"\nalbedo = [0.8, 0.8, 0.8]";
 const PHONG: &str = "[[material]]\nname = \"m\"\ntype = \"phong\"\ndiffuse = [0.5, 0.2, 0.1]\nspecular = [0.3, 0.3, 0.3]\nexponent = 20.0";
-
-/// Relative RMSE over the pixels whose samples all hit a surface.
-fn relative_rmse(image: &Image, reference: &Image, surface: &[bool]) -> f64 {
-    let (mut num, mut den) = (0.0, 0.0);
-    for (i, (a, b)) in image
-        .as_slice()
-        .chunks_exact(3)
-        .zip(reference.as_slice().chunks_exact(3))
-        .enumerate()
-    {
-        if surface[i] {
-            for c in 0..3 {
-                num += ((a[c] - b[c]) as f64).powi(2);
-                den += (b[c] as f64).powi(2);
-            }
-        }
-    }
-    (num / den).sqrt()
-}
-
-fn time<T>(f: impl FnOnce() -> T) -> (T, f64) {
-    let start = Instant::now();
-    let out = f();
-    (out, start.elapsed().as_secs_f64())
-}
 
 fn main() {
     for (name, material) in [
@@ -70,16 +45,7 @@ fn main() {
                 let s = scene(material, order, BASIS_SPP, window);
                 let plan = Plan::new(&s);
                 let (basis, t_render) = time(|| render_basis(&s, &plan, &NoProgress).unwrap());
-                let surface: Vec<bool> = basis
-                    .background
-                    .as_ref()
-                    .unwrap()
-                    .throughput
-                    .as_slice()
-                    .unwrap()
-                    .chunks_exact(3)
-                    .map(|t| t[0] == 0.0)
-                    .collect();
+                let surface = surface_pixels(&basis);
                 let mut image = Image::new(basis.meta.width, basis.meta.height);
                 basis.relight_rig_into(&basis.rig, &mut image).unwrap();
                 errors.push(relative_rmse(&image, &reference, &surface));

@@ -11,16 +11,12 @@
 //! Run with `cargo bench --bench wavelet`; `WAVELET_BENCH_QUICK=1` renders at 160×120 with a
 //! 256-spp reference (a minute or two).
 
+mod common;
+
+use common::{relative_rmse, surface_pixels, time};
 use relight::basis::WaveletTransport;
 use relight::relight::Relighter;
 use relight::{render_basis, render_direct, BasisSet, Image, NoProgress, Plan, Precision, Scene};
-use std::time::Instant;
-
-fn time<T>(f: impl FnOnce() -> T) -> (T, f64) {
-    let start = Instant::now();
-    let out = f();
-    (out, start.elapsed().as_secs_f64())
-}
 
 /// `scenes/city.toml` at `size`, `spp`, with `environment` lines added and, for the glossy
 /// variant, sharp Phong lobes on every material.
@@ -46,25 +42,6 @@ fn city(glossy: bool, (width, height): (u32, u32), spp: u32, environment: &str) 
     }
     text.push_str(environment);
     Scene::from_toml(&text, "city.toml", dir).expect("the bench scene")
-}
-
-/// Relative RMSE over the pixels whose samples all hit a surface.
-fn relative_rmse(image: &Image, reference: &Image, surface: &[bool]) -> f64 {
-    let (mut num, mut den) = (0.0, 0.0);
-    for (i, (a, b)) in image
-        .as_slice()
-        .chunks_exact(3)
-        .zip(reference.as_slice().chunks_exact(3))
-        .enumerate()
-    {
-        if surface[i] {
-            for c in 0..3 {
-                num += ((a[c] - b[c]) as f64).powi(2);
-                den += (b[c] as f64).powi(2);
-            }
-        }
-    }
-    (num / den).sqrt()
 }
 
 /// Median time in ms of relighting `basis` under its rig rotated by 37° about y.
@@ -110,16 +87,7 @@ fn main() {
                 1,
                 "basis = \"wavelet\"\ncube_size = 2\nwavelet_samples = 1\n",
             );
-            let b = render_basis(&s, &Plan::new(&s), &NoProgress).unwrap();
-            let t = b
-                .background
-                .as_ref()
-                .unwrap()
-                .throughput
-                .as_slice()
-                .unwrap()
-                .to_vec();
-            t.chunks_exact(3).map(|t| t[0] == 0.0).collect()
+            surface_pixels(&render_basis(&s, &Plan::new(&s), &NoProgress).unwrap())
         };
         println!(
             "\n{name}: {}×{}, bases at 64 spp; reference: direct, {reference_spp} spp, {t_ref:.1} s, its own noise {:.4} (relative RMSE to a second seed / √2)",

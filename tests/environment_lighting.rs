@@ -230,13 +230,7 @@ fn error_falls_as_the_order_rises() {
         scene(&text)
     };
     let reference_scene = build(0, 1024);
-    let reference = render_direct(
-        &reference_scene,
-        &Plan::new(&reference_scene),
-        &reference_scene.rig(),
-        &NoProgress,
-    )
-    .unwrap();
+    let reference = direct(&reference_scene);
     let rmse = |order: u32| {
         let scene = build(order, 256);
         let basis = basis(&scene);

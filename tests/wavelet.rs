@@ -10,7 +10,7 @@ use glam::{Mat3, Vec3};
 use relight::basis::{Entries, WaveletTransport};
 use relight::environment::{haar, save_map, Cube, LatLong};
 use relight::lighting::CubeLight;
-use relight::{render_direct, BasisSet, Image, NoProgress, Plan, Precision, Scene};
+use relight::{BasisSet, Image, NoProgress, Plan, Precision, Scene};
 use std::path::{Path, PathBuf};
 
 /// A fresh folder for this test's maps and files.
@@ -462,13 +462,7 @@ fn converges_to_direct_as_the_cube_grows() {
         scene_in(&text, &dir)
     };
     let reference_scene = scene(4, 1024);
-    let reference = render_direct(
-        &reference_scene,
-        &Plan::new(&reference_scene),
-        &reference_scene.rig(),
-        &NoProgress,
-    )
-    .unwrap();
+    let reference = direct(&reference_scene);
     let mut errors = Vec::new();
     for n in [2, 4, 8, 16] {
         let basis = basis(&scene(n, 16));

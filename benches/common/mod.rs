@@ -1,8 +1,10 @@
-//! The scene the environment and material benches share: two spheres of material `m` on a
-//! Lambertian floor under the city map (`scenes/env/city.exr`, shadowed), seen from the front.
+//! What the environment, material and wavelet benches share: two spheres of material `m` on a
+//! Lambertian floor under the city map (`scenes/env/city.exr`, shadowed), seen from the front;
+//! the pixels that see a surface and the relative RMSE over them; a timer.
 #![allow(dead_code)] // each bench binary uses its own subset
 
-use relight::Scene;
+use relight::{BasisSet, Image, Scene};
+use std::time::Instant;
 
 /// The scene with `render` as the `[render]` table's body, `material` defining material "m",
 /// `extra` appended (lights, ambient) and `window` the environment's ringing window.
@@ -54,4 +56,38 @@ window = "{window}"
     );
     let base = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes");
     Scene::from_toml(&text, "bench.toml", base).expect("bench scene")
+}
+
+/// Relative RMSE of `image` against `reference` over the pixels where `surface` holds.
+pub fn relative_rmse(image: &Image, reference: &Image, surface: &[bool]) -> f64 {
+    let (mut num, mut den) = (0.0, 0.0);
+    for (i, (a, b)) in image
+        .as_slice()
+        .chunks_exact(3)
+        .zip(reference.as_slice().chunks_exact(3))
+        .enumerate()
+    {
+        if surface[i] {
+            for c in 0..3 {
+                num += ((a[c] - b[c]) as f64).powi(2);
+                den += (b[c] as f64).powi(2);
+            }
+        }
+    }
+    (num / den).sqrt()
+}
+
+/// `f()` and the seconds it took.
+pub fn time<T>(f: impl FnOnce() -> T) -> (T, f64) {
+    let start = Instant::now();
+    let out = f();
+    (out, start.elapsed().as_secs_f64())
+}
+
+/// The pixels of an environment basis whose camera samples all hit a surface (no direction
+/// term).
+pub fn surface_pixels(basis: &BasisSet) -> Vec<bool> {
+    let background = basis.background.as_ref().expect("an environment basis");
+    let throughput = background.throughput.as_slice().expect("standard layout");
+    throughput.chunks_exact(3).map(|t| t[0] == 0.0).collect()
 }

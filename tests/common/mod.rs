@@ -129,6 +129,11 @@ pub fn scene(text: &str) -> Scene {
     scene_in(text, std::path::Path::new("."))
 }
 
+/// `direct`'s image of the scene's own lighting.
+pub fn direct(scene: &Scene) -> relight::Image {
+    relight::render_direct(scene, &Plan::new(scene), &scene.rig(), &NoProgress).unwrap()
+}
+
 pub fn basis(scene: &Scene) -> BasisSet {
     render_basis(scene, &Plan::new(scene), &NoProgress).unwrap()
 }
