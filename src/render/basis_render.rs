@@ -250,10 +250,10 @@ impl<'a> TermRenderer<'a> {
                 .as_ref()
                 .filter(|e| e.wavelet.is_none())
                 .map(ShTransfer::new),
-            cube: plan.environment.as_ref().and_then(|e| {
-                e.wavelet
-                    .map(|w| CubeTransfer::new(w, e.shadows, scene.render.spp))
-            }),
+            cube: plan
+                .environment
+                .as_ref()
+                .and_then(|e| e.wavelet.map(|w| CubeTransfer::new(w, e.shadows))),
             shifts: plan.shifts,
             sources: plan.source_terms(),
         }
@@ -340,7 +340,7 @@ impl<'a> TermRenderer<'a> {
                     }
                 }
                 self.sh_vertex(pixel, id, (hit, material), wo, throughput, depth);
-                if let Some(cube) = self.cube.as_ref().filter(|c| id.index < c.samples) {
+                if let Some(cube) = self.cube.as_ref().filter(|c| id.index < c.settings.samples) {
                     self.context.estimate_cube(
                         cube,
                         hit,
@@ -374,7 +374,7 @@ impl<'a> TermRenderer<'a> {
         if let Some(cube) = &self.cube {
             // Relit by the average of the texel it escapes through; every sample escapes, the
             // sums are divided by the transport's samples: weighted by their share.
-            let share = cube.samples as f32 / self.context.scene.render.spp as f32;
+            let share = cube.settings.samples as f32 / self.context.scene.render.spp as f32;
             add(
                 &mut pixel.transport[cube.bin(direction)],
                 throughput.shifts[0] * share,
@@ -459,7 +459,7 @@ impl<'a> TermRenderer<'a> {
         }
         if let Some(cube) = &self.cube {
             let slots = &mut out[self.layout.wavelet_offset()..];
-            let samples = cube.samples as f64;
+            let samples = cube.settings.samples as f64;
             write_slots(
                 &mut pixel.transport,
                 samples,

@@ -15,9 +15,9 @@ use glam::Vec3;
 
 /// What the wavelet transport estimator needs, prepared once per render.
 pub(super) struct CubeTransfer {
+    /// The knobs; `settings.samples` (at most the render's spp, as the plan has it) of each
+    /// pixel's camera samples, the first ones, estimate the transport.
     pub settings: WaveletSettings,
-    /// The camera samples per pixel that estimate the transport: the first `samples`.
-    pub samples: u32,
     cube: Cube,
     shadows: bool,
     /// Each texel's centre, and the sine of the largest angle from a texel's centre to its
@@ -33,8 +33,8 @@ pub(super) fn slot_floats(settings: &WaveletSettings) -> usize {
 }
 
 impl CubeTransfer {
-    /// The transfer of `settings` for a render of `spp` samples per pixel.
-    pub fn new(settings: WaveletSettings, shadows: bool, spp: u32) -> Self {
+    /// The transfer of the plan's `settings`.
+    pub fn new(settings: WaveletSettings, shadows: bool) -> Self {
         let cube = settings.cube();
         let centres: Vec<Vec3> = (0..cube.texels())
             .map(|k| cube.centre(cube.texel(k)))
@@ -53,7 +53,6 @@ impl CubeTransfer {
         let reach = (angle * 1.01).sin() as f32;
         CubeTransfer {
             settings,
-            samples: settings.samples.min(spp),
             cube,
             shadows,
             centres,
