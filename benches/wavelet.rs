@@ -8,8 +8,9 @@
 //!
 //! The wavelet basis is rendered once per cube size with a loose cut and then cut again
 //! (`WaveletTransport::cut`) to each threshold, as a render with that threshold would store.
-//! Run with `cargo bench --bench wavelet`; `WAVELET_BENCH_QUICK=1` renders at 160×120 with a
-//! 256-spp reference (a minute or two).
+//! Run with `cargo bench --bench wavelet` (about 30 minutes); `WAVELET_BENCH_QUICK=1` renders at
+//! 160×120 (a few minutes); `WAVELET_BENCH_BASIS=FILE` only times the rotated relight of a
+//! stored basis (`relight render scenes/city_wavelet.toml -o FILE`).
 
 mod common;
 
@@ -60,6 +61,18 @@ fn relight_ms(basis: &BasisSet, precision: Precision) -> f64 {
 }
 
 fn main() {
+    if let Ok(file) = std::env::var("WAVELET_BENCH_BASIS") {
+        let basis = BasisSet::load(std::path::Path::new(&file)).expect("a basis file");
+        let w = basis.wavelet.as_ref().expect("a wavelet basis");
+        let pixels = (basis.meta.width * basis.meta.height) as f64;
+        println!(
+            "{file}: {:.0} coefficients per pixel; relight under the map rotated 37°: {:.2} ms (f32), {:.2} ms (f16)",
+            w.len() as f64 / pixels,
+            relight_ms(&basis, Precision::F32),
+            relight_ms(&basis, Precision::F16)
+        );
+        return;
+    }
     let quick = std::env::var("WAVELET_BENCH_QUICK").is_ok();
     let (size, reference_spp) = if quick {
         ((160, 120), 2048)

@@ -215,12 +215,11 @@ impl WaveletTransport {
     /// `out[p] += Σ_{k ∈ row p} value_k ⊙ light[index_k]` for every pixel (`out` interleaved
     /// RGB, `width` pixels per row; `light` the Haar coefficients, RGB and a 4th lane that is
     /// not read), image rows in parallel, from `entries` (this transport's own, or packed).
-    /// Each pixel's sum is f32 `mul` then `add` in four interleaved partial sums (f16 values
-    /// widened exactly, eight bytes read per entry, F16C on x86-64 where present, the same
-    /// operations elsewhere), added to `out` once: scaling `light` by 2ᵏ scales it exactly,
-    /// and its error against the exact sum is at most γ_n · Σ|v·l| for a row of n entries
-    /// (γ_n = n·u/(1 − n·u), u = 2⁻²⁴; any order of n − 1 additions is within it). No
-    /// allocation.
+    /// Each pixel's sum is f32 `mul` then `add` in entry order (f16 values widened exactly,
+    /// eight bytes read per entry, F16C on x86-64 where present, the same operations
+    /// elsewhere), added to `out` once: scaling `light` by 2ᵏ scales it exactly, and its error
+    /// against the exact sum is at most γ_n · Σ|v·l| for a row of n entries
+    /// (γ_n = n·u/(1 − n·u), u = 2⁻²⁴). No allocation.
     pub fn add_into(&self, entries: Entries, light: &[[f32; 4]], width: usize, out: &mut [f32]) {
         let count = match entries {
             Entries::F32(e) => e.len(),
@@ -252,35 +251,22 @@ impl WaveletTransport {
     }
 }
 
-/// Independent partial sums per row: entry k goes to sum k mod 4, so that four additions are
-/// in flight rather than one chain (the loop was bound by the adder's latency); the partial
-/// sums are added as (s₀ + s₁) + (s₂ + s₃). A fixed order: the f32, f16 and F16C paths give
-/// the same bits for the same values.
-const LANES: usize = 4;
-
-/// One row's sum from f32 records.
+/// One row's sum from f32 records, in entry order.
 #[inline]
 fn row_f32(entries: &[[f32; 4]], light: &[[f32; 4]]) -> [f32; 3] {
-    let mut sums = [[0.0f32; 3]; LANES];
-    for group in entries.chunks(LANES) {
-        for (sum, e) in sums.iter_mut().zip(group) {
-            let l = light[index(e) as usize];
-            for c in 0..3 {
-                sum[c] += e[c] * l[c];
-            }
+    let mut sum = [0.0f32; 3];
+    for e in entries {
+        let l = light[index(e) as usize];
+        for c in 0..3 {
+            sum[c] += e[c] * l[c];
         }
     }
-    combine(sums)
+    sum
 }
 
-/// `(s₀ + s₁) + (s₂ + s₃)` per channel.
-#[inline]
-fn combine(s: [[f32; 3]; LANES]) -> [f32; 3] {
-    [0, 1, 2].map(|c| (s[0][c] + s[1][c]) + (s[2][c] + s[3][c]))
-}
-
-/// One row's sum from f16 records: F16C (four halves widened by one instruction) where the
-/// CPU has it, else the same products and sums after widening each half.
+/// One row's sum from f16 records, in entry order: F16C (four halves widened by one
+/// instruction) where the CPU has it, else the same products and sums after widening each
+/// half (the same bits either way).
 #[inline]
 fn row_f16(entries: &[[u16; 4]], light: &[[f32; 4]]) -> [f32; 3] {
     #[cfg(target_arch = "x86_64")]
@@ -290,38 +276,30 @@ fn row_f16(entries: &[[u16; 4]], light: &[[f32; 4]]) -> [f32; 3] {
             return unsafe { row_f16c(entries, light) };
         }
     }
-    let mut sums = [[0.0f32; 3]; LANES];
-    for group in entries.chunks(LANES) {
-        for (sum, e) in sums.iter_mut().zip(group) {
-            let l = light[e[3] as usize];
-            for c in 0..3 {
-                sum[c] += f16::from_bits(e[c]).to_f32() * l[c];
-            }
+    let mut sum = [0.0f32; 3];
+    for e in entries {
+        let l = light[e[3] as usize];
+        for c in 0..3 {
+            sum[c] += f16::from_bits(e[c]).to_f32() * l[c];
         }
     }
-    combine(sums)
+    sum
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "f16c")]
 unsafe fn row_f16c(entries: &[[u16; 4]], light: &[[f32; 4]]) -> [f32; 3] {
     use std::arch::x86_64::*;
-    let mut acc = [_mm_setzero_ps(); LANES];
-    for group in entries.chunks(LANES) {
-        for (a, e) in acc.iter_mut().zip(group) {
-            // The 4th half is the index's bits: widened and multiplied into a lane never read.
-            let v = _mm_cvtph_ps(_mm_loadl_epi64(e.as_ptr() as *const __m128i));
-            let l = _mm_loadu_ps(light[e[3] as usize].as_ptr());
-            *a = _mm_add_ps(*a, _mm_mul_ps(v, l));
-        }
+    let mut acc = _mm_setzero_ps();
+    for e in entries {
+        // The 4th half is the index's bits: widened and multiplied into a lane never read.
+        let v = _mm_cvtph_ps(_mm_loadl_epi64(e.as_ptr() as *const __m128i));
+        let l = _mm_loadu_ps(light[e[3] as usize].as_ptr());
+        acc = _mm_add_ps(acc, _mm_mul_ps(v, l));
     }
-    let mut sums = [[0.0f32; 3]; LANES];
-    for (s, a) in sums.iter_mut().zip(acc) {
-        let mut lanes = [0.0f32; 4];
-        _mm_storeu_ps(lanes.as_mut_ptr(), a);
-        *s = [lanes[0], lanes[1], lanes[2]];
-    }
-    combine(sums)
+    let mut lanes = [0.0f32; 4];
+    _mm_storeu_ps(lanes.as_mut_ptr(), acc);
+    [lanes[0], lanes[1], lanes[2]]
 }
 
 #[cfg(test)]
@@ -385,17 +363,15 @@ mod tests {
                     [h[0], h[1], h[2], index(e) as u16]
                 })
                 .collect();
-            let mut portable = [[0.0f32; 3]; LANES];
-            for group in half.chunks(LANES) {
-                for (s, e) in portable.iter_mut().zip(group) {
-                    for c in 0..3 {
-                        s[c] += f16::from_bits(e[c]).to_f32() * light[e[3] as usize][c];
-                    }
+            let mut portable = [0.0f32; 3];
+            for e in &half {
+                for c in 0..3 {
+                    portable[c] += f16::from_bits(e[c]).to_f32() * light[e[3] as usize][c];
                 }
             }
             assert_eq!(
                 row_f16(&half, &light).map(f32::to_bits),
-                combine(portable).map(f32::to_bits)
+                portable.map(f32::to_bits)
             );
         }
     }
