@@ -65,11 +65,20 @@ fn main() {
         let basis = BasisSet::load(std::path::Path::new(&file)).expect("a basis file");
         let w = basis.wavelet.as_ref().expect("a wavelet basis");
         let pixels = (basis.meta.width * basis.meta.height) as f64;
+        // What the f16 records add: the relit image against the f32 one, over every pixel.
+        let image = |precision| {
+            let mut out = Image::new(basis.meta.width, basis.meta.height);
+            let relighter = Relighter::new(&basis, precision).unwrap();
+            relighter.relight_rig_into(&basis.rig, &mut out).unwrap();
+            out
+        };
+        let every = vec![true; pixels as usize];
         println!(
-            "{file}: {:.0} coefficients per pixel; relight under the map rotated 37°: {:.2} ms (f32), {:.2} ms (f16)",
+            "{file}: {:.0} coefficients per pixel; relight under the map rotated 37°: {:.2} ms (f32), {:.2} ms (f16); f16 against f32: relative RMSE {:.2e}",
             w.len() as f64 / pixels,
             relight_ms(&basis, Precision::F32),
-            relight_ms(&basis, Precision::F16)
+            relight_ms(&basis, Precision::F16),
+            relative_rmse(&image(Precision::F16), &image(Precision::F32), &every)
         );
         return;
     }
