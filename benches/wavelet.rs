@@ -164,7 +164,7 @@ fn main() {
                     "| wavelet | N = {n}, threshold {threshold}, ≤ {kept} kept, {samples} samples: {:.0} per pixel | {:.4} | {:.1} | {t_render:.1} | {:.2} | {:.2} |",
                     w.len() as f64 / pixels as f64,
                     relative_rmse(&image, &reference, &surface),
-                    w.bytes() as f64 / (1 << 20) as f64,
+                    w.bytes(relight::Precision::F32) as f64 / (1 << 20) as f64,
                     relight_ms(&basis, Precision::F32),
                     relight_ms(&basis, Precision::F16),
                 );

@@ -91,7 +91,7 @@ fn mean_std(values: &[f64]) -> (f64, f64) {
 #[test]
 fn white_furnace() {
     let dir = folder("furnace");
-    write_map(&dir, "white.exr", &LatLong::constant(64, 32, Vec3::ONE));
+    write_map(&dir, "white.exr", &LatLong::constant(256, 128, Vec3::ONE));
     let scene = sphere_scene(&dir, 24, 18, 16, &wavelet_env("white.exr", "cube_size = 8"));
     let basis = basis(&scene);
     let relit = relit_texels(&basis, &vec![[1.0; 3]; 6 * 64]);
@@ -104,19 +104,41 @@ fn white_furnace() {
         (mean - 1.0).abs() < 4.0 * std / (values.len() as f64).sqrt() + 1e-6,
         "mean {mean} ± {std}"
     );
-    // Channels alike, and the map's own path (splat, Haar, relight) gives the same furnace
-    // to the splat's placement error: a constant map's texel averages are 1 to within the
-    // share of a cube texel whose sub-texels land next door (about one map texel's rim).
+    // Through the map (splat, Haar, relight) a constant map's texel averages are 1 only to
+    // within where the splat puts each map texel's power: pixel p differs from the unit light
+    // by Σ_t T_t (L̄_t − 1) (T the row back in texels, L̄ the splat's averages), so by at most
+    // Σ_t |T_t| |L̄_t − 1| (the triangle inequality), plus f32 rounding (1e-5 of a value ≤ 1).
     let image = basis.relight_rig(&basis.rig).unwrap();
-    let through_map: Vec<f64> = pixels
-        .iter()
-        .map(|&p| image.as_slice()[3 * p] as f64)
-        .collect();
-    let (mean_map, _) = mean_std(&through_map);
-    assert!(
-        (mean_map - mean).abs() < 0.01,
-        "through the map {mean_map}, unit light {mean}"
+    let cube = Cube::new(8);
+    let mut averages = vec![Vec3::ZERO; cube.texels()];
+    let map = basis.rig.environment.as_ref().unwrap().map.clone().unwrap();
+    relight::environment::MapSplat::new(map.width, map.height, cube).splat_into(
+        &map,
+        glam::Mat3::IDENTITY,
+        &mut Vec::new(),
+        &mut averages,
     );
+    let w = basis.wavelet.as_ref().unwrap();
+    for &p in &pixels {
+        let mut row = vec![[0.0f64; 3]; cube.texels()];
+        for e in &w.entries[w.row(p)] {
+            row[relight::basis::index(e) as usize] = [0, 1, 2].map(|c| e[c] as f64);
+        }
+        haar::inverse(&mut row, 8, &mut Vec::new());
+        for c in 0..3 {
+            let bound: f64 = row
+                .iter()
+                .zip(&averages)
+                .map(|(t, l)| t[c].abs() * (l[c] as f64 - 1.0).abs())
+                .sum::<f64>()
+                + 1e-5;
+            let diff = (image.as_slice()[3 * p + c] - relit[3 * p + c]).abs() as f64;
+            assert!(
+                diff <= bound,
+                "pixel {p} channel {c}: through the map {diff} > {bound}"
+            );
+        }
+    }
 }
 
 /// The solid-angle integral `∫ ω dω` over the spherical polygon with unit vertices `v`
@@ -275,10 +297,7 @@ fn a_linear_sky_under_any_rotation() {
 /// the basis without its wavelet transport and direction term, bit for bit.
 #[test]
 fn scaling_is_exact_and_disabling_omits() {
-    let dir = folder("scale");
-    write_map(&dir, "sky.exr", &sunny_sky(128, 64));
-    let text = two_spheres(20, 15, 4) + &wavelet_env("sky.exr", "cube_size = 8");
-    let basis = basis(&scene_in(&text, &dir));
+    let basis = sunny_basis("scale");
     let bits = |image: &Image| {
         image
             .as_slice()
@@ -328,6 +347,15 @@ fn sunny_sky(w: usize, h: usize) -> LatLong {
     })
 }
 
+/// Two spheres (and two lights) under `sunny_sky(128, 64)` in the wavelet basis on a 6×8×8
+/// cube, 20×15 at 4 spp, the map written in this test's folder `name`.
+fn sunny_basis(name: &str) -> BasisSet {
+    let dir = folder(name);
+    write_map(&dir, "sky.exr", &sunny_sky(128, 64));
+    let text = two_spheres(20, 15, 4) + &wavelet_env("sky.exr", "cube_size = 8");
+    basis(&scene_in(&text, &dir))
+}
+
 /// Two maps superpose: relit(A + B) − relit(A) − relit(B) is within the rounding bound. The
 /// splat sums in f64 and rounds each texel average once, the Haar transform runs in f64 and
 /// rounds each coefficient once: a light coefficient of A + B is the sum of A's and B's to
@@ -336,7 +364,6 @@ fn sunny_sky(w: usize, h: usize) -> LatLong {
 /// pixel the difference is at most (3γ_n + 3u) Σ_k |v_k| (|a_k| + |b_k|), γ_n = n·u/(1 − n·u).
 #[test]
 fn two_maps_superpose_within_the_rounding_bound() {
-    let dir = folder("superpose");
     let (a, b) = (
         sunny_sky(128, 64),
         LatLong::from_fn(128, 64, |d| {
@@ -347,9 +374,7 @@ fn two_maps_superpose_within_the_rounding_bound() {
         data: a.data.iter().zip(&b.data).map(|(x, y)| *x + *y).collect(),
         ..a.clone()
     };
-    write_map(&dir, "a.exr", &a);
-    let text = two_spheres(20, 15, 4) + &wavelet_env("a.exr", "cube_size = 8");
-    let basis = basis(&scene_in(&text, &dir));
+    let basis = sunny_basis("superpose");
     let w = basis.wavelet.as_ref().unwrap();
     let cube = w.settings.cube();
     let light = |map: &LatLong| {
@@ -398,7 +423,6 @@ fn two_maps_superpose_within_the_rounding_bound() {
 /// the map turned by whole texels (columns moved by a quarter of the width), with no rotation.
 #[test]
 fn a_quarter_turn_is_the_turned_map_exactly() {
-    let dir = folder("quarter");
     let map = sunny_sky(128, 64);
     // Radiance from R·ω is the map's from ω: the turned map's texel i holds texel i + W/4
     // (R takes +z to +x, a quarter of the width).
@@ -411,10 +435,7 @@ fn a_quarter_turn_is_the_turned_map_exactly() {
             .collect(),
         ..map.clone()
     };
-    write_map(&dir, "sky.exr", &map);
-    write_map(&dir, "turned.exr", &turned);
-    let text = two_spheres(20, 15, 4) + &wavelet_env("sky.exr", "cube_size = 8");
-    let basis = basis(&scene_in(&text, &dir));
+    let basis = sunny_basis("quarter");
     let quarter = Mat3::from_rotation_y(std::f32::consts::FRAC_PI_2);
     let relit = |map: &LatLong, rotation: Mat3| {
         let mut rig = basis.rig.clone();
@@ -659,10 +680,8 @@ fn the_memory_bound_is_stated_and_enforced() {
 /// terms keeps the transport as it is.
 #[test]
 fn sweeps_and_compression_keep_the_transport() {
+    let basis = sunny_basis("sweep");
     let dir = folder("sweep");
-    write_map(&dir, "sky.exr", &sunny_sky(128, 64));
-    let text = two_spheres(20, 15, 4) + &wavelet_env("sky.exr", "cube_size = 8");
-    let basis = basis(&scene_in(&text, &dir));
     let relighter = relight::relight::Relighter::new(&basis, Precision::F32).unwrap();
     let sweep = relight::lighting::Sweep {
         parameter: relight::lighting::SweepParameter::EnvironmentRotation { axis: Vec3::Y },

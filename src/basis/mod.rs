@@ -21,7 +21,7 @@ pub use file::{
 pub use kernel::{relight_into, BasisValue};
 pub use merge::Merger;
 pub use shard::{Shard, MAX_SHARDS, TILE};
-pub use wavelet::{entry, index, select, Entries, WaveletTransport};
+pub use wavelet::{entry, index, select_largest, Entries, WaveletTransport};
 
 use crate::error::{Error, Result};
 use crate::image::Image;
@@ -190,6 +190,17 @@ impl BasisSet {
     /// Compresses the basis to fewer component images (see [`compress()`]).
     pub fn compress(&self, rank: Rank) -> Result<BasisSet> {
         compress(self, rank)
+    }
+
+    /// Bytes a relight in `precision` reads: the stored images (4 or 2 bytes per value) and
+    /// the wavelet transport's records ([`WaveletTransport::bytes`]).
+    pub fn bytes(&self, precision: Precision) -> u64 {
+        let value = match precision {
+            Precision::F32 => 4,
+            Precision::F16 => 2,
+        };
+        let wavelet = self.wavelet.as_ref().map_or(0, |w| w.bytes(precision));
+        (self.data.len() * value + wavelet) as u64
     }
 
     /// The layer names, in term order.

@@ -5,17 +5,31 @@
 //! product with the lighting's own Haar coefficients ([`crate::lighting::CubeLight`]): a sparse
 //! matrix times a dense vector, linear in the lighting.
 
+use super::Precision;
 use crate::environment::WaveletSettings;
 use crate::error::{Error, Result};
 use half::f16;
 use rayon::prelude::*;
 
-/// The cut of one row: `order` holds its nonzero coefficients as (energy, index); what stays
-/// is the `kept` largest by energy (ties by index), less the smallest of them while everything
-/// left out holds at most `threshold²` of the row's energy, in ascending index order. So the
-/// relit error of the row is at most `threshold · |row| · |light|` (Cauchy–Schwarz), or what
-/// the cap `kept` leaves out.
-pub fn select(order: &mut Vec<(f64, u32)>, threshold: f32, kept: usize) {
+/// The cut of one row of `coefficients` (key, RGB value; keys ascending): into `order` (its
+/// buffer, reused) go the keys of the `kept` largest by energy, the squared norm over RGB
+/// (ties by key), less the smallest of them while everything left out holds at most
+/// `threshold²` of the row's energy, as (energy, key) in ascending key order. So the relit
+/// error of the row is at most `threshold · |row| · |light|` (Cauchy–Schwarz), or what the
+/// cap `kept` leaves out.
+pub fn select_largest(
+    coefficients: impl IntoIterator<Item = (u32, [f64; 3])>,
+    threshold: f32,
+    kept: usize,
+    order: &mut Vec<(f64, u32)>,
+) {
+    order.clear();
+    for (key, v) in coefficients {
+        let e = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+        if e > 0.0 {
+            order.push((e, key));
+        }
+    }
     let energy: f64 = order.iter().map(|(e, _)| e).sum();
     let by_energy = |a: &(f64, u32), b: &(f64, u32)| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1));
     if order.len() > kept {
@@ -82,9 +96,14 @@ impl WaveletTransport {
         self.entries.is_empty()
     }
 
-    /// Bytes held in memory: 8 per row offset, 16 per entry.
-    pub fn bytes(&self) -> usize {
-        self.rows.len() * 8 + self.entries.len() * 16
+    /// Bytes a relight in `precision` reads: 8 per row offset, and 16 per entry in f32 (the
+    /// records held in memory) or 8 in f16 ([`pack_f16`](Self::pack_f16)).
+    pub fn bytes(&self, precision: Precision) -> usize {
+        let record = match precision {
+            Precision::F32 => 16,
+            Precision::F16 => 8,
+        };
+        self.rows.len() * 8 + self.entries.len() * record
     }
 
     /// Checks the structure: `pixels + 1` ascending offsets ending at the entry count, indices
@@ -132,7 +151,7 @@ impl WaveletTransport {
         Ok(())
     }
 
-    /// The transport cut again, to `threshold` and `kept` ([`select`] on each stored row): what
+    /// The transport cut again, to `threshold` and `kept` ([`select_largest`] on each stored row): what
     /// a render with those settings would have stored, when this one's cut was looser.
     pub fn cut(&self, threshold: f32, kept: usize) -> WaveletTransport {
         let pixels = self.rows.len() - 1;
@@ -148,16 +167,11 @@ impl WaveletTransport {
         out.rows.push(0);
         let mut order = Vec::new();
         for p in 0..pixels {
-            let range = self.row(p);
-            order.clear();
-            for k in range {
-                let v = [0, 1, 2].map(|c| self.entries[k][c] as f64);
-                let e = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-                if e > 0.0 {
-                    order.push((e, k as u32));
-                }
-            }
-            select(&mut order, threshold, kept);
+            // Keyed by position: a row's positions ascend with its indices.
+            let row = self
+                .row(p)
+                .map(|k| (k as u32, [0, 1, 2].map(|c| self.entries[k][c] as f64)));
+            select_largest(row, threshold, kept, &mut order);
             out.entries
                 .extend(order.iter().map(|&(_, k)| self.entries[k as usize]));
             out.rows.push(out.entries.len() as u64);

@@ -67,7 +67,7 @@ pub fn run(path: &Path) -> Result<()> {
             w.len() as f64 / pixels,
             s.threshold,
             s.kept,
-            relight::io::size(w.bytes() as u128)
+            relight::io::size(w.bytes(relight::Precision::F32) as u128)
         );
     }
     if let Some(line) = fluorescence_line(&basis) {

@@ -197,27 +197,28 @@ impl Cube {
         (d, e * e * inverse * inverse * inverse)
     }
 
-    /// The cube-map symmetry that `rotation` is, if it is one to within 1e-6 per entry: the
-    /// texel permutation `p` with `(rotated)[k] = (unrotated)[p[k]]` for radiance arriving
-    /// from `rotation · ω` when the map sends it from ω (the 24 rotations that map the cube
-    /// onto itself permute its texels exactly).
-    pub fn symmetry(&self, rotation: Mat3) -> Option<Vec<u32>> {
+    /// Whether `rotation` is a cube-map symmetry to within 1e-6 per entry, and if so its texel
+    /// permutation into `permutation`: `(rotated)[k] = (unrotated)[permutation[k]]` for
+    /// radiance arriving from `rotation · ω` when the map sends it from ω (the 24 rotations
+    /// that map the cube onto itself permute its texels exactly). The buffer is reused.
+    pub fn symmetry_into(&self, rotation: Mat3, permutation: &mut Vec<u32>) -> bool {
         let m = rotation.to_cols_array();
         if m.iter()
             .any(|v| v.abs() > 1e-6 && (v.abs() - 1.0).abs() > 1e-6)
         {
-            return None;
+            return false;
         }
         let snapped = Mat3::from_cols_array(&m.map(|v| v.round()));
         if (snapped.determinant() - 1.0).abs() > 1e-6 {
-            return None;
+            return false;
         }
         let inverse = snapped.transpose();
-        Some(
+        permutation.clear();
+        permutation.extend(
             (0..self.texels())
-                .map(|k| self.index(self.texel_of(inverse * self.centre(self.texel(k)))) as u32)
-                .collect(),
-        )
+                .map(|k| self.index(self.texel_of(inverse * self.centre(self.texel(k)))) as u32),
+        );
+        true
     }
 }
 
@@ -254,21 +255,9 @@ impl MapSplat {
         let sub = (16 * size).div_ceil(width).clamp(1, 8);
         let (w, h) = (width * sub, height * sub);
         let directions = (0..h)
-            .flat_map(|j| {
-                (0..w).map(move |i| {
-                    super::direction_of((i as f64 + 0.5) / w as f64, (j as f64 + 0.5) / h as f64)
-                })
-            })
+            .flat_map(|j| (0..w).map(move |i| LatLong::texel_direction(w, h, i, j)))
             .collect();
-        let row_solid_angles = (0..h)
-            .map(|j| {
-                let (top, bottom) = (
-                    std::f64::consts::PI * j as f64 / h as f64,
-                    std::f64::consts::PI * (j + 1) as f64 / h as f64,
-                );
-                2.0 * std::f64::consts::PI / w as f64 * (top.cos() - bottom.cos())
-            })
-            .collect();
+        let row_solid_angles = (0..h).map(|j| LatLong::row_solid_angle(w, h, j)).collect();
         MapSplat {
             width,
             height,
@@ -414,9 +403,11 @@ mod tests {
     fn cube_rotations_permute_texels() {
         let cube = Cube::new(4);
         let r = Mat3::from_axis_angle(Vec3::Y, std::f32::consts::FRAC_PI_2);
-        let p = cube
-            .symmetry(r)
-            .expect("90° about y maps the cube onto itself");
+        let mut p = Vec::new();
+        assert!(
+            cube.symmetry_into(r, &mut p),
+            "90° about y maps the cube onto itself"
+        );
         let mut seen = p.clone();
         seen.sort();
         assert!(
@@ -428,15 +419,10 @@ mod tests {
             assert!((moved - cube.centre(cube.texel(k))).length() < 1e-5);
         }
         let r = Mat3::from_axis_angle(Vec3::ONE.normalize(), 120f32.to_radians());
-        assert!(cube.symmetry(r).is_some(), "120° about the diagonal");
-        assert!(cube
-            .symmetry(Mat3::from_rotation_y(10f32.to_radians()))
-            .is_none());
-        assert!(
-            cube.symmetry(Mat3::from_diagonal(Vec3::new(-1.0, 1.0, 1.0)))
-                .is_none(),
-            "a mirror"
-        );
+        assert!(cube.symmetry_into(r, &mut p), "120° about the diagonal");
+        assert!(!cube.symmetry_into(Mat3::from_rotation_y(10f32.to_radians()), &mut p));
+        let mirror = Mat3::from_diagonal(Vec3::new(-1.0, 1.0, 1.0));
+        assert!(!cube.symmetry_into(mirror, &mut p), "a mirror");
     }
 
     /// The splat keeps a map's power exactly (a constant, and a sun of one texel, whatever

@@ -101,11 +101,16 @@ impl LatLong {
     /// The exact solid angle of a texel in row `j`: Δφ · (cos θ_top − cos θ_bottom). The
     /// solid angles of all texels sum to 4π.
     pub fn texel_solid_angle(&self, j: usize) -> f64 {
+        Self::row_solid_angle(self.width, self.height, j)
+    }
+
+    /// [`texel_solid_angle`](Self::texel_solid_angle) of a `width × height` map, without one.
+    pub fn row_solid_angle(width: usize, height: usize, j: usize) -> f64 {
         let (top, bottom) = (
-            PI * j as f64 / self.height as f64,
-            PI * (j + 1) as f64 / self.height as f64,
+            PI * j as f64 / height as f64,
+            PI * (j + 1) as f64 / height as f64,
         );
-        2.0 * PI / self.width as f64 * (top.cos() - bottom.cos())
+        2.0 * PI / width as f64 * (top.cos() - bottom.cos())
     }
 
     /// The texel holding the radiance that arrives from unit direction `d` (nearest texel).
@@ -121,10 +126,13 @@ impl LatLong {
     /// counts by the part inside it): about `fraction` for a uniform map, near 1 for a sun.
     /// 0 for a black map.
     pub fn power_share(&self, fraction: f64) -> f64 {
+        let rows: Vec<f64> = (0..self.height)
+            .map(|j| self.texel_solid_angle(j))
+            .collect();
         let mut texels: Vec<(f64, f64)> = (0..self.data.len())
             .map(|k| {
-                let omega = self.texel_solid_angle(k / self.width);
-                (super::LUMINANCE.dot(self.data[k]) as f64, omega)
+                let luminance = super::LUMINANCE.dot(self.data[k]) as f64;
+                (luminance, rows[k / self.width])
             })
             .collect();
         let total: f64 = texels.iter().map(|(l, o)| l * o).sum();

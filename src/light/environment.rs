@@ -30,21 +30,23 @@ pub struct Environment {
     pub window: Window,
     /// `basis`: which basis carries its transport (SH terms, or the wavelet transport).
     pub basis: BasisChoice,
-    /// `cube_size`, `wavelet_threshold`, `wavelet_kept`: the wavelet basis's knobs (used when
-    /// the basis is, or `auto` picks, the wavelet basis).
+    /// `cube_size`, `wavelet_threshold`, `wavelet_kept`, `wavelet_samples`: the wavelet
+    /// basis's knobs (used when the basis is, or `auto` picks, the wavelet basis).
     pub wavelet: WaveletSettings,
 }
 
 /// `[environment] basis`: the basis of the environment's transport.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub enum BasisChoice {
     /// SH terms `sh.<l>.<m>` (the default).
     #[default]
     Sh,
     /// Haar wavelets on a cube map: all-frequency, for suns and windows.
     Wavelet,
-    /// The wavelet basis where the map's power is concentrated (a sun), else SH.
-    Auto,
+    /// The wavelet basis where the map's power is concentrated (a sun), else SH. `share`: the
+    /// share of the map's power in its brightest 0.1% of solid angle
+    /// ([`LatLong::power_share`], measured once when the scene is read); `None` for inline SH.
+    Auto { share: Option<f64> },
 }
 
 /// The names of the SH windows in scene, lighting and basis files.

@@ -17,6 +17,7 @@ pub struct CubeLight {
     bands: Vec<Vec<[f64; 3]>>,
     texels: Vec<Vec3>,
     unrotated: Vec<Vec3>,
+    permutation: Vec<u32>,
     wide: Vec<[f64; 3]>,
     scratch: Vec<[f64; 3]>,
 }
@@ -35,7 +36,6 @@ impl CubeLight {
         self.coefficients.resize(n, [0.0; 4]);
         if !env.enabled {
             self.coefficients.fill([0.0; 4]);
-            self.texels.clear();
             return;
         }
         let map = env.map.as_ref().expect("a wavelet basis lights from a map");
@@ -48,15 +48,14 @@ impl CubeLight {
         }
         let (_, splat) = self.splat.as_ref().expect("prepared above");
         self.texels.resize(n, Vec3::ZERO);
-        match cube.symmetry(env.rotation) {
-            Some(permutation) => {
-                self.unrotated.resize(n, Vec3::ZERO);
-                splat.splat_into(map, Mat3::IDENTITY, &mut self.bands, &mut self.unrotated);
-                for (t, &p) in self.texels.iter_mut().zip(&permutation) {
-                    *t = self.unrotated[p as usize];
-                }
+        if cube.symmetry_into(env.rotation, &mut self.permutation) {
+            self.unrotated.resize(n, Vec3::ZERO);
+            splat.splat_into(map, Mat3::IDENTITY, &mut self.bands, &mut self.unrotated);
+            for (t, &p) in self.texels.iter_mut().zip(&self.permutation) {
+                *t = self.unrotated[p as usize];
             }
-            None => splat.splat_into(map, env.rotation, &mut self.bands, &mut self.texels),
+        } else {
+            splat.splat_into(map, env.rotation, &mut self.bands, &mut self.texels);
         }
         let scale = env.scale as f64;
         self.wide.clear();
@@ -69,11 +68,5 @@ impl CubeLight {
         for (c, w) in self.coefficients.iter_mut().zip(&self.wide) {
             *c = [w[0] as f32, w[1] as f32, w[2] as f32, 0.0];
         }
-    }
-
-    /// Each texel's average radiance of the last [`compute`](Self::compute), before the scale
-    /// and the transform (empty when disabled).
-    pub fn texel_averages(&self) -> &[Vec3] {
-        &self.texels
     }
 }

@@ -54,13 +54,18 @@ pub enum Stream {
     WaveletTexel = 11,
 }
 
-/// The per-texel rotation (Cranley–Patterson) of the [`Stream::WaveletTexel`] sequence of
-/// pixel `pixel` at vertex `depth`: the same for every sample of the pixel, so each texel's
-/// points are the pixel's (0, 2)-sequence shifted, still stratified across the samples.
+/// The seed of the per-texel offsets ([`texel_offset`]) of pixel `pixel` at vertex `depth`.
 #[inline]
-pub fn texel_offset(seed: u64, pixel: u32, depth: u32, texel: u32) -> (f32, f32) {
-    let s = hash(pixel_seed(seed, pixel) ^ hash(Stream::WaveletTexel as u32 + (depth << 8)));
-    let t = hash(s ^ texel.wrapping_mul(0x9e37_79b9));
+pub fn texel_seed(seed: u64, pixel: u32, depth: u32) -> u32 {
+    hash(pixel_seed(seed, pixel) ^ hash(Stream::WaveletTexel as u32 + (depth << 8)))
+}
+
+/// The per-texel rotation (Cranley–Patterson) of the [`Stream::WaveletTexel`] sequence, from
+/// the pixel and vertex's [`texel_seed`]: the same for every sample of the pixel, so each
+/// texel's points are the pixel's (0, 2)-sequence shifted, still stratified across the samples.
+#[inline]
+pub fn texel_offset(texel_seed: u32, texel: u32) -> (f32, f32) {
+    let t = hash(texel_seed ^ texel.wrapping_mul(0x9e37_79b9));
     (unit_float(hash(t)), unit_float(hash(t ^ 0x68e3_1da4)))
 }
 

@@ -6,9 +6,9 @@
 
 use super::basis_render::Tile;
 use super::estimate::ShadeContext;
-use super::sampler::{stream_sample, texel_offset, Stream};
-use crate::basis::{entry, select, WaveletTransport};
-use crate::environment::{haar, Cube, WaveletSettings};
+use super::sampler::{stream_sample, texel_offset, texel_seed, Stream};
+use crate::basis::{entry, select_largest, WaveletTransport};
+use crate::environment::{haar, Cube, Texel, WaveletSettings};
 use crate::geometry::SurfaceHit;
 use crate::material::{Brdf, Frame, Material};
 use glam::Vec3;
@@ -27,7 +27,7 @@ pub(super) struct CubeTransfer {
 }
 
 /// Floats per pixel for the wavelet slots of `settings`: the count, then per kept coefficient
-/// its index (as f32 bits) and RGB value.
+/// its record `[r, g, b, index bits]` ([`entry`]).
 pub(super) fn slot_floats(settings: &WaveletSettings) -> usize {
     1 + 4 * settings.kept
 }
@@ -40,7 +40,7 @@ impl CubeTransfer {
             .map(|k| cube.centre(cube.texel(k)))
             .collect();
         // The largest centre-to-corner angle is that of a face's central texels.
-        let (s0, t0, e) = cube.corner(crate::environment::Texel {
+        let (s0, t0, e) = cube.corner(Texel {
             face: 0,
             i: cube.size / 2,
             j: cube.size / 2,
@@ -99,19 +99,23 @@ impl ShadeContext<'_> {
             Stream::WaveletTexel,
             depth,
         );
-        let cube = transfer.cube;
+        let (cube, n) = (transfer.cube, transfer.cube.size);
+        let seed = texel_seed(render.seed, pixel, depth);
         self.for_each_point(hit, wo, |point, weight| {
-            let n = point.shading_normal;
-            let frame = Frame::from_normal(n);
+            let normal = point.shading_normal;
+            let frame = Frame::from_normal(normal);
             let wo_local = frame.local_from_world(point.wo);
-            for (t, centre) in transfer.centres.iter().enumerate() {
-                if centre.dot(n) < -transfer.reach {
+            for (face, j, i) in
+                (0..6).flat_map(|f| (0..n).flat_map(move |j| (0..n).map(move |i| (f, j, i))))
+            {
+                let t = (face * n + j) * n + i;
+                if transfer.centres[t].dot(normal) < -transfer.reach {
                     continue;
                 }
-                let offset = texel_offset(render.seed, pixel, depth, t as u32);
+                let offset = texel_offset(seed, t as u32);
                 let u = (wrap(base.0 + offset.0), wrap(base.1 + offset.1));
-                let (wi, jacobian) = cube.sample(cube.texel(t), u);
-                let cos_theta = wi.dot(n);
+                let (wi, jacobian) = cube.sample(Texel { face, i, j }, u);
+                let cos_theta = wi.dot(normal);
                 if cos_theta <= 0.0 {
                     continue;
                 }
@@ -160,19 +164,12 @@ pub(super) fn write_slots(
         *s = s.map(|v| v / samples);
     }
     haar::forward(sums, settings.size, haar_scratch);
-    order.clear();
-    for (k, s) in sums.iter().enumerate() {
-        let e = s[0] * s[0] + s[1] * s[1] + s[2] * s[2];
-        if e > 0.0 {
-            order.push((e, k as u32));
-        }
-    }
-    select(order, settings.threshold, settings.kept);
+    let coefficients = sums.iter().enumerate().map(|(k, s)| (k as u32, *s));
+    select_largest(coefficients, settings.threshold, settings.kept, order);
     out.fill(0.0);
     out[0] = order.len() as f32;
     for (slot, &(_, k)) in out[1..].chunks_exact_mut(4).zip(order.iter()) {
-        let v = sums[k as usize];
-        slot.copy_from_slice(&[f32::from_bits(k), v[0] as f32, v[1] as f32, v[2] as f32]);
+        slot.copy_from_slice(&entry(k, sums[k as usize].map(|v| v as f32)));
     }
 }
 
@@ -202,8 +199,8 @@ pub(super) fn assemble_transport(
             let p = y * width + x;
             let start = rows[p] as usize;
             let slots = pixel[offset + 1..].chunks_exact(4).take(counts[p] as usize);
-            for (j, slot) in slots.enumerate() {
-                entries[start + j] = entry(slot[0].to_bits(), [slot[1], slot[2], slot[3]]);
+            for (record, slot) in entries[start..].iter_mut().zip(slots) {
+                record.copy_from_slice(slot);
             }
         }
     }

@@ -3,6 +3,7 @@
 
 use super::check::{present, Check};
 use super::raw::{RawEnvironment, RawRotation, Vec3Raw, S};
+use super::rig::AUTO_SOLID_ANGLE;
 use crate::environment::{load_map, Sky};
 use crate::environment::{WaveletSettings, MAX_CUBE_SIZE};
 use crate::error::Result;
@@ -58,7 +59,12 @@ impl Check<'_> {
         let choice = match b.get_ref().as_str() {
             "sh" => BasisChoice::Sh,
             "wavelet" => BasisChoice::Wavelet,
-            "auto" => BasisChoice::Auto,
+            "auto" => BasisChoice::Auto {
+                share: match source {
+                    EnvironmentSource::Map { map, .. } => Some(map.power_share(AUTO_SOLID_ANGLE)),
+                    EnvironmentSource::Sh(_) => None,
+                },
+            },
             other => {
                 return Err(self.error(
                     &b.span(),

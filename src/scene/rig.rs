@@ -3,7 +3,7 @@
 
 use super::{Scene, ShOrder};
 use crate::environment::WaveletSettings;
-use crate::light::{BasisChoice, EnvironmentSource, LightKind};
+use crate::light::{BasisChoice, LightKind};
 use crate::lighting::{AmbientSetting, EnvironmentSetting, LightSetting, LightType, Rig};
 use crate::material::{Brdf, LobeWidth};
 
@@ -74,14 +74,13 @@ impl Scene {
         let Some(env) = &self.environment else {
             return (None, "no environment".into());
         };
-        match (env.basis, &env.source) {
-            (BasisChoice::Sh, _) => (None, "basis = \"sh\"".into()),
-            (BasisChoice::Wavelet, _) => (Some(env.wavelet), "basis = \"wavelet\"".into()),
-            (BasisChoice::Auto, EnvironmentSource::Sh(_)) => {
+        match env.basis {
+            BasisChoice::Sh => (None, "basis = \"sh\"".into()),
+            BasisChoice::Wavelet => (Some(env.wavelet), "basis = \"wavelet\"".into()),
+            BasisChoice::Auto { share: None } => {
                 (None, "auto: inline SH coefficients are SH already".into())
             }
-            (BasisChoice::Auto, EnvironmentSource::Map { map, .. }) => {
-                let share = map.power_share(0.001);
+            BasisChoice::Auto { share: Some(share) } => {
                 let percent = 100.0 * share;
                 if share >= AUTO_WAVELET_SHARE {
                     (
@@ -121,6 +120,9 @@ impl Scene {
 /// The share of a map's power in its brightest 0.1% of solid angle from which `basis = "auto"`
 /// takes the wavelet basis.
 pub const AUTO_WAVELET_SHARE: f64 = 0.2;
+
+/// The fraction of the sphere's solid angle `basis = "auto"` measures the map's power in.
+pub const AUTO_SOLID_ANGLE: f64 = 0.001;
 
 /// The SH order a lobe needs, or `None` for a diffuse one. A Phong lobe of exponent n attenuates
 /// band l by about exp(−l²/2n): below 5% from l = ⌈√(2n ln 20)⌉ ≈ 2.45√n, kept in 2..=16.

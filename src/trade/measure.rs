@@ -56,8 +56,7 @@ impl Judge<'_> {
                 // A relighter keeps the wavelet light vector's buffers between relights.
                 let relighter = crate::relight::Relighter::new(&basis, Precision::F32)?;
                 relight_seconds = median_seconds(|| relighter.relight_rig_into(&rig, &mut image))?;
-                bytes = basis.data.len() as u64 * 4
-                    + basis.wavelet.as_ref().map_or(0, |w| w.bytes() as u64);
+                bytes = basis.bytes(Precision::F32);
             } else {
                 basis.relight_rig_into(&rig, &mut image)?;
             }
@@ -122,13 +121,6 @@ pub(super) fn mean_image(a: &Image, b: &Image) -> Image {
         *o = 0.5 * (*o + *v);
     }
     out
-}
-
-pub(super) fn precision_bytes(precision: Precision) -> u64 {
-    match precision {
-        Precision::F32 => 4,
-        Precision::F16 => 2,
-    }
 }
 
 /// Ranks measured for `k` terms: every rank up to 16, then powers of two, and `k`.

@@ -39,7 +39,7 @@ use crate::image::Image;
 use crate::relight::Relighter;
 use crate::render::{render_basis, render_direct, NoProgress, Plan};
 use crate::scene::{PixelSampler, Scene, ShOrder};
-use measure::{mean_image, median_seconds, precision_bytes, ranks, scaled, Judge};
+use measure::{mean_image, median_seconds, ranks, scaled, Judge};
 use std::time::Instant;
 
 /// What [`run`] measures.
@@ -365,8 +365,7 @@ fn precision_and_rank_rows(scene: &Scene, judge: &Judge) -> Result<Vec<TradeRow>
         let relighter = Relighter::new(&basis, precision)?;
         let mut image = new_image();
         let seconds = median_seconds(|| relighter.relight_rig_into(&rig, &mut image))?;
-        let bytes =
-            basis.data.len() as u64 * precision_bytes(precision) + wavelet_bytes(&basis, precision);
+        let bytes = basis.bytes(precision);
         rows.push(row(Knob::Precision, name.into(), seconds, bytes, &image));
     }
     if let Some(w) = &basis.wavelet {
@@ -378,7 +377,7 @@ fn precision_and_rank_rows(scene: &Scene, judge: &Judge) -> Result<Vec<TradeRow>
             let relighter = Relighter::new(&cut, Precision::F32)?;
             let mut image = new_image();
             let seconds = median_seconds(|| relighter.relight_rig_into(&rig, &mut image))?;
-            let bytes = cut.data.len() as u64 * 4 + wavelet_bytes(&cut, Precision::F32);
+            let bytes = cut.bytes(Precision::F32);
             rows.push(row(
                 Knob::WaveletThreshold,
                 threshold.to_string(),
@@ -394,23 +393,11 @@ fn precision_and_rank_rows(scene: &Scene, judge: &Judge) -> Result<Vec<TradeRow>
             let compressed = decomposition.compress(&basis, r)?;
             let mut image = new_image();
             let seconds = median_seconds(|| compressed.relight_rig_into(&rig, &mut image))?;
-            let bytes = compressed.data.len() as u64 * 4;
+            let bytes = compressed.bytes(Precision::F32);
             rows.push(row(Knob::Rank, r.to_string(), seconds, bytes, &image));
         }
     }
     Ok(rows)
-}
-
-/// The bytes a relight reads of a basis's wavelet transport: 16 per entry in f32, 8 in f16,
-/// and 8 per row offset.
-fn wavelet_bytes(basis: &BasisSet, precision: Precision) -> u64 {
-    basis.wavelet.as_ref().map_or(0, |w| {
-        let per_entry = match precision {
-            Precision::F32 => 16,
-            Precision::F16 => 8,
-        };
-        w.len() as u64 * per_entry + w.rows.len() as u64 * 8
-    })
 }
 
 /// The fitted convergence rates of the spp rows, on all and on smooth pixels, over the rows at

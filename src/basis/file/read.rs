@@ -207,24 +207,25 @@ fn check_declared_size(path: &Path) -> Result<()> {
     )
 }
 
+/// A part's name (empty for an unnamed part).
+fn part_name(part: &Part) -> String {
+    part.attributes
+        .layer_name
+        .as_ref()
+        .map(Text::to_string)
+        .unwrap_or_default()
+}
+
 /// The part named `name`.
 fn part_named<'a>(
     image: &'a Image<Layers<AnyChannels<FlatSamples>>>,
     name: &str,
 ) -> Option<&'a Part> {
-    image.layer_data.iter().find(|p| {
-        p.attributes
-            .layer_name
-            .as_ref()
-            .is_some_and(|n| n.to_string() == name)
-    })
+    image.layer_data.iter().find(|p| part_name(p) == name)
 }
 
 fn is_wavelet_part(part: &Part) -> bool {
-    part.attributes
-        .layer_name
-        .as_ref()
-        .is_some_and(|n| n.to_string().starts_with("wavelet."))
+    part_name(part).starts_with("wavelet.")
 }
 
 /// The wavelet transport from the parts `wavelet.rows` and `wavelet.entries` (see
@@ -321,10 +322,7 @@ fn read_wavelet(
 }
 
 fn is_map_part(part: &Part) -> bool {
-    part.attributes
-        .layer_name
-        .as_ref()
-        .is_some_and(|n| n.to_string() == "env.map")
+    part_name(part) == "env.map"
 }
 
 /// Every RGB layer of the file: a part's bare `R, G, B` channels form the layer named by the
@@ -334,12 +332,7 @@ fn named_layers(
 ) -> std::result::Result<Vec<NamedLayer<'_>>, String> {
     let mut layers: Vec<NamedLayer> = Vec::new();
     for part in image.layer_data.iter().filter(|p| !is_wavelet_part(p)) {
-        let part_name = part
-            .attributes
-            .layer_name
-            .as_ref()
-            .map(Text::to_string)
-            .unwrap_or_default();
+        let part_name = part_name(part);
         let mut groups: Vec<(String, [Option<&FlatSamples>; 3])> = Vec::new();
         for channel in &part.channel_data.list {
             let full = channel.name.to_string();

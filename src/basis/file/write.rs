@@ -107,7 +107,7 @@ fn planes<'a>(basis: &'a BasisSet, path: &Path, precision: Precision) -> Result<
 }
 
 /// Entries per scan line of the `wavelet.entries` part.
-pub(super) const ENTRY_ROW: usize = 4096;
+const ENTRY_ROW: usize = 4096;
 
 /// The wavelet transport as two parts: `wavelet.rows` at the basis's size, channel `count`
 /// (u32: each pixel's number of entries), and `wavelet.entries`, the entries of every pixel in
