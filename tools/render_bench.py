@@ -145,6 +145,40 @@ def bench_scene(path: Path, args, binary, work):
     return result
 
 
+def speed_only(scenes, args, binary, work):
+    """Time per sample of Mitsuba and of relight (and of a baseline build), interleaved per
+    scene so that a slow spell of the machine falls on all of them alike; best of `repeat`."""
+    spp = args.spp[len(args.spp) // 2]
+    builds = [("relight", binary)] + ([("baseline", mc.find_relight(args.baseline))] if args.baseline else [])
+    print(f"time per sample at {spp} spp, best of {args.repeat}; Mitsuba {mc.mi.__version__} llvm_ad_rgb; "
+          f"{os.cpu_count()} cores\n")
+    head = " | ".join(f"ms/spp {name}" for name, _ in builds)
+    ratios = " | ".join(f"{name} / Mitsuba" for name, _ in builds)
+    print(f"| scene | ms/spp Mitsuba | {head} | {ratios} |" + (" before / after |" if args.baseline else ""))
+    print("|---" * (2 + 2 * len(builds) + (1 if args.baseline else 0)) + "|")
+    for path in scenes:
+        with open(path, "rb") as f:
+            scene = tomllib.load(f)
+        if scene.get("render", {}).get("max_bounces", 1) != 1:
+            continue
+        try:
+            d, _, _ = mc.build_mitsuba_dict(scene, path.parent)
+        except mc.Unsupported as e:
+            print(f"| {path.name} | skipped: {e} |")
+            continue
+        mc.render_mitsuba(d, 1, seed=99)  # JIT compile
+        times = {"mitsuba": [], **{name: [] for name, _ in builds}}
+        for k in range(args.repeat):
+            times["mitsuba"].append(mc.render_mitsuba(d, spp, seed=k)[1])
+            for name, b in builds:
+                times[name].append(relight_render(b, path, spp, work)[1])
+        best = {name: min(t) / spp * 1e3 for name, t in times.items()}
+        cells = " | ".join(f"{best[name]:.2f}" for name, _ in builds)
+        rel = " | ".join(f"{best[name] / best['mitsuba']:.2f}×" for name, _ in builds)
+        tail = f" {best['baseline'] / best['relight']:.2f}× |" if args.baseline else ""
+        print(f"| {path.name} | {best['mitsuba']:.2f} | {cells} | {rel} |{tail}", flush=True)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("scenes", nargs="*", type=Path)
@@ -152,6 +186,12 @@ def main(argv=None):
     ap.add_argument("--relight-spp", type=int, nargs="+", default=[1, 4, 16])
     ap.add_argument("--reference-spp", type=int, default=4096)
     ap.add_argument("--binary", default=None)
+    ap.add_argument("--baseline", default=None, metavar="BINARY",
+                    help="also time this relight binary (an older build), in the same run")
+    ap.add_argument("--speed-only", action="store_true",
+                    help="time per sample only (no reference, no errors): both renderers at "
+                         "the middle --spp level, best of --repeat runs each")
+    ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args(argv)
     find_libllvm()
     mc.init_mitsuba("llvm_ad_rgb")
@@ -163,6 +203,8 @@ def main(argv=None):
             render_bench_scenes.main(work / "generated")
             scenes = sorted((TOOLS / "mitsuba_scenes").glob("*.toml")) + [
                 work / "generated" / "big_mesh.toml", work / "generated" / "lights16.toml"]
+        if args.speed_only:
+            return speed_only(scenes, args, binary, work)
         print(f"Mitsuba {mc.mi.__version__} llvm_ad_rgb at {args.spp} spp against relight at {args.relight_spp} spp, reference "
               f"{args.reference_spp} spp × 2 seeds (Mitsuba llvm); {os.cpu_count()} cores\n")
         print("| scene | ms/spp relight | ms/spp Mitsuba | per-sample ratio | shadow rays/s relight | "

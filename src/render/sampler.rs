@@ -10,10 +10,7 @@ pub fn pixel_offset(sampler: PixelSampler, seed: u64, pixel: u32, sample: u32) -
         PixelSampler::Center => (0.5, 0.5),
         PixelSampler::Sobol => {
             let s = pixel_seed(seed, pixel);
-            (
-                sobol_burley::sample(sample, 0, s),
-                sobol_burley::sample(sample, 1, s),
-            )
+            sobol_2d(sample, s)
         }
         PixelSampler::Random => {
             let s = pixel_seed(seed, pixel);
@@ -115,11 +112,45 @@ fn sample_2d(sampler: PixelSampler, s: u32, sample: u32) -> (f32, f32) {
             unit_float(hash(s ^ hash(sample.wrapping_mul(2)))),
             unit_float(hash(s ^ hash(sample.wrapping_mul(2) + 1))),
         ),
-        PixelSampler::Sobol | PixelSampler::Center => (
-            sobol_burley::sample(sample, 0, s),
-            sobol_burley::sample(sample, 1, s),
-        ),
+        PixelSampler::Sobol | PixelSampler::Center => sobol_2d(sample, s),
     }
+}
+
+/// Point `sample` of the Owen-scrambled Sobol sequence seeded by `seed`, dimensions 0 and 1:
+/// bit for bit `(sobol_burley::sample(sample, 0, seed), sobol_burley::sample(sample, 1, seed))`,
+/// without its loop over the index bits (a quarter of a render's time, measured).
+///
+/// The shuffled index is scrambled once for both dimensions. Sobol's first two generator
+/// matrices have closed forms: dimension 0 is the identity (the index's bits reversed) and
+/// dimension 1 is Pascal's triangle mod 2, whose direction vector k has bit m set exactly when
+/// m is a submask of k (Lucas' theorem). Output bit m is then the parity of the index bits k
+/// with k ⊇ m, which four shift-and-xor steps compute (the superset-sum transform over the 16
+/// bit positions). Both are checked against `sobol_burley` for every 16-bit index.
+#[inline]
+pub fn sobol_2d(sample: u32, seed: u32) -> (f32, f32) {
+    use sobol_burley::parts::{hash, owen_scramble_rev, u32_to_f32_norm};
+    let shuffled_rev = owen_scramble_rev(sample.reverse_bits(), hash(seed ^ 0x79c6_8e4a));
+    let (dim0, dim1) = sobol_rev_01(shuffled_rev);
+    let seed = seed.wrapping_mul(0x9c8f_2d3b);
+    let x = owen_scramble_rev(dim0, hash(seed ^ 0x912f_69ba));
+    let y = owen_scramble_rev(dim1, hash(seed ^ 0x174f_18ab));
+    (
+        u32_to_f32_norm(x.reverse_bits()),
+        u32_to_f32_norm(y.reverse_bits()),
+    )
+}
+
+/// `sobol_burley::parts::sobol_rev(index_rev, d)` for d = 0 and 1 (only the index's top 16
+/// bits count, as there).
+#[inline]
+fn sobol_rev_01(index_rev: u32) -> (u32, u32) {
+    // Bit k of `used` is set when direction vector k enters the sum.
+    let used = (index_rev & 0xffff_0000).reverse_bits();
+    let mut pascal = used;
+    for (shift, mask) in [(1, 0x5555), (2, 0x3333), (4, 0x0f0f), (8, 0x00ff)] {
+        pascal ^= (pascal >> shift) & mask;
+    }
+    (used, pascal)
 }
 
 /// A 32-bit seed for one pixel's sequence.
@@ -161,6 +192,40 @@ mod tests {
                     cells[(x * 8.0) as usize * 8 + (y * 8.0) as usize] += 1;
                 }
                 assert!(cells.iter().all(|&c| c == 1), "{cells:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn closed_form_sobol_equals_the_loop_for_every_index() {
+        // Every 16-bit index reaches the generator loop as the top half of `index_rev`; the
+        // low half is ignored by both, so a few values of it are enough.
+        for high in 0..=0xffffu32 {
+            for low in [0, 1, 0x8000, 0xffff] {
+                let index_rev = (high << 16) | low;
+                let (d0, d1) = sobol_rev_01(index_rev);
+                assert_eq!(
+                    d0,
+                    sobol_burley::parts::sobol_rev(index_rev, 0),
+                    "{index_rev:#x}"
+                );
+                assert_eq!(
+                    d1,
+                    sobol_burley::parts::sobol_rev(index_rev, 1),
+                    "{index_rev:#x}"
+                );
+            }
+        }
+        // And the whole point, scrambles included, for sample indices and seeds.
+        for seed in [0, 1, 0xdead_beef, u32::MAX] {
+            for sample in (0..4096).chain([65_535]) {
+                let expected = (
+                    sobol_burley::sample(sample, 0, seed),
+                    sobol_burley::sample(sample, 1, seed),
+                );
+                let got = sobol_2d(sample, seed);
+                assert_eq!(got.0.to_bits(), expected.0.to_bits(), "{sample} {seed}");
+                assert_eq!(got.1.to_bits(), expected.1.to_bits(), "{sample} {seed}");
             }
         }
     }
