@@ -7,7 +7,9 @@
 use super::primitive::{LocalHit, Placed, Primitive};
 use super::{Emitter, EmitterHit, GouraudVertices, Shading, Shape, ShapeGeometry, SurfaceHit};
 use glam::{Vec3, Vec3A};
-use obvhs::{bvh2::Bvh2, ray::Ray, ray::RayHit, BvhBuildParams};
+use obvhs::bvh2::{node::Bvh2Node, Bvh2};
+use obvhs::{faststack::FastStack, ray::Ray, ray::RayHit, BvhBuildParams};
+use std::mem::MaybeUninit;
 use std::time::Duration;
 
 /// The most hits [`SceneGeometry::probe`] reports along one segment.
@@ -17,6 +19,9 @@ pub const MAX_PROBE_HITS: usize = 8;
 pub struct SceneGeometry {
     primitives: Vec<Placed>,
     bvh: Option<Bvh2>,
+    /// Whether every path from the root is short enough for [`TraversalStack`] (else the
+    /// traversal is obvhs' own, whose stack grows).
+    shallow: bool,
     shapes: Vec<Shape>,
     /// The area lights' surfaces, after the shapes (a placed shape id `shapes.len() + k` is
     /// emitter k): light index and shape.
@@ -41,7 +46,7 @@ impl SceneGeometry {
         for (k, (_, emitter)) in emitters.iter().enumerate() {
             let shape = (shapes.len() + k) as u32;
             let primitive = match *emitter {
-                Emitter::Quad { corner, u, v, .. } => Primitive::Parallelogram { corner, u, v },
+                Emitter::Quad { corner, u, v, .. } => Primitive::parallelogram(corner, u, v),
                 Emitter::Disk {
                     center,
                     normal,
@@ -82,7 +87,7 @@ impl SceneGeometry {
                     shape: shape_id,
                 }),
                 &ShapeGeometry::Quad { corner, u, v } => primitives.push(Placed {
-                    primitive: Primitive::Parallelogram { corner, u, v },
+                    primitive: Primitive::parallelogram(corner, u, v),
                     shape: shape_id,
                 }),
                 ShapeGeometry::Mesh { mesh, .. } => {
@@ -118,9 +123,13 @@ impl SceneGeometry {
                 .collect();
             bvh
         });
+        let shallow = bvh
+            .as_ref()
+            .is_some_and(|b| tree_depth(b) < TRAVERSAL_STACK);
         SceneGeometry {
             primitives,
             bvh,
+            shallow,
             shapes: shapes.to_vec(),
             emitters: emitters.to_vec(),
             shape_emitter,
@@ -137,9 +146,22 @@ impl SceneGeometry {
         let bvh = self.bvh.as_ref()?;
         let ray = make_ray(origin, direction, f32::INFINITY);
         let mut hit = RayHit::none();
-        let found = bvh.ray_traverse(ray, &mut hit, |ray, id| {
-            self.primitives[id].primitive.intersect(ray)
-        });
+        let intersect = |ray: &Ray, id: usize| self.primitives[id].primitive.intersect(ray);
+        let found = if self.shallow {
+            let mut leaf = |node: &Bvh2Node, ray: &mut Ray, hit: &mut RayHit| {
+                for id in node.first_index..node.first_index + node.prim_count {
+                    let t = intersect(ray, id as usize);
+                    if t < ray.tmax {
+                        (hit.primitive_id, hit.t, ray.tmax) = (id, t, t);
+                    }
+                }
+                true
+            };
+            bvh.ray_traverse_dynamic(&mut TraversalStack::new(), ray, &mut hit, &mut leaf);
+            hit.t < ray.tmax
+        } else {
+            bvh.ray_traverse(ray, &mut hit, intersect)
+        };
         if !found {
             return None;
         }
@@ -204,9 +226,23 @@ impl SceneGeometry {
     pub fn unoccluded(&self, origin: Vec3, direction: Vec3, distance: f32) -> bool {
         match &self.bvh {
             None => true,
-            Some(bvh) => bvh.ray_traverse_miss(make_ray(origin, direction, distance), |ray, id| {
-                self.primitives[id].primitive.intersect(ray)
-            }),
+            Some(bvh) => {
+                let ray = make_ray(origin, direction, distance);
+                let intersect = |ray: &Ray, id: usize| self.primitives[id].primitive.intersect(ray);
+                if !self.shallow {
+                    return bvh.ray_traverse_miss(ray, intersect);
+                }
+                // A leaf that blocks the ray ends the traversal (`false`).
+                let mut miss = true;
+                let mut leaf = |node: &Bvh2Node, ray: &mut Ray, _: &mut RayHit| {
+                    let mut ids = node.first_index..node.first_index + node.prim_count;
+                    miss = !ids.any(|id| intersect(ray, id as usize) < ray.tmax);
+                    miss
+                };
+                let mut hit = RayHit::none();
+                bvh.ray_traverse_dynamic(&mut TraversalStack::new(), ray, &mut hit, &mut leaf);
+                miss
+            }
         }
     }
 
@@ -319,6 +355,72 @@ impl SceneGeometry {
             emitter,
         }
     }
+}
+
+/// The nodes [`TraversalStack`] holds: a tree less deep never fills it (a traversal holds at
+/// most one node per level above the one it visits).
+const TRAVERSAL_STACK: usize = 96;
+
+/// A traversal stack like obvhs' `StackStack`, without its zero-filling: that cleared 384 bytes
+/// for every ray, 3% of a render's time (measured). Only what was pushed is read.
+struct TraversalStack {
+    nodes: [MaybeUninit<u32>; TRAVERSAL_STACK],
+    len: usize,
+}
+
+impl TraversalStack {
+    #[inline(always)]
+    fn new() -> Self {
+        TraversalStack {
+            nodes: [MaybeUninit::uninit(); TRAVERSAL_STACK],
+            len: 0,
+        }
+    }
+}
+
+impl FastStack<u32> for TraversalStack {
+    #[inline(always)]
+    fn push(&mut self, v: u32) {
+        // The tree's depth was checked against the capacity (`SceneGeometry::shallow`); the
+        // index is checked anyway: a panic, never a lost node.
+        self.nodes[self.len] = MaybeUninit::new(v);
+        self.len += 1;
+    }
+    #[inline(always)]
+    fn pop_fast(&mut self) -> u32 {
+        self.pop().unwrap_or_default()
+    }
+    #[inline(always)]
+    fn pop(&mut self) -> Option<u32> {
+        self.len = self.len.checked_sub(1)?;
+        // SAFETY: every slot below `len` was written by `push` before `len` passed it.
+        Some(unsafe { self.nodes[self.len].assume_init() })
+    }
+    fn len(&self) -> usize {
+        self.len
+    }
+    fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+    fn clear(&mut self) {
+        self.len = 0;
+    }
+}
+
+/// The most nodes on a path from the root to a leaf (iteratively: a degenerate tree may be
+/// deeper than the thread's stack allows recursion).
+fn tree_depth(bvh: &Bvh2) -> usize {
+    let mut deepest = 0;
+    let mut pending = vec![(0usize, 1usize)];
+    while let Some((index, depth)) = pending.pop() {
+        deepest = deepest.max(depth);
+        let node = &bvh.nodes[index];
+        if !node.is_leaf() {
+            let first = node.first_index as usize;
+            pending.extend([(first, depth + 1), (first + 1, depth + 1)]);
+        }
+    }
+    deepest
 }
 
 /// An obvhs ray. Adding +0.0 turns a `-0.0` direction component into `+0.0` (obvhs 0.4.0's

@@ -11,10 +11,13 @@ pub enum Primitive {
         center: Vec3,
         radius: f32,
     },
+    /// `corner + a·u + b·v` for a, b in [0, 1]; `inv_norm2` is 1/|u × v|², computed once
+    /// ([`Primitive::parallelogram`]): a division less per ray, the same bits.
     Parallelogram {
         corner: Vec3,
         u: Vec3,
         v: Vec3,
+        inv_norm2: f32,
     },
     /// The disk of `radius` about `center` in the plane of unit `normal`.
     Disk {
@@ -50,6 +53,16 @@ pub struct LocalHit {
 }
 
 impl Primitive {
+    /// The parallelogram `corner + a·u + b·v`, a, b in [0, 1].
+    pub fn parallelogram(corner: Vec3, u: Vec3, v: Vec3) -> Self {
+        Primitive::Parallelogram {
+            corner,
+            u,
+            v,
+            inv_norm2: 1.0 / u.cross(v).length_squared(),
+        }
+    }
+
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> f32 {
         let (o, d) = (Vec3::from(ray.origin), Vec3::from(ray.direction));
@@ -57,9 +70,12 @@ impl Primitive {
             Primitive::Sphere { center, radius } => {
                 intersect_sphere(o, d, center, radius, ray.tmin)
             }
-            Primitive::Parallelogram { corner, u, v } => {
-                intersect_parallelogram(o, d, corner, u, v).0
-            }
+            Primitive::Parallelogram {
+                corner,
+                u,
+                v,
+                inv_norm2,
+            } => intersect_parallelogram(o, d, (corner, u, v), inv_norm2).0,
             Primitive::Disk {
                 center,
                 normal,
@@ -87,8 +103,13 @@ impl Primitive {
                     error_scale: center.abs().max_element() + radius,
                 }
             }
-            Primitive::Parallelogram { corner, u, v } => {
-                let (_, a, b) = intersect_parallelogram(o, d, corner, u, v);
+            Primitive::Parallelogram {
+                corner,
+                u,
+                v,
+                inv_norm2,
+            } => {
+                let (_, a, b) = intersect_parallelogram(o, d, (corner, u, v), inv_norm2);
                 LocalHit {
                     position: corner + u * a + v * b,
                     normal: u.cross(v).normalize(),
@@ -148,7 +169,13 @@ fn intersect_sphere(o: Vec3, d: Vec3, center: Vec3, radius: f32, tmin: f32) -> f
 
 #[inline]
 /// Ray–parallelogram. Returns (t, a, b) with the hit at `corner + a·u + b·v`; t = +∞ on a miss.
-fn intersect_parallelogram(o: Vec3, d: Vec3, corner: Vec3, u: Vec3, v: Vec3) -> (f32, f32, f32) {
+/// `inv_norm2` is 1/|u × v|².
+fn intersect_parallelogram(
+    o: Vec3,
+    d: Vec3,
+    (corner, u, v): (Vec3, Vec3, Vec3),
+    inv_norm2: f32,
+) -> (f32, f32, f32) {
     let n = u.cross(v);
     let denominator = n.dot(d);
     if denominator == 0.0 {
@@ -156,9 +183,8 @@ fn intersect_parallelogram(o: Vec3, d: Vec3, corner: Vec3, u: Vec3, v: Vec3) -> 
     }
     let t = n.dot(corner - o) / denominator;
     let w = o + d * t - corner;
-    let inv = 1.0 / n.length_squared();
-    let a = w.cross(v).dot(n) * inv;
-    let b = u.cross(w).dot(n) * inv;
+    let a = w.cross(v).dot(n) * inv_norm2;
+    let b = u.cross(w).dot(n) * inv_norm2;
     if (0.0..=1.0).contains(&a) && (0.0..=1.0).contains(&b) {
         (t, a, b)
     } else {
@@ -211,7 +237,7 @@ impl Boundable for Placed {
             Primitive::Sphere { center, radius } => {
                 (center - Vec3::splat(radius), center + Vec3::splat(radius))
             }
-            Primitive::Parallelogram { corner, u, v } => {
+            Primitive::Parallelogram { corner, u, v, .. } => {
                 let points = [corner, corner + u, corner + v, corner + u + v];
                 bounds(&points)
             }
@@ -315,11 +341,7 @@ mod tests {
 
     #[test]
     fn parallelogram_and_triangle_bounds() {
-        let q = Primitive::Parallelogram {
-            corner: Vec3::ZERO,
-            u: Vec3::X,
-            v: Vec3::Y,
-        };
+        let q = Primitive::parallelogram(Vec3::ZERO, Vec3::X, Vec3::Y);
         assert!((q.intersect(&ray(Vec3::new(0.5, 0.5, 2.0), -Vec3::Z)) - 2.0).abs() < 1e-6);
         assert_eq!(
             q.intersect(&ray(Vec3::new(1.5, 0.5, 2.0), -Vec3::Z)),
