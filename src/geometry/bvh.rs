@@ -425,13 +425,22 @@ fn tree_depth(bvh: &Bvh2) -> usize {
 
 /// An obvhs ray. Adding +0.0 turns a `-0.0` direction component into `+0.0` (obvhs 0.4.0's
 /// CwBvh bug; harmless for Bvh2, kept so a switch of BVH type stays correct).
+///
+/// The inverse direction is `Ray::new`'s `safe_inverse` per component, bit for bit (tested),
+/// in one vector division instead of three scalar ones with branches.
+#[inline]
 fn make_ray(origin: Vec3, direction: Vec3, tmax: f32) -> Ray {
-    Ray::new(
-        Vec3A::from(origin),
-        Vec3A::from(direction) + Vec3A::ZERO,
-        0.0,
+    let direction = Vec3A::from(direction) + Vec3A::ZERO;
+    // safe_inverse: ±1/ε (= ±2²³, exact) where |x| ≤ ε, else 1/x (NaN stays NaN).
+    let tiny = direction.abs().cmple(Vec3A::splat(f32::EPSILON));
+    let clamped = Vec3A::splat(1.0 / f32::EPSILON).copysign(direction);
+    Ray {
+        origin: Vec3A::from(origin),
+        direction,
+        inv_direction: Vec3A::select(tiny, clamped, Vec3A::ONE / direction),
+        tmin: 0.0,
         tmax,
-    )
+    }
 }
 
 /// Where shadow rays of a Phong-shaded triangle start (Hanika 2021, "Hacking the Shadow
@@ -451,4 +460,51 @@ fn terminator_safe_position(
         lifted -= normals[i] * (below * weights[i]);
     }
     lifted
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn make_ray_inverts_as_obvhs_does() {
+        let values = [
+            0.0,
+            -0.0,
+            f32::EPSILON,
+            -f32::EPSILON,
+            f32::EPSILON * 1.0000001,
+            1e-30,
+            -1e-30,
+            0.3,
+            -0.7,
+            1.0,
+            f32::MAX,
+            f32::INFINITY,
+            f32::NAN,
+        ];
+        for &x in &values {
+            for &y in &values {
+                for &z in &values[..4] {
+                    let d = Vec3::new(x, y, z);
+                    let ours = make_ray(Vec3::ONE, d, 5.0);
+                    let theirs = Ray::new(Vec3A::ONE, Vec3A::from(d) + Vec3A::ZERO, 0.0, 5.0);
+                    let (a, b) = (
+                        ours.inv_direction.to_array(),
+                        theirs.inv_direction.to_array(),
+                    );
+                    for k in 0..3 {
+                        assert!(
+                            a[k].to_bits() == b[k].to_bits() || (a[k].is_nan() && b[k].is_nan()),
+                            "{d}: {a:?} against {b:?}"
+                        );
+                    }
+                    assert_eq!(
+                        ours.direction.to_array().map(f32::to_bits),
+                        theirs.direction.to_array().map(f32::to_bits)
+                    );
+                }
+            }
+        }
+    }
 }
