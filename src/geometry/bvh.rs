@@ -5,7 +5,8 @@
 //! checks that the wrapper handles those rays.
 
 use super::primitive::{LocalHit, Placed, Primitive};
-use super::{Emitter, EmitterHit, GouraudVertices, Shading, Shape, ShapeGeometry, SurfaceHit};
+use super::{Emitter, EmitterHit, GouraudTriangle, GouraudVertices, Shading, Shape, ShapeGeometry};
+use super::{SurfaceHit, TriangleMesh};
 use glam::{Vec3, Vec3A};
 use obvhs::bvh2::{node::Bvh2Node, Bvh2};
 use obvhs::{faststack::FastStack, ray::Ray, ray::RayHit, BvhBuildParams};
@@ -246,6 +247,23 @@ impl SceneGeometry {
         }
     }
 
+    /// The vertices of the Gouraud-shaded triangle `g` of a hit whose geometric normal is
+    /// `geometric_normal`: the same values the hit was shaded with when it was made.
+    pub fn gouraud_vertices(&self, g: &GouraudTriangle, geometric_normal: Vec3) -> GouraudVertices {
+        let ShapeGeometry::Mesh { mesh, .. } = &self.shapes[g.shape as usize].geometry else {
+            unreachable!("only mesh hits are Gouraud-shaded")
+        };
+        let vertices = mesh.triangles[g.triangle as usize].map(|i| i as usize);
+        // The winding normal, exactly: the geometric normal is it times ±1.
+        let face = geometric_normal * g.side;
+        GouraudVertices {
+            positions: vertices.map(|i| mesh.positions[i]),
+            normals: vertex_normals(mesh, vertices, face, g.side),
+            weights: g.weights,
+            viewer: g.viewer,
+        }
+    }
+
     fn surface_hit(&self, placed: &Placed, local: &LocalHit, origin: Vec3, wo: Vec3) -> SurfaceHit {
         let side = if local.normal.dot(wo) < 0.0 {
             -1.0
@@ -294,16 +312,7 @@ impl SceneGeometry {
                 let [t0, t1, t2] = vertices.map(|i| mesh.uvs[i]);
                 uv = Some(t0 * b0 + t1 * b1 + t2 * b2);
             }
-            // Vertex normals on the viewer's side; a zero (missing) one falls back to the face.
-            let normals = vertices.map(|i| {
-                let n = mesh.normals[i];
-                let n = if n == Vec3::ZERO { local.normal } else { n };
-                if n.dot(local.normal) < 0.0 {
-                    -n * side
-                } else {
-                    n * side
-                }
-            });
+            let normals = vertex_normals(mesh, vertices, local.normal, side);
             match shading {
                 Shading::Flat => {}
                 Shading::Phong => {
@@ -321,9 +330,10 @@ impl SceneGeometry {
                     );
                 }
                 Shading::Gouraud => {
-                    gouraud = Some(GouraudVertices {
-                        positions: vertices.map(|i| mesh.positions[i]),
-                        normals,
+                    gouraud = Some(GouraudTriangle {
+                        shape: placed.shape,
+                        triangle,
+                        side,
                         weights: local.barycentric,
                         viewer: origin,
                     })
@@ -355,6 +365,20 @@ impl SceneGeometry {
             emitter,
         }
     }
+}
+
+/// The vertex normals of a mesh triangle on the viewer's side (`side` ±1 of the winding normal
+/// `face`); a zero (missing) one falls back to the face.
+fn vertex_normals(mesh: &TriangleMesh, vertices: [usize; 3], face: Vec3, side: f32) -> [Vec3; 3] {
+    vertices.map(|i| {
+        let n = mesh.normals[i];
+        let n = if n == Vec3::ZERO { face } else { n };
+        if n.dot(face) < 0.0 {
+            -n * side
+        } else {
+            n * side
+        }
+    })
 }
 
 /// The nodes [`TraversalStack`] holds: a tree less deep never fills it (a traversal holds at

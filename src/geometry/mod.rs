@@ -52,6 +52,20 @@ pub struct GouraudVertices {
     pub viewer: Vec3,
 }
 
+/// The triangle under a Gouraud-shaded hit, by reference: its [`GouraudVertices`] are built
+/// where a term is estimated ([`SceneGeometry::gouraud_vertices`]), so that a hit, which a path
+/// copies, stays small.
+#[derive(Clone, Copy, Debug)]
+pub struct GouraudTriangle {
+    pub shape: u32,
+    pub triangle: u32,
+    /// ±1: the side of the triangle's winding normal the viewer is on.
+    pub side: f32,
+    pub weights: [f32; 3],
+    /// Where the ray came from (see [`GouraudVertices::viewer`]).
+    pub viewer: Vec3,
+}
+
 /// What a camera ray found: the shading point and its frame.
 #[derive(Clone, Copy, Debug)]
 pub struct SurfaceHit {
@@ -70,7 +84,7 @@ pub struct SurfaceHit {
     pub uv: Option<glam::Vec2>,
     /// Magnitude of the numbers the hit point was computed from: the scale of its rounding error.
     pub error_scale: f32,
-    pub gouraud: Option<GouraudVertices>,
+    pub gouraud: Option<GouraudTriangle>,
     /// Set where the ray met an area light's surface (which reflects nothing).
     pub emitter: Option<EmitterHit>,
 }

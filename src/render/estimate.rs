@@ -118,7 +118,10 @@ impl ShadeContext<'_> {
                 },
                 1.0,
             ),
-            Some(g) => {
+            Some(triangle) => {
+                let g = self
+                    .geometry
+                    .gouraud_vertices(triangle, hit.geometric_normal);
                 for i in 0..3 {
                     let point = ShadingPoint {
                         position: g.positions[i],

@@ -73,7 +73,8 @@ pub(super) fn trace_path(
     let mut hit = context.geometry.closest(origin, direction);
     let (mut bounces, mut depth, mut since_shaded_mirrors) = (0u32, 0u32, 0u32);
     loop {
-        let Some(h) = hit.take() else {
+        // Borrowed, not moved out: a hit is large, and only its `Departure` outlives the loop body.
+        let Some(h) = hit.as_ref() else {
             if depth == 0 || since_shaded_mirrors > 0 {
                 visit(PathEvent::Escape {
                     direction,
@@ -106,7 +107,7 @@ pub(super) fn trace_path(
                 (
                     ChannelMap::diagonal(reflectance),
                     mirror(direction, h.shading_normal),
-                    h,
+                    Departure::of(h),
                 )
             }
             None => {
@@ -115,7 +116,7 @@ pub(super) fn trace_path(
                     Material::Subsurface(s) => subsurface_vertex(
                         context,
                         id,
-                        &h,
+                        h,
                         (material, s),
                         wo,
                         throughput,
@@ -124,7 +125,7 @@ pub(super) fn trace_path(
                     ),
                     _ => {
                         visit(PathEvent::Vertex {
-                            hit: &h,
+                            hit: h,
                             material,
                             wo,
                             throughput,
@@ -137,8 +138,8 @@ pub(super) fn trace_path(
                     return;
                 }
                 let next = match shaded {
-                    Shaded::Surface => continuation(context, id, &h, material, wo, depth)
-                        .map(|(weight, direction)| (weight, direction, h)),
+                    Shaded::Surface => continuation(context, id, h, material, wo, depth)
+                        .map(|(weight, direction)| (weight, direction, Departure::of(h))),
                     Shaded::Entry {
                         entry,
                         material,
@@ -151,9 +152,12 @@ pub(super) fn trace_path(
                         entry.shading_normal,
                         depth + ENTRY_DEPTH,
                     )
-                    .map(|(w, direction)| (ChannelMap::diagonal(weight) * w, direction, entry)),
-                    Shaded::Coat { weight } => continuation(context, id, &h, material, wo, depth)
-                        .map(|(w, direction)| (w.scaled(weight), direction, h)),
+                    .map(|(w, direction)| {
+                        let from = Departure::of(&entry);
+                        (ChannelMap::diagonal(weight) * w, direction, from)
+                    }),
+                    Shaded::Coat { weight } => continuation(context, id, h, material, wo, depth)
+                        .map(|(w, direction)| (w.scaled(weight), direction, Departure::of(h))),
                     Shaded::Nothing => None,
                 };
                 let Some(next) = next else {
@@ -176,6 +180,25 @@ pub(super) fn trace_path(
         direction = next_direction;
         let origin = offset_origin(from.position, from.geometric_normal, from.error_scale);
         hit = context.geometry.closest(origin, direction);
+    }
+}
+
+/// What the next ray of a path needs of the surface it leaves.
+#[derive(Clone, Copy)]
+struct Departure {
+    position: Vec3,
+    geometric_normal: Vec3,
+    error_scale: f32,
+}
+
+impl Departure {
+    #[inline]
+    fn of(h: &SurfaceHit) -> Self {
+        Departure {
+            position: h.position,
+            geometric_normal: h.geometric_normal,
+            error_scale: h.error_scale,
+        }
     }
 }
 
