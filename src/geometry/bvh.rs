@@ -396,7 +396,7 @@ impl TraversalStack {
     #[inline(always)]
     fn new() -> Self {
         TraversalStack {
-            nodes: [MaybeUninit::uninit(); TRAVERSAL_STACK],
+            nodes: [const { MaybeUninit::uninit() }; TRAVERSAL_STACK],
             len: 0,
         }
     }
