@@ -490,6 +490,61 @@ fn terminator_safe_position(
 mod tests {
     use super::*;
 
+    /// The traversal with [`TraversalStack`] and obvhs' own (taken by trees too deep for it)
+    /// find the same hits and the same occlusion, and `tree_depth` is obvhs' recursive depth.
+    #[test]
+    fn both_traversals_agree() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let mut shapes = vec![Shape {
+            material: 0,
+            geometry: ShapeGeometry::Quad {
+                corner: Vec3::new(-4.0, -1.0, 4.0),
+                u: Vec3::new(8.0, 0.0, 0.0),
+                v: Vec3::new(0.0, 0.0, -8.0),
+            },
+        }];
+        for _ in 0..300 {
+            let center = Vec3::new(next() * 8.0 - 4.0, next() * 3.0 - 1.0, next() * 8.0 - 4.0);
+            let radius = 0.02 + 0.2 * next();
+            let geometry = ShapeGeometry::Sphere { center, radius };
+            shapes.push(Shape {
+                material: 0,
+                geometry,
+            });
+        }
+        let ours = SceneGeometry::build(&shapes);
+        let mut theirs = SceneGeometry::build(&shapes);
+        theirs.shallow = false;
+        let bvh = ours.bvh.as_ref().unwrap();
+        assert!(ours.shallow && tree_depth(bvh) == bvh.depth(0) && bvh.depth(0) > 5);
+        let (mut hits, mut blocked) = (0, 0);
+        for _ in 0..4000 {
+            let origin = Vec3::new(next() * 10.0 - 5.0, next() * 5.0 - 1.0, next() * 10.0 - 5.0);
+            let direction = Vec3::new(next() - 0.5, next() - 0.5, next() - 0.5).normalize();
+            let (a, b) = (
+                ours.closest(origin, direction),
+                theirs.closest(origin, direction),
+            );
+            assert_eq!(
+                a.map(|h| h.position.to_array()),
+                b.map(|h| h.position.to_array())
+            );
+            hits += a.is_some() as u32;
+            let distance = next() * 6.0;
+            let free = ours.unoccluded(origin, direction, distance);
+            assert_eq!(free, theirs.unoccluded(origin, direction, distance));
+            blocked += !free as u32;
+        }
+        // Both outcomes occur often enough to matter.
+        assert!(hits > 1000 && blocked > 500, "{hits} {blocked}");
+    }
+
     #[test]
     fn make_ray_inverts_as_obvhs_does() {
         let values = [
