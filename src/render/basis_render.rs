@@ -327,16 +327,22 @@ impl<'a> TermRenderer<'a> {
                 throughput,
                 depth,
             } => {
-                for (t, &estimator) in self.simple.iter().enumerate() {
-                    let u = self
-                        .context
-                        .estimator_sample(estimator, material, id.pixel, id.index, depth);
-                    if self.shifts == 1 {
-                        let v = self.context.estimate(estimator, hit, material, wo, u);
-                        add(&mut pixel.sums[t], throughput.shifts[0] * v);
-                    } else {
-                        let v = self.context.estimate_map(estimator, hit, material, wo, u);
-                        self.add_shifts(&mut pixel.sums, t, &throughput, &v);
+                // The points (and their frames) are made once for all the light terms here.
+                if !self.simple.is_empty() {
+                    let points = self.context.shading_points(hit, wo);
+                    for (t, &estimator) in self.simple.iter().enumerate() {
+                        let u = self
+                            .context
+                            .estimator_sample(estimator, material, id.pixel, id.index, depth);
+                        if self.shifts == 1 {
+                            let v = self.context.estimate_at(estimator, &points, material, u);
+                            add(&mut pixel.sums[t], throughput.shifts[0] * v);
+                        } else {
+                            let v = self
+                                .context
+                                .estimate_map_at(estimator, &points, material, u);
+                            self.add_shifts(&mut pixel.sums, t, &throughput, &v);
+                        }
                     }
                 }
                 self.sh_vertex(pixel, id, (hit, material), wo, throughput, depth);

@@ -67,11 +67,57 @@ pub(super) struct ShadingPoint {
     smooth: bool,
     geometric_normal: Vec3,
     pub(super) shading_normal: Vec3,
-    pub(super) wo: Vec3,
     error_scale: f32,
+    /// The frame about `shading_normal`, and the direction towards the viewer in it: made once
+    /// per point, shared by every term shaded there.
+    pub(super) frame: Frame,
+    pub(super) wo_local: Vec3,
+}
+
+/// The points a hit is shaded at, with their weights ([`ShadeContext::shading_points`]).
+pub(super) enum ShadingPoints {
+    /// The hit itself, weight 1.
+    One(ShadingPoint),
+    /// A Gouraud-shaded triangle's three vertices, with barycentric weights.
+    Vertices([ShadingPoint; 3], [f32; 3]),
+}
+
+impl ShadingPoints {
+    /// Calls `shade` with each point and its weight, in vertex order.
+    #[inline]
+    pub(super) fn for_each(&self, mut shade: impl FnMut(&ShadingPoint, f32)) {
+        match self {
+            ShadingPoints::One(point) => shade(point, 1.0),
+            ShadingPoints::Vertices(points, weights) => {
+                for (point, &weight) in points.iter().zip(weights) {
+                    shade(point, weight);
+                }
+            }
+        }
+    }
 }
 
 impl ShadingPoint {
+    #[inline]
+    fn new(
+        (position, shadow_position, smooth): (Vec3, Vec3, bool),
+        (geometric_normal, shading_normal): (Vec3, Vec3),
+        wo: Vec3,
+        error_scale: f32,
+    ) -> Self {
+        let frame = Frame::from_normal(shading_normal);
+        ShadingPoint {
+            position,
+            shadow_position,
+            smooth,
+            geometric_normal,
+            shading_normal,
+            error_scale,
+            frame,
+            wo_local: frame.local_from_world(wo),
+        }
+    }
+
     /// The shadow-ray origin for light arriving along `wi`, or `None` where light from `wi`
     /// cannot arrive (behind the geometric surface; smooth meshes let the shadow ray decide).
     #[inline]
@@ -99,41 +145,40 @@ impl ShadeContext<'_> {
     /// The points a hit is shaded at, with their weights: the hit itself, or for Gouraud the
     /// triangle's vertices with barycentric weights (each term evaluated at the vertices and
     /// interpolated: a fixed linear combination, so still linear in every light).
+    #[inline]
     pub(super) fn for_each_point(
         &self,
         hit: &SurfaceHit,
         wo: Vec3,
-        mut shade: impl FnMut(&ShadingPoint, f32),
+        shade: impl FnMut(&ShadingPoint, f32),
     ) {
+        self.shading_points(hit, wo).for_each(shade)
+    }
+
+    /// The points of [`for_each_point`](Self::for_each_point), made once: a caller that
+    /// estimates several terms at a vertex shares them (and their frames).
+    #[inline]
+    pub(super) fn shading_points(&self, hit: &SurfaceHit, wo: Vec3) -> ShadingPoints {
         match &hit.gouraud {
-            None => shade(
-                &ShadingPoint {
-                    position: hit.position,
-                    shadow_position: hit.shadow_position,
-                    smooth: hit.smooth,
-                    geometric_normal: hit.geometric_normal,
-                    shading_normal: hit.shading_normal,
-                    wo,
-                    error_scale: hit.error_scale,
-                },
-                1.0,
-            ),
+            None => ShadingPoints::One(ShadingPoint::new(
+                (hit.position, hit.shadow_position, hit.smooth),
+                (hit.geometric_normal, hit.shading_normal),
+                wo,
+                hit.error_scale,
+            )),
             Some(triangle) => {
                 let g = self
                     .geometry
                     .gouraud_vertices(triangle, hit.geometric_normal);
-                for i in 0..3 {
-                    let point = ShadingPoint {
-                        position: g.positions[i],
-                        shadow_position: g.positions[i],
-                        smooth: false,
-                        geometric_normal: g.normals[i],
-                        shading_normal: g.normals[i],
-                        wo: (g.viewer - g.positions[i]).normalize_or_zero(),
-                        error_scale: hit.error_scale,
-                    };
-                    shade(&point, g.weights[i]);
-                }
+                let point = |i: usize| {
+                    ShadingPoint::new(
+                        (g.positions[i], g.positions[i], false),
+                        (g.normals[i], g.normals[i]),
+                        (g.viewer - g.positions[i]).normalize_or_zero(),
+                        hit.error_scale,
+                    )
+                };
+                ShadingPoints::Vertices([point(0), point(1), point(2)], g.weights)
             }
         }
     }
@@ -194,12 +239,24 @@ impl ShadeContext<'_> {
         wo: Vec3,
         u: [(f32, f32); 2],
     ) -> Vec3 {
+        self.estimate_at(estimator, &self.shading_points(hit, wo), material, u)
+    }
+
+    /// [`estimate`](Self::estimate) at a hit's [`shading_points`](Self::shading_points).
+    #[inline]
+    pub(super) fn estimate_at(
+        &self,
+        estimator: Estimator,
+        points: &ShadingPoints,
+        material: &Material,
+        u: [(f32, f32); 2],
+    ) -> Vec3 {
         match estimator {
             Estimator::Ambient => match self.scene.ambient.and_then(|a| a.occlusion) {
                 None => material.ambient_albedo(),
                 Some(occlusion) => {
                     let mut sum = 0.0;
-                    self.for_each_point(hit, wo, |point, weight| {
+                    points.for_each(|point, weight| {
                         sum += self.unoccluded_share(point, occlusion, u[0]) * weight
                     });
                     material.ambient_albedo() * sum
@@ -208,7 +265,7 @@ impl ShadeContext<'_> {
             Estimator::DirectLight { light } => {
                 let kind = &self.scene.lights[light].kind;
                 let mut sum = Vec3::ZERO;
-                self.for_each_point(hit, wo, |point, weight| {
+                points.for_each(|point, weight| {
                     sum += match kind {
                         // A glossy lobe sees a small emitter badly through points on it alone:
                         // its own direction too, combined by MIS.
@@ -236,10 +293,22 @@ impl ShadeContext<'_> {
         wo: Vec3,
         u: [(f32, f32); 2],
     ) -> ChannelMap {
-        let own = self.estimate(estimator, hit, material, wo, u);
+        self.estimate_map_at(estimator, &self.shading_points(hit, wo), material, u)
+    }
+
+    /// [`estimate_map`](Self::estimate_map) at a hit's [`shading_points`](Self::shading_points).
+    #[inline]
+    pub(super) fn estimate_map_at(
+        &self,
+        estimator: Estimator,
+        points: &ShadingPoints,
+        material: &Material,
+        u: [(f32, f32); 2],
+    ) -> ChannelMap {
+        let own = self.estimate_at(estimator, points, material, u);
         match material {
             Material::Fluorescent(m) if m.crosses() => {
-                let white = self.estimate(estimator, hit, &WHITE, wo, u);
+                let white = self.estimate_at(estimator, points, &WHITE, u);
                 fluorescent_map(own, white, m)
             }
             _ => ChannelMap::diagonal(own),
@@ -284,8 +353,7 @@ impl ShadeContext<'_> {
     /// for a direction below the geometric surface, which cannot see the sky).
     #[inline]
     fn unoccluded_share(&self, point: &ShadingPoint, occlusion: Occlusion, u: (f32, f32)) -> f32 {
-        let frame = Frame::from_normal(point.shading_normal);
-        let wi = frame.world_from_local(sample_cosine(u));
+        let wi = point.frame.world_from_local(sample_cosine(u));
         match point.shadow_origin(wi) {
             Some(origin) if self.geometry.unoccluded(origin, wi, occlusion.distance) => 1.0,
             _ => 0.0,
@@ -305,8 +373,7 @@ impl ShadeContext<'_> {
         point: &ShadingPoint,
         u: [(f32, f32); 2],
     ) -> Vec3 {
-        let frame = Frame::from_normal(point.shading_normal);
-        let wo_local = frame.local_from_world(point.wo);
+        let (frame, wo_local) = (&point.frame, point.wo_local);
         let mut sum = Vec3::ZERO;
         if let Some(incident) = emitter.sample(point.position, u[0]) {
             let lit = self.lit_by(kind, material, point, &incident);
@@ -371,11 +438,7 @@ impl ShadeContext<'_> {
         if cos_theta <= 0.0 {
             return Vec3::ZERO;
         }
-        let frame = Frame::from_normal(point.shading_normal);
-        let f = material.eval(
-            frame.local_from_world(point.wo),
-            frame.local_from_world(incident.wi),
-        );
+        let f = material.eval(point.wo_local, point.frame.local_from_world(incident.wi));
         if f == Vec3::ZERO {
             return Vec3::ZERO;
         }
@@ -435,12 +498,10 @@ impl ShadeContext<'_> {
                 }
                 return;
             }
-            let frame = Frame::from_normal(point.shading_normal);
-            let Some((wi_local, throughput)) = material.sample(frame.local_from_world(point.wo), u)
-            else {
+            let Some((wi_local, throughput)) = material.sample(point.wo_local, u) else {
                 return;
             };
-            let wi = frame.world_from_local(wi_local);
+            let wi = point.frame.world_from_local(wi_local);
             let Some(origin) = point.shadow_origin(wi) else {
                 return;
             };
@@ -474,8 +535,7 @@ impl ShadeContext<'_> {
         let (local_direction, map_pdf, map_radiance) = light.sampler.sample(u_light.0, u_light.1);
         let mut sum = Vec3::ZERO;
         self.for_each_point(hit, wo, |point, weight| {
-            let frame = Frame::from_normal(point.shading_normal);
-            let wo_local = frame.local_from_world(point.wo);
+            let (frame, wo_local) = (&point.frame, point.wo_local);
             // The light's sample, weighted p_light / (p_light + p_brdf).
             if map_pdf > 0.0 {
                 let wi = rotation * local_direction;

@@ -10,7 +10,7 @@ use super::sampler::{stream_sample, texel_offset, texel_seed, Stream};
 use crate::basis::{entry, select_largest, WaveletTransport};
 use crate::environment::{haar, Cube, Texel, WaveletSettings};
 use crate::geometry::SurfaceHit;
-use crate::material::{Brdf, Frame, Material};
+use crate::material::{Brdf, Material};
 use glam::Vec3;
 
 /// What the wavelet transport estimator needs, prepared once per render.
@@ -103,8 +103,7 @@ impl ShadeContext<'_> {
         let seed = texel_seed(render.seed, pixel, depth);
         self.for_each_point(hit, wo, |point, weight| {
             let normal = point.shading_normal;
-            let frame = Frame::from_normal(normal);
-            let wo_local = frame.local_from_world(point.wo);
+            let (frame, wo_local) = (&point.frame, point.wo_local);
             for (face, j, i) in
                 (0..6).flat_map(|f| (0..n).flat_map(move |j| (0..n).map(move |i| (f, j, i))))
             {
