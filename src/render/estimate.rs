@@ -75,6 +75,9 @@ pub(super) struct ShadingPoint {
 }
 
 /// The points a hit is shaded at, with their weights ([`ShadeContext::shading_points`]).
+/// (Lives on the stack for one vertex: the Gouraud variant's size costs nothing there, a box
+/// would cost an allocation per sample.)
+#[allow(clippy::large_enum_variant)]
 pub(super) enum ShadingPoints {
     /// The hit itself, weight 1.
     One(ShadingPoint),
