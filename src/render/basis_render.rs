@@ -4,7 +4,7 @@
 //! bit-identical whatever the number of threads.
 
 use super::checkpoint::Checkpoints;
-use super::estimate::{ShTransfer, ShadeContext};
+use super::estimate::{ShTransfer, ShadeContext, ShadingPoints};
 use super::fingerprint::fingerprint;
 use super::path::{trace_path, PathEvent, SampleId};
 use super::wavelet::{assemble_transport, slot_floats, write_slots, CubeTransfer};
@@ -327,31 +327,28 @@ impl<'a> TermRenderer<'a> {
                 throughput,
                 depth,
             } => {
-                // The points (and their frames) are made once for all the light terms here.
-                if !self.simple.is_empty() {
-                    let points = self.context.shading_points(hit, wo);
-                    for (t, &estimator) in self.simple.iter().enumerate() {
-                        let u = self
+                // The points (and their frames) are made once for every term estimated here.
+                let points = self.context.shading_points(hit, wo);
+                for (t, &estimator) in self.simple.iter().enumerate() {
+                    let u = self
+                        .context
+                        .estimator_sample(estimator, material, id.pixel, id.index, depth);
+                    if self.shifts == 1 {
+                        let v = self.context.estimate_at(estimator, &points, material, u);
+                        add(&mut pixel.sums[t], throughput.shifts[0] * v);
+                    } else {
+                        let v = self
                             .context
-                            .estimator_sample(estimator, material, id.pixel, id.index, depth);
-                        if self.shifts == 1 {
-                            let v = self.context.estimate_at(estimator, &points, material, u);
-                            add(&mut pixel.sums[t], throughput.shifts[0] * v);
-                        } else {
-                            let v = self
-                                .context
-                                .estimate_map_at(estimator, &points, material, u);
-                            self.add_shifts(&mut pixel.sums, t, &throughput, &v);
-                        }
+                            .estimate_map_at(estimator, &points, material, u);
+                        self.add_shifts(&mut pixel.sums, t, &throughput, &v);
                     }
                 }
-                self.sh_vertex(pixel, id, (hit, material), wo, throughput, depth);
+                self.sh_vertex(pixel, id, (hit, &points, material), throughput, depth);
                 if let Some(cube) = self.cube.as_ref().filter(|c| id.index < c.settings.samples) {
                     self.context.estimate_cube(
                         cube,
-                        hit,
+                        &points,
                         material,
-                        wo,
                         (id.pixel, id.index, depth),
                         throughput.shifts[0],
                         &mut pixel.transport,
@@ -404,8 +401,7 @@ impl<'a> TermRenderer<'a> {
         &self,
         pixel: &mut PixelSums,
         id: SampleId,
-        (hit, material): (&SurfaceHit, &Material),
-        wo: Vec3,
+        (hit, points, material): (&SurfaceHit, &ShadingPoints, &Material),
         throughput: ChannelMap,
         depth: u32,
     ) {
@@ -419,8 +415,8 @@ impl<'a> TermRenderer<'a> {
             self.context.estimate_sh_map(
                 transfer,
                 hit,
+                points,
                 material,
-                wo,
                 u,
                 &mut pixel.scratch,
                 (&mut pixel.sh, &mut pixel.sh_white),
@@ -435,8 +431,8 @@ impl<'a> TermRenderer<'a> {
         self.context.estimate_sh(
             transfer,
             hit,
+            points,
             material,
-            wo,
             u,
             &mut pixel.scratch,
             &mut pixel.sh,

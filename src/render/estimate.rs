@@ -322,23 +322,23 @@ impl ShadeContext<'_> {
     /// diagonal, except on a fluorescent surface (as [`estimate_map`](Self::estimate_map));
     /// `white` is scratch of `out`'s length.
     #[allow(clippy::too_many_arguments)]
-    pub fn estimate_sh_map(
+    pub(super) fn estimate_sh_map(
         &self,
         transfer: &ShTransfer,
         hit: &SurfaceHit,
+        points: &ShadingPoints,
         material: &Material,
-        wo: Vec3,
         u: (f32, f32),
         y: &mut [f32],
         (own, white): (&mut [Vec3], &mut [Vec3]),
         out: &mut [ChannelMap],
     ) {
         own.fill(Vec3::ZERO);
-        self.estimate_sh(transfer, hit, material, wo, u, y, own);
+        self.estimate_sh(transfer, hit, points, material, u, y, own);
         match material {
             Material::Fluorescent(m) if m.crosses() => {
                 white.fill(Vec3::ZERO);
-                self.estimate_sh(transfer, hit, &WHITE, wo, u, y, white);
+                self.estimate_sh(transfer, hit, points, &WHITE, u, y, white);
                 for ((o, &a), &w) in out.iter_mut().zip(own.iter()).zip(white.iter()) {
                     *o = fluorescent_map(a, w, m);
                 }
@@ -479,19 +479,21 @@ impl ShadeContext<'_> {
 
     /// Adds one sample of every SH band's transfer `∫ f cosθ V Y_lm dω` at a hit into `out`
     /// (`(L+1)²` entries), using the uniform pair `u` for the direction; `y` is scratch of the
-    /// same length. Closed-form materials ignore `u`.
-    pub fn estimate_sh(
+    /// same length. Closed-form materials ignore `u`. `points` are the hit's
+    /// [`shading_points`](Self::shading_points).
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn estimate_sh(
         &self,
         transfer: &ShTransfer,
         hit: &SurfaceHit,
+        points: &ShadingPoints,
         material: &Material,
-        wo: Vec3,
         u: (f32, f32),
         y: &mut [f32],
         out: &mut [Vec3],
     ) {
         let path = transfer.paths[hit.material];
-        self.for_each_point(hit, wo, |point, weight| {
+        points.for_each(|point, weight| {
             if path == TransferPath::ClosedForm {
                 // Lambertian, unoccluded: albedo/π · A_l · Y_lm(n) (Ramamoorthi–Hanrahan 2001).
                 eval_into(transfer.order, point.shading_normal, y);

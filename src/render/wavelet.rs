@@ -5,11 +5,10 @@
 //! checkpoints and shards handle them as any other floats) and become the basis's sparse rows.
 
 use super::basis_render::Tile;
-use super::estimate::ShadeContext;
+use super::estimate::{ShadeContext, ShadingPoints};
 use super::sampler::{stream_sample, texel_offset, texel_seed, Stream};
 use crate::basis::{entry, select_largest, WaveletTransport};
 use crate::environment::{haar, Cube, Texel, WaveletSettings};
-use crate::geometry::SurfaceHit;
 use crate::material::{Brdf, Material};
 use glam::Vec3;
 
@@ -83,9 +82,8 @@ impl ShadeContext<'_> {
     pub(super) fn estimate_cube(
         &self,
         transfer: &CubeTransfer,
-        hit: &SurfaceHit,
+        points: &ShadingPoints,
         material: &Material,
-        wo: Vec3,
         (pixel, index, depth): (u32, u32, u32),
         throughput: Vec3,
         out: &mut [[f64; 3]],
@@ -101,7 +99,7 @@ impl ShadeContext<'_> {
         );
         let (cube, n) = (transfer.cube, transfer.cube.size);
         let seed = texel_seed(render.seed, pixel, depth);
-        self.for_each_point(hit, wo, |point, weight| {
+        points.for_each(|point, weight| {
             let normal = point.shading_normal;
             let (frame, wo_local) = (&point.frame, point.wo_local);
             for (face, j, i) in
