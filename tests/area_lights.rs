@@ -497,3 +497,166 @@ fn a_glossy_surface_sees_an_area_light_without_bias() {
     let want = sum * 0.16 / (n * n) as f64; // the light's area
     assert_close("glossy floor", &values, want);
 }
+
+/// What the camera sees of an emitter, straight or in a mirror, is its radiance times the
+/// share of the pixel it covers, resolved by `view_rays` rays per sample. The n·spp view points
+/// of a pixel are the first n·spp points of one Owen-scrambled Sobol sequence, a (0, m, 2)-net
+/// in base 2 (n·spp = 2^m): every strip [k/2^m, (k+1)/2^m) × [0, 1) of the pixel holds exactly
+/// one point, and so does every such row. An edge parallel to a pixel side therefore miscounts
+/// at most the one point of the strip it crosses: |value − coverage| ≤ 1/(n·spp), exactly,
+/// plus the f32 rounding of the mean (6e-8). Pixels an edge crosses within 5% of a strip
+/// boundary (where the f32 ray's rounding could move a point across it) and corner pixels
+/// (two edges) are left out. With one ray per sample (`view_rays = 1`) the bound is only
+/// 1/spp, and the same pixels are shown to miss 1/(n·spp): the view rays are what resolve it.
+#[test]
+fn view_rays_resolve_what_the_camera_sees_of_an_emitter() {
+    const SPP: u32 = 16;
+    let (w, h) = (16u32, 12u32);
+    // Seen directly: a quad light at z = 0 facing the camera. In a mirror: the same light
+    // behind the camera at z = 4, facing a mirror at z = −1, is seen as its virtual image at
+    // z = −6 (reflectance 0.5).
+    let direct_light = "[[light]]\nname = \"panel\"\ntype = \"quad\"\ncorner = [-0.43, -0.31, 0.0]\nu = [1.23, 0.0, 0.0]\nv = [0.0, 0.87, 0.0]\nradiance = 2.0\n\n";
+    let mirrored_light = "[[light]]\nname = \"panel\"\ntype = \"quad\"\ncorner = [-1.33, -0.97, 4.0]\nu = [0.0, 1.9, 0.0]\nv = [2.51, 0.0, 0.0]\nradiance = 2.0\n\n";
+    let mirror =
+        "[[material]]\nname = \"glass\"\ntype = \"mirror\"\nreflectance = [0.5, 0.5, 0.5]\n\n"
+            .to_string()
+            + &quad(
+                [-20.0, -20.0, -1.0],
+                [40.0, 0.0, 0.0],
+                [0.0, 40.0, 0.0],
+                "glass",
+            );
+    let cases = [
+        (
+            direct_light.to_string(),
+            [-0.43, -0.31, 0.8, 0.56],
+            0.0,
+            1.0,
+        ),
+        (
+            mirror + mirrored_light,
+            [-1.33, -0.97, 1.18, 0.93],
+            -6.0,
+            0.5,
+        ),
+    ];
+    for (light, [x0, y0, x1, y1], z, reflectance) in cases {
+        let text = |n: u32| {
+            header(w, h, SPP, "sobol", [0.0, 0.0, 3.0], [0.0, 0.0, 0.0])
+                .replace("seed = 3\n", &format!("seed = 3\nview_rays = {n}\n"))
+                + &light
+        };
+        let scene = scene(&text(8));
+        assert_eq!(scene.view_rays(), 8);
+        // The light's rectangle (its virtual image) in pixel coordinates.
+        let project = |x: f32, y: f32| {
+            scene
+                .camera
+                .project(glam::Vec3::new(x, y, z), w, h)
+                .unwrap()
+        };
+        let ((ax, ay), (bx, by)) = (project(x0, y1), project(x1, y0));
+        let overlap = |lo: f32, hi: f32, p: f32| (hi.min(p + 1.0) - lo.max(p)).max(0.0);
+        let crossing = |edge: f32, p: f32| edge > p && edge < p + 1.0;
+        let near_strip_boundary = |edge: f32, n: f32| {
+            let f = (edge - edge.floor()) * n;
+            (f - f.round()).abs() < 0.05
+        };
+        let measured = |n: u32| {
+            let basis = basis(&scene_in(&text(n), std::path::Path::new(".")));
+            let image = basis.term_image(0).to_owned();
+            let (mut inside, mut edges, mut worst) = (0, 0, 0.0f64);
+            for py in 0..h {
+                for px in 0..w {
+                    let (fx, fy) = (px as f32, py as f32);
+                    let coverage = (overlap(ax, bx, fx) * overlap(ay, by, fy)) as f64;
+                    let value = image[[py as usize, px as usize, 1]] as f64 / reflectance;
+                    let (cx, cy) = (
+                        crossing(ax, fx) || crossing(bx, fx),
+                        crossing(ay, fy) || crossing(by, fy),
+                    );
+                    match (cx, cy) {
+                        (false, false) => {
+                            assert_eq!(value, coverage, "pixel ({px}, {py}), {n} view rays");
+                            inside += usize::from(coverage == 1.0);
+                        }
+                        (true, true) => {}
+                        _ => {
+                            let k = (n * SPP) as f32;
+                            let edge = if cx { [ax, bx] } else { [ay, by] };
+                            if edge.iter().any(|&e| {
+                                crossing(e, if cx { fx } else { fy }) && near_strip_boundary(e, k)
+                            }) {
+                                continue;
+                            }
+                            edges += 1;
+                            worst = worst.max((value - coverage).abs());
+                        }
+                    }
+                }
+            }
+            (inside, edges, worst)
+        };
+        let (inside, edges, worst) = measured(8);
+        assert!(
+            inside >= 4 && edges >= 8,
+            "{inside} inside, {edges} edge pixels"
+        );
+        assert!(
+            worst <= 1.0 / (8 * SPP) as f64 + 6e-8,
+            "edge error {worst} with 8 view rays"
+        );
+        let (_, _, worst_one) = measured(1);
+        assert!(worst_one <= 1.0 / SPP as f64 + 6e-8, "{worst_one}");
+        assert!(
+            worst_one > 1.0 / (8 * SPP) as f64,
+            "one ray per sample: {worst_one}"
+        );
+    }
+}
+
+/// `view_rays` takes a power of two up to 64 or "auto" (4 where the scene has an area light,
+/// else 1), and is lowered where spp · n would pass the 2¹⁶ points of a pixel's sequence.
+#[test]
+fn view_rays_are_read_resolved_and_checked() {
+    let head = |extra: &str, spp: u32| {
+        header(4, 4, spp, "sobol", [0.0, 0.0, 3.0], [0.0, 0.0, 0.0])
+            .replace("seed = 3\n", &format!("seed = 3\n{extra}"))
+            + &lambert("wall", [0.5; 3])
+            + &quad(
+                [-5.0, -5.0, -1.0],
+                [10.0, 0.0, 0.0],
+                [0.0, 10.0, 0.0],
+                "wall",
+            )
+    };
+    let panel = "[[light]]\nname = \"panel\"\ntype = \"quad\"\ncorner = [-0.5, -0.5, 0.0]\nu = [1.0, 0.0, 0.0]\nv = [0.0, 1.0, 0.0]\nradiance = 1.0\n\n";
+    let sun = directional("sun", [0.0, 0.0, -1.0], 1.0, [1.0; 3]);
+    assert_eq!(scene(&(head("", 16) + panel)).view_rays(), 4);
+    assert_eq!(scene(&(head("", 16) + &sun)).view_rays(), 1);
+    assert_eq!(
+        scene(&(head("view_rays = \"auto\"\n", 16) + panel)).view_rays(),
+        4
+    );
+    assert_eq!(
+        scene(&(head("view_rays = 16\n", 16) + &sun)).view_rays(),
+        16
+    );
+    assert_eq!(scene(&(head("view_rays = 1\n", 16) + panel)).view_rays(), 1);
+    // 2¹⁶ / 20000 = 3.3: lowered to 2, a power of two; at 65536 spp to 1.
+    assert_eq!(
+        scene(&(head("view_rays = 64\n", 20000) + panel)).view_rays(),
+        2
+    );
+    assert_eq!(scene(&(head("", 65536) + panel)).view_rays(), 1);
+    for bad in ["0", "3", "128", "-4", "\"many\"", "2.0"] {
+        let text = head(&format!("view_rays = {bad}\n"), 16) + panel;
+        let e = Scene::from_toml(&text, "s.toml", ".")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("render.view_rays") && e.contains("power of two") && !e.contains('\n'),
+            "{bad}: {e}"
+        );
+    }
+}

@@ -10,8 +10,14 @@ pub fn run(path: &Path) -> Result<()> {
         let scene = Scene::load(path)?;
         let r = &scene.render;
         println!(
-            "scene {}: {}×{}, {} spp, seed {}, sampler {:?}",
-            scene.name, r.width, r.height, r.spp, r.seed, r.sampler
+            "scene {}: {}×{}, {} spp, seed {}, sampler {:?}, view rays {}",
+            scene.name,
+            r.width,
+            r.height,
+            r.spp,
+            r.seed,
+            r.sampler,
+            scene.view_rays()
         );
         for note in &scene.notes {
             println!("{note}");

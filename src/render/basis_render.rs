@@ -6,7 +6,8 @@
 use super::checkpoint::Checkpoints;
 use super::estimate::{ShTransfer, ShadeContext, ShadingPoints};
 use super::fingerprint::fingerprint;
-use super::path::{trace_path, PathEvent, SampleId};
+use super::path::{trace_path, PathEvent, PathPart, SampleId};
+use super::sampler::view_offset;
 use super::wavelet::{assemble_transport, slot_floats, write_slots, CubeTransfer};
 use super::{pixel_offset, Estimator, Plan, Progress, Stream, TILE};
 use crate::basis::Shard;
@@ -275,8 +276,8 @@ impl<'a> TermRenderer<'a> {
             transport: vec![[0.0; 3]; self.cube.as_ref().map_or(0, |c| c.texels())],
             cut: (Vec::new(), Vec::new()),
         };
-        for_each_sample(&self.context, x, y, |id, origin, direction| {
-            trace_path(&self.context, id, origin, direction, |event| {
+        for_each_sample(&self.context, x, y, |id, ray| {
+            trace_path(&self.context, id, ray, |event| {
                 self.record(&mut pixel, id, event)
             });
         });
@@ -676,25 +677,42 @@ where
     Ok((tiles, report))
 }
 
-/// Calls `shade(id, origin, direction)` for each of the pixel's `spp` camera rays.
+/// Calls `shade(id, (origin, direction, part))` for each of the pixel's `spp` camera rays and,
+/// with n > 1 view rays per sample (`[render] view_rays`), for the n view rays after each, at
+/// weight 1/n (exact: n is a power of two); the camera ray then leaves what it sees directly
+/// to them ([`PathPart`]).
 #[inline]
 pub(super) fn for_each_sample(
     context: &ShadeContext,
     x: u32,
     y: u32,
-    mut shade: impl FnMut(SampleId, Vec3, Vec3),
+    mut shade: impl FnMut(SampleId, (Vec3, Vec3, PathPart)),
 ) {
     let settings = &context.scene.render;
     let camera = &context.scene.camera;
     let pixel = y * settings.width + x;
-    for index in 0..settings.spp {
-        let (dx, dy) = pixel_offset(settings.sampler, settings.seed, pixel, index);
-        let direction = camera.direction(
+    let view_rays = context.scene.view_rays();
+    let direction = |(dx, dy): (f32, f32)| {
+        camera.direction(
             x as f32 + dx,
             y as f32 + dy,
             settings.width,
             settings.height,
-        );
-        shade(SampleId { pixel, index }, camera.position, direction);
+        )
+    };
+    let (part, view) = if view_rays > 1 {
+        let weight = 1.0 / view_rays as f32;
+        (PathPart::Shaded, PathPart::View { weight })
+    } else {
+        (PathPart::All, PathPart::All)
+    };
+    for index in 0..settings.spp {
+        let offset = pixel_offset(settings.sampler, settings.seed, pixel, index);
+        let id = SampleId { pixel, index };
+        shade(id, (camera.position, direction(offset), part));
+        for ray in (index * view_rays..(index + 1) * view_rays).filter(|_| view_rays > 1) {
+            let offset = view_offset(settings.sampler, settings.seed, pixel, ray);
+            shade(id, (camera.position, direction(offset), view));
+        }
     }
 }

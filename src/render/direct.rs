@@ -100,8 +100,8 @@ impl DirectRenderer<'_> {
     /// Renders pixel (x, y) into `out`: every sample's path, then the mean.
     fn pixel(&self, x: u32, y: u32, out: &mut [f32]) {
         let mut sum = [0.0f64; 3];
-        for_each_sample(&self.context, x, y, |id, origin, direction| {
-            trace_path(&self.context, id, origin, direction, |event| match event {
+        for_each_sample(&self.context, x, y, |id, ray| {
+            trace_path(&self.context, id, ray, |event| match event {
                 // Seen directly or through mirrors: the map itself, in both cases.
                 PathEvent::Escape {
                     direction,

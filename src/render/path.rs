@@ -14,6 +14,11 @@
 //! from a shaded vertex adds nothing. What escapes after mirrors is reported: after mirrors
 //! only (or straight from the camera) it is the direction term; after a shaded vertex and a
 //! mirror it is light that vertex's transfer saw as blocked by the mirror.
+//!
+//! What the camera sees directly (an emitter or the environment, straight or through mirrors
+//! only) can be left to view rays of its own (`[render] view_rays`, [`PathPart`]): an edge
+//! between a bright emitter and what stands before it is the noisiest place in an image, and a
+//! ray that only looks is a fraction of the cost of one that shades.
 
 use super::estimate::ShadeContext;
 use super::subsurface::sample_entry;
@@ -52,6 +57,19 @@ pub(super) enum PathEvent<'a> {
     },
 }
 
+/// Which events a camera ray's path reports.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) enum PathPart {
+    /// Every event.
+    All,
+    /// All but what the camera sees directly (`Emission` and `Escape` before the first shaded
+    /// vertex): view rays report those.
+    Shaded,
+    /// Only what the camera sees directly, times `weight` (1/n for n view rays per sample); the
+    /// path ends at the first surface it would shade.
+    View { weight: f32 },
+}
+
 /// Identifies a camera sample's sequences.
 #[derive(Clone, Copy)]
 pub(super) struct SampleId {
@@ -59,23 +77,36 @@ pub(super) struct SampleId {
     pub index: u32,
 }
 
-/// Follows the path of the camera ray `(origin, direction)` and reports what it meets.
+/// Follows the path of the camera ray `(origin, direction)` and reports what it meets, as far
+/// as `part` asks.
 #[inline]
 pub(super) fn trace_path(
     context: &ShadeContext,
     id: SampleId,
-    origin: Vec3,
-    direction: Vec3,
+    (origin, direction, part): (Vec3, Vec3, PathPart),
     mut visit: impl FnMut(PathEvent),
 ) {
     let render = &context.scene.render;
-    let (mut direction, mut throughput) = (direction, ChannelMap::IDENTITY);
+    let throughput = match part {
+        PathPart::View { weight } => ChannelMap::diagonal(Vec3::splat(weight)),
+        PathPart::All | PathPart::Shaded => ChannelMap::IDENTITY,
+    };
+    let (mut direction, mut throughput) = (direction, throughput);
+    // Whether an emitter or escape at this point is reported: seen directly (depth 0) unless
+    // view rays report that, or through mirrors since the last shaded vertex.
+    let reported = |depth: u32, since_shaded_mirrors: u32| {
+        if depth == 0 {
+            part != PathPart::Shaded
+        } else {
+            since_shaded_mirrors > 0
+        }
+    };
     let mut hit = context.geometry.closest(origin, direction);
     let (mut bounces, mut depth, mut since_shaded_mirrors) = (0u32, 0u32, 0u32);
     loop {
         // Borrowed, not moved out: a hit is large, and only its `Departure` outlives the loop body.
         let Some(h) = hit.as_ref() else {
-            if depth == 0 || since_shaded_mirrors > 0 {
+            if reported(depth, since_shaded_mirrors) {
                 visit(PathEvent::Escape {
                     direction,
                     throughput,
@@ -85,7 +116,7 @@ pub(super) fn trace_path(
             return;
         };
         if let Some(emitter) = h.emitter {
-            if emitter.emits && (depth == 0 || since_shaded_mirrors > 0) {
+            if emitter.emits && reported(depth, since_shaded_mirrors) {
                 visit(PathEvent::Emission {
                     light: emitter.light,
                     throughput,
@@ -110,6 +141,8 @@ pub(super) fn trace_path(
                     Departure::of(h),
                 )
             }
+            // A view ray only looks.
+            None if matches!(part, PathPart::View { .. }) => return,
             None => {
                 let wo = -direction;
                 let shaded = match material {

@@ -22,6 +22,23 @@ pub fn pixel_offset(sampler: PixelSampler, seed: u64, pixel: u32, sample: u32) -
     }
 }
 
+/// The sub-pixel offset of view ray `ray` of pixel `pixel` (ray j of sample s is ray
+/// s·n + j, n the view rays per sample): points of the pixel's [`Stream::View`] sequence, so
+/// that each sample's n rays (n a power of two) are a stratum of it and all of them together
+/// are stratified as one sequence of spp·n points. At the pixel centre with the `center`
+/// sampler.
+#[inline]
+pub fn view_offset(sampler: PixelSampler, seed: u64, pixel: u32, ray: u32) -> (f32, f32) {
+    match sampler {
+        PixelSampler::Center => (0.5, 0.5),
+        _ => sample_2d(
+            sampler,
+            hash(pixel_seed(seed, pixel) ^ hash(Stream::View as u32)),
+            ray,
+        ),
+    }
+}
+
 /// Which estimator a sample sequence belongs to: every estimator has its own, so that adding or
 /// removing a term never changes another term's samples.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -49,6 +66,9 @@ pub enum Stream {
     /// The point inside each cube texel for the wavelet transport (one 2D sequence, rotated
     /// per texel: `texel_offset`).
     WaveletTexel = 11,
+    /// The sub-pixel positions of the view rays (`[render] view_rays`): a sequence of its own,
+    /// `view_rays` points per sample.
+    View = 12,
 }
 
 /// The seed of the per-texel offsets ([`texel_offset`]) of pixel `pixel` at vertex `depth`.

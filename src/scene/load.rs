@@ -4,7 +4,8 @@ use super::check::Check;
 use super::raw::{RawCamera, RawRender, RawScene, S};
 use super::shape;
 use super::{
-    PixelSampler, RenderSettings, Scene, ShOrder, Source, MAX_BOUNCES, MAX_SH_ORDER, MAX_SPP,
+    PixelSampler, RenderSettings, Scene, ShOrder, Source, ViewRays, MAX_BOUNCES, MAX_SH_ORDER,
+    MAX_SPP, MAX_VIEW_RAYS,
 };
 use crate::error::Result;
 use crate::geometry::Camera;
@@ -13,6 +14,7 @@ use glam::Vec3;
 use std::path::Path;
 
 const MAX_SH_ORDER_I64: i64 = MAX_SH_ORDER as i64;
+const MAX_VIEW_RAYS_I64: i64 = MAX_VIEW_RAYS as i64;
 
 /// The largest image side accepted, so that a typo cannot ask for terabytes.
 pub const MAX_IMAGE_SIDE: i64 = 1 << 15;
@@ -202,6 +204,23 @@ impl Check<'_> {
                         &v.span(),
                         "render.sampler",
                         format!("unknown sampler '{other}' (sobol, random, center)"),
+                    ))
+                }
+            };
+        }
+        if let Some(v) = &r.view_rays {
+            s.view_rays = match v.get_ref() {
+                toml::Value::Integer(n @ 1..=MAX_VIEW_RAYS_I64)
+                    if (*n as u64).is_power_of_two() =>
+                {
+                    ViewRays::Fixed(*n as u32)
+                }
+                toml::Value::String(a) if a == "auto" => ViewRays::Auto,
+                _ => {
+                    return Err(self.error(
+                        &v.span(),
+                        "render.view_rays",
+                        format!("must be a power of two 1 … {MAX_VIEW_RAYS} or \"auto\""),
                     ))
                 }
             };

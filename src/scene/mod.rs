@@ -47,6 +47,23 @@ pub enum ShOrder {
     Auto,
 }
 
+/// `[render] view_rays`: how many camera rays per sample resolve what the camera sees
+/// directly (the emitting side of area lights and the environment, also through mirrors).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ViewRays {
+    /// A power of two, 1 … [`MAX_VIEW_RAYS`]; 1 lets the shaded camera ray see them itself.
+    Fixed(u32),
+    /// [`AUTO_VIEW_RAYS`] where the scene has an area light, else 1.
+    Auto,
+}
+
+/// The most view rays per sample accepted.
+pub const MAX_VIEW_RAYS: u32 = 64;
+
+/// The view rays per sample `auto` gives a scene with area lights: measured on the area-light
+/// scene of the render benchmark (docs/performance.md, "View rays").
+pub const AUTO_VIEW_RAYS: u32 = 4;
+
 /// The highest SH order accepted (the evaluation stays accurate well beyond it).
 pub const MAX_SH_ORDER: u32 = 30;
 
@@ -60,6 +77,23 @@ pub struct RenderSettings {
     pub max_bounces: u32,
     pub seed: u64,
     pub sampler: PixelSampler,
+    pub view_rays: ViewRays,
+}
+
+impl RenderSettings {
+    /// The view rays per sample for a scene that has area lights (`area_lights`) or not:
+    /// `view_rays`, resolved, and lowered where `spp` of them would pass the [`MAX_SPP`]
+    /// points a pixel's sequence holds (both are powers of two, so the count stays one).
+    pub fn view_rays(&self, area_lights: bool) -> u32 {
+        let n = match self.view_rays {
+            ViewRays::Fixed(n) => n,
+            ViewRays::Auto if area_lights => AUTO_VIEW_RAYS,
+            ViewRays::Auto => 1,
+        };
+        let room = (MAX_SPP / self.spp.max(1)).max(1);
+        // The largest power of two ≤ room, so that 1/n stays exact.
+        n.min(1 << room.ilog2())
+    }
 }
 
 impl Default for RenderSettings {
@@ -72,6 +106,7 @@ impl Default for RenderSettings {
             max_bounces: 1,
             seed: 0,
             sampler: PixelSampler::Sobol,
+            view_rays: ViewRays::Auto,
         }
     }
 }

@@ -45,6 +45,7 @@ pub struct RawRender {
     pub max_bounces: Option<S<i64>>,
     pub seed: Option<S<i64>>,
     pub sampler: Option<S<String>>,
+    pub view_rays: Option<S<toml::Value>>,
 }
 
 #[derive(Deserialize)]

@@ -8,6 +8,16 @@ use crate::lighting::{AmbientSetting, EnvironmentSetting, LightSetting, LightTyp
 use crate::material::{Brdf, LobeWidth};
 
 impl Scene {
+    /// The camera rays per sample that see the emitters and the environment directly
+    /// ([`RenderSettings::view_rays`](super::RenderSettings::view_rays) for this scene).
+    pub fn view_rays(&self) -> u32 {
+        let area_lights = self
+            .lights
+            .iter()
+            .any(|l| matches!(l.kind, LightKind::Area(_)));
+        self.render.view_rays(area_lights)
+    }
+
     /// The area lights' surfaces, for the BVH: light index and emitter.
     pub fn emitters(&self) -> Vec<(usize, crate::geometry::Emitter)> {
         self.lights
