@@ -229,6 +229,20 @@ fn thread_counts_are_bounded() {
 }
 
 #[test]
+fn view_ray_options_are_powers_of_two_up_to_64() {
+    let dir = tempfile::tempdir().unwrap();
+    for command in ["render", "direct"] {
+        for n in ["0", "3", "128"] {
+            fails(
+                dir.path(),
+                &[command, "s.toml", "-o", "x.exr", "--view-rays", n],
+                &["--view-rays", "must be a power of two 1 … 64"],
+            );
+        }
+    }
+}
+
+#[test]
 fn map_texels_near_the_f32_maximum_are_refused_not_turned_into_infinity() {
     let dir = tempfile::tempdir().unwrap();
     let map = relight::environment::LatLong::from_fn(16, 8, |d| {

@@ -73,8 +73,43 @@ fn trade_rows_are_consistent() {
         rank[2].versus_full
     );
     assert!(rank[0].versus_full.unwrap() > rank[2].versus_full.unwrap());
-    // No environment: no SH order rows.
+    // No environment: no SH order rows; no area light: no view-ray rows.
     assert!(rows(&t, Knob::ShOrder).is_empty());
+    assert!(rows(&t, Knob::ViewRays).is_empty());
+}
+
+/// With an area light in view, the view-rays knob renders 1, 2, 4, 8 and 16 view rays per
+/// sample at the scene's spp. Here the error sits at the lamp's edges (radiance 10 against a
+/// sunlit wall of 0.5/π · 0.6 ≈ 0.1), where it falls as (n·spp)^(−3/4) for Owen-scrambled points across a
+/// straight edge: 8× from 1 to 16 view rays. Requiring 2.5× leaves room for the wall's
+/// shading noise, which view rays do not touch, and for the reference's own error.
+#[test]
+fn area_light_scenes_get_a_view_rays_knob() {
+    let text = header(32, 24, 4, "sobol", [0.0, 0.0, 3.0], [0.0, 0.0, 0.0])
+        + &lambert("wall", [0.5; 3])
+        + &quad([-5.0, -5.0, -1.0], [10.0, 0.0, 0.0], [0.0, 10.0, 0.0], "wall")
+        + &directional("sun", [0.2, 0.1, -1.0], 0.6, [1.0; 3])
+        + "[[light]]\nname = \"panel\"\ntype = \"quad\"\ncorner = [-0.43, -0.31, 0.0]\nu = [0.83, 0.0, 0.0]\nv = [0.0, 0.57, 0.0]\nradiance = 10.0\n\n";
+    let options = TradeOptions {
+        seeds: 2,
+        reference_spp: 256,
+        max_spp: 4,
+        max_order: 0,
+        scale: 1.0,
+    };
+    let t = trade::run(&scene(&text), &options, &mut |_| {}).unwrap();
+    let view = rows(&t, Knob::ViewRays);
+    assert_eq!(
+        view.iter().map(|r| r.value.as_str()).collect::<Vec<_>>(),
+        ["1", "2", "4", "8", "16"]
+    );
+    assert!(view.iter().all(|r| r.spp == 4 && r.seeds == 2));
+    let (one, sixteen) = (view[0].error.relative_rmse, view[4].error.relative_rmse);
+    assert!(
+        one > 2.5 * sixteen,
+        "{one} vs {sixteen}\n{}",
+        trade::table(&t)
+    );
 }
 
 #[test]

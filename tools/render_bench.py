@@ -84,12 +84,18 @@ def spp_for(c, a, error):
 
 
 def shadow_rays_per_hit(scene: dict):
+    """Shadow (and BSDF-sampled) rays per camera hit: relight's, Mitsuba's. relight casts one
+    per light, one for the environment's transfer (with shadows), and a BRDF ray per area
+    light only at a glossy surface (its MIS; at a Lambertian one the emitter's point alone);
+    Mitsuba's `direct` one emitter ray and, with an area light or an environment, one BSDF
+    ray. View rays are camera rays, not counted here."""
     lights = scene.get("light", [])
-    area = any(l.get("type") in ("quad", "disk", "sphere") for l in lights)
+    area = [l for l in lights if l.get("type") in ("quad", "disk", "sphere")]
     env = "environment" in scene
-    extra = 1 if (area or env) else 0
-    ours = len(lights) + (1 if env and scene["environment"].get("shadows", True) else 0) + extra
-    theirs = (1 if lights or env else 0) + extra
+    glossy = any(m.get("type", "lambert") != "lambert" for m in scene.get("material", []))
+    ours = (len(lights) + (1 if env and scene["environment"].get("shadows", True) else 0)
+            + (len(area) if glossy else 0))
+    theirs = (1 if lights or env else 0) + (1 if (area or env) else 0)
     return ours, theirs
 
 

@@ -4,6 +4,7 @@
 use super::{checked, precision, Bar};
 use anyhow::Result;
 use clap::Args;
+use relight::scene::ViewRays;
 use relight::{io, render_direct, BasisSet, Lighting, Plan, Rig, Scene};
 use std::path::{Path, PathBuf};
 
@@ -30,6 +31,9 @@ pub struct DirectArgs {
     /// Override [render] spp.
     #[arg(long, value_parser = checked(relight::scene::check_spp))]
     pub spp: Option<u32>,
+    /// Override [render] view_rays.
+    #[arg(long, value_parser = checked(relight::scene::check_view_rays))]
+    pub view_rays: Option<u32>,
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true,
           value_parser = checked(relight::io::check_exposure))]
     pub exposure: f32,
@@ -65,6 +69,9 @@ pub fn direct(args: &DirectArgs) -> Result<()> {
     let mut scene = Scene::load_with_camera(&args.scene, args.camera.as_deref())?;
     if let Some(spp) = args.spp {
         scene.render.spp = spp;
+    }
+    if let Some(n) = args.view_rays {
+        scene.render.view_rays = ViewRays::Fixed(n);
     }
     let plan = Plan::new(&scene);
     let rig = lit_rig(&scene.rig(), args.lighting.as_deref())?;

@@ -6,7 +6,7 @@ use anyhow::Result;
 use clap::Args;
 use relight::basis::Layout;
 use relight::render::{render_basis_with, RenderOptions, Shard};
-use relight::scene::ShOrder;
+use relight::scene::{ShOrder, ViewRays};
 use relight::{Plan, Scene};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -23,6 +23,10 @@ pub struct RenderArgs {
     /// Override [render] spp.
     #[arg(long, value_parser = checked(relight::scene::check_spp))]
     pub spp: Option<u32>,
+    /// Override [render] view_rays: camera rays per sample that see emitters and the
+    /// environment directly.
+    #[arg(long, value_parser = checked(relight::scene::check_view_rays))]
+    pub view_rays: Option<u32>,
     /// Override [render] sh_order (no effect without an [environment]).
     #[arg(long, value_parser = checked(relight::scene::check_sh_order))]
     pub sh_order: Option<u32>,
@@ -91,6 +95,9 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     }
     if let Some(spp) = args.spp {
         scene.render.spp = spp;
+    }
+    if let Some(n) = args.view_rays {
+        scene.render.view_rays = ViewRays::Fixed(n);
     }
     if let Some(l) = args.sh_order {
         if scene.environment.is_none() {

@@ -4,8 +4,8 @@ use super::check::Check;
 use super::raw::{RawCamera, RawRender, RawScene, S};
 use super::shape;
 use super::{
-    PixelSampler, RenderSettings, Scene, ShOrder, Source, ViewRays, MAX_BOUNCES, MAX_SH_ORDER,
-    MAX_SPP, MAX_VIEW_RAYS,
+    check_view_rays, PixelSampler, RenderSettings, Scene, ShOrder, Source, ViewRays, MAX_BOUNCES,
+    MAX_SH_ORDER, MAX_SPP, MAX_VIEW_RAYS,
 };
 use crate::error::Result;
 use crate::geometry::Camera;
@@ -14,7 +14,6 @@ use glam::Vec3;
 use std::path::Path;
 
 const MAX_SH_ORDER_I64: i64 = MAX_SH_ORDER as i64;
-const MAX_VIEW_RAYS_I64: i64 = MAX_VIEW_RAYS as i64;
 
 /// The largest image side accepted, so that a typo cannot ask for terabytes.
 pub const MAX_IMAGE_SIDE: i64 = 1 << 15;
@@ -209,13 +208,14 @@ impl Check<'_> {
             };
         }
         if let Some(v) = &r.view_rays {
-            s.view_rays = match v.get_ref() {
-                toml::Value::Integer(n @ 1..=MAX_VIEW_RAYS_I64)
-                    if (*n as u64).is_power_of_two() =>
-                {
-                    ViewRays::Fixed(*n as u32)
-                }
-                toml::Value::String(a) if a == "auto" => ViewRays::Auto,
+            let fixed = v
+                .get_ref()
+                .as_integer()
+                .and_then(|n| u32::try_from(n).ok())
+                .and_then(|n| check_view_rays(n).ok());
+            s.view_rays = match (v.get_ref(), fixed) {
+                (toml::Value::String(a), _) if a == "auto" => ViewRays::Auto,
+                (_, Some(n)) => ViewRays::Fixed(n),
                 _ => {
                     return Err(self.error(
                         &v.span(),

@@ -127,6 +127,18 @@ pub fn check_spp(spp: u32) -> std::result::Result<u32, String> {
     }
 }
 
+/// Checks a view-ray count given outside a scene file (an option): a power of two
+/// 1 … [`MAX_VIEW_RAYS`], as `[render] view_rays`.
+pub fn check_view_rays(n: u32) -> std::result::Result<u32, String> {
+    if n.is_power_of_two() && n <= MAX_VIEW_RAYS {
+        Ok(n)
+    } else {
+        Err(format!(
+            "must be a power of two 1 … {MAX_VIEW_RAYS}, not {n}"
+        ))
+    }
+}
+
 /// Checks an SH order given outside a scene file: at most [`MAX_SH_ORDER`], as `[render] sh_order`.
 pub fn check_sh_order(order: u32) -> std::result::Result<u32, String> {
     if order <= MAX_SH_ORDER {

@@ -8,6 +8,8 @@
 //! - **spp** 1, 2, 4 … `max_spp`, for the scene's QMC sampler (Owen-scrambled Sobol) and for
 //!   independent random samples, averaged over `seeds` seeds: basis render time against error;
 //!   the log-log slope of each is the sampler's convergence rate;
+//! - **view rays** 1, 2, 4, 8, 16 per sample at the scene's spp (scenes with an area light):
+//!   render time against error, what `[render] view_rays` buys at the emitters' edges;
 //! - **SH order** 0 … `max_order` (scenes with an `[environment]` in SH): render time against
 //!   the truncation plus noise error;
 //! - for an environment in the wavelet basis instead, the **cube size** N = 4, 8, … up to the
@@ -38,7 +40,7 @@ use crate::error::Result;
 use crate::image::Image;
 use crate::relight::Relighter;
 use crate::render::{render_basis, render_direct, NoProgress, Plan};
-use crate::scene::{PixelSampler, Scene, ShOrder};
+use crate::scene::{PixelSampler, Scene, ShOrder, ViewRays};
 use measure::{mean_image, median_seconds, ranks, scaled, Judge};
 use std::time::Instant;
 
@@ -83,20 +85,25 @@ pub enum Knob {
     Rank,
     CubeSize,
     WaveletThreshold,
+    ViewRays,
 }
 
 /// Every knob, in report order.
-const KNOBS: [Knob; 9] = [
+const KNOBS: [Knob; 10] = [
     Knob::Reference,
     Knob::Direct,
     Knob::Spp,
     Knob::SppRandom,
+    Knob::ViewRays,
     Knob::ShOrder,
     Knob::Precision,
     Knob::Rank,
     Knob::CubeSize,
     Knob::WaveletThreshold,
 ];
+
+/// The view rays per sample of the view-rays knob.
+const VIEW_RAYS: [u32; 5] = [1, 2, 4, 8, 16];
 
 /// The thresholds the wavelet threshold knob cuts the scene's basis to.
 const THRESHOLDS: [f32; 6] = [0.0, 0.003, 0.01, 0.03, 0.1, 0.3];
@@ -114,6 +121,7 @@ impl Knob {
             Knob::Rank => "rank",
             Knob::CubeSize => "cube_size",
             Knob::WaveletThreshold => "wavelet_threshold",
+            Knob::ViewRays => "view_rays",
         }
     }
 
@@ -212,6 +220,25 @@ pub fn run(scene: &Scene, options: &TradeOptions, status: &mut dyn FnMut(&str)) 
             s.render.spp = spp;
             s.render.sampler = sampler;
             rows.push(judge.seeded_row(&s, knob, spp.to_string(), options.seeds)?);
+        }
+    }
+    let area_lights = scene
+        .lights
+        .iter()
+        .any(|l| matches!(l.kind, crate::light::LightKind::Area(_)));
+    if area_lights {
+        let mut measured = Vec::new();
+        for n in VIEW_RAYS {
+            let mut s = scene.clone();
+            s.render.view_rays = ViewRays::Fixed(n);
+            // At a high spp fewer view rays fit a pixel's sequence: each count in use once.
+            let used = s.view_rays();
+            if measured.contains(&used) {
+                continue;
+            }
+            measured.push(used);
+            status(&format!("{}: {used}", Knob::ViewRays.name()));
+            rows.push(judge.seeded_row(&s, Knob::ViewRays, used.to_string(), options.seeds)?);
         }
     }
     let wavelet = Plan::new(scene).environment.and_then(|e| e.wavelet);

@@ -73,9 +73,18 @@ fn panels(trade: &Trade) -> Vec<Panel> {
             series(Knob::Spp, render, "QMC (Sobol)", blue, true),
             series(Knob::SppRandom, render, "random", red, false),
             series(Knob::Direct, render, "direct re-render", BLACK, false),
+            series(
+                Knob::ViewRays,
+                render,
+                "view rays (at the scene's spp)",
+                RGBColor(44, 160, 44),
+                true,
+            ),
         ],
         floor: trade.reference_error,
     }];
+    // The view-rays knob runs only with an area light.
+    panels[0].series.retain(|s| !s.points.is_empty());
     for (knob, title, x_label, x) in [
         (
             Knob::ShOrder,
