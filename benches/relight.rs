@@ -152,6 +152,7 @@ fn synthetic_basis(size: usize, terms: Vec<TermId>, rig: Rig) -> BasisSet {
             width: size as u32,
             height: size as u32,
             spp: 1,
+            view_rays: 1,
             seed: 0,
             fingerprint: None,
             shard: None,

@@ -5,9 +5,12 @@ mod common;
 use common::*;
 use relight::{BasisSet, Precision};
 
+fn small_text() -> String {
+    two_spheres(21, 11, 2) + &ambient([0.05, 0.06, 0.07])
+}
+
 fn small_basis() -> BasisSet {
-    let text = two_spheres(21, 11, 2) + &ambient([0.05, 0.06, 0.07]);
-    basis(&scene(&text))
+    basis(&scene(&small_text()))
 }
 
 #[test]
@@ -23,6 +26,32 @@ fn f32_basis_reads_back_bit_exactly_with_its_defaults() {
     assert_eq!(back.default_weights(), basis.default_weights());
     let bits = |b: &BasisSet| b.data.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
     assert_eq!(bits(&back), bits(&basis));
+}
+
+/// A basis records the view rays it was rendered with (`relight.view_rays`); files from
+/// before the attribute read as 1, the camera ray looking itself.
+#[test]
+fn the_view_rays_of_a_render_survive_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("b.exr");
+    let text = small_text()
+        + "[[light]]\nname = \"panel\"\ntype = \"quad\"\ncorner = [-0.5, 2.0, -0.5]\nu = [1.0, 0.0, 0.0]\nv = [0.0, 0.0, 1.0]\nradiance = 3.0\n\n";
+    let basis = basis(&scene(&text));
+    assert_eq!(basis.meta.view_rays, 4, "auto, with an area light");
+    basis.save(&path, Precision::F32).unwrap();
+    assert_eq!(BasisSet::load(&path).unwrap().meta, basis.meta);
+    assert_eq!(small_basis().meta.view_rays, 1);
+    for old in [
+        "basis_v1_multipart.exr",
+        "basis_v2_multipart_rank2.exr",
+        "basis_v3_single.exr",
+    ] {
+        assert_eq!(
+            BasisSet::load(&data(old)).unwrap().meta.view_rays,
+            1,
+            "{old}"
+        );
+    }
 }
 
 #[test]

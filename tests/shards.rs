@@ -187,7 +187,7 @@ fn wrong_duplicated_and_missing_parts_are_refused_by_name() {
     for (parts, needle) in [
         (vec!["p0.exr", "p1.exr"], "missing shard(s) 2/3 (2 of 3 given)"),
         (vec!["p0.exr", "p1.exr", "p1.exr", "p2.exr"], "shard 1/3 is given twice: p1.exr and p1.exr"),
-        (vec!["p0.exr", "seed2.exr", "p2.exr"], "seed2.exr: a shard of another render than p0.exr (size, spp or seed differ)"),
+        (vec!["p0.exr", "seed2.exr", "p2.exr"], "seed2.exr: a shard of another render than p0.exr (size, spp, view rays or seed differ)"),
         (vec!["p0.exr", "p1.exr", "recoloured.exr"], "recoloured.exr: a shard of another render than p0.exr (the scene, its settings or the relight version differ)"),
         (vec!["p0.exr", "half.exr"], "half.exr: shard 1/2 of 2 shards, but p0.exr is one of 3"),
         (vec!["whole.exr", "p0.exr"], "whole.exr: not a shard of a sharded render"),

@@ -63,8 +63,10 @@ impl Merger {
             )));
         }
         let (a, b) = (&self.basis.meta, &part.meta);
-        if (a.width, a.height, a.spp, a.seed) != (b.width, b.height, b.spp, b.seed) {
-            return Err(differs("size, spp or seed"));
+        if (a.width, a.height, a.spp, a.view_rays, a.seed)
+            != (b.width, b.height, b.spp, b.view_rays, b.seed)
+        {
+            return Err(differs("size, spp, view rays or seed"));
         }
         if self.basis.terms != part.terms {
             return Err(differs("the terms"));

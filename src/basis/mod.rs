@@ -37,6 +37,9 @@ pub struct BasisMeta {
     pub width: u32,
     pub height: u32,
     pub spp: u32,
+    /// Camera rays per sample that saw emitters and the environment directly
+    /// (`[render] view_rays`, resolved); 1 for files written before it existed.
+    pub view_rays: u32,
     pub seed: u64,
     /// The render's fingerprint (`render::fingerprint`), for shards and checkpointed renders.
     pub fingerprint: Option<u64>,

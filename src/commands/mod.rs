@@ -16,8 +16,12 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 /// What `render` and `merge` say about the basis they wrote: `N terms, W×H, S spp`.
 pub fn basis_summary(basis: &::relight::BasisSet) -> String {
+    let view = match basis.meta.view_rays {
+        1 => String::new(),
+        n => format!(" ({n} view rays each)"),
+    };
     format!(
-        "{} terms, {}×{}, {} spp",
+        "{} terms, {}×{}, {} spp{view}",
         basis.terms.len(),
         basis.meta.width,
         basis.meta.height,

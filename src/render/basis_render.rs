@@ -104,6 +104,7 @@ pub fn render_basis_with(
         width: scene.render.width,
         height: scene.render.height,
         spp: scene.render.spp,
+        view_rays: scene.view_rays(),
         seed: scene.render.seed,
         fingerprint,
         shard: options.shard,

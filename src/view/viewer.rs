@@ -147,6 +147,7 @@ impl Viewer {
             "width": meta.width,
             "height": meta.height,
             "spp": meta.spp,
+            "view_rays": meta.view_rays,
             "terms": self.basis.terms.len(),
             "stored_images": self.basis.data.shape()[0],
             "rig": rig_json(&self.basis.rig, None),

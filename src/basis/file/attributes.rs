@@ -69,6 +69,10 @@ pub(super) fn image_attributes(basis: &BasisSet, version: i32) -> Attributes {
     other.insert(key("version"), AttributeValue::I32(version));
     other.insert(key("spp"), AttributeValue::I32(basis.meta.spp as i32));
     other.insert(
+        key("view_rays"),
+        AttributeValue::I32(basis.meta.view_rays as i32),
+    );
+    other.insert(
         key("seed"),
         AttributeValue::Text(Text::from(basis.meta.seed.to_string().as_str())),
     );
@@ -193,6 +197,7 @@ pub(super) fn term_table(basis: &BasisSet, path: &Path) -> Result<Attributes> {
 pub(super) struct Header {
     pub version: i32,
     pub spp: u32,
+    pub view_rays: u32,
     pub seed: u64,
     pub fingerprint: Option<u64>,
     pub shard: Option<Shard>,
@@ -213,6 +218,15 @@ impl Header {
         let spp = match global("spp") {
             Some(AttributeValue::I32(v)) if *v > 0 => *v as u32,
             _ => return Err("relight.spp attribute is missing or not a positive integer".into()),
+        };
+        // Files from before view rays have none: the camera ray looked itself.
+        let view_rays = match global("view_rays") {
+            None => 1,
+            Some(AttributeValue::I32(v)) => u32::try_from(*v)
+                .ok()
+                .and_then(|n| crate::scene::check_view_rays(n).ok())
+                .ok_or_else(|| format!("relight.view_rays {v} is not a power of two 1 … 64"))?,
+            Some(_) => return Err("relight.view_rays is not an integer".into()),
         };
         let seed = match global("seed") {
             Some(AttributeValue::Text(t)) => t
@@ -239,6 +253,7 @@ impl Header {
         Ok(Header {
             version,
             spp,
+            view_rays,
             seed,
             fingerprint,
             shard,
@@ -250,6 +265,7 @@ impl Header {
             width: width as u32,
             height: height as u32,
             spp: self.spp,
+            view_rays: self.view_rays,
             seed: self.seed,
             fingerprint: self.fingerprint,
             shard: self.shard,
