@@ -148,14 +148,20 @@ impl DirectRenderer<'_> {
         throughput: ChannelMap,
         depth: u32,
     ) {
+        // The points (and their frames) are made once for every lit term, as the basis
+        // renderer makes them.
+        let points = self.context.shading_points(hit, wo);
         for (estimator, weight) in &self.lit {
             let u = self
                 .context
                 .estimator_sample(*estimator, material, id.pixel, id.index, depth);
             let v = if self.fluorescent {
-                throughput * self.context.estimate_map(*estimator, hit, material, wo, u)
+                throughput
+                    * self
+                        .context
+                        .estimate_map_at(*estimator, &points, material, u)
             } else {
-                throughput.scaled(self.context.estimate(*estimator, hit, material, wo, u))
+                throughput.scaled(self.context.estimate_at(*estimator, &points, material, u))
             };
             add_weighted(sum, &v, weight, self.fluorescent);
         }

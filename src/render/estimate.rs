@@ -231,21 +231,9 @@ impl ShadeContext<'_> {
         }
     }
 
-    /// The radiance of one light or ambient term at a hit shaded as `material`, seen along `wo`
-    /// (towards the camera); `u` are the term's sample pairs ([`estimator_sample`](Self::estimator_sample)).
-    #[inline]
-    pub fn estimate(
-        &self,
-        estimator: Estimator,
-        hit: &SurfaceHit,
-        material: &Material,
-        wo: Vec3,
-        u: [(f32, f32); 2],
-    ) -> Vec3 {
-        self.estimate_at(estimator, &self.shading_points(hit, wo), material, u)
-    }
-
-    /// [`estimate`](Self::estimate) at a hit's [`shading_points`](Self::shading_points).
+    /// The radiance of one light or ambient term at a hit shaded as `material`, at the hit's
+    /// [`shading_points`](Self::shading_points) (which carry the direction `wo` towards the
+    /// camera); `u` are the term's sample pairs ([`estimator_sample`](Self::estimator_sample)).
     #[inline]
     pub(super) fn estimate_at(
         &self,
@@ -284,22 +272,9 @@ impl ShadeContext<'_> {
         }
     }
 
-    /// [`estimate`](Self::estimate) as a channel map: diagonal, except on a fluorescent
+    /// [`estimate_at`](Self::estimate_at) as a channel map: diagonal, except on a fluorescent
     /// surface, whose re-emission in other channels is the white Lambertian surface's estimate
     /// times the crossing albedos (the same samples `u`).
-    #[inline]
-    pub fn estimate_map(
-        &self,
-        estimator: Estimator,
-        hit: &SurfaceHit,
-        material: &Material,
-        wo: Vec3,
-        u: [(f32, f32); 2],
-    ) -> ChannelMap {
-        self.estimate_map_at(estimator, &self.shading_points(hit, wo), material, u)
-    }
-
-    /// [`estimate_map`](Self::estimate_map) at a hit's [`shading_points`](Self::shading_points).
     #[inline]
     pub(super) fn estimate_map_at(
         &self,
@@ -319,7 +294,7 @@ impl ShadeContext<'_> {
     }
 
     /// [`estimate_sh`](Self::estimate_sh) as channel maps, into `out` (zeroed first):
-    /// diagonal, except on a fluorescent surface (as [`estimate_map`](Self::estimate_map));
+    /// diagonal, except on a fluorescent surface (as [`estimate_map_at`](Self::estimate_map_at));
     /// `white` is scratch of `out`'s length.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn estimate_sh_map(
