@@ -82,8 +82,8 @@ pub struct RenderSettings {
 
 impl RenderSettings {
     /// The view rays per sample for a scene that has area lights (`area_lights`) or not:
-    /// `view_rays`, resolved, and lowered where `spp` of them would pass the [`MAX_SPP`]
-    /// points a pixel's sequence holds (both are powers of two, so the count stays one).
+    /// `view_rays`, resolved, and lowered where spp · n would pass the [`MAX_SPP`] points a
+    /// pixel's sequence holds (to the largest power of two that fits, so that 1/n stays exact).
     pub fn view_rays(&self, area_lights: bool) -> u32 {
         let n = match self.view_rays {
             ViewRays::Fixed(n) => n,

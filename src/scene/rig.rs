@@ -11,11 +11,14 @@ impl Scene {
     /// The camera rays per sample that see the emitters and the environment directly
     /// ([`RenderSettings::view_rays`](super::RenderSettings::view_rays) for this scene).
     pub fn view_rays(&self) -> u32 {
-        let area_lights = self
-            .lights
+        self.render.view_rays(self.has_area_lights())
+    }
+
+    /// Whether the scene has an area light (an emitter the camera may see).
+    pub fn has_area_lights(&self) -> bool {
+        self.lights
             .iter()
-            .any(|l| matches!(l.kind, LightKind::Area(_)));
-        self.render.view_rays(area_lights)
+            .any(|l| matches!(l.kind, LightKind::Area(_)))
     }
 
     /// The area lights' surfaces, for the BVH: light index and emitter.

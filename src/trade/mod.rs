@@ -222,11 +222,7 @@ pub fn run(scene: &Scene, options: &TradeOptions, status: &mut dyn FnMut(&str)) 
             rows.push(judge.seeded_row(&s, knob, spp.to_string(), options.seeds)?);
         }
     }
-    let area_lights = scene
-        .lights
-        .iter()
-        .any(|l| matches!(l.kind, crate::light::LightKind::Area(_)));
-    if area_lights {
+    if scene.has_area_lights() {
         let mut measured = Vec::new();
         for n in VIEW_RAYS {
             let mut s = scene.clone();
