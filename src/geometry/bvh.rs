@@ -16,6 +16,16 @@ use std::time::Duration;
 /// The most hits [`SceneGeometry::probe`] reports along one segment.
 pub const MAX_PROBE_HITS: usize = 8;
 
+/// What [`SceneGeometry::closest_seen`] finds.
+pub enum Seen {
+    /// No surface: the ray leaves the scene.
+    Nothing,
+    /// A surface the caller did not ask about.
+    Other,
+    /// An area light's surface or a surface of a wanted material.
+    Surface(SurfaceHit),
+}
+
 /// The scene's primitives in BVH order and the BVH over them.
 pub struct SceneGeometry {
     primitives: Vec<Placed>,
@@ -144,6 +154,37 @@ impl SceneGeometry {
 
     /// The closest hit along a ray from `origin` in unit direction `direction`.
     pub fn closest(&self, origin: Vec3, direction: Vec3) -> Option<SurfaceHit> {
+        let (placed, t) = self.closest_primitive(origin, direction)?;
+        let local = placed.primitive.local_hit(origin, direction, t);
+        Some(self.surface_hit(placed, &local, origin, -direction))
+    }
+
+    /// The closest hit as [`closest`](Self::closest) gives it, but worked out only on an area
+    /// light's surface or a shape whose material `wanted` (by index) asks for: a ray that only
+    /// looks for emitters (a view ray) learns of any other surface that it is there, without
+    /// the cost of its hit record.
+    pub fn closest_seen(
+        &self,
+        origin: Vec3,
+        direction: Vec3,
+        wanted: impl Fn(usize) -> bool,
+    ) -> Seen {
+        let Some((placed, t)) = self.closest_primitive(origin, direction) else {
+            return Seen::Nothing;
+        };
+        let shape = placed.shape as usize;
+        let emits = self.shapes.get(shape).map_or(true, |s| {
+            self.shape_emitter[shape].is_some() || wanted(s.material)
+        });
+        if !emits {
+            return Seen::Other;
+        }
+        let local = placed.primitive.local_hit(origin, direction, t);
+        Seen::Surface(self.surface_hit(placed, &local, origin, -direction))
+    }
+
+    /// The primitive a ray meets first, and the ray parameter there.
+    fn closest_primitive(&self, origin: Vec3, direction: Vec3) -> Option<(&Placed, f32)> {
         let bvh = self.bvh.as_ref()?;
         let ray = make_ray(origin, direction, f32::INFINITY);
         let mut hit = RayHit::none();
@@ -166,9 +207,7 @@ impl SceneGeometry {
         if !found {
             return None;
         }
-        let placed = &self.primitives[hit.primitive_id as usize];
-        let local = placed.primitive.local_hit(origin, direction, hit.t);
-        Some(self.surface_hit(placed, &local, origin, -direction))
+        Some((&self.primitives[hit.primitive_id as usize], hit.t))
     }
 
     /// Calls `each` with every surface of material `material` that the segment from `start`
@@ -543,6 +582,52 @@ mod tests {
         }
         // Both outcomes occur often enough to matter.
         assert!(hits > 1000 && blocked > 500, "{hits} {blocked}");
+    }
+
+    /// `closest_seen` finds what `closest` finds and works it out where asked: on an emitter's
+    /// surface always, on a shape only if its material is wanted (here material 1 of 0 and 1).
+    #[test]
+    fn closest_seen_is_closest_where_it_is_wanted() {
+        let shape = |material: usize, x: f32| Shape {
+            material,
+            geometry: ShapeGeometry::Sphere {
+                center: Vec3::new(x, 0.0, 0.0),
+                radius: 0.4,
+            },
+        };
+        let shapes = [shape(0, -1.0), shape(1, 0.0)];
+        let emitters = [(
+            0,
+            Emitter::Sphere {
+                center: Vec3::new(1.0, 0.0, 0.0),
+                radius: 0.4,
+            },
+        )];
+        let geometry = SceneGeometry::with_emitters(&shapes, &emitters);
+        let mut seen = [0; 4];
+        for i in 0..300 {
+            let x = -1.6 + 3.2 * (i as f32 + 0.5) / 300.0;
+            let (origin, direction) = (Vec3::new(x, 0.1, 3.0), -Vec3::Z);
+            let full = geometry.closest(origin, direction);
+            match geometry.closest_seen(origin, direction, |m| m == 1) {
+                Seen::Nothing => {
+                    assert!(full.is_none(), "x = {x}");
+                    seen[0] += 1;
+                }
+                Seen::Other => {
+                    let h = full.unwrap();
+                    assert!(h.material == 0 && h.emitter.is_none(), "x = {x}");
+                    seen[1] += 1;
+                }
+                Seen::Surface(h) => {
+                    let f = full.unwrap();
+                    assert_eq!(h.position.to_array(), f.position.to_array());
+                    assert_eq!(h.emitter, f.emitter);
+                    seen[if h.emitter.is_some() { 3 } else { 2 }] += 1;
+                }
+            }
+        }
+        assert!(seen.iter().all(|&n| n > 20), "{seen:?}");
     }
 
     #[test]

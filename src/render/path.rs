@@ -23,7 +23,7 @@
 use super::estimate::ShadeContext;
 use super::subsurface::sample_entry;
 use super::{Stream, ENTRY_DEPTH};
-use crate::geometry::{offset_origin, SurfaceHit};
+use crate::geometry::{offset_origin, Seen, SurfaceHit};
 use crate::material::{Brdf, ChannelMap, Frame, Material, Subsurface};
 use glam::Vec3;
 
@@ -101,7 +101,25 @@ pub(super) fn trace_path(
             since_shaded_mirrors > 0
         }
     };
-    let mut hit = context.geometry.closest(origin, direction);
+    // A view ray needs the hit only where it can see light: on an emitter or a mirror
+    // (`None` ends its path; a textured material is never a mirror, asked about all the same).
+    let cast = |origin: Vec3, direction: Vec3| match part {
+        PathPart::View { .. } => {
+            let mirror = |m: usize| {
+                let named = &context.scene.materials[m];
+                named.maps.is_some() || named.model.delta_reflectance().is_some()
+            };
+            match context.geometry.closest_seen(origin, direction, mirror) {
+                Seen::Nothing => Some(None),
+                Seen::Other => None,
+                Seen::Surface(h) => Some(Some(h)),
+            }
+        }
+        PathPart::All | PathPart::Shaded => Some(context.geometry.closest(origin, direction)),
+    };
+    let Some(mut hit) = cast(origin, direction) else {
+        return;
+    };
     let (mut bounces, mut depth, mut since_shaded_mirrors) = (0u32, 0u32, 0u32);
     loop {
         // Borrowed, not moved out: a hit is large, and only its `Departure` outlives the loop body.
@@ -212,7 +230,10 @@ pub(super) fn trace_path(
         };
         direction = next_direction;
         let origin = offset_origin(from.position, from.geometric_normal, from.error_scale);
-        hit = context.geometry.closest(origin, direction);
+        let Some(next) = cast(origin, direction) else {
+            return;
+        };
+        hit = next;
     }
 }
 
