@@ -103,22 +103,26 @@ pub(super) fn trace_path(
     };
     // A view ray needs the hit only where it can see light: on an emitter or a mirror
     // (`None` ends its path; a textured material is never a mirror, asked about all the same).
-    let cast = |origin: Vec3, direction: Vec3| match part {
-        PathPart::View { .. } => {
-            let mirror = |m: usize| {
-                let named = &context.scene.materials[m];
-                named.maps.is_some() || named.model.delta_reflectance().is_some()
-            };
-            match context.geometry.closest_seen(origin, direction, mirror) {
-                Seen::Nothing => Some(None),
-                Seen::Other => None,
-                Seen::Surface(h) => Some(Some(h)),
-            }
+    // Other rays take `closest` as it is, so that their hit is written in place.
+    let view_hit = |origin: Vec3, direction: Vec3| {
+        let mirror = |m: usize| {
+            let named = &context.scene.materials[m];
+            named.maps.is_some() || named.model.delta_reflectance().is_some()
+        };
+        match context.geometry.closest_seen(origin, direction, mirror) {
+            Seen::Nothing => Some(None),
+            Seen::Other => None,
+            Seen::Surface(h) => Some(Some(h)),
         }
-        PathPart::All | PathPart::Shaded => Some(context.geometry.closest(origin, direction)),
     };
-    let Some(mut hit) = cast(origin, direction) else {
-        return;
+    let viewing = matches!(part, PathPart::View { .. });
+    let mut hit = if viewing {
+        let Some(h) = view_hit(origin, direction) else {
+            return;
+        };
+        h
+    } else {
+        context.geometry.closest(origin, direction)
     };
     let (mut bounces, mut depth, mut since_shaded_mirrors) = (0u32, 0u32, 0u32);
     loop {
@@ -160,7 +164,7 @@ pub(super) fn trace_path(
                 )
             }
             // A view ray only looks.
-            None if matches!(part, PathPart::View { .. }) => return,
+            None if viewing => return,
             None => {
                 let wo = -direction;
                 let shaded = match material {
@@ -230,10 +234,14 @@ pub(super) fn trace_path(
         };
         direction = next_direction;
         let origin = offset_origin(from.position, from.geometric_normal, from.error_scale);
-        let Some(next) = cast(origin, direction) else {
-            return;
+        hit = if viewing {
+            let Some(h) = view_hit(origin, direction) else {
+                return;
+            };
+            h
+        } else {
+            context.geometry.closest(origin, direction)
         };
-        hit = next;
     }
 }
 
