@@ -198,6 +198,17 @@ fn a_sphere_light_equals_the_point_light_of_its_power() {
     );
 }
 
+/// A grey Lambertian wall (albedo 0.5) across z = −1, facing the camera at z = 3.
+fn grey_wall() -> String {
+    lambert("wall", [0.5; 3])
+        + &quad(
+            [-5.0, -5.0, -1.0],
+            [10.0, 0.0, 0.0],
+            [0.0, 10.0, 0.0],
+            "wall",
+        )
+}
+
 /// The camera sees an emitter's front at its radiance (the basis term at unit radiance: 1), its
 /// back as black, both sides of a two-sided one; and the emitter blocks what is behind it.
 #[test]
@@ -209,13 +220,7 @@ fn the_camera_sees_an_emitters_front_not_its_back() {
     };
     let text = |light: String| {
         header(8, 8, 4, "sobol", [0.0, 0.0, 3.0], [0.0, 0.0, 0.0])
-            + &lambert("wall", [0.5; 3])
-            + &quad(
-                [-5.0, -5.0, -1.0],
-                [10.0, 0.0, 0.0],
-                [0.0, 10.0, 0.0],
-                "wall",
-            )
+            + &grey_wall()
             + &ambient([1.0; 3])
             + &light
     };
@@ -622,13 +627,7 @@ fn view_rays_are_read_resolved_and_checked() {
     let head = |extra: &str, spp: u32| {
         header(4, 4, spp, "sobol", [0.0, 0.0, 3.0], [0.0, 0.0, 0.0])
             .replace("seed = 3\n", &format!("seed = 3\n{extra}"))
-            + &lambert("wall", [0.5; 3])
-            + &quad(
-                [-5.0, -5.0, -1.0],
-                [10.0, 0.0, 0.0],
-                [0.0, 10.0, 0.0],
-                "wall",
-            )
+            + &grey_wall()
     };
     let panel = "[[light]]\nname = \"panel\"\ntype = \"quad\"\ncorner = [-0.5, -0.5, 0.0]\nu = [1.0, 0.0, 0.0]\nv = [0.0, 1.0, 0.0]\nradiance = 1.0\n\n";
     let sun = directional("sun", [0.0, 0.0, -1.0], 1.0, [1.0; 3]);

@@ -173,10 +173,12 @@ impl SceneGeometry {
             return Seen::Nothing;
         };
         let shape = placed.shape as usize;
-        let emits = self.shapes.get(shape).map_or(true, |s| {
-            self.shape_emitter[shape].is_some() || wanted(s.material)
-        });
-        if !emits {
+        // Past the scene's shapes lie the area lights' own surfaces.
+        let seen = self
+            .shapes
+            .get(shape)
+            .is_none_or(|s| self.shape_emitter[shape].is_some() || wanted(s.material));
+        if !seen {
             return Seen::Other;
         }
         let local = placed.primitive.local_hit(origin, direction, t);
