@@ -14,7 +14,8 @@ pub mod view;
 use ::relight::Precision;
 use indicatif::{ProgressBar, ProgressStyle};
 
-/// What `render` and `merge` say about the basis they wrote: `N terms, W×H, S spp`.
+/// What `render` and `merge` say about the basis they wrote: `N terms, W×H, S spp`, and
+/// `(n view rays each)` where there were more than one.
 pub fn basis_summary(basis: &::relight::BasisSet) -> String {
     let view = match basis.meta.view_rays {
         1 => String::new(),

@@ -223,9 +223,10 @@ impl Header {
         let view_rays = match global("view_rays") {
             None => 1,
             Some(AttributeValue::I32(v)) => u32::try_from(*v)
-                .ok()
-                .and_then(|n| crate::scene::check_view_rays(n).ok())
-                .ok_or_else(|| format!("relight.view_rays {v} is not a power of two 1 … 64"))?,
+                .map_err(|_| format!("relight.view_rays {v} is negative"))
+                .and_then(|n| {
+                    crate::scene::check_view_rays(n).map_err(|e| format!("relight.view_rays {e}"))
+                })?,
             Some(_) => return Err("relight.view_rays is not an integer".into()),
         };
         let seed = match global("seed") {
