@@ -620,8 +620,8 @@ fn view_rays_resolve_what_the_camera_sees_of_an_emitter() {
     }
 }
 
-/// `view_rays` takes a power of two up to 64 or "auto" (4 where the scene has an area light,
-/// else 1), and is lowered where spp · n would pass the 2¹⁶ points of a pixel's sequence.
+/// `view_rays` takes a power of two up to 64 or "auto" (4 where the scene has an area light
+/// and direct lighting only, else 1), and is lowered where spp · n would pass the 2¹⁶ points of a pixel's sequence.
 #[test]
 fn view_rays_are_read_resolved_and_checked() {
     let head = |extra: &str, spp: u32| {
@@ -633,6 +633,10 @@ fn view_rays_are_read_resolved_and_checked() {
     let sun = directional("sun", [0.0, 0.0, -1.0], 1.0, [1.0; 3]);
     assert_eq!(scene(&(head("", 16) + panel)).view_rays(), 4);
     assert_eq!(scene(&(head("", 16) + &sun)).view_rays(), 1);
+    let bounces = head("", 16).replace("[camera]", "max_bounces = 3\n\n[camera]");
+    assert_eq!(scene(&(bounces.clone() + panel)).view_rays(), 1);
+    let fixed = bounces.replace("max_bounces = 3", "max_bounces = 3\nview_rays = 8");
+    assert_eq!(scene(&(fixed + panel)).view_rays(), 8);
     assert_eq!(
         scene(&(head("view_rays = \"auto\"\n", 16) + panel)).view_rays(),
         4

@@ -53,7 +53,9 @@ pub enum ShOrder {
 pub enum ViewRays {
     /// A power of two, 1 … [`MAX_VIEW_RAYS`]; 1 lets the shaded camera ray see them itself.
     Fixed(u32),
-    /// [`AUTO_VIEW_RAYS`] where the scene has an area light, else 1.
+    /// [`AUTO_VIEW_RAYS`] where the scene has an area light and direct lighting only
+    /// (`max_bounces = 1`), else 1: with interreflection the paths' own noise outweighs the
+    /// emitters' edges (measured on the Cornell box: docs/performance.md, "View rays").
     Auto,
 }
 
@@ -87,7 +89,7 @@ impl RenderSettings {
     pub fn view_rays(&self, area_lights: bool) -> u32 {
         let n = match self.view_rays {
             ViewRays::Fixed(n) => n,
-            ViewRays::Auto if area_lights => AUTO_VIEW_RAYS,
+            ViewRays::Auto if area_lights && self.max_bounces == 1 => AUTO_VIEW_RAYS,
             ViewRays::Auto => 1,
         };
         let room = (MAX_SPP / self.spp.max(1)).max(1);
