@@ -243,7 +243,7 @@ impl<'a> TermRenderer<'a> {
             .map(|t| t.estimator)
             .collect();
         TermRenderer {
-            context: ShadeContext { scene, geometry },
+            context: ShadeContext::new(scene, geometry),
             layout,
             simple,
             sh_range,
@@ -692,7 +692,7 @@ pub(super) fn for_each_sample(
     let settings = &context.scene.render;
     let camera = &context.scene.camera;
     let pixel = y * settings.width + x;
-    let view_rays = context.scene.view_rays();
+    let view_rays = context.view_rays;
     let direction = |(dx, dy): (f32, f32)| {
         camera.direction(
             x as f32 + dx,
@@ -701,19 +701,23 @@ pub(super) fn for_each_sample(
             settings.height,
         )
     };
-    let (part, view) = if view_rays > 1 {
-        let weight = 1.0 / view_rays as f32;
-        (PathPart::Shaded, PathPart::View { weight })
+    let view = (view_rays > 1).then(|| PathPart::View {
+        weight: 1.0 / view_rays as f32,
+    });
+    let part = if view.is_some() {
+        PathPart::Shaded
     } else {
-        (PathPart::All, PathPart::All)
+        PathPart::All
     };
     for index in 0..settings.spp {
         let offset = pixel_offset(settings.sampler, settings.seed, pixel, index);
         let id = SampleId { pixel, index };
         shade(id, (camera.position, direction(offset), part));
-        for ray in (index * view_rays..(index + 1) * view_rays).filter(|_| view_rays > 1) {
-            let offset = view_offset(settings.sampler, settings.seed, pixel, ray);
-            shade(id, (camera.position, direction(offset), view));
+        if let Some(view) = view {
+            for ray in index * view_rays..(index + 1) * view_rays {
+                let offset = view_offset(settings.sampler, settings.seed, pixel, ray);
+                shade(id, (camera.position, direction(offset), view));
+            }
         }
     }
 }

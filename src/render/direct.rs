@@ -39,10 +39,7 @@ pub fn render_direct(
     )?;
     let geometry = SceneGeometry::with_emitters(&scene.shapes, &scene.emitters());
     let renderer = DirectRenderer {
-        context: ShadeContext {
-            scene,
-            geometry: &geometry,
-        },
+        context: ShadeContext::new(scene, &geometry),
         lit: lit_terms(plan, rig),
         environment: environment_light(plan, rig),
         shadows: plan.environment.as_ref().is_some_and(|e| e.shadows),
@@ -148,8 +145,8 @@ impl DirectRenderer<'_> {
         throughput: ChannelMap,
         depth: u32,
     ) {
-        // The points (and their frames) are made once for every lit term, as the basis
-        // renderer makes them.
+        // The points (and their frames) are made once for every lit term and the environment,
+        // as the basis renderer makes them.
         let points = self.context.shading_points(hit, wo);
         for (estimator, weight) in &self.lit {
             let u = self
@@ -172,9 +169,8 @@ impl DirectRenderer<'_> {
                 self.context.estimate_environment(
                     env,
                     self.shadows,
-                    hit,
+                    &points,
                     material,
-                    wo,
                     u_light,
                     u_brdf,
                 )

@@ -17,10 +17,22 @@ use glam::Vec3;
 /// The white Lambertian surface: a fluorescent surface's re-emission per unit of its albedo.
 pub(super) const WHITE: Material = Material::Lambert(Lambert { albedo: Vec3::ONE });
 
-/// What the estimators read: the scene and its BVH.
+/// What the estimators read: the scene and its BVH (and the scene's view rays per sample,
+/// resolved once per render).
 pub struct ShadeContext<'a> {
     pub scene: &'a Scene,
     pub geometry: &'a SceneGeometry,
+    pub view_rays: u32,
+}
+
+impl<'a> ShadeContext<'a> {
+    pub fn new(scene: &'a Scene, geometry: &'a SceneGeometry) -> Self {
+        ShadeContext {
+            scene,
+            geometry,
+            view_rays: scene.view_rays(),
+        }
+    }
 }
 
 /// What the SH transfer estimator needs, prepared once per render.
@@ -145,21 +157,10 @@ impl ShadeContext<'_> {
         stream_sample(render.sampler, render.seed, pixel, index, stream, depth)
     }
 
-    /// The points a hit is shaded at, with their weights: the hit itself, or for Gouraud the
-    /// triangle's vertices with barycentric weights (each term evaluated at the vertices and
-    /// interpolated: a fixed linear combination, so still linear in every light).
-    #[inline]
-    pub(super) fn for_each_point(
-        &self,
-        hit: &SurfaceHit,
-        wo: Vec3,
-        shade: impl FnMut(&ShadingPoint, f32),
-    ) {
-        self.shading_points(hit, wo).for_each(shade)
-    }
-
-    /// The points of [`for_each_point`](Self::for_each_point), made once: a caller that
-    /// estimates several terms at a vertex shares them (and their frames).
+    /// The points a hit seen along `wo` is shaded at, with their weights: the hit itself, or
+    /// for Gouraud the triangle's vertices with barycentric weights (each term evaluated at
+    /// the vertices and interpolated: a fixed linear combination, so still linear in every
+    /// light). Made once per vertex: every term estimated there shares them (and their frames).
     #[inline]
     pub(super) fn shading_points(&self, hit: &SurfaceHit, wo: Vec3) -> ShadingPoints {
         match &hit.gouraud {
@@ -496,17 +497,16 @@ impl ShadeContext<'_> {
         });
     }
 
-    /// One sample of the environment's reflected radiance at a hit, `∫ f cosθ V L dω`, for
+    /// One sample of the environment's reflected radiance at a hit's `points`, `∫ f cosθ V L dω`, for
     /// `direct`: one direction from the full map's importance sampler (`u_light`) and one from
     /// the BRDF's (`u_brdf`), combined by the balance heuristic (Veach 1997, §9.2), so that
     /// sharp lobes under a broad sky and broad lobes under a sharp sun both converge. No SH.
-    pub fn estimate_environment(
+    pub(super) fn estimate_environment(
         &self,
         light: &EnvironmentLight,
         shadows: bool,
-        hit: &SurfaceHit,
+        points: &ShadingPoints,
         material: &Material,
-        wo: Vec3,
         u_light: (f32, f32),
         u_brdf: (f32, f32),
     ) -> Vec3 {
@@ -514,7 +514,7 @@ impl ShadeContext<'_> {
         let light_pdf = |wi: Vec3| light.sampler.pdf(rotation.transpose() * wi);
         let (local_direction, map_pdf, map_radiance) = light.sampler.sample(u_light.0, u_light.1);
         let mut sum = Vec3::ZERO;
-        self.for_each_point(hit, wo, |point, weight| {
+        points.for_each(|point, weight| {
             let (frame, wo_local) = (&point.frame, point.wo_local);
             // The light's sample, weighted p_light / (p_light + p_brdf).
             if map_pdf > 0.0 {
