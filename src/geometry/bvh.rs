@@ -13,6 +13,9 @@ use obvhs::{faststack::FastStack, ray::Ray, ray::RayHit, BvhBuildParams};
 use std::mem::MaybeUninit;
 use std::time::Duration;
 
+mod packet;
+pub use packet::{ShadowRay, FEWEST_IN_PACKET, PACKET};
+
 /// The most hits [`SceneGeometry::probe`] reports along one segment.
 pub const MAX_PROBE_HITS: usize = 8;
 

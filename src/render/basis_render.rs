@@ -208,12 +208,17 @@ struct TermRenderer<'a> {
     cube: Option<CubeTransfer>,
     shifts: usize,
     sources: usize,
+    /// Whether a vertex's light terms are estimated together, their shadow rays traced in
+    /// packets ([`ShadeContext::packs_lights`]).
+    light_packets: bool,
 }
 
 /// One pixel's running sums (f64, per term) and the scratch the SH estimators write into:
 /// allocated once per pixel, so that the per-sample work allocates nothing.
 struct PixelSums {
     sums: Vec<[f64; 3]>,
+    /// One vertex's light terms, from [`ShadeContext::estimate_lights`] (scratch).
+    lights: Vec<Vec3>,
     sh: Vec<Vec3>,
     /// With fluorescence: the white surface's SH transfer and each band's channel map.
     sh_white: Vec<Vec3>,
@@ -238,10 +243,11 @@ impl<'a> TermRenderer<'a> {
         layout: PixelLayout,
     ) -> Self {
         let sh_range = plan.sh_terms();
-        let simple = plan.terms[..sh_range.start]
+        let simple: Vec<Estimator> = plan.terms[..sh_range.start]
             .iter()
             .map(|t| t.estimator)
             .collect();
+        let light_packets = ShadeContext::packs_lights(&simple, plan.shifts > 1);
         TermRenderer {
             context: ShadeContext::new(scene, geometry),
             layout,
@@ -258,6 +264,7 @@ impl<'a> TermRenderer<'a> {
                 .and_then(|e| e.wavelet.map(|w| CubeTransfer::new(w, e.shadows))),
             shifts: plan.shifts,
             sources: plan.source_terms(),
+            light_packets,
         }
     }
 
@@ -267,6 +274,7 @@ impl<'a> TermRenderer<'a> {
         let fluorescent_sh = if self.shifts > 1 { sh_terms } else { 0 };
         let mut pixel = PixelSums {
             sums: vec![[0.0f64; 3]; self.layout.k],
+            lights: vec![Vec3::ZERO; self.simple.len()],
             sh: vec![Vec3::ZERO; sh_terms],
             sh_white: vec![Vec3::ZERO; fluorescent_sh],
             sh_maps: vec![ChannelMap::ZERO; fluorescent_sh],
@@ -331,7 +339,22 @@ impl<'a> TermRenderer<'a> {
             } => {
                 // The points (and their frames) are made once for every term estimated here.
                 let points = self.context.shading_points(hit, wo);
+                let sample = (id.pixel, id.index, depth);
+                if self.light_packets {
+                    // The lights' shadow rays, traced in packets.
+                    self.context.estimate_lights(
+                        &self.simple,
+                        &points,
+                        material,
+                        sample,
+                        &mut pixel.lights,
+                    );
+                }
                 for (t, &estimator) in self.simple.iter().enumerate() {
+                    if self.light_packets && self.context.in_packets(estimator, material) {
+                        add(&mut pixel.sums[t], throughput.shifts[0] * pixel.lights[t]);
+                        continue;
+                    }
                     let u = self
                         .context
                         .estimator_sample(estimator, material, id.pixel, id.index, depth);

@@ -38,9 +38,13 @@ pub fn render_direct(
         width * height * 12,
     )?;
     let geometry = SceneGeometry::with_emitters(&scene.shapes, &scene.emitters());
+    let lit = lit_terms(plan, rig);
+    let estimators: Vec<Estimator> = lit.iter().map(|(e, _)| *e).collect();
     let renderer = DirectRenderer {
         context: ShadeContext::new(scene, &geometry),
-        lit: lit_terms(plan, rig),
+        light_packets: ShadeContext::packs_lights(&estimators, plan.shifts > 1),
+        estimators,
+        lit,
         environment: environment_light(plan, rig),
         shadows: plan.environment.as_ref().is_some_and(|e| e.shadows),
         fluorescent: plan.shifts > 1,
@@ -86,6 +90,10 @@ fn environment_light<'a>(plan: &Plan, rig: &'a Rig) -> Option<EnvironmentLight<'
 struct DirectRenderer<'a> {
     context: ShadeContext<'a>,
     lit: Vec<(Estimator, [f32; 3])>,
+    /// The lit terms' estimators, in `lit`'s order.
+    estimators: Vec<Estimator>,
+    /// Whether a vertex's lights are estimated together ([`ShadeContext::packs_lights`]).
+    light_packets: bool,
     environment: Option<EnvironmentLight<'a>>,
     shadows: bool,
     /// Whether light changes channel on the way (fluorescence): throughputs and estimates are
@@ -97,6 +105,15 @@ impl DirectRenderer<'_> {
     /// Renders pixel (x, y) into `out`: every sample's path, then the mean.
     fn pixel(&self, x: u32, y: u32, out: &mut [f32]) {
         let mut sum = [0.0f64; 3];
+        // One vertex's light terms, from `estimate_lights` (scratch).
+        let mut lights = vec![
+            Vec3::ZERO;
+            if self.light_packets {
+                self.lit.len()
+            } else {
+                0
+            }
+        ];
         for_each_sample(&self.context, x, y, |id, ray| {
             trace_path(&self.context, id, ray, |event| match event {
                 // Seen directly or through mirrors: the map itself, in both cases.
@@ -115,7 +132,10 @@ impl DirectRenderer<'_> {
                     wo,
                     throughput,
                     depth,
-                } => self.vertex(&mut sum, id, (hit, material), wo, throughput, depth),
+                } => {
+                    let sums = (&mut sum, &mut lights[..]);
+                    self.vertex(sums, id, (hit, material), wo, throughput, depth)
+                }
                 // The emitter's own radiance, at its weight (a light not lit is not listed).
                 PathEvent::Emission { light, throughput } => {
                     let lit = self
@@ -138,7 +158,7 @@ impl DirectRenderer<'_> {
     #[inline]
     fn vertex(
         &self,
-        sum: &mut [f64; 3],
+        (sum, lights): (&mut [f64; 3], &mut [Vec3]),
         id: SampleId,
         (hit, material): (&SurfaceHit, &Material),
         wo: Vec3,
@@ -148,7 +168,17 @@ impl DirectRenderer<'_> {
         // The points (and their frames) are made once for every lit term and the environment,
         // as the basis renderer makes them.
         let points = self.context.shading_points(hit, wo);
-        for (estimator, weight) in &self.lit {
+        if self.light_packets {
+            let sample = (id.pixel, id.index, depth);
+            let terms = &self.estimators;
+            self.context
+                .estimate_lights(terms, &points, material, sample, lights);
+        }
+        for (t, (estimator, weight)) in self.lit.iter().enumerate() {
+            if self.light_packets && self.context.in_packets(*estimator, material) {
+                add_weighted(sum, &throughput.scaled(lights[t]), weight, self.fluorescent);
+                continue;
+            }
             let u = self
                 .context
                 .estimator_sample(*estimator, material, id.pixel, id.index, depth);

@@ -6,7 +6,8 @@
 use super::sampler::{light_sample, stream_sample, Stream};
 use super::{EnvironmentPlan, Estimator, TransferPath};
 use crate::environment::MapSampler;
-use crate::geometry::{offset_origin, SceneGeometry, SurfaceHit};
+use crate::geometry::{offset_origin, SceneGeometry, ShadowRay, SurfaceHit};
+use crate::geometry::{FEWEST_IN_PACKET, PACKET};
 use crate::light::{Incident, LightKind, Occlusion, SHADOW_SHORTENING};
 use crate::lighting::EnvironmentSetting;
 use crate::material::{sample_cosine, shift_channels, Brdf, ChannelMap, Frame, Lambert, Material};
@@ -95,6 +96,44 @@ pub(super) enum ShadingPoints {
     One(ShadingPoint),
     /// A Gouraud-shaded triangle's three vertices, with barycentric weights.
     Vertices([ShadingPoint; 3], [f32; 3]),
+}
+
+/// A light's share at a shading point before its shadow ray is traced
+/// ([`ShadeContext::unshadowed`]).
+enum Unshadowed {
+    /// Nothing arrives: the light is behind the surface, or the BRDF gives nothing.
+    Dark,
+    /// This arrives, with nothing to trace.
+    Lit(Vec3),
+    /// This arrives if the shadow ray from the origin is unoccluded.
+    Shadowed(Vec3, Vec3, ShadowRay),
+}
+
+/// The shadow rays of one shading point waiting to be traced together, with the terms and
+/// values they decide.
+struct Pending {
+    origin: Vec3,
+    terms: [usize; PACKET],
+    values: [Vec3; PACKET],
+    rays: [ShadowRay; PACKET],
+    len: usize,
+}
+
+impl Pending {
+    #[inline(always)]
+    fn new() -> Self {
+        let ray = ShadowRay {
+            direction: Vec3::Z,
+            distance: 0.0,
+        };
+        Pending {
+            origin: Vec3::ZERO,
+            terms: [0; PACKET],
+            values: [Vec3::ZERO; PACKET],
+            rays: [ray; PACKET],
+            len: 0,
+        }
+    }
 }
 
 impl ShadingPoints {
@@ -273,6 +312,107 @@ impl ShadeContext<'_> {
         }
     }
 
+    /// Whether a renderer of `terms` estimates a vertex's lights together
+    /// ([`estimate_lights`](Self::estimate_lights)): with at least [`FEWEST_IN_PACKET`] lights,
+    /// where the packets pay (with fewer their set-up costs more than it saves), and without
+    /// fluorescence (whose channel maps take the term-by-term path).
+    pub(super) fn packs_lights(terms: &[Estimator], fluorescent: bool) -> bool {
+        let lights = terms
+            .iter()
+            .filter(|e| matches!(e, Estimator::DirectLight { .. }))
+            .count();
+        !fluorescent && lights >= FEWEST_IN_PACKET
+    }
+
+    /// Whether [`estimate_lights`](Self::estimate_lights) estimates `estimator` on `material`:
+    /// every light sampled on its own, that is all but an area light at a glossy surface
+    /// (which adds a BRDF ray by MIS).
+    #[inline]
+    pub(super) fn in_packets(&self, estimator: Estimator, material: &Material) -> bool {
+        match estimator {
+            Estimator::DirectLight { light } => {
+                let area = matches!(self.scene.lights[light].kind, LightKind::Area(_));
+                !(area && material.has_specular())
+            }
+            _ => false,
+        }
+    }
+
+    /// [`estimate_at`](Self::estimate_at) of every term of `terms` that
+    /// [`in_packets`](Self::in_packets) takes, into the same index of `out` (zeroed first, the
+    /// others left 0), at sample `index` of pixel `pixel` at path vertex `depth`. A point's
+    /// shadow rays all leave from the same origin and are traced [`PACKET`] at a time
+    /// ([`SceneGeometry::unoccluded_packet`], which answers as one ray at a time does); every
+    /// term's sum over the points is formed as `estimate_at` forms it, so the values are its
+    /// own bit for bit. (Not inlined: the one-term path stays as compact as it was.)
+    #[inline(never)]
+    pub(super) fn estimate_lights(
+        &self,
+        terms: &[Estimator],
+        points: &ShadingPoints,
+        material: &Material,
+        (pixel, index, depth): (u32, u32, u32),
+        out: &mut [Vec3],
+    ) {
+        out.fill(Vec3::ZERO);
+        points.for_each(|point, weight| {
+            let mut pending = Pending::new();
+            for (t, &estimator) in terms.iter().enumerate() {
+                let Estimator::DirectLight { light } = estimator else {
+                    continue;
+                };
+                if !self.in_packets(estimator, material) {
+                    continue;
+                }
+                let kind = &self.scene.lights[light].kind;
+                let [u, _] = self.estimator_sample(estimator, material, pixel, index, depth);
+                let share = match kind.sample(point.position, u) {
+                    Some(incident) => self.unshadowed(kind, material, point, &incident),
+                    None => Unshadowed::Dark,
+                };
+                match share {
+                    Unshadowed::Dark => out[t] += Vec3::ZERO * weight,
+                    Unshadowed::Lit(value) => out[t] += value * weight,
+                    Unshadowed::Shadowed(value, origin, ray) => {
+                        // One origin per point (`ShadingPoint::shadow_origin` does not depend
+                        // on the direction).
+                        debug_assert!(pending.len == 0 || pending.origin == origin);
+                        let n = pending.len;
+                        (pending.origin, pending.terms[n]) = (origin, t);
+                        (pending.values[n], pending.rays[n]) = (value, ray);
+                        pending.len += 1;
+                        if pending.len == PACKET {
+                            self.trace_pending(&mut pending, weight, out);
+                        }
+                    }
+                }
+            }
+            self.trace_pending(&mut pending, weight, out);
+        });
+    }
+
+    /// Traces the pending shadow rays and adds each visible value, times `weight`, to its
+    /// term in `out` (an occluded one adds 0, as `estimate_at` does); empties `pending`.
+    #[inline]
+    fn trace_pending(&self, pending: &mut Pending, weight: f32, out: &mut [Vec3]) {
+        if pending.len == 0 {
+            return;
+        }
+        let n = pending.len;
+        let visible = self
+            .geometry
+            .unoccluded_packet(pending.origin, &pending.rays[..n]);
+        for i in 0..n {
+            let value = if visible & (1 << i) != 0 {
+                pending.values[i]
+            } else {
+                Vec3::ZERO
+            };
+            out[pending.terms[i]] += value * weight;
+        }
+        pending.len = 0;
+    }
+
     /// [`estimate_at`](Self::estimate_at) as a channel map: diagonal, except on a fluorescent
     /// surface, whose re-emission in other channels is the white Lambertian surface's estimate
     /// times the crossing albedos (the same samples `u`).
@@ -410,47 +550,75 @@ impl ShadeContext<'_> {
         point: &ShadingPoint,
         incident: &Incident,
     ) -> Vec3 {
+        match self.unshadowed(kind, material, point, incident) {
+            Unshadowed::Dark => Vec3::ZERO,
+            Unshadowed::Lit(value) => value,
+            Unshadowed::Shadowed(value, origin, ray) => {
+                if self
+                    .geometry
+                    .unoccluded(origin, ray.direction, ray.distance)
+                {
+                    value
+                } else {
+                    Vec3::ZERO
+                }
+            }
+        }
+    }
+
+    /// `f(wo, wi) · cosθi · E` for the light `kind` arriving as `incident`, and the shadow ray
+    /// that decides V, if one must.
+    #[inline(always)]
+    fn unshadowed(
+        &self,
+        kind: &LightKind,
+        material: &Material,
+        point: &ShadingPoint,
+        incident: &Incident,
+    ) -> Unshadowed {
         let Some(origin) = point.shadow_origin(incident.wi) else {
-            return Vec3::ZERO;
+            return Unshadowed::Dark;
         };
         let cos_theta = incident.wi.dot(point.shading_normal);
         if cos_theta <= 0.0 {
-            return Vec3::ZERO;
+            return Unshadowed::Dark;
         }
         let f = material.eval(point.wo_local, point.frame.local_from_world(incident.wi));
         if f == Vec3::ZERO {
-            return Vec3::ZERO;
+            return Unshadowed::Dark;
         }
-        let visible = match *kind {
+        let value = f * (cos_theta * incident.irradiance);
+        let towards = |target: Vec3, shortening: f32| {
+            let to_light = target - origin;
+            let distance = crate::light::length(to_light);
+            // A light at the shadow ray's origin (within the self-intersection offset of the
+            // surface) has nothing in between: visible, not dropped.
+            if distance == 0.0 {
+                return Unshadowed::Lit(value);
+            }
+            let ray = ShadowRay {
+                direction: to_light / distance,
+                distance: distance * shortening,
+            };
+            Unshadowed::Shadowed(value, origin, ray)
+        };
+        match *kind {
             LightKind::Point { position, .. } | LightKind::Spot { position, .. } => {
-                // A light at the shadow ray's origin (within the self-intersection offset of the
-                // surface) has nothing in between: visible, not dropped.
-                let to_light = position - origin;
-                let distance = crate::light::length(to_light);
-                distance == 0.0
-                    || self
-                        .geometry
-                        .unoccluded(origin, to_light / distance, distance)
+                towards(position, 1.0)
             }
             LightKind::Directional { .. } => {
-                self.geometry.unoccluded(origin, incident.wi, f32::INFINITY)
+                let ray = ShadowRay {
+                    direction: incident.wi,
+                    distance: f32::INFINITY,
+                };
+                Unshadowed::Shadowed(value, origin, ray)
             }
             // Up to just short of the sampled point, which lies on the emitter's own surface.
-            LightKind::Area(_) => {
-                let to_light = point.position + incident.wi * incident.distance - origin;
-                let distance = crate::light::length(to_light);
-                distance == 0.0
-                    || self.geometry.unoccluded(
-                        origin,
-                        to_light / distance,
-                        distance * (1.0 - SHADOW_SHORTENING),
-                    )
-            }
-        };
-        if !visible {
-            return Vec3::ZERO;
+            LightKind::Area(_) => towards(
+                point.position + incident.wi * incident.distance,
+                1.0 - SHADOW_SHORTENING,
+            ),
         }
-        f * (cos_theta * incident.irradiance)
     }
 
     /// Adds one sample of every SH band's transfer `∫ f cosθ V Y_lm dω` at a hit into `out`
