@@ -13,11 +13,15 @@ use obvhs::{faststack::FastStack, ray::Ray, ray::RayHit, BvhBuildParams};
 use std::mem::MaybeUninit;
 use std::time::Duration;
 
-mod packet;
-pub use packet::{ShadowRay, FEWEST_IN_PACKET, PACKET};
-
 /// The most hits [`SceneGeometry::probe`] reports along one segment.
 pub const MAX_PROBE_HITS: usize = 8;
+
+/// A shadow ray's unit direction and the length to test ([`SceneGeometry::unoccluded_rays`]).
+#[derive(Clone, Copy, Debug)]
+pub struct ShadowRay {
+    pub direction: Vec3,
+    pub distance: f32,
+}
 
 /// What [`SceneGeometry::closest_seen`] finds.
 pub enum Seen {
@@ -289,6 +293,19 @@ impl SceneGeometry {
                 miss
             }
         }
+    }
+
+    /// Whether each of `rays`, all from `origin`, is unoccluded, as bit i for ray i (at most
+    /// 32): [`unoccluded`](Self::unoccluded) for each, one after another. (Kept out of line:
+    /// inlined into the shading loop that fills `rays`, the whole took 1.2× as long with 16
+    /// lights, measured.)
+    #[inline(never)]
+    pub fn unoccluded_rays(&self, origin: Vec3, rays: &[ShadowRay]) -> u32 {
+        assert!(rays.len() <= 32, "at most 32 rays at once");
+        rays.iter().enumerate().fold(0, |visible, (i, ray)| {
+            let free = self.unoccluded(origin, ray.direction, ray.distance);
+            visible | (u32::from(free) << i)
+        })
     }
 
     /// The vertices of the Gouraud-shaded triangle `g` of a hit whose geometric normal is

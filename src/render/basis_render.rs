@@ -208,9 +208,9 @@ struct TermRenderer<'a> {
     cube: Option<CubeTransfer>,
     shifts: usize,
     sources: usize,
-    /// Whether a vertex's light terms are estimated together, their shadow rays traced in
-    /// packets ([`ShadeContext::packs_lights`]).
-    light_packets: bool,
+    /// Whether a vertex's light terms are estimated together, their shadow rays traced
+    /// after them ([`ShadeContext::batches_lights`]).
+    light_batch: bool,
 }
 
 /// One pixel's running sums (f64, per term) and the scratch the SH estimators write into:
@@ -247,9 +247,10 @@ impl<'a> TermRenderer<'a> {
             .iter()
             .map(|t| t.estimator)
             .collect();
-        let light_packets = ShadeContext::packs_lights(&simple, plan.shifts > 1);
+        let context = ShadeContext::new(scene, geometry);
+        let light_batch = context.batches_lights(&simple, plan.shifts > 1);
         TermRenderer {
-            context: ShadeContext::new(scene, geometry),
+            context,
             layout,
             simple,
             sh_range,
@@ -264,7 +265,7 @@ impl<'a> TermRenderer<'a> {
                 .and_then(|e| e.wavelet.map(|w| CubeTransfer::new(w, e.shadows))),
             shifts: plan.shifts,
             sources: plan.source_terms(),
-            light_packets,
+            light_batch,
         }
     }
 
@@ -340,8 +341,8 @@ impl<'a> TermRenderer<'a> {
                 // The points (and their frames) are made once for every term estimated here.
                 let points = self.context.shading_points(hit, wo);
                 let sample = (id.pixel, id.index, depth);
-                if self.light_packets {
-                    // The lights' shadow rays, traced in packets.
+                if self.light_batch {
+                    // The lights first, their shadow rays held back and traced after them.
                     self.context.estimate_lights(
                         &self.simple,
                         &points,
@@ -351,7 +352,7 @@ impl<'a> TermRenderer<'a> {
                     );
                 }
                 for (t, &estimator) in self.simple.iter().enumerate() {
-                    if self.light_packets && self.context.in_packets(estimator, material) {
+                    if self.light_batch && self.context.in_batch(estimator, material) {
                         add(&mut pixel.sums[t], throughput.shifts[0] * pixel.lights[t]);
                         continue;
                     }

@@ -40,9 +40,10 @@ pub fn render_direct(
     let geometry = SceneGeometry::with_emitters(&scene.shapes, &scene.emitters());
     let lit = lit_terms(plan, rig);
     let estimators: Vec<Estimator> = lit.iter().map(|(e, _)| *e).collect();
+    let context = ShadeContext::new(scene, &geometry);
     let renderer = DirectRenderer {
-        context: ShadeContext::new(scene, &geometry),
-        light_packets: ShadeContext::packs_lights(&estimators, plan.shifts > 1),
+        light_batch: context.batches_lights(&estimators, plan.shifts > 1),
+        context,
         estimators,
         lit,
         environment: environment_light(plan, rig),
@@ -92,8 +93,8 @@ struct DirectRenderer<'a> {
     lit: Vec<(Estimator, [f32; 3])>,
     /// The lit terms' estimators, in `lit`'s order.
     estimators: Vec<Estimator>,
-    /// Whether a vertex's lights are estimated together ([`ShadeContext::packs_lights`]).
-    light_packets: bool,
+    /// Whether a vertex's lights are estimated together ([`ShadeContext::batches_lights`]).
+    light_batch: bool,
     environment: Option<EnvironmentLight<'a>>,
     shadows: bool,
     /// Whether light changes channel on the way (fluorescence): throughputs and estimates are
@@ -106,14 +107,7 @@ impl DirectRenderer<'_> {
     fn pixel(&self, x: u32, y: u32, out: &mut [f32]) {
         let mut sum = [0.0f64; 3];
         // One vertex's light terms, from `estimate_lights` (scratch).
-        let mut lights = vec![
-            Vec3::ZERO;
-            if self.light_packets {
-                self.lit.len()
-            } else {
-                0
-            }
-        ];
+        let mut lights = vec![Vec3::ZERO; if self.light_batch { self.lit.len() } else { 0 }];
         for_each_sample(&self.context, x, y, |id, ray| {
             trace_path(&self.context, id, ray, |event| match event {
                 // Seen directly or through mirrors: the map itself, in both cases.
@@ -168,14 +162,14 @@ impl DirectRenderer<'_> {
         // The points (and their frames) are made once for every lit term and the environment,
         // as the basis renderer makes them.
         let points = self.context.shading_points(hit, wo);
-        if self.light_packets {
+        if self.light_batch {
             let sample = (id.pixel, id.index, depth);
             let terms = &self.estimators;
             self.context
                 .estimate_lights(terms, &points, material, sample, lights);
         }
         for (t, (estimator, weight)) in self.lit.iter().enumerate() {
-            if self.light_packets && self.context.in_packets(*estimator, material) {
+            if self.light_batch && self.context.in_batch(*estimator, material) {
                 add_weighted(sum, &throughput.scaled(lights[t]), weight, self.fluorescent);
                 continue;
             }
