@@ -16,17 +16,13 @@ const H: u32 = 32;
 /// A disk light first, then point, spot and directional lights placed so that the spheres and
 /// meshes shadow each other and the ground for each of them.
 fn lights() -> Vec<String> {
+    let inverse_square =
+        |name, at, intensity, color| point(name, at, intensity, color, [0., 0., 1.]);
     vec![
         "[[light]]\nname = \"disk\"\ntype = \"disk\"\nposition = [-1.5, 3.0, 0.5]\n\
          direction = [0.3, -1.0, 0.0]\nradius = 0.4\nradiance = 5.0\n\n"
             .to_string(),
-        point(
-            "key",
-            [2.0, 3.0, 2.5],
-            30.0,
-            [1.0, 0.9, 0.8],
-            [0.0, 0.0, 1.0],
-        ),
+        inverse_square("key", [2.0, 3.0, 2.5], 30.0, [1.0, 0.9, 0.8]),
         directional("sun", [-1.0, -2.0, -0.7], 1.5, [0.9, 0.95, 1.0]),
         spot(
             "spot",
@@ -36,13 +32,7 @@ fn lights() -> Vec<String> {
             (20.0, 35.0),
             None,
         ),
-        point(
-            "low",
-            [0.3, 0.2, 2.0],
-            4.0,
-            [0.6, 0.7, 1.0],
-            [0.0, 0.0, 1.0],
-        ),
+        inverse_square("low", [0.3, 0.2, 2.0], 4.0, [0.6, 0.7, 1.0]),
         directional("grazing", [1.0, -0.25, 0.2], 0.8, [1.0, 0.8, 0.6]),
     ]
 }
