@@ -275,7 +275,14 @@ impl<'a> TermRenderer<'a> {
         let fluorescent_sh = if self.shifts > 1 { sh_terms } else { 0 };
         let mut pixel = PixelSums {
             sums: vec![[0.0f64; 3]; self.layout.k],
-            lights: vec![Vec3::ZERO; self.simple.len()],
+            lights: vec![
+                Vec3::ZERO;
+                if self.light_batch {
+                    self.simple.len()
+                } else {
+                    0
+                }
+            ],
             sh: vec![Vec3::ZERO; sh_terms],
             sh_white: vec![Vec3::ZERO; fluorescent_sh],
             sh_maps: vec![ChannelMap::ZERO; fluorescent_sh],
