@@ -347,9 +347,9 @@ impl<'a> TermRenderer<'a> {
             } => {
                 // The points (and their frames) are made once for every term estimated here.
                 let points = self.context.shading_points(hit, wo);
-                let sample = (id.pixel, id.index, depth);
                 if self.light_batch {
                     // The lights first, their shadow rays held back and traced after them.
+                    let sample = (id.pixel, id.index, depth);
                     self.context.estimate_lights(
                         &self.simple,
                         &points,

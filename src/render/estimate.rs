@@ -104,8 +104,12 @@ enum Unshadowed {
     Dark,
     /// This arrives, with nothing to trace.
     Lit(Vec3),
-    /// This arrives if the shadow ray from the origin is unoccluded.
-    Shadowed(Vec3, Vec3, ShadowRay),
+    /// `value` arrives if the shadow ray from `origin` is unoccluded.
+    Shadowed {
+        value: Vec3,
+        origin: Vec3,
+        ray: ShadowRay,
+    },
 }
 
 /// The most shadow rays of a shading point held back before they are traced.
@@ -385,7 +389,7 @@ impl ShadeContext<'_> {
                 match share {
                     Unshadowed::Dark => out[t] += Vec3::ZERO * weight,
                     Unshadowed::Lit(value) => out[t] += value * weight,
-                    Unshadowed::Shadowed(value, origin, ray) => {
+                    Unshadowed::Shadowed { value, origin, ray } => {
                         // One origin per point (`ShadingPoint::shadow_origin` does not depend
                         // on the direction).
                         debug_assert!(batch.len == 0 || batch.origin == origin);
@@ -565,7 +569,7 @@ impl ShadeContext<'_> {
         match self.unshadowed(kind, material, point, incident) {
             Unshadowed::Dark => Vec3::ZERO,
             Unshadowed::Lit(value) => value,
-            Unshadowed::Shadowed(value, origin, ray) => {
+            Unshadowed::Shadowed { value, origin, ray } => {
                 if self
                     .geometry
                     .unoccluded(origin, ray.direction, ray.distance)
@@ -612,7 +616,7 @@ impl ShadeContext<'_> {
                 direction: to_light / distance,
                 distance: distance * shortening,
             };
-            Unshadowed::Shadowed(value, origin, ray)
+            Unshadowed::Shadowed { value, origin, ray }
         };
         match *kind {
             LightKind::Point { position, .. } | LightKind::Spot { position, .. } => {
@@ -623,7 +627,7 @@ impl ShadeContext<'_> {
                     direction: incident.wi,
                     distance: f32::INFINITY,
                 };
-                Unshadowed::Shadowed(value, origin, ray)
+                Unshadowed::Shadowed { value, origin, ray }
             }
             // Up to just short of the sampled point, which lies on the emitter's own surface.
             LightKind::Area(_) => towards(
