@@ -47,6 +47,18 @@ impl Camera {
         (self.forward + self.right * sx + self.up * sy).normalize()
     }
 
+    /// [`direction`](Self::direction) through N image points at once (x and y lanes), bit
+    /// for bit, in a loop the compiler can run in vector lanes.
+    #[inline]
+    pub fn directions<const N: usize>(
+        &self,
+        (px, py): ([f32; N], [f32; N]),
+        width: u32,
+        height: u32,
+    ) -> [Vec3; N] {
+        std::array::from_fn(|i| self.direction(px[i], py[i], width, height))
+    }
+
     /// The image point (px, py) a world point projects to, if it is in front of the camera.
     pub fn project(&self, point: Vec3, width: u32, height: u32) -> Option<(f32, f32)> {
         let d = point - self.position;

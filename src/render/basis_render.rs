@@ -7,9 +7,9 @@ use super::checkpoint::Checkpoints;
 use super::estimate::{ShTransfer, ShadeContext, ShadingPoints};
 use super::fingerprint::fingerprint;
 use super::path::{trace_path, PathEvent, PathPart, SampleId};
-use super::sampler::view_offset;
+use super::sampler::{view_offset, PixelSequence};
 use super::wavelet::{assemble_transport, slot_floats, write_slots, CubeTransfer};
-use super::{pixel_offset, Estimator, Plan, Progress, Stream, TILE};
+use super::{Estimator, Plan, Progress, Stream, TILE};
 use crate::basis::Shard;
 use crate::basis::{Background, BasisMeta, BasisSet, WaveletTransport};
 use crate::environment::WaveletSettings;
@@ -29,6 +29,9 @@ use std::path::PathBuf;
 /// throughput), the RGB throughput of the escaping samples (their fraction, times the
 /// reflectances of any mirrors on the way) and the half-width of their footprint.
 const BACKGROUND_FLOATS: usize = 7;
+
+/// Camera rays made at once ([`for_each_sample`]).
+const LANES: usize = 8;
 
 /// The footprint half-width per RMS angular distance: samples uniform over a square of
 /// half-width h lie at RMS distance h·√(2/3) from its centre.
@@ -724,7 +727,7 @@ pub(super) fn for_each_sample(
     let camera = &context.scene.camera;
     let pixel = y * settings.width + x;
     let view_rays = context.view_rays;
-    let direction = |(dx, dy): (f32, f32)| {
+    let direction_at = |(dx, dy): (f32, f32)| {
         camera.direction(
             x as f32 + dx,
             y as f32 + dy,
@@ -740,14 +743,21 @@ pub(super) fn for_each_sample(
     } else {
         PathPart::All
     };
-    for index in 0..settings.spp {
-        let offset = pixel_offset(settings.sampler, settings.seed, pixel, index);
-        let id = SampleId { pixel, index };
-        shade(id, (camera.position, direction(offset), part));
-        if let Some(view) = view {
-            for ray in index * view_rays..(index + 1) * view_rays {
-                let offset = view_offset(settings.sampler, settings.seed, pixel, ray);
-                shade(id, (camera.position, direction(offset), view));
+    // The camera rays' directions are made LANES at a time (in vector lanes); past `spp` the
+    // last batch's extra ones are not used.
+    let sequence = PixelSequence::new(settings.sampler, settings.seed, pixel);
+    for first in (0..settings.spp).step_by(LANES) {
+        let (dx, dy) = sequence.offsets::<LANES>(first);
+        let points = (dx.map(|d| x as f32 + d), dy.map(|d| y as f32 + d));
+        let directions = camera.directions(points, settings.width, settings.height);
+        for (index, direction) in (first..settings.spp).zip(directions) {
+            let id = SampleId { pixel, index };
+            shade(id, (camera.position, direction, part));
+            if let Some(view) = view {
+                for ray in index * view_rays..(index + 1) * view_rays {
+                    let offset = view_offset(settings.sampler, settings.seed, pixel, ray);
+                    shade(id, (camera.position, direction_at(offset), view));
+                }
             }
         }
     }

@@ -6,19 +6,51 @@ use crate::scene::PixelSampler;
 /// The sub-pixel offset in [0, 1)² of sample `sample` of pixel `pixel` (row-major index).
 #[inline]
 pub fn pixel_offset(sampler: PixelSampler, seed: u64, pixel: u32, sample: u32) -> (f32, f32) {
-    match sampler {
-        PixelSampler::Center => (0.5, 0.5),
-        PixelSampler::Sobol => {
-            let s = pixel_seed(seed, pixel);
-            sobol_2d(sample, s)
+    let (xs, ys) = PixelSequence::new(sampler, seed, pixel).offsets::<1>(sample);
+    (xs[0], ys[0])
+}
+
+/// One pixel's sub-pixel sequence ([`pixel_offset`]), with the work that depends on the seed
+/// and the pixel alone (its hashes and scrambles) done once for all its samples.
+#[derive(Clone, Copy, Debug)]
+pub struct PixelSequence {
+    sampler: PixelSampler,
+    /// The pixel's seed ([`PixelSampler::Random`]).
+    seed: u32,
+    /// Its Sobol scrambles ([`PixelSampler::Sobol`]).
+    sobol: SobolScrambles,
+}
+
+impl PixelSequence {
+    #[inline]
+    pub fn new(sampler: PixelSampler, seed: u64, pixel: u32) -> Self {
+        let seed = pixel_seed(seed, pixel);
+        PixelSequence {
+            sampler,
+            seed,
+            sobol: SobolScrambles::new(seed),
         }
-        PixelSampler::Random => {
-            let s = pixel_seed(seed, pixel);
-            (
-                unit_float(hash(s ^ hash(sample.wrapping_mul(2)))),
-                unit_float(hash(s ^ hash(sample.wrapping_mul(2) + 1))),
-            )
+    }
+
+    /// The offsets of samples `first..first + N`, as x and y lanes: [`pixel_offset`] bit for
+    /// bit, in a loop without branches that the compiler can run in vector lanes.
+    #[inline]
+    pub fn offsets<const N: usize>(&self, first: u32) -> ([f32; N], [f32; N]) {
+        let (mut xs, mut ys) = ([0.5; N], [0.5; N]);
+        match self.sampler {
+            PixelSampler::Center => {}
+            PixelSampler::Sobol => {
+                for i in 0..N {
+                    (xs[i], ys[i]) = self.sobol.point(first.wrapping_add(i as u32));
+                }
+            }
+            PixelSampler::Random => {
+                for i in 0..N {
+                    (xs[i], ys[i]) = random_2d(self.seed, first.wrapping_add(i as u32));
+                }
+            }
         }
+        (xs, ys)
     }
 }
 
@@ -128,36 +160,69 @@ pub fn light_sample(
 #[inline]
 fn sample_2d(sampler: PixelSampler, s: u32, sample: u32) -> (f32, f32) {
     match sampler {
-        PixelSampler::Random => (
-            unit_float(hash(s ^ hash(sample.wrapping_mul(2)))),
-            unit_float(hash(s ^ hash(sample.wrapping_mul(2) + 1))),
-        ),
+        PixelSampler::Random => random_2d(s, sample),
         PixelSampler::Sobol | PixelSampler::Center => sobol_2d(sample, s),
     }
+}
+
+/// Point `sample` of the independent uniform sequence seeded by `s`.
+#[inline]
+fn random_2d(s: u32, sample: u32) -> (f32, f32) {
+    (
+        unit_float(hash(s ^ hash(sample.wrapping_mul(2)))),
+        unit_float(hash(s ^ hash(sample.wrapping_mul(2) + 1))),
+    )
 }
 
 /// Point `sample` of the Owen-scrambled Sobol sequence seeded by `seed`, dimensions 0 and 1:
 /// bit for bit `(sobol_burley::sample(sample, 0, seed), sobol_burley::sample(sample, 1, seed))`,
 /// without its loop over the index bits (a quarter of a render's time, measured).
-///
-/// The shuffled index is scrambled once for both dimensions. Sobol's first two generator
-/// matrices have closed forms: dimension 0 is the identity (the index's bits reversed) and
-/// dimension 1 is Pascal's triangle mod 2, whose direction vector k has bit m set exactly when
-/// m is a submask of k (Lucas' theorem). Output bit m is then the parity of the index bits k
-/// with k ⊇ m, which four shift-and-xor steps compute (the superset-sum transform over the 16
-/// bit positions). Both are checked against `sobol_burley` for every 16-bit index.
 #[inline]
 pub fn sobol_2d(sample: u32, seed: u32) -> (f32, f32) {
-    use sobol_burley::parts::{hash, owen_scramble_rev, u32_to_f32_norm};
-    let shuffled_rev = owen_scramble_rev(sample.reverse_bits(), hash(seed ^ 0x79c6_8e4a));
-    let (dim0, dim1) = sobol_rev_01(shuffled_rev);
-    let seed = seed.wrapping_mul(0x9c8f_2d3b);
-    let x = owen_scramble_rev(dim0, hash(seed ^ 0x912f_69ba));
-    let y = owen_scramble_rev(dim1, hash(seed ^ 0x174f_18ab));
-    (
-        u32_to_f32_norm(x.reverse_bits()),
-        u32_to_f32_norm(y.reverse_bits()),
-    )
+    SobolScrambles::new(seed).point(sample)
+}
+
+/// The scrambles of one seed's Sobol sequence ([`sobol_2d`]): they depend on the seed alone.
+#[derive(Clone, Copy, Debug)]
+struct SobolScrambles {
+    /// Of the index (Owen's shuffle of the sequence's order).
+    index: u32,
+    /// Of dimensions 0 and 1.
+    x: u32,
+    y: u32,
+}
+
+impl SobolScrambles {
+    #[inline]
+    fn new(seed: u32) -> Self {
+        use sobol_burley::parts::hash;
+        let dimension_seed = seed.wrapping_mul(0x9c8f_2d3b);
+        SobolScrambles {
+            index: hash(seed ^ 0x79c6_8e4a),
+            x: hash(dimension_seed ^ 0x912f_69ba),
+            y: hash(dimension_seed ^ 0x174f_18ab),
+        }
+    }
+
+    /// The shuffled index is scrambled once for both dimensions. Sobol's first two generator
+    /// matrices have closed forms: dimension 0 is the identity (the index's bits reversed) and
+    /// dimension 1 is Pascal's triangle mod 2, whose direction vector k has bit m set exactly
+    /// when m is a submask of k (Lucas' theorem). Output bit m is then the parity of the index
+    /// bits k with k ⊇ m, which four shift-and-xor steps compute (the superset-sum transform
+    /// over the 16 bit positions). Both are checked against `sobol_burley` for every 16-bit
+    /// index.
+    #[inline(always)]
+    fn point(self, sample: u32) -> (f32, f32) {
+        use sobol_burley::parts::{owen_scramble_rev, u32_to_f32_norm};
+        let shuffled_rev = owen_scramble_rev(sample.reverse_bits(), self.index);
+        let (dim0, dim1) = sobol_rev_01(shuffled_rev);
+        let x = owen_scramble_rev(dim0, self.x);
+        let y = owen_scramble_rev(dim1, self.y);
+        (
+            u32_to_f32_norm(x.reverse_bits()),
+            u32_to_f32_norm(y.reverse_bits()),
+        )
+    }
 }
 
 /// `sobol_burley::parts::sobol_rev(index_rev, d)` for d = 0 and 1 (only the index's top 16
@@ -246,6 +311,46 @@ mod tests {
                 let got = sobol_2d(sample, seed);
                 assert_eq!(got.0.to_bits(), expected.0.to_bits(), "{sample} {seed}");
                 assert_eq!(got.1.to_bits(), expected.1.to_bits(), "{sample} {seed}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_pixels_lanes_are_its_points() {
+        // Against the points written out from their definitions, lane by lane, at batch starts
+        // that are and are not multiples of the lane count (and past u32::MAX, wrapping).
+        for (seed, pixel) in [(0u64, 0u32), (7, 123), (u64::MAX, 65_535)] {
+            let s = pixel_seed(seed, pixel);
+            for first in [0u32, 5, 64, u32::MAX - 3] {
+                let sobol =
+                    PixelSequence::new(PixelSampler::Sobol, seed, pixel).offsets::<8>(first);
+                let random =
+                    PixelSequence::new(PixelSampler::Random, seed, pixel).offsets::<8>(first);
+                let center =
+                    PixelSequence::new(PixelSampler::Center, seed, pixel).offsets::<8>(first);
+                for i in 0..8 {
+                    let sample = first.wrapping_add(i as u32);
+                    let expected_sobol = (
+                        sobol_burley::sample(sample, 0, s),
+                        sobol_burley::sample(sample, 1, s),
+                    );
+                    let expected_random = (
+                        unit_float(hash(s ^ hash(sample.wrapping_mul(2)))),
+                        unit_float(hash(s ^ hash(sample.wrapping_mul(2).wrapping_add(1)))),
+                    );
+                    let bits = |(x, y): (f32, f32)| (x.to_bits(), y.to_bits());
+                    assert_eq!(
+                        bits((sobol.0[i], sobol.1[i])),
+                        bits(expected_sobol),
+                        "{first} {i}"
+                    );
+                    assert_eq!(
+                        bits((random.0[i], random.1[i])),
+                        bits(expected_random),
+                        "{first} {i}"
+                    );
+                    assert_eq!((center.0[i], center.1[i]), (0.5, 0.5));
+                }
             }
         }
     }
