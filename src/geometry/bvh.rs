@@ -5,7 +5,6 @@
 //! checks that the wrapper handles those rays.
 
 use super::primitive::{LocalHit, Placed, Primitive};
-use super::triangle_lanes::{LaneRay, LeafLanes, LANES};
 use super::{Emitter, EmitterHit, GouraudTriangle, GouraudVertices, Shading, Shape, ShapeGeometry};
 use super::{SurfaceHit, TriangleMesh};
 use glam::{Vec3, Vec3A};
@@ -41,8 +40,6 @@ pub struct SceneGeometry {
     /// Whether every path from the root is short enough for [`TraversalStack`] (else the
     /// traversal is obvhs' own, whose stack grows).
     shallow: bool,
-    /// The leaves that hold only triangles, in vector lanes (used with `shallow`).
-    lanes: LeafLanes,
     shapes: Vec<Shape>,
     /// The area lights' surfaces, after the shapes (a placed shape id `shapes.len() + k` is
     /// emitter k): light index and shape.
@@ -147,14 +144,10 @@ impl SceneGeometry {
         let shallow = bvh
             .as_ref()
             .is_some_and(|b| tree_depth(b) < TRAVERSAL_STACK);
-        let lanes = bvh
-            .as_ref()
-            .map_or_else(LeafLanes::default, |b| LeafLanes::build(b, &primitives));
         SceneGeometry {
             primitives,
             bvh,
             shallow,
-            lanes,
             shapes: shapes.to_vec(),
             emitters: emitters.to_vec(),
             shape_emitter,
@@ -206,22 +199,8 @@ impl SceneGeometry {
         let mut hit = RayHit::none();
         let intersect = |ray: &Ray, id: usize| self.primitives[id].primitive.intersect(ray);
         let found = if self.shallow {
-            let lane_ray = LaneRay::new(&ray);
             let mut leaf = |node: &Bvh2Node, ray: &mut Ray, hit: &mut RayHit| {
-                let (first, count) = (node.first_index, node.prim_count);
-                if let Some(blocks) = self.lanes.of_leaf(first, count) {
-                    // The first of equally near hits is kept, as one by one.
-                    for (b, block) in blocks.iter().enumerate() {
-                        for (i, t) in block.hits(&lane_ray, ray.tmax).into_iter().enumerate() {
-                            if t < ray.tmax {
-                                let id = first + (b * LANES + i) as u32;
-                                (hit.primitive_id, hit.t, ray.tmax) = (id, t, t);
-                            }
-                        }
-                    }
-                    return true;
-                }
-                for id in first..first + count {
+                for id in node.first_index..node.first_index + node.prim_count {
                     let t = intersect(ray, id as usize);
                     if t < ray.tmax {
                         (hit.primitive_id, hit.t, ray.tmax) = (id, t, t);
@@ -304,21 +283,9 @@ impl SceneGeometry {
                 }
                 // A leaf that blocks the ray ends the traversal (`false`).
                 let mut miss = true;
-                let lane_ray = LaneRay::new(&ray);
                 let mut leaf = |node: &Bvh2Node, ray: &mut Ray, _: &mut RayHit| {
-                    let (first, count) = (node.first_index, node.prim_count);
-                    miss = match self.lanes.of_leaf(first, count) {
-                        Some(blocks) => !blocks.iter().any(|block| {
-                            block
-                                .hits(&lane_ray, ray.tmax)
-                                .iter()
-                                .any(|&t| t < ray.tmax)
-                        }),
-                        None => {
-                            let mut ids = first..first + count;
-                            !ids.any(|id| intersect(ray, id as usize) < ray.tmax)
-                        }
-                    };
+                    let mut ids = node.first_index..node.first_index + node.prim_count;
+                    miss = !ids.any(|id| intersect(ray, id as usize) < ray.tmax);
                     miss
                 };
                 let mut hit = RayHit::none();
@@ -583,7 +550,6 @@ fn terminator_safe_position(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::sync::Arc;
 
     /// The traversal with [`TraversalStack`] and obvhs' own (taken by trees too deep for it)
     /// find the same hits and the same occlusion, and `tree_depth` is obvhs' recursive depth.
@@ -642,118 +608,6 @@ mod tests {
 
     /// `closest_seen` finds what `closest` finds and works it out where asked: on an emitter's
     /// surface always, on a shape only if its material is wanted (here material 1 of 0 and 1).
-    #[test]
-    fn triangle_lanes_find_what_one_by_one_finds() {
-        // A grid of quarter-unit triangles, flat at y = 0 (rays down the grid lines hit shared
-        // edges and corners exactly, where two coplanar triangles tie) and bumped elsewhere, with
-        // a sphere and a quad among them so that some leaves mix kinds.
-        let n = 24u32;
-        let mut positions = Vec::new();
-        for j in 0..=n {
-            for i in 0..=n {
-                let (x, z) = (i as f32 * 0.25 - 3.0, j as f32 * 0.25 - 3.0);
-                let y = if i < n / 2 {
-                    0.0
-                } else {
-                    0.3 * (x * 2.1).sin() * (z * 1.7).cos()
-                };
-                positions.push(Vec3::new(x, y, z));
-            }
-        }
-        let corner = |i: u32, j: u32| j * (n + 1) + i;
-        let triangles = (0..n)
-            .flat_map(|j| (0..n).map(move |i| (i, j)))
-            .flat_map(|(i, j)| {
-                let (a, b, c, d) = (
-                    corner(i, j),
-                    corner(i + 1, j),
-                    corner(i + 1, j + 1),
-                    corner(i, j + 1),
-                );
-                [[a, b, c], [a, c, d]]
-            })
-            .collect();
-        let mesh = Arc::new(TriangleMesh::new(positions, None, triangles));
-        let shapes = vec![
-            Shape {
-                material: 0,
-                geometry: ShapeGeometry::Mesh {
-                    mesh,
-                    shading: Shading::Flat,
-                },
-            },
-            Shape {
-                material: 0,
-                geometry: ShapeGeometry::Sphere {
-                    center: Vec3::new(0.6, 0.1, 0.4),
-                    radius: 0.2,
-                },
-            },
-            Shape {
-                material: 0,
-                geometry: ShapeGeometry::Quad {
-                    corner: Vec3::new(-1.0, 0.05, -1.0),
-                    u: Vec3::new(0.5, 0.0, 0.0),
-                    v: Vec3::new(0.0, 0.0, 0.5),
-                },
-            },
-        ];
-        // The same traversal, with and without lanes (another traversal may meet tied hits in
-        // another order).
-        let ours = SceneGeometry::build(&shapes);
-        let mut theirs = SceneGeometry::build(&shapes);
-        theirs.lanes = LeafLanes::default();
-        assert!(ours.shallow);
-        let (mut x, mut ties, mut hits, mut blocked) = (0x2545_f491_4f6c_dd1du64, 0, 0, 0);
-        let mut next = move || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 40) as f32 / (1u64 << 24) as f32
-        };
-        for k in 0..6000 {
-            let (origin, direction) = if k % 2 == 0 {
-                // Straight down through a grid point or an edge's midpoint.
-                let (i, j) = ((next() * 48.0) as u32, (next() * 48.0) as u32);
-                let origin = Vec3::new(i as f32 * 0.125 - 3.0, 2.0, j as f32 * 0.125 - 3.0);
-                (origin, -Vec3::Y)
-            } else {
-                let origin = Vec3::new(next() * 6.0 - 3.0, 0.5 + next() * 2.0, next() * 6.0 - 3.0);
-                let direction = Vec3::new(next() - 0.5, -next(), next() - 0.5).normalize();
-                (origin, direction)
-            };
-            let found = |g: &SceneGeometry| {
-                g.closest_primitive(origin, direction).map(|(p, t)| {
-                    let index = g.primitives.iter().position(|q| std::ptr::eq(q, p));
-                    (index, t.to_bits())
-                })
-            };
-            let (a, b) = (found(&ours), found(&theirs));
-            assert_eq!(a, b, "{origin} {direction}");
-            hits += a.is_some() as u32;
-            // A tie: another primitive is hit at the same t.
-            if let Some((_, t)) = a {
-                let r = make_ray(origin, direction, f32::INFINITY);
-                let at_t = ours
-                    .primitives
-                    .iter()
-                    .filter(|p| p.primitive.intersect(&r).to_bits() == t)
-                    .count();
-                ties += (at_t > 1) as u32;
-            }
-            let distance = next() * 3.0;
-            let free = ours.unoccluded(origin, direction, distance);
-            assert_eq!(free, theirs.unoccluded(origin, direction, distance));
-            blocked += !free as u32;
-        }
-        let laned = ours.lanes.len() * LANES;
-        assert!(laned * 10 > ours.primitives.len() * 9, "{laned} lanes");
-        assert!(
-            hits > 3000 && blocked > 1000 && ties > 200,
-            "{hits} {blocked} {ties}"
-        );
-    }
-
     #[test]
     fn closest_seen_is_closest_where_it_is_wanted() {
         let shape = |material: usize, x: f32| Shape {

@@ -7,7 +7,6 @@ mod emitter;
 mod mesh;
 mod normal_map;
 mod primitive;
-mod triangle_lanes;
 
 pub use bvh::{SceneGeometry, Seen, ShadowRay, MAX_PROBE_HITS};
 pub use camera::{Camera, MIN_UP_SINE};
