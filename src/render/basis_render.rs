@@ -7,7 +7,7 @@ use super::checkpoint::Checkpoints;
 use super::estimate::{ShTransfer, ShadeContext, ShadingPoints};
 use super::fingerprint::fingerprint;
 use super::path::{trace_path, PathEvent, PathPart, SampleId};
-use super::sampler::{view_offset, PixelSequence};
+use super::sampler::PixelSequence;
 use super::wavelet::{assemble_transport, slot_floats, write_slots, CubeTransfer};
 use super::{Estimator, Plan, Progress, Stream, TILE};
 use crate::basis::Shard;
@@ -727,14 +727,6 @@ pub(super) fn for_each_sample(
     let camera = &context.scene.camera;
     let pixel = y * settings.width + x;
     let view_rays = context.view_rays;
-    let direction_at = |(dx, dy): (f32, f32)| {
-        camera.direction(
-            x as f32 + dx,
-            y as f32 + dy,
-            settings.width,
-            settings.height,
-        )
-    };
     let view = (view_rays > 1).then(|| PathPart::View {
         weight: 1.0 / view_rays as f32,
     });
@@ -743,21 +735,36 @@ pub(super) fn for_each_sample(
     } else {
         PathPart::All
     };
-    // The camera rays' directions are made LANES at a time (in vector lanes); past `spp` the
-    // last batch's extra ones are not used.
-    let sequence = PixelSequence::new(settings.sampler, settings.seed, pixel);
-    for first in (0..settings.spp).step_by(LANES) {
+    // Directions are made LANES at a time (in vector lanes), the camera rays' and the view
+    // rays' each from their own sequence; past the last ray a batch's extra ones are not used.
+    let directions = |sequence: &PixelSequence, first: u32| {
         let (dx, dy) = sequence.offsets::<LANES>(first);
         let points = (dx.map(|d| x as f32 + d), dy.map(|d| y as f32 + d));
-        let directions = camera.directions(points, settings.width, settings.height);
-        for (index, direction) in (first..settings.spp).zip(directions) {
+        camera.directions(points, settings.width, settings.height)
+    };
+    let sequence = PixelSequence::new(settings.sampler, settings.seed, pixel);
+    let view_sequence = PixelSequence::view(settings.sampler, settings.seed, pixel);
+    // The view rays' batch and the ray it starts at (none yet).
+    let (mut view_batch, mut view_first) = ([Vec3::ZERO; LANES], None);
+    for first in (0..settings.spp).step_by(LANES) {
+        for (index, direction) in (first..settings.spp).zip(directions(&sequence, first)) {
             let id = SampleId { pixel, index };
             shade(id, (camera.position, direction, part));
-            if let Some(view) = view {
-                for ray in index * view_rays..(index + 1) * view_rays {
-                    let offset = view_offset(settings.sampler, settings.seed, pixel, ray);
-                    shade(id, (camera.position, direction_at(offset), view));
-                }
+            let Some(view) = view else {
+                continue;
+            };
+            // Ray j of sample s is ray s·n + j of the view sequence: taken in order.
+            for ray in index * view_rays..(index + 1) * view_rays {
+                let start = match view_first {
+                    Some(start) if ray - start < LANES as u32 => start,
+                    _ => {
+                        view_batch = directions(&view_sequence, ray);
+                        view_first = Some(ray);
+                        ray
+                    }
+                };
+                let direction = view_batch[(ray - start) as usize];
+                shade(id, (camera.position, direction, view));
             }
         }
     }

@@ -10,21 +10,36 @@ pub fn pixel_offset(sampler: PixelSampler, seed: u64, pixel: u32, sample: u32) -
     (xs[0], ys[0])
 }
 
-/// One pixel's sub-pixel sequence ([`pixel_offset`]), with the work that depends on the seed
-/// and the pixel alone (its hashes and scrambles) done once for all its samples.
+/// One pixel's sub-pixel sequence ([`pixel_offset`]) or its view rays' ([`Self::view`]),
+/// with the work that depends on the seed and the pixel alone (its hashes and scrambles) done
+/// once for all its points.
 #[derive(Clone, Copy, Debug)]
 pub struct PixelSequence {
     sampler: PixelSampler,
-    /// The pixel's seed ([`PixelSampler::Random`]).
+    /// The sequence's seed ([`PixelSampler::Random`]).
     seed: u32,
     /// Its Sobol scrambles ([`PixelSampler::Sobol`]).
     sobol: SobolScrambles,
 }
 
 impl PixelSequence {
+    /// The camera rays' sequence of pixel `pixel`.
     #[inline]
     pub fn new(sampler: PixelSampler, seed: u64, pixel: u32) -> Self {
-        let seed = pixel_seed(seed, pixel);
+        Self::seeded(sampler, pixel_seed(seed, pixel))
+    }
+
+    /// The view rays' sequence of pixel `pixel`, its [`Stream::View`]: ray j of sample s is
+    /// point s·n + j, n the view rays per sample, so that each sample's n rays (n a power of
+    /// two) are a stratum of it and all of them together are stratified as one sequence of
+    /// spp·n points. At the pixel centre with the `center` sampler.
+    #[inline]
+    pub fn view(sampler: PixelSampler, seed: u64, pixel: u32) -> Self {
+        Self::seeded(sampler, view_seed(seed, pixel))
+    }
+
+    #[inline]
+    fn seeded(sampler: PixelSampler, seed: u32) -> Self {
         PixelSequence {
             sampler,
             seed,
@@ -32,8 +47,8 @@ impl PixelSequence {
         }
     }
 
-    /// The offsets of samples `first..first + N`, as x and y lanes: [`pixel_offset`] bit for
-    /// bit, in a loop without branches that the compiler can run in vector lanes.
+    /// Points `first..first + N`, as x and y lanes: [`pixel_offset`] bit for bit (or the view
+    /// sequence's points), in a loop without branches that the compiler can run in vector lanes.
     #[inline]
     pub fn offsets<const N: usize>(&self, first: u32) -> ([f32; N], [f32; N]) {
         let (mut xs, mut ys) = ([0.5; N], [0.5; N]);
@@ -54,21 +69,10 @@ impl PixelSequence {
     }
 }
 
-/// The sub-pixel offset of view ray `ray` of pixel `pixel` (ray j of sample s is ray
-/// s·n + j, n the view rays per sample): points of the pixel's [`Stream::View`] sequence, so
-/// that each sample's n rays (n a power of two) are a stratum of it and all of them together
-/// are stratified as one sequence of spp·n points. At the pixel centre with the `center`
-/// sampler.
+/// The seed of pixel `pixel`'s view rays' sequence.
 #[inline]
-pub fn view_offset(sampler: PixelSampler, seed: u64, pixel: u32, ray: u32) -> (f32, f32) {
-    match sampler {
-        PixelSampler::Center => (0.5, 0.5),
-        _ => sample_2d(
-            sampler,
-            hash(pixel_seed(seed, pixel) ^ hash(Stream::View as u32)),
-            ray,
-        ),
-    }
+fn view_seed(seed: u64, pixel: u32) -> u32 {
+    hash(pixel_seed(seed, pixel) ^ hash(Stream::View as u32))
 }
 
 /// Which estimator a sample sequence belongs to: every estimator has its own, so that adding or
@@ -328,6 +332,11 @@ mod tests {
                     PixelSequence::new(PixelSampler::Random, seed, pixel).offsets::<8>(first);
                 let center =
                     PixelSequence::new(PixelSampler::Center, seed, pixel).offsets::<8>(first);
+                let view =
+                    PixelSequence::view(PixelSampler::Sobol, seed, pixel).offsets::<8>(first);
+                let view_center =
+                    PixelSequence::view(PixelSampler::Center, seed, pixel).offsets::<8>(first);
+                let view_seed = hash(s ^ hash(Stream::View as u32));
                 for i in 0..8 {
                     let sample = first.wrapping_add(i as u32);
                     let expected_sobol = (
@@ -350,6 +359,16 @@ mod tests {
                         "{first} {i}"
                     );
                     assert_eq!((center.0[i], center.1[i]), (0.5, 0.5));
+                    let expected_view = (
+                        sobol_burley::sample(sample, 0, view_seed),
+                        sobol_burley::sample(sample, 1, view_seed),
+                    );
+                    assert_eq!(
+                        bits((view.0[i], view.1[i])),
+                        bits(expected_view),
+                        "{first} {i}"
+                    );
+                    assert_eq!((view_center.0[i], view_center.1[i]), (0.5, 0.5));
                 }
             }
         }
