@@ -30,7 +30,7 @@ use std::path::PathBuf;
 /// reflectances of any mirrors on the way) and the half-width of their footprint.
 const BACKGROUND_FLOATS: usize = 7;
 
-/// Camera rays made at once ([`for_each_sample`]).
+/// Camera rays, or view rays, made at once ([`for_each_sample`]).
 const LANES: usize = 8;
 
 /// The footprint half-width per RMS angular distance: samples uniform over a square of
@@ -744,8 +744,7 @@ pub(super) fn for_each_sample(
     };
     let sequence = PixelSequence::new(settings.sampler, settings.seed, pixel);
     let view_sequence = PixelSequence::view(settings.sampler, settings.seed, pixel);
-    // The view rays' batch and the ray it starts at (none yet).
-    let (mut view_batch, mut view_first) = ([Vec3::ZERO; LANES], None);
+    let mut view_batch = [Vec3::ZERO; LANES];
     for first in (0..settings.spp).step_by(LANES) {
         for (index, direction) in (first..settings.spp).zip(directions(&sequence, first)) {
             let id = SampleId { pixel, index };
@@ -753,18 +752,14 @@ pub(super) fn for_each_sample(
             let Some(view) = view else {
                 continue;
             };
-            // Ray j of sample s is ray s·n + j of the view sequence: taken in order.
+            // Ray j of sample s is ray s·n + j of the view sequence: the rays 0, 1, 2, … in
+            // order, so a batch starts at every multiple of LANES.
             for ray in index * view_rays..(index + 1) * view_rays {
-                let start = match view_first {
-                    Some(start) if ray - start < LANES as u32 => start,
-                    _ => {
-                        view_batch = directions(&view_sequence, ray);
-                        view_first = Some(ray);
-                        ray
-                    }
-                };
-                let direction = view_batch[(ray - start) as usize];
-                shade(id, (camera.position, direction, view));
+                let lane = ray as usize % LANES;
+                if lane == 0 {
+                    view_batch = directions(&view_sequence, ray);
+                }
+                shade(id, (camera.position, view_batch[lane], view));
             }
         }
     }

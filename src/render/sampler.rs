@@ -191,8 +191,9 @@ pub fn sobol_2d(sample: u32, seed: u32) -> (f32, f32) {
 struct SobolScrambles {
     /// Of the index (Owen's shuffle of the sequence's order).
     index: u32,
-    /// Of dimensions 0 and 1.
+    /// Of dimension 0.
     x: u32,
+    /// Of dimension 1.
     y: u32,
 }
 
