@@ -387,6 +387,8 @@ impl ShadeContext<'_> {
                     None => Unshadowed::Dark,
                 };
                 match share {
+                    // A zero is added as `estimate_at` adds it: a sum of zeros keeps its sign
+                    // bit as there.
                     Unshadowed::Dark => out[t] += Vec3::ZERO * weight,
                     Unshadowed::Lit(value) => out[t] += value * weight,
                     Unshadowed::Shadowed { value, origin, ray } => {
