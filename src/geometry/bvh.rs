@@ -1,16 +1,16 @@
-//! One obvhs `Bvh2` over every primitive of the scene, shared read-only by all render threads.
+//! One BVH over every primitive of the scene, shared read-only by all render threads: built by
+//! obvhs as a `Bvh2` and collapsed into our four-wide [`Bvh4`] for traversal.
 //!
-//! `Bvh2` rather than `CwBvh`: obvhs 0.4.0's `CwBvh` misses rays whose direction has a `-0.0`
+//! Not obvhs' `CwBvh`: obvhs 0.4.0's `CwBvh` misses rays whose direction has a `-0.0`
 //! component and its node tests ignore `ray.tmin` (ARCHITECTURE.md, "Decisions"); `tests/geometry.rs`
 //! checks that the wrapper handles those rays.
 
+use super::bvh4::Bvh4;
 use super::primitive::{LocalHit, Placed, Primitive};
 use super::{Emitter, EmitterHit, GouraudTriangle, GouraudVertices, Shading, Shape, ShapeGeometry};
 use super::{SurfaceHit, TriangleMesh};
 use glam::{Vec3, Vec3A};
-use obvhs::bvh2::{node::Bvh2Node, Bvh2};
-use obvhs::{faststack::FastStack, ray::Ray, ray::RayHit, BvhBuildParams};
-use std::mem::MaybeUninit;
+use obvhs::{ray::Ray, BvhBuildParams};
 use std::time::Duration;
 
 /// The most hits [`SceneGeometry::probe`] reports along one segment.
@@ -36,10 +36,7 @@ pub enum Seen {
 /// The scene's primitives in BVH order and the BVH over them.
 pub struct SceneGeometry {
     primitives: Vec<Placed>,
-    bvh: Option<Bvh2>,
-    /// Whether every path from the root is short enough for [`TraversalStack`] (else the
-    /// traversal is obvhs' own, whose stack grows).
-    shallow: bool,
+    bvh: Option<Bvh4>,
     shapes: Vec<Shape>,
     /// The area lights' surfaces, after the shapes (a placed shape id `shapes.len() + k` is
     /// emitter k): light index and shape.
@@ -131,7 +128,15 @@ impl SceneGeometry {
         let bvh = (!primitives.is_empty()).then(|| {
             let bvh = obvhs::bvh2::builder::build_bvh2(
                 &primitives,
-                BvhBuildParams::medium_build(),
+                BvhBuildParams {
+                    // A four-wide node test costs about one triangle test, where obvhs' default
+                    // (3) is tuned for its binary and eight-wide trees; leaves of at most four
+                    // go with it. Measured (docs/performance.md): the 100k-triangle mesh 0.92 →
+                    // 0.79 s against 8 and 3, the 80-triangle one 1.04 → 0.97 s.
+                    collapse_traversal_cost: 1.0,
+                    max_prims_per_leaf: 4,
+                    ..BvhBuildParams::medium_build()
+                },
                 &mut Duration::default(),
             );
             primitives = bvh
@@ -139,15 +144,11 @@ impl SceneGeometry {
                 .iter()
                 .map(|&i| primitives[i as usize])
                 .collect();
-            bvh
+            Bvh4::collapse(&bvh)
         });
-        let shallow = bvh
-            .as_ref()
-            .is_some_and(|b| tree_depth(b) < TRAVERSAL_STACK);
         SceneGeometry {
             primitives,
             bvh,
-            shallow,
             shapes: shapes.to_vec(),
             emitters: emitters.to_vec(),
             shape_emitter,
@@ -194,29 +195,9 @@ impl SceneGeometry {
 
     /// The primitive a ray meets first, and the ray parameter there.
     fn closest_primitive(&self, origin: Vec3, direction: Vec3) -> Option<(&Placed, f32)> {
-        let bvh = self.bvh.as_ref()?;
         let ray = make_ray(origin, direction, f32::INFINITY);
-        let mut hit = RayHit::none();
-        let intersect = |ray: &Ray, id: usize| self.primitives[id].primitive.intersect(ray);
-        let found = if self.shallow {
-            let mut leaf = |node: &Bvh2Node, ray: &mut Ray, hit: &mut RayHit| {
-                for id in node.first_index..node.first_index + node.prim_count {
-                    let t = intersect(ray, id as usize);
-                    if t < ray.tmax {
-                        (hit.primitive_id, hit.t, ray.tmax) = (id, t, t);
-                    }
-                }
-                true
-            };
-            bvh.ray_traverse_dynamic(&mut TraversalStack::new(), ray, &mut hit, &mut leaf);
-            hit.t < ray.tmax
-        } else {
-            bvh.ray_traverse(ray, &mut hit, intersect)
-        };
-        if !found {
-            return None;
-        }
-        Some((&self.primitives[hit.primitive_id as usize], hit.t))
+        let (id, t) = self.bvh.as_ref()?.closest(&self.primitives, ray)?;
+        Some((&self.primitives[id as usize], t))
     }
 
     /// Calls `each` with every surface of material `material` that the segment from `start`
@@ -239,15 +220,12 @@ impl SceneGeometry {
         let (mut previous, mut reported): (Option<Vec3>, usize) = (None, 0);
         // Other surfaces on the way are stepped over too, within a bound on the work.
         for _ in 0..MAX_PROBE_HITS * 4 {
-            let mut hit = RayHit::none();
-            let found = bvh.ray_traverse(make_ray(origin, direction, left), &mut hit, |ray, id| {
-                self.primitives[id].primitive.intersect(ray)
-            });
-            if !found {
+            let ray = make_ray(origin, direction, left);
+            let Some((id, t)) = bvh.closest(&self.primitives, ray) else {
                 return;
-            }
-            let placed = &self.primitives[hit.primitive_id as usize];
-            let local = placed.primitive.local_hit(origin, direction, hit.t);
+            };
+            let placed = &self.primitives[id as usize];
+            let local = placed.primitive.local_hit(origin, direction, t);
             let step = local.error_scale.max(local.position.abs().max_element()) / 65536.0;
             // The same surface met again from just past it (a grazing segment) is not a second hit.
             let again = previous.is_some_and(|p| p.distance(local.position) <= 4.0 * step);
@@ -263,7 +241,7 @@ impl SceneGeometry {
                 }
             }
             previous = Some(local.position);
-            left -= hit.t + step;
+            left -= t + step;
             if left <= 0.0 {
                 return;
             }
@@ -273,26 +251,9 @@ impl SceneGeometry {
 
     /// Whether the segment from `origin` along unit `direction` up to `distance` is free.
     pub fn unoccluded(&self, origin: Vec3, direction: Vec3, distance: f32) -> bool {
-        match &self.bvh {
-            None => true,
-            Some(bvh) => {
-                let ray = make_ray(origin, direction, distance);
-                let intersect = |ray: &Ray, id: usize| self.primitives[id].primitive.intersect(ray);
-                if !self.shallow {
-                    return bvh.ray_traverse_miss(ray, intersect);
-                }
-                // A leaf that blocks the ray ends the traversal (`false`).
-                let mut miss = true;
-                let mut leaf = |node: &Bvh2Node, ray: &mut Ray, _: &mut RayHit| {
-                    let mut ids = node.first_index..node.first_index + node.prim_count;
-                    miss = !ids.any(|id| intersect(ray, id as usize) < ray.tmax);
-                    miss
-                };
-                let mut hit = RayHit::none();
-                bvh.ray_traverse_dynamic(&mut TraversalStack::new(), ray, &mut hit, &mut leaf);
-                miss
-            }
-        }
+        self.bvh.as_ref().is_none_or(|bvh| {
+            bvh.unoccluded(&self.primitives, make_ray(origin, direction, distance))
+        })
     }
 
     /// Whether each of `rays`, all from `origin`, is unoccluded, as bit i for ray i (at most
@@ -442,74 +403,9 @@ fn vertex_normals(mesh: &TriangleMesh, vertices: [usize; 3], face: Vec3, side: f
     })
 }
 
-/// The nodes [`TraversalStack`] holds: a tree less deep never fills it (a traversal holds at
-/// most one node per level above the one it visits).
-const TRAVERSAL_STACK: usize = 96;
-
-/// A traversal stack like obvhs' `StackStack`, without its zero-filling: that cleared 384 bytes
-/// for every ray, 3% of a render's time (measured). Only what was pushed is read.
-struct TraversalStack {
-    nodes: [MaybeUninit<u32>; TRAVERSAL_STACK],
-    len: usize,
-}
-
-impl TraversalStack {
-    #[inline(always)]
-    fn new() -> Self {
-        TraversalStack {
-            nodes: [const { MaybeUninit::uninit() }; TRAVERSAL_STACK],
-            len: 0,
-        }
-    }
-}
-
-impl FastStack<u32> for TraversalStack {
-    #[inline(always)]
-    fn push(&mut self, v: u32) {
-        // The tree's depth was checked against the capacity (`SceneGeometry::shallow`); the
-        // index is checked anyway: a panic, never a lost node.
-        self.nodes[self.len] = MaybeUninit::new(v);
-        self.len += 1;
-    }
-    #[inline(always)]
-    fn pop_fast(&mut self) -> u32 {
-        self.pop().unwrap_or_default()
-    }
-    #[inline(always)]
-    fn pop(&mut self) -> Option<u32> {
-        self.len = self.len.checked_sub(1)?;
-        // SAFETY: every slot below `len` was written by `push` before `len` passed it.
-        Some(unsafe { self.nodes[self.len].assume_init() })
-    }
-    fn len(&self) -> usize {
-        self.len
-    }
-    fn is_empty(&self) -> bool {
-        self.len == 0
-    }
-    fn clear(&mut self) {
-        self.len = 0;
-    }
-}
-
-/// The most nodes on a path from the root to a leaf (iteratively: a degenerate tree may be
-/// deeper than the thread's stack allows recursion).
-fn tree_depth(bvh: &Bvh2) -> usize {
-    let mut deepest = 0;
-    let mut pending = vec![(0usize, 1usize)];
-    while let Some((index, depth)) = pending.pop() {
-        deepest = deepest.max(depth);
-        let node = &bvh.nodes[index];
-        if !node.is_leaf() {
-            let first = node.first_index as usize;
-            pending.extend([(first, depth + 1), (first + 1, depth + 1)]);
-        }
-    }
-    deepest
-}
-
-/// An obvhs ray. Adding +0.0 turns a `-0.0` direction component into `+0.0` (obvhs 0.4.0's
-/// CwBvh bug; harmless for Bvh2, kept so a switch of BVH type stays correct).
+/// An obvhs ray (the primitives' tests take one). Adding +0.0 turns a `-0.0` direction
+/// component into `+0.0` (obvhs 0.4.0's CwBvh bug; harmless for [`Bvh4`], whose near bound
+/// is chosen by the sign of the inverse direction, kept so that `-0.0` never reaches a test).
 ///
 /// The inverse direction is `Ray::new`'s `safe_inverse` per component, bit for bit (tested),
 /// in one vector division instead of three scalar ones with branches.
@@ -550,61 +446,6 @@ fn terminator_safe_position(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// The traversal with [`TraversalStack`] and obvhs' own (taken by trees too deep for it)
-    /// find the same hits and the same occlusion, and `tree_depth` is obvhs' recursive depth.
-    #[test]
-    fn both_traversals_agree() {
-        let mut x = 0x2545_f491_4f6c_dd1du64;
-        let mut next = move || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 40) as f32 / (1u64 << 24) as f32
-        };
-        let mut shapes = vec![Shape {
-            material: 0,
-            geometry: ShapeGeometry::Quad {
-                corner: Vec3::new(-4.0, -1.0, 4.0),
-                u: Vec3::new(8.0, 0.0, 0.0),
-                v: Vec3::new(0.0, 0.0, -8.0),
-            },
-        }];
-        for _ in 0..300 {
-            let center = Vec3::new(next() * 8.0 - 4.0, next() * 3.0 - 1.0, next() * 8.0 - 4.0);
-            let radius = 0.02 + 0.2 * next();
-            let geometry = ShapeGeometry::Sphere { center, radius };
-            shapes.push(Shape {
-                material: 0,
-                geometry,
-            });
-        }
-        let ours = SceneGeometry::build(&shapes);
-        let mut theirs = SceneGeometry::build(&shapes);
-        theirs.shallow = false;
-        let bvh = ours.bvh.as_ref().unwrap();
-        assert!(ours.shallow && tree_depth(bvh) == bvh.depth(0) && bvh.depth(0) > 5);
-        let (mut hits, mut blocked) = (0, 0);
-        for _ in 0..4000 {
-            let origin = Vec3::new(next() * 10.0 - 5.0, next() * 5.0 - 1.0, next() * 10.0 - 5.0);
-            let direction = Vec3::new(next() - 0.5, next() - 0.5, next() - 0.5).normalize();
-            let (a, b) = (
-                ours.closest(origin, direction),
-                theirs.closest(origin, direction),
-            );
-            assert_eq!(
-                a.map(|h| h.position.to_array()),
-                b.map(|h| h.position.to_array())
-            );
-            hits += a.is_some() as u32;
-            let distance = next() * 6.0;
-            let free = ours.unoccluded(origin, direction, distance);
-            assert_eq!(free, theirs.unoccluded(origin, direction, distance));
-            blocked += !free as u32;
-        }
-        // Both outcomes occur often enough to matter.
-        assert!(hits > 1000 && blocked > 500, "{hits} {blocked}");
-    }
 
     /// `closest_seen` finds what `closest` finds and works it out where asked: on an emitter's
     /// surface always, on a shape only if its material is wanted (here material 1 of 0 and 1).

@@ -2,6 +2,7 @@
 //! over the whole scene that answers closest-hit and any-hit (shadow) queries.
 
 mod bvh;
+mod bvh4;
 mod camera;
 mod emitter;
 mod mesh;

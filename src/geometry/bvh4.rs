@@ -1,0 +1,534 @@
+//! A four-wide BVH collapsed from obvhs' `Bvh2`, whose node tests a ray against its four
+//! children's boxes in one pass of vector operations.
+//!
+//! obvhs builds the tree (its SAH builder is good and ours to reuse); the traversal is ours.
+//! A `Bvh2` walk tests two boxes per node, each with three-component vectors reduced across
+//! their lanes. Here a node stores its children's bounds axis by axis (`lo[a]`, `hi[a]`: four
+//! lanes each), so the four slab tests are twelve lane-wise subtractions and multiplications,
+//! and the tree is about half as deep.
+//!
+//! Each box test is obvhs' `Aabb::intersect_ray` lane by lane, with the same operations in the
+//! same order: `(bound − origin) · inv_direction` per slab, nearest exit against furthest
+//! entry. The near bound of an axis is picked by the sign of the ray's direction instead of
+//! by a `min` of the two slab distances; for a positive inverse `(lo − o)·inv ≤ (hi − o)·inv`
+//! (rounding is monotonic), so the value is the one `min` would pick. An empty slot has the box
+//! lo = +∞, hi = −∞, which no ray meets.
+
+use super::primitive::Placed;
+use glam::{Vec3A, Vec4};
+use obvhs::bvh2::Bvh2;
+use obvhs::ray::Ray;
+use std::mem::MaybeUninit;
+
+/// Four children of a node: their boxes, axis by axis, and what each child is.
+#[derive(Clone, Copy, Debug)]
+struct Node {
+    /// `bounds[a]` the four lower bounds on axis a, `bounds[3 + a]` the upper ones.
+    bounds: [Vec4; 6],
+    /// An inner child's node index, or a leaf's first primitive.
+    child: [u32; 4],
+    /// A leaf's primitive count; 0 for an inner child (and for an empty slot).
+    count: [u32; 4],
+}
+
+/// A child still to visit: what it is, as [`Node`] holds it, and where the ray enters its box.
+#[derive(Clone, Copy)]
+struct Entry {
+    child: u32,
+    count: u32,
+    near: f32,
+}
+
+/// The four-wide tree. The primitives it indexes are the caller's, in `Bvh2` order.
+#[derive(Debug)]
+pub struct Bvh4 {
+    nodes: Vec<Node>,
+    /// Whether a traversal fits [`ArrayStack`] (else it takes a growing one).
+    shallow: bool,
+}
+
+/// The entries [`ArrayStack`] holds. A node pushes at most four entries after popping one, so
+/// a tree of depth d never holds more than 3·d + 1.
+const ARRAY_STACK: usize = 96;
+
+impl Bvh4 {
+    /// Collapses `bvh`: each node takes its children's places by their own children, the
+    /// child of largest surface area first, until it has four or only leaves.
+    pub fn collapse(bvh: &Bvh2) -> Self {
+        let mut nodes = vec![empty_node()];
+        let root = &bvh.nodes[0];
+        let first = if root.is_leaf() {
+            vec![0]
+        } else {
+            vec![root.first_index as usize, root.first_index as usize + 1]
+        };
+        let mut pending = vec![(0usize, first)];
+        while let Some((index, mut slots)) = pending.pop() {
+            while slots.len() < 4 {
+                let widest = slots
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, &s)| !bvh.nodes[s].is_leaf())
+                    .max_by(|(_, &a), (_, &b)| {
+                        let area = |s: usize| bvh.nodes[s].aabb.half_area();
+                        area(a).total_cmp(&area(b))
+                    })
+                    .map(|(k, _)| k);
+                let Some(k) = widest else { break };
+                let first = bvh.nodes[slots[k]].first_index as usize;
+                slots[k] = first;
+                slots.push(first + 1);
+            }
+            let mut node = empty_node();
+            for (lane, &s) in slots.iter().enumerate() {
+                let source = &bvh.nodes[s];
+                let (lo, hi) = (source.aabb.min.to_array(), source.aabb.max.to_array());
+                for a in 0..3 {
+                    node.bounds[a][lane] = lo[a];
+                    node.bounds[3 + a][lane] = hi[a];
+                }
+                if source.is_leaf() {
+                    node.child[lane] = source.first_index;
+                    node.count[lane] = source.prim_count;
+                } else {
+                    node.child[lane] = nodes.len() as u32;
+                    nodes.push(empty_node());
+                    let first = source.first_index as usize;
+                    pending.push((node.child[lane] as usize, vec![first, first + 1]));
+                }
+            }
+            nodes[index] = node;
+        }
+        let shallow = 3 * depth(&nodes) < ARRAY_STACK;
+        Bvh4 { nodes, shallow }
+    }
+
+    /// The primitive a ray meets first before `ray.tmax`, and the ray parameter there; of
+    /// hits at exactly the same distance, the first one found.
+    #[inline]
+    pub fn closest(&self, primitives: &[Placed], ray: Ray) -> Option<(u32, f32)> {
+        if self.shallow {
+            self.closest_with(primitives, ray, &mut ArrayStack::new())
+        } else {
+            self.closest_with(primitives, ray, &mut Vec::new())
+        }
+    }
+
+    /// Whether no primitive meets the ray before `ray.tmax`.
+    #[inline]
+    pub fn unoccluded(&self, primitives: &[Placed], ray: Ray) -> bool {
+        if self.shallow {
+            self.unoccluded_with(primitives, ray, &mut ArrayStack::new())
+        } else {
+            self.unoccluded_with(primitives, ray, &mut Vec::new())
+        }
+    }
+
+    #[inline(always)]
+    fn closest_with(
+        &self,
+        primitives: &[Placed],
+        mut ray: Ray,
+        stack: &mut impl Stack,
+    ) -> Option<(u32, f32)> {
+        let slabs = Slabs::new(&ray);
+        let mut best = None;
+        stack.push(root());
+        while let Some(entry) = stack.pop() {
+            if entry.near >= ray.tmax {
+                continue;
+            }
+            if entry.count > 0 {
+                for id in entry.child..entry.child + entry.count {
+                    let t = primitives[id as usize].primitive.intersect(&ray);
+                    if t < ray.tmax {
+                        (best, ray.tmax) = (Some((id, t)), t);
+                    }
+                }
+                continue;
+            }
+            let node = &self.nodes[entry.child as usize];
+            let (near, mut hits) = slabs.test(node, ray.tmax);
+            let near = near.to_array();
+            // The nearest child is pushed last, to be visited first.
+            let mut order = [0usize; 4];
+            let mut n = 0;
+            while hits != 0 {
+                let lane = hits.trailing_zeros() as usize;
+                hits &= hits - 1;
+                let mut k = n;
+                while k > 0 && near[order[k - 1]] < near[lane] {
+                    order[k] = order[k - 1];
+                    k -= 1;
+                }
+                order[k] = lane;
+                n += 1;
+            }
+            for &lane in &order[..n] {
+                stack.push(Entry {
+                    child: node.child[lane],
+                    count: node.count[lane],
+                    near: near[lane],
+                });
+            }
+        }
+        best
+    }
+
+    #[inline(always)]
+    fn unoccluded_with(&self, primitives: &[Placed], ray: Ray, stack: &mut impl Stack) -> bool {
+        let slabs = Slabs::new(&ray);
+        stack.push(root());
+        while let Some(entry) = stack.pop() {
+            if entry.count > 0 {
+                let mut ids = entry.child..entry.child + entry.count;
+                if ids.any(|id| primitives[id as usize].primitive.intersect(&ray) < ray.tmax) {
+                    return false;
+                }
+                continue;
+            }
+            let node = &self.nodes[entry.child as usize];
+            let (near, mut hits) = slabs.test(node, ray.tmax);
+            let near = near.to_array();
+            while hits != 0 {
+                let lane = hits.trailing_zeros() as usize;
+                hits &= hits - 1;
+                stack.push(Entry {
+                    child: node.child[lane],
+                    count: node.count[lane],
+                    near: near[lane],
+                });
+            }
+        }
+        true
+    }
+}
+
+/// The root, as an entry: node 0, entered anywhere.
+fn root() -> Entry {
+    Entry {
+        child: 0,
+        count: 0,
+        near: f32::NEG_INFINITY,
+    }
+}
+
+fn empty_node() -> Node {
+    let lo = Vec4::splat(f32::INFINITY);
+    let hi = Vec4::splat(f32::NEG_INFINITY);
+    Node {
+        bounds: [lo, lo, lo, hi, hi, hi],
+        child: [0; 4],
+        count: [0; 4],
+    }
+}
+
+/// The most nodes on a path from the root to a leaf's parent.
+fn depth(nodes: &[Node]) -> usize {
+    let mut deepest = 0;
+    let mut pending = vec![(0usize, 1usize)];
+    while let Some((index, d)) = pending.pop() {
+        deepest = deepest.max(d);
+        let node = &nodes[index];
+        for lane in 0..4 {
+            // An inner child has no primitives and a box (an empty slot has neither).
+            if node.count[lane] == 0 && node.bounds[0][lane] <= node.bounds[3][lane] {
+                pending.push((node.child[lane] as usize, d + 1));
+            }
+        }
+    }
+    deepest
+}
+
+/// A ray's origin and inverse direction in all four lanes, and which bound of each axis it
+/// meets first.
+struct Slabs {
+    origin: [Vec4; 3],
+    inv_direction: [Vec4; 3],
+    /// Whether the ray runs towards −∞ on each axis (then it meets the upper bound first).
+    negative: [bool; 3],
+}
+
+impl Slabs {
+    #[inline(always)]
+    fn new(ray: &Ray) -> Self {
+        let (o, inv) = (ray.origin.to_array(), ray.inv_direction.to_array());
+        let negative = (ray.inv_direction.cmplt(Vec3A::ZERO)).bitmask();
+        Slabs {
+            origin: o.map(Vec4::splat),
+            inv_direction: inv.map(Vec4::splat),
+            negative: [0, 1, 2].map(|a| (negative >> a) & 1 == 1),
+        }
+    }
+
+    /// Where the ray enters each child's box, and a bit per child whose box it meets before
+    /// `tmax` (obvhs' test: exit ≥ entry, exit ≥ 0, entry < tmax).
+    #[inline(always)]
+    fn test(&self, node: &Node, tmax: f32) -> (Vec4, u32) {
+        // Written as a choice between two constants, so that the index needs no bounds check.
+        let slab = |a: usize, upper: bool| {
+            let bound = if upper { node.bounds[3 + a] } else { node.bounds[a] };
+            (bound - self.origin[a]) * self.inv_direction[a]
+        };
+        let [x, y, z] = self.negative;
+        let entry = slab(0, x).max(slab(1, y)).max(slab(2, z));
+        let exit = slab(0, !x).min(slab(1, !y)).min(slab(2, !z));
+        let hit = exit.cmpge(entry) & exit.cmpge(Vec4::ZERO) & entry.cmplt(Vec4::splat(tmax));
+        (entry, hit.bitmask())
+    }
+}
+
+/// The traversal's stack of entries.
+trait Stack {
+    fn push(&mut self, entry: Entry);
+    fn pop(&mut self) -> Option<Entry>;
+}
+
+impl Stack for Vec<Entry> {
+    #[inline(always)]
+    fn push(&mut self, entry: Entry) {
+        Vec::push(self, entry);
+    }
+    #[inline(always)]
+    fn pop(&mut self) -> Option<Entry> {
+        Vec::pop(self)
+    }
+}
+
+/// A fixed stack for trees of depth below `ARRAY_STACK / 3`, not zero-filled: only what was
+/// pushed is read.
+struct ArrayStack {
+    entries: [MaybeUninit<Entry>; ARRAY_STACK],
+    len: usize,
+}
+
+impl ArrayStack {
+    #[inline(always)]
+    fn new() -> Self {
+        ArrayStack {
+            entries: [const { MaybeUninit::uninit() }; ARRAY_STACK],
+            len: 0,
+        }
+    }
+}
+
+impl Stack for ArrayStack {
+    #[inline(always)]
+    fn push(&mut self, entry: Entry) {
+        // The tree's depth was checked against the capacity (`Bvh4::shallow`); the index is
+        // checked anyway: a panic, never a lost entry.
+        self.entries[self.len] = MaybeUninit::new(entry);
+        self.len += 1;
+    }
+    #[inline(always)]
+    fn pop(&mut self) -> Option<Entry> {
+        self.len = self.len.checked_sub(1)?;
+        // SAFETY: every slot below `len` was written by `push` before `len` passed it.
+        Some(unsafe { self.entries[self.len].assume_init() })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::primitive::Primitive;
+    use glam::Vec3;
+    use obvhs::{aabb::Aabb, Boundable, BvhBuildParams};
+    use std::time::Duration;
+
+    fn random() -> impl FnMut() -> f32 {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 40) as f32 / (1u64 << 24) as f32
+        }
+    }
+
+    /// Spheres, triangles and axis-aligned parallelograms (boxes flat on one axis) at random,
+    /// in BVH order, and the collapsed tree over them.
+    fn scene(count: usize, next: &mut impl FnMut() -> f32) -> (Vec<Placed>, Bvh4) {
+        let point = |next: &mut dyn FnMut() -> f32| {
+            Vec3::new(next() * 8.0 - 4.0, next() * 4.0 - 2.0, next() * 8.0 - 4.0)
+        };
+        let mut primitives = Vec::new();
+        for i in 0..count {
+            let primitive = match i % 4 {
+                0 => Primitive::Sphere {
+                    center: point(next),
+                    radius: 0.02 + 0.2 * next(),
+                },
+                1 => {
+                    let corner = point(next);
+                    let (u, v) = match i % 3 {
+                        0 => (Vec3::X * next(), Vec3::Z * next()),
+                        1 => (Vec3::Y * next(), Vec3::Z * next()),
+                        _ => (Vec3::X * next(), Vec3::Y * next()),
+                    };
+                    Primitive::parallelogram(corner, u, v)
+                }
+                _ => {
+                    let v0 = point(next);
+                    let e1 = Vec3::new(next(), next(), next()) - 0.5;
+                    let e2 = Vec3::new(next(), next(), next()) - 0.5;
+                    Primitive::Triangle {
+                        v0,
+                        e1,
+                        e2,
+                        triangle: i as u32,
+                    }
+                }
+            };
+            primitives.push(Placed {
+                primitive,
+                shape: 0,
+            });
+        }
+        let params = BvhBuildParams {
+            max_prims_per_leaf: 4,
+            ..BvhBuildParams::medium_build()
+        };
+        let bvh = obvhs::bvh2::builder::build_bvh2(&primitives, params, &mut Duration::default());
+        let ordered = bvh
+            .primitive_indices
+            .iter()
+            .map(|&i| primitives[i as usize])
+            .collect();
+        (ordered, Bvh4::collapse(&bvh))
+    }
+
+    /// Random rays, a quarter of them with a direction along an axis or in a coordinate
+    /// plane (zero components, some `-0.0`), through the scene's extent.
+    fn rays(count: usize, next: &mut impl FnMut() -> f32) -> Vec<Ray> {
+        (0..count)
+            .map(|i| {
+                let origin = Vec3::new(next() * 10.0 - 5.0, next() * 5.0 - 2.5, next() * 10.0 - 5.0);
+                let mut d = Vec3::new(next() - 0.5, next() - 0.5, next() - 0.5);
+                match i % 8 {
+                    0 => d.x = 0.0,
+                    1 => d.y = -0.0,
+                    2 => d = Vec3::new(0.0, d.y, -0.0),
+                    _ => {}
+                }
+                let d = Vec3A::from(d.normalize()) + Vec3A::ZERO;
+                Ray::new(Vec3A::from(origin), d, 0.0, 1.0 + 6.0 * next())
+            })
+            .collect()
+    }
+
+    /// The closest hit and the occlusion of each ray are those of a test of every primitive:
+    /// the same ray parameter bit for bit, the same primitive unless another meets the ray at
+    /// exactly that parameter; with the fixed stack and with the growing one.
+    #[test]
+    fn traversal_finds_what_testing_every_primitive_finds() {
+        let mut next = random();
+        let (primitives, mut bvh) = scene(400, &mut next);
+        assert!(bvh.shallow && depth(&bvh.nodes) > 3, "{}", depth(&bvh.nodes));
+        let (mut hits, mut axis_hits) = (0, 0);
+        for (i, ray) in rays(6000, &mut next).into_iter().enumerate() {
+            let all: Vec<f32> = primitives.iter().map(|p| p.primitive.intersect(&ray)).collect();
+            let first = all
+                .iter()
+                .enumerate()
+                .fold(None, |best: Option<(u32, f32)>, (id, &t)| match best {
+                    Some((_, b)) if t >= b => best,
+                    _ if t < ray.tmax => Some((id as u32, t)),
+                    _ => best,
+                });
+            for shallow in [true, false] {
+                bvh.shallow = shallow;
+                let found = bvh.closest(&primitives, ray);
+                assert_eq!(found.map(|h| h.1.to_bits()), first.map(|h| h.1.to_bits()), "ray {i}");
+                if let (Some((a, t)), Some((b, _))) = (found, first) {
+                    let ties = all.iter().filter(|&&u| u == t).count();
+                    assert!(a == b || ties > 1, "ray {i}: primitive {a} against {b}");
+                }
+                let free = !all.iter().any(|&t| t < ray.tmax);
+                assert_eq!(bvh.unoccluded(&primitives, ray), free, "ray {i}");
+            }
+            hits += first.is_some() as u32;
+            axis_hits += (first.is_some() && i % 8 < 3) as u32;
+        }
+        // Rays that hit (are blocked) and rays that miss, axis-parallel ones among the hits,
+        // are common enough to matter.
+        assert!(hits > 500 && hits < 5500 && axis_hits > 100, "{hits} {axis_hits}");
+    }
+
+    /// Each lane's box test is obvhs' `Aabb::intersect_ray` followed by `< tmax` (as its
+    /// `Bvh2` traversal uses it), entry distance bit for bit where it hits; on boxes flat on an
+    /// axis or two, rays along axes, and origins on a box's face.
+    #[test]
+    fn node_test_is_obvhs_box_test_in_each_lane() {
+        let mut next = random();
+        let (mut agreed, mut flat_hits) = ([0; 2], 0);
+        for round in 0..4000 {
+            let mut boxes = [Aabb::empty(); 4];
+            let mut node = empty_node();
+            for (lane, b) in boxes.iter_mut().enumerate() {
+                let lo = Vec3A::new(next(), next(), next()) * 4.0 - 2.0;
+                let mut extent = Vec3A::new(next(), next(), next()) * 2.0;
+                // Flat on one axis, on two, or none.
+                for a in 0..(round + lane) % 3 {
+                    extent[(round + a) % 3] = 0.0;
+                }
+                *b = Aabb::new(lo, lo + extent);
+                for a in 0..3 {
+                    node.bounds[a][lane] = b.min[a];
+                    node.bounds[3 + a][lane] = b.max[a];
+                }
+            }
+            let mut origin = Vec3A::new(next(), next(), next()) * 8.0 - 4.0;
+            if round % 5 == 0 {
+                origin.x = boxes[0].min.x;
+            }
+            // Aimed at a point in and around one of the boxes.
+            let aim = &boxes[round % 4];
+            let jitter = Vec3A::new(next(), next(), next()) * 1.4 - 0.7;
+            let mut d = aim.center() + (aim.diagonal() + 0.1) * jitter - origin;
+            if round % 4 == 0 {
+                d[round % 3] = 0.0;
+            }
+            let tmax = 2.0 + 6.0 * next();
+            let ray = Ray::new(origin, d.normalize() + Vec3A::ZERO, 0.0, tmax);
+            let (entry, hits) = Slabs::new(&ray).test(&node, tmax);
+            for (lane, b) in boxes.iter().enumerate() {
+                let theirs = b.intersect_ray(&ray);
+                let hit = hits & (1 << lane) != 0;
+                assert_eq!(hit, theirs < tmax, "round {round}, lane {lane}");
+                if hit {
+                    assert_eq!(entry[lane].to_bits(), theirs.to_bits(), "round {round}");
+                }
+                agreed[hit as usize] += 1;
+                let flat = b.diagonal().min_element() == 0.0;
+                flat_hits += (hit && flat) as u32;
+            }
+        }
+        // Misses, hits, and hits of flat boxes (where the exit equals the entry) are common.
+        assert!(agreed[0] > 2000 && agreed[1] > 500 && flat_hits > 200, "{agreed:?} {flat_hits}");
+    }
+
+    /// A scene of one leaf (the tree's root is a leaf) and a scene of one primitive.
+    #[test]
+    fn a_tree_that_is_one_leaf() {
+        let mut next = random();
+        for count in [1, 3] {
+            let (primitives, bvh) = scene(count, &mut next);
+            assert_eq!(bvh.nodes.len(), 1);
+            let mut hits = 0;
+            // Each ray aimed near a primitive's box.
+            for (i, mut ray) in rays(3000, &mut next).into_iter().enumerate() {
+                let aabb = primitives[i % count].aabb();
+                let jitter = Vec3A::new(next(), next(), next()) - 0.5;
+                let target = aabb.center() + aabb.diagonal() * jitter;
+                ray = Ray::new(ray.origin, (target - ray.origin).normalize(), 0.0, ray.tmax);
+                let all = primitives.iter().map(|p| p.primitive.intersect(&ray));
+                let t = all.fold(f32::INFINITY, f32::min);
+                assert_eq!(bvh.closest(&primitives, ray).map(|h| h.1), (t < ray.tmax).then_some(t));
+                assert_eq!(bvh.unoccluded(&primitives, ray), t >= ray.tmax);
+                hits += (t < ray.tmax) as usize;
+            }
+            assert!(hits > 100 && hits < 2900, "{count} primitives: {hits} hits");
+        }
+    }
+}
