@@ -267,7 +267,11 @@ impl Slabs {
     fn test(&self, node: &Node, tmax: f32) -> (Vec4, u32) {
         // Written as a choice between two constants, so that the index needs no bounds check.
         let slab = |a: usize, upper: bool| {
-            let bound = if upper { node.bounds[3 + a] } else { node.bounds[a] };
+            let bound = if upper {
+                node.bounds[3 + a]
+            } else {
+                node.bounds[a]
+            };
             (bound - self.origin[a]) * self.inv_direction[a]
         };
         let [x, y, z] = self.negative;
@@ -403,7 +407,8 @@ mod tests {
     fn rays(count: usize, next: &mut impl FnMut() -> f32) -> Vec<Ray> {
         (0..count)
             .map(|i| {
-                let origin = Vec3::new(next() * 10.0 - 5.0, next() * 5.0 - 2.5, next() * 10.0 - 5.0);
+                let origin =
+                    Vec3::new(next() * 10.0 - 5.0, next() * 5.0 - 2.5, next() * 10.0 - 5.0);
                 let mut d = Vec3::new(next() - 0.5, next() - 0.5, next() - 0.5);
                 match i % 8 {
                     0 => d.x = 0.0,
@@ -424,10 +429,17 @@ mod tests {
     fn traversal_finds_what_testing_every_primitive_finds() {
         let mut next = random();
         let (primitives, mut bvh) = scene(400, &mut next);
-        assert!(bvh.shallow && depth(&bvh.nodes) > 3, "{}", depth(&bvh.nodes));
+        assert!(
+            bvh.shallow && depth(&bvh.nodes) > 3,
+            "{}",
+            depth(&bvh.nodes)
+        );
         let (mut hits, mut axis_hits) = (0, 0);
         for (i, ray) in rays(6000, &mut next).into_iter().enumerate() {
-            let all: Vec<f32> = primitives.iter().map(|p| p.primitive.intersect(&ray)).collect();
+            let all: Vec<f32> = primitives
+                .iter()
+                .map(|p| p.primitive.intersect(&ray))
+                .collect();
             let first = all
                 .iter()
                 .enumerate()
@@ -439,7 +451,11 @@ mod tests {
             for shallow in [true, false] {
                 bvh.shallow = shallow;
                 let found = bvh.closest(&primitives, ray);
-                assert_eq!(found.map(|h| h.1.to_bits()), first.map(|h| h.1.to_bits()), "ray {i}");
+                assert_eq!(
+                    found.map(|h| h.1.to_bits()),
+                    first.map(|h| h.1.to_bits()),
+                    "ray {i}"
+                );
                 if let (Some((a, t)), Some((b, _))) = (found, first) {
                     let ties = all.iter().filter(|&&u| u == t).count();
                     assert!(a == b || ties > 1, "ray {i}: primitive {a} against {b}");
@@ -452,7 +468,10 @@ mod tests {
         }
         // Rays that hit (are blocked) and rays that miss, axis-parallel ones among the hits,
         // are common enough to matter.
-        assert!(hits > 500 && hits < 5500 && axis_hits > 100, "{hits} {axis_hits}");
+        assert!(
+            hits > 500 && hits < 5500 && axis_hits > 100,
+            "{hits} {axis_hits}"
+        );
     }
 
     /// Each lane's box test is obvhs' `Aabb::intersect_ray` followed by `< tmax` (as its
@@ -505,7 +524,10 @@ mod tests {
             }
         }
         // Misses, hits, and hits of flat boxes (where the exit equals the entry) are common.
-        assert!(agreed[0] > 2000 && agreed[1] > 500 && flat_hits > 200, "{agreed:?} {flat_hits}");
+        assert!(
+            agreed[0] > 2000 && agreed[1] > 500 && flat_hits > 200,
+            "{agreed:?} {flat_hits}"
+        );
     }
 
     /// A scene of one leaf (the tree's root is a leaf) and a scene of one primitive.
@@ -524,7 +546,10 @@ mod tests {
                 ray = Ray::new(ray.origin, (target - ray.origin).normalize(), 0.0, ray.tmax);
                 let all = primitives.iter().map(|p| p.primitive.intersect(&ray));
                 let t = all.fold(f32::INFINITY, f32::min);
-                assert_eq!(bvh.closest(&primitives, ray).map(|h| h.1), (t < ray.tmax).then_some(t));
+                assert_eq!(
+                    bvh.closest(&primitives, ray).map(|h| h.1),
+                    (t < ray.tmax).then_some(t)
+                );
                 assert_eq!(bvh.unoccluded(&primitives, ray), t >= ray.tmax);
                 hits += (t < ray.tmax) as usize;
             }
