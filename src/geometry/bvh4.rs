@@ -129,7 +129,7 @@ impl Bvh4 {
         &self,
         primitives: &[Placed],
         mut ray: Ray,
-        stack: &mut impl Stack,
+        stack: &mut impl Stack<Entry>,
     ) -> Option<(u32, f32)> {
         let slabs = Slabs::new(&ray);
         let mut best = None;
@@ -176,31 +176,40 @@ impl Bvh4 {
     }
 
     #[inline(always)]
-    fn unoccluded_with(&self, primitives: &[Placed], ray: Ray, stack: &mut impl Stack) -> bool {
+    fn unoccluded_with(
+        &self,
+        primitives: &[Placed],
+        ray: Ray,
+        stack: &mut impl Stack<u32>,
+    ) -> bool {
         let slabs = Slabs::new(&ray);
-        stack.push(root());
-        while let Some(entry) = stack.pop() {
-            if entry.count > 0 {
-                let mut ids = entry.child..entry.child + entry.count;
-                if ids.any(|id| primitives[id as usize].primitive.intersect(&ray) < ray.tmax) {
-                    return false;
-                }
-                continue;
-            }
-            let node = &self.nodes[entry.child as usize];
-            let (near, mut hits) = slabs.test(node, ray.tmax);
-            let near = near.to_array();
+        let mut node = 0;
+        loop {
+            let node_ref = &self.nodes[node as usize];
+            let (_, mut hits) = slabs.test(node_ref, ray.tmax);
+            // A leaf is tested at once; the first inner child met is visited next, the others
+            // wait on the stack (in no order: any blocker will do).
+            let mut next = None;
             while hits != 0 {
                 let lane = hits.trailing_zeros() as usize;
                 hits &= hits - 1;
-                stack.push(Entry {
-                    child: node.child[lane],
-                    count: node.count[lane],
-                    near: near[lane],
-                });
+                let (child, count) = (node_ref.child[lane], node_ref.count[lane]);
+                if count > 0 {
+                    let mut ids = child..child + count;
+                    if ids.any(|id| primitives[id as usize].primitive.intersect(&ray) < ray.tmax) {
+                        return false;
+                    }
+                } else if next.is_none() {
+                    next = Some(child);
+                } else {
+                    stack.push(child);
+                }
+            }
+            match next.or_else(|| stack.pop()) {
+                Some(n) => node = n,
+                None => return true,
             }
         }
-        true
     }
 }
 
@@ -282,31 +291,31 @@ impl Slabs {
     }
 }
 
-/// The traversal's stack of entries.
-trait Stack {
-    fn push(&mut self, entry: Entry);
-    fn pop(&mut self) -> Option<Entry>;
+/// A traversal's stack: of entries for a closest hit, of node indices for occlusion.
+trait Stack<T> {
+    fn push(&mut self, entry: T);
+    fn pop(&mut self) -> Option<T>;
 }
 
-impl Stack for Vec<Entry> {
+impl<T> Stack<T> for Vec<T> {
     #[inline(always)]
-    fn push(&mut self, entry: Entry) {
+    fn push(&mut self, entry: T) {
         Vec::push(self, entry);
     }
     #[inline(always)]
-    fn pop(&mut self) -> Option<Entry> {
+    fn pop(&mut self) -> Option<T> {
         Vec::pop(self)
     }
 }
 
 /// A fixed stack for trees of depth below `ARRAY_STACK / 3`, not zero-filled: only what was
 /// pushed is read.
-struct ArrayStack {
-    entries: [MaybeUninit<Entry>; ARRAY_STACK],
+struct ArrayStack<T> {
+    entries: [MaybeUninit<T>; ARRAY_STACK],
     len: usize,
 }
 
-impl ArrayStack {
+impl<T> ArrayStack<T> {
     #[inline(always)]
     fn new() -> Self {
         ArrayStack {
@@ -316,16 +325,16 @@ impl ArrayStack {
     }
 }
 
-impl Stack for ArrayStack {
+impl<T: Copy> Stack<T> for ArrayStack<T> {
     #[inline(always)]
-    fn push(&mut self, entry: Entry) {
+    fn push(&mut self, entry: T) {
         // The tree's depth was checked against the capacity (`Bvh4::shallow`); the index is
         // checked anyway: a panic, never a lost entry.
         self.entries[self.len] = MaybeUninit::new(entry);
         self.len += 1;
     }
     #[inline(always)]
-    fn pop(&mut self) -> Option<Entry> {
+    fn pop(&mut self) -> Option<T> {
         self.len = self.len.checked_sub(1)?;
         // SAFETY: every slot below `len` was written by `push` before `len` passed it.
         Some(unsafe { self.entries[self.len].assume_init() })
