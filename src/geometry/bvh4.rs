@@ -3,9 +3,9 @@
 //!
 //! obvhs builds the tree (its SAH builder is good and ours to reuse); the traversal is ours.
 //! A `Bvh2` walk tests two boxes per node, each with three-component vectors reduced across
-//! their lanes. Here a node stores its children's bounds axis by axis (`lo[a]`, `hi[a]`: four
-//! lanes each), so the four slab tests are twelve lane-wise subtractions and multiplications,
-//! and the tree is about half as deep.
+//! their lanes. Here a node stores its children's bounds axis by axis (the four lower bounds on
+//! an axis in one vector, the four upper ones in another), so the four slab tests are twelve
+//! lane-wise subtractions and multiplications, and the tree is about half as deep.
 //!
 //! Each box test is obvhs' `Aabb::intersect_ray` lane by lane, with the same operations in the
 //! same order: `(bound − origin) · inv_direction` per slab, nearest exit against furthest
