@@ -495,6 +495,26 @@ fn apply_without_lighting_reproduces_scene_lighting() {
     );
 }
 
+/// `render` reports its time and, within it, the BVH build's, in the form
+/// `tools/render_bench.py` reads (it leaves the build out, as Mitsuba's time leaves out the
+/// scene's loading).
+#[test]
+fn render_reports_its_time_and_the_bvh_build() {
+    let work = Work::new();
+    work.write("scene.toml", scene_sized(16, 16, 2));
+    let out = work.ok(&["render", "scene.toml", "-o", "out/basis.exr"]);
+    let number = |before: &str, after: &str| -> f64 {
+        let start = out.find(before).map(|i| i + before.len());
+        let start = start.unwrap_or_else(|| panic!("no {before:?} in {out:?}"));
+        let end = start + out[start..].find(after).expect("the number's end");
+        out[start..end].parse().expect("a number")
+    };
+    let total = number(") in ", " s (");
+    let bvh = number(" s (", " s of it building the BVH)");
+    // Both rounded to 0.01 s, monotonically: the part stays within the whole.
+    assert!((0.0..=total).contains(&bvh), "{out}");
+}
+
 #[test]
 fn render_is_independent_of_thread_count() {
     let work = Work::new();

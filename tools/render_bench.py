@@ -16,8 +16,10 @@ reference (Mitsuba llvm at --reference-spp, two seeds averaged):
   can resolve.
 
 The relit image is `relight apply` of the basis with the scene's own lighting. Mitsuba's
-time excludes scene loading and its first (JIT-compiling) render; relight's is the render
-time it reports (no scene loading, no file writing).
+time excludes scene loading (which builds its BVH) and its first (JIT-compiling) render;
+relight's is the render time it reports (no scene loading, no file writing) less the time it
+reports building its BVH, so that both time the same work. `--speed-only` shows relight's
+time with and without the BVH build (a build older than that report shows it with).
 
 Needs Mitsuba 3 with libLLVM ≥ 16 (`apt-get install libllvm19`; 14 and 15 abort). cargo
 test and cargo bench do not need any of this.
@@ -65,10 +67,19 @@ def relight_render(binary, scene, spp, work):
     if p.returncode != 0:
         raise RuntimeError(p.stderr.strip().splitlines()[-1])
     seconds = float(re.search(r"in ([0-9.]+) s", p.stdout).group(1))
+    # The BVH build, if this build reports it (older ones do not: then None).
+    built = re.search(r"\(([0-9.]+) s of it building the BVH\)", p.stdout)
+    bvh = float(built.group(1)) if built else None
     p = subprocess.run([str(binary), "apply", str(basis), "-o", str(image)], capture_output=True, text=True)
     if p.returncode != 0:
         raise RuntimeError(p.stderr.strip().splitlines()[-1])
-    return mc.read_exr(image), seconds
+    return mc.read_exr(image), seconds, bvh
+
+
+def render_seconds(binary, scene, spp, work):
+    """relight's image and its time without the BVH build (the work Mitsuba's time covers)."""
+    img, seconds, bvh = relight_render(binary, scene, spp, work)
+    return img, seconds - (bvh or 0.0)
 
 
 def fit(spps, errors):
@@ -125,11 +136,11 @@ def bench_scene(path: Path, args, binary, work):
         img, t = mc.render_mitsuba(d, spp, seed=spp)
         rows["mitsuba"].append((spp, t, error(img)))
     for spp in args.relight_spp:
-        img, t = relight_render(binary, path, spp, work)
+        img, t = render_seconds(binary, path, spp, work)
         rows["relight"].append((spp, t, error(img)))
     # Time per sample, both at Mitsuba's middle level (a render's fixed costs amortised alike).
     middle = args.spp[len(args.spp) // 2]
-    _, t_relight = relight_render(binary, path, middle, work)
+    _, t_relight = render_seconds(binary, path, middle, work)
     per_sample = {"relight": t_relight / middle,
                   "mitsuba": dict((s, t) for s, t, _ in rows["mitsuba"])[middle] / middle}
     ours, theirs = shadow_rays_per_hit(scene)
@@ -158,10 +169,13 @@ def speed_only(scenes, args, binary, work):
     builds = [("relight", binary)] + ([("baseline", mc.find_relight(args.baseline))] if args.baseline else [])
     print(f"time per sample at {spp} spp, best of {args.repeat}; Mitsuba {mc.mi.__version__} llvm_ad_rgb; "
           f"{os.cpu_count()} cores\n")
+    # Each build's time with its BVH build; the current one's also without (Mitsuba's time
+    # leaves its own out). Before / after compares the times with, as both builds report them.
     head = " | ".join(f"ms/spp {name}" for name, _ in builds)
     ratios = " | ".join(f"{name} / Mitsuba" for name, _ in builds)
-    print(f"| scene | ms/spp Mitsuba | {head} | {ratios} |" + (" before / after |" if args.baseline else ""))
-    print("|---" * (2 + 2 * len(builds) + (1 if args.baseline else 0)) + "|")
+    print(f"| scene | ms/spp Mitsuba | {head} | ms/spp relight without BVH build | {ratios} | "
+          "relight without BVH build / Mitsuba |" + (" before / after |" if args.baseline else ""))
+    print("|---" * (4 + 2 * len(builds) + (1 if args.baseline else 0)) + "|")
     for path in scenes:
         with open(path, "rb") as f:
             scene = tomllib.load(f)
@@ -173,16 +187,20 @@ def speed_only(scenes, args, binary, work):
             print(f"| {path.name} | skipped: {e} |")
             continue
         mc.render_mitsuba(d, 1, seed=99)  # JIT compile
-        times = {"mitsuba": [], **{name: [] for name, _ in builds}}
+        times = {"mitsuba": [], "without": [], **{name: [] for name, _ in builds}}
         for k in range(args.repeat):
             times["mitsuba"].append(mc.render_mitsuba(d, spp, seed=k)[1])
             for name, b in builds:
-                times[name].append(relight_render(b, path, spp, work)[1])
+                _, t, bvh = relight_render(b, path, spp, work)
+                times[name].append(t)
+                if name == "relight":
+                    times["without"].append(t - (bvh or 0.0))
         best = {name: min(t) / spp * 1e3 for name, t in times.items()}
         cells = " | ".join(f"{best[name]:.2f}" for name, _ in builds)
         rel = " | ".join(f"{best[name] / best['mitsuba']:.2f}×" for name, _ in builds)
         tail = f" {best['baseline'] / best['relight']:.2f}× |" if args.baseline else ""
-        print(f"| {path.name} | {best['mitsuba']:.2f} | {cells} | {rel} |{tail}", flush=True)
+        print(f"| {path.name} | {best['mitsuba']:.2f} | {cells} | {best['without']:.2f} | {rel} | "
+              f"{best['without'] / best['mitsuba']:.2f}× |{tail}", flush=True)
 
 
 def main(argv=None):

@@ -132,10 +132,11 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         n => format!(", {n} tiles resumed from checkpoints"),
     };
     println!(
-        "wrote {} ({}{share}{resumed}) in {:.2} s",
+        "wrote {} ({}{share}{resumed}) in {:.2} s ({:.2} s of it building the BVH)",
         args.output.display(),
         basis_summary(&basis),
-        elapsed.as_secs_f64()
+        elapsed.as_secs_f64(),
+        report.geometry.as_secs_f64()
     );
     Ok(())
 }

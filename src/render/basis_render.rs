@@ -24,6 +24,7 @@ use ndarray::{Array3, Array4};
 use rayon::prelude::*;
 use std::ops::Range;
 use std::path::PathBuf;
+use std::time::{Duration, Instant};
 
 /// Floats per pixel of the background (direction term): the mean escaped direction (weighted by
 /// throughput), the RGB throughput of the escaping samples (their fraction, times the
@@ -46,11 +47,14 @@ pub struct RenderOptions {
     pub checkpoints: Option<PathBuf>,
 }
 
-/// What a render did besides its basis: how many of its tiles came from checkpoints.
+/// What a render did besides its basis: how many of its tiles came from checkpoints, and
+/// how long building the BVH took (part of the render's time; a renderer that builds its
+/// acceleration structure while loading the scene leaves it out of its render time).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct RenderReport {
     pub tiles: usize,
     pub resumed: usize,
+    pub geometry: Duration,
 }
 
 /// Renders every term of `plan` for `scene`.
@@ -84,15 +88,18 @@ pub fn render_basis_with(
         (Some(dir), Some(f)) => Some(Checkpoints::open(dir, f, layout.floats)?),
         _ => None,
     };
+    let start = Instant::now();
     let geometry = SceneGeometry::with_emitters(&scene.shapes, &scene.emitters());
+    let built = start.elapsed();
     let renderer = TermRenderer::new(scene, plan, &geometry, layout);
-    let (tiles, report) = render_share(
+    let (tiles, mut report) = render_share(
         scene,
         layout.floats,
         progress,
         (options.shard.unwrap_or(Shard::WHOLE), checkpoints.as_ref()),
         |x, y, out| renderer.pixel(x, y, out),
     )?;
+    report.geometry = built;
     let (data, background) = assemble(&tiles, &layout, scene);
     check_finite(&data, scene, plan)?;
     let wavelet = layout.wavelet.map(|settings| {
@@ -708,6 +715,7 @@ where
     let report = RenderReport {
         tiles: tiles.len(),
         resumed: resumed.into_inner(),
+        geometry: Duration::ZERO,
     };
     Ok((tiles, report))
 }
