@@ -23,6 +23,14 @@ pub struct ShadowRay {
     pub distance: f32,
 }
 
+/// A ray's first hit as a primitive and the ray parameter there
+/// ([`SceneGeometry::first_primitives`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PrimitiveHit {
+    id: u32,
+    t: f32,
+}
+
 /// What [`SceneGeometry::closest_seen`] finds.
 pub enum Seen {
     /// No surface: the ray leaves the scene.
@@ -165,6 +173,32 @@ impl SceneGeometry {
         let (placed, t) = self.closest_primitive(origin, direction)?;
         let local = placed.primitive.local_hit(origin, direction, t);
         Some(self.surface_hit(placed, &local, origin, -direction))
+    }
+
+    /// Which primitive each of the first `count` of up to 8 rays from `origin` meets first
+    /// (unit `directions`; `None` past `count`), traced together; [`hit_at`](Self::hit_at)
+    /// makes one into what [`closest`](Self::closest) gives.
+    pub fn first_primitives<const N: usize>(
+        &self,
+        origin: Vec3,
+        directions: &[Vec3; N],
+        count: usize,
+    ) -> [Option<PrimitiveHit>; N] {
+        let Some(bvh) = &self.bvh else {
+            return [None; N];
+        };
+        let rays = directions.map(|d| make_ray(origin, d, f32::INFINITY));
+        let active = (1u32 << count.min(N)) - 1;
+        bvh.closest_packet(&self.primitives, rays, active)
+            .map(|found| found.map(|(id, t)| PrimitiveHit { id, t }))
+    }
+
+    /// The hit record of a ray's first primitive hit `hit` (from
+    /// [`first_primitives`](Self::first_primitives) for the same ray).
+    pub fn hit_at(&self, origin: Vec3, direction: Vec3, hit: PrimitiveHit) -> SurfaceHit {
+        let placed = &self.primitives[hit.id as usize];
+        let local = placed.primitive.local_hit(origin, direction, hit.t);
+        self.surface_hit(placed, &local, origin, -direction)
     }
 
     /// The closest hit as [`closest`](Self::closest) gives it, but worked out only on an area
@@ -491,6 +525,54 @@ mod tests {
             }
         }
         assert!(seen.iter().all(|&n| n > 20), "{seen:?}");
+    }
+
+    /// `hit_at` of what `first_primitives` finds is what `closest` gives each ray, and rays
+    /// past `count` are not traced.
+    #[test]
+    fn first_primitives_then_hit_at_is_closest() {
+        let shape = |material: usize, center: Vec3| Shape {
+            material,
+            geometry: ShapeGeometry::Sphere {
+                center,
+                radius: 0.4,
+            },
+        };
+        let shapes = [
+            shape(0, Vec3::new(-0.5, 0.0, 0.0)),
+            shape(1, Vec3::new(0.5, 0.2, -0.3)),
+            Shape {
+                material: 0,
+                geometry: ShapeGeometry::Quad {
+                    corner: Vec3::new(-2.0, -0.4, 2.0),
+                    u: Vec3::new(4.0, 0.0, 0.0),
+                    v: Vec3::new(0.0, 0.0, -4.0),
+                },
+            },
+        ];
+        let geometry = SceneGeometry::build(&shapes);
+        let origin = Vec3::new(0.1, 0.6, 3.0);
+        let mut hits = 0;
+        for k in 0..200 {
+            let count = k % 9;
+            let directions: [Vec3; 8] = std::array::from_fn(|i| {
+                let (x, y) = (
+                    (k % 20) as f32 * 0.1 - 1.0,
+                    (k / 20 + i) as f32 * 0.05 - 0.6,
+                );
+                Vec3::new(x, y, -3.0).normalize()
+            });
+            let found = geometry.first_primitives(origin, &directions, count);
+            for (i, (&d, f)) in directions.iter().zip(found).enumerate() {
+                let ours = f.map(|f| geometry.hit_at(origin, d, f).position.to_array());
+                let theirs = (i < count)
+                    .then(|| geometry.closest(origin, d).map(|h| h.position.to_array()))
+                    .flatten();
+                assert_eq!(ours, theirs, "batch {k}, ray {i}");
+                hits += ours.is_some() as u32;
+            }
+        }
+        assert!(hits > 300, "{hits}");
     }
 
     #[test]

@@ -39,6 +39,26 @@ struct Entry {
     near: f32,
 }
 
+/// A child still to visit in a packet's walk, and the rays (bit i for ray i) that met its box.
+#[derive(Clone, Copy)]
+struct PacketEntry {
+    child: u32,
+    count: u32,
+    rays: u32,
+}
+
+/// The set bits of `mask`, lowest first.
+#[inline(always)]
+fn lanes(mut mask: u32) -> impl Iterator<Item = usize> {
+    std::iter::from_fn(move || {
+        (mask != 0).then(|| {
+            let lane = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            lane
+        })
+    })
+}
+
 /// The four-wide tree. The primitives it indexes are the caller's, in `Bvh2` order.
 #[derive(Debug)]
 pub struct Bvh4 {
@@ -122,6 +142,84 @@ impl Bvh4 {
         } else {
             self.unoccluded_with(primitives, ray, &mut Vec::new())
         }
+    }
+
+    /// [`closest`](Self::closest) for each of up to 8 rays whose bit is set in `active`
+    /// (`None` for the others), walking the tree once for all:
+    /// a node is visited for the rays that met its box, and its children are tested for each
+    /// of them, in the order of the nearest entry among them. The same ray parameters bit for
+    /// bit; of hits at exactly the same distance, the first one this walk finds (which may be
+    /// another than `closest` finds).
+    pub fn closest_packet<const N: usize>(
+        &self,
+        primitives: &[Placed],
+        mut rays: [Ray; N],
+        active: u32,
+    ) -> [Option<(u32, f32)>; N] {
+        const { assert!(N <= 8, "at most 8 rays in a packet") };
+        let active = active & ((1 << N) - 1);
+        if !self.shallow {
+            let mut i = 0;
+            return rays.map(|ray| {
+                i += 1;
+                (active & (1 << (i - 1)) != 0)
+                    .then(|| self.closest(primitives, ray))
+                    .flatten()
+            });
+        }
+        let slabs = rays.each_ref().map(Slabs::new);
+        let mut best = [None; N];
+        let mut stack = ArrayStack::<PacketEntry>::new();
+        stack.push(PacketEntry {
+            child: 0,
+            count: 0,
+            rays: active,
+        });
+        while let Some(entry) = stack.pop() {
+            if entry.count > 0 {
+                for i in lanes(entry.rays) {
+                    let ray = &mut rays[i];
+                    for id in entry.child..entry.child + entry.count {
+                        let t = primitives[id as usize].primitive.intersect(ray);
+                        if t < ray.tmax {
+                            (best[i], ray.tmax) = (Some((id, t)), t);
+                        }
+                    }
+                }
+                continue;
+            }
+            let node = &self.nodes[entry.child as usize];
+            // For each child, the rays that meet its box and the nearest entry among them.
+            let (mut met, mut nearest) = ([0u32; 4], [f32::INFINITY; 4]);
+            for i in lanes(entry.rays) {
+                let (near, hits) = slabs[i].test(node, rays[i].tmax);
+                let near = near.to_array();
+                for lane in lanes(hits) {
+                    met[lane] |= 1 << i;
+                    nearest[lane] = nearest[lane].min(near[lane]);
+                }
+            }
+            // The nearest child is pushed last, to be visited first.
+            let mut order = [0usize; 4];
+            let mut n = 0;
+            for lane in (0..4).filter(|&lane| met[lane] != 0) {
+                let mut k = n;
+                while k > 0 && nearest[order[k - 1]] < nearest[lane] {
+                    order[k] = order[k - 1];
+                    k -= 1;
+                }
+                order[k] = lane;
+                n += 1;
+            }
+            for &lane in &order[..n] {
+                stack.push(PacketEntry {
+                    child: node.child[lane],
+                    count: node.count[lane],
+                    rays: met[lane],
+                });
+            }
+        }
+        best
     }
 
     #[inline(always)]
@@ -480,6 +578,62 @@ mod tests {
         assert!(
             hits > 500 && hits < 5500 && axis_hits > 100,
             "{hits} {axis_hits}"
+        );
+    }
+
+    /// A packet's walk finds each active ray's closest hit as the one-ray walk does (the same
+    /// parameter bit for bit, the same primitive but at a tie), and nothing for the others:
+    /// packets of nearby directions (as a pixel's camera rays) and of scattered ones, with the
+    /// fixed stack and with the fallback for deep trees.
+    #[test]
+    fn a_packet_finds_what_each_ray_finds() {
+        let mut next = random();
+        let (primitives, mut bvh) = scene(400, &mut next);
+        let (mut hits, mut misses, mut ties) = (0, 0, 0);
+        for round in 0..1500 {
+            let origin = Vec3A::new(next() * 10.0 - 5.0, next() * 5.0 - 2.5, next() * 10.0 - 5.0);
+            let axis = Vec3A::new(next() - 0.5, next() - 0.5, next() - 0.5).normalize();
+            let spread = if round % 2 == 0 { 0.02 } else { 2.0 };
+            let rays: [Ray; 8] = std::array::from_fn(|_| {
+                let jitter = Vec3A::new(next() - 0.5, next() - 0.5, next() - 0.5) * spread;
+                let d = (axis + jitter).normalize() + Vec3A::ZERO;
+                Ray::new(
+                    origin,
+                    d,
+                    0.0,
+                    if round % 3 == 0 { 4.0 } else { f32::INFINITY },
+                )
+            });
+            let active = [0xff, 0x0f, 0xa5, 0x01][round % 4];
+            bvh.shallow = round % 5 != 0;
+            let packet = bvh.closest_packet(&primitives, rays, active);
+            for (i, (&ray, found)) in rays.iter().zip(packet).enumerate() {
+                if active & (1 << i) == 0 {
+                    assert!(found.is_none(), "round {round}, inactive ray {i}");
+                    continue;
+                }
+                let alone = bvh.closest(&primitives, ray);
+                assert_eq!(
+                    found.map(|h| h.1.to_bits()),
+                    alone.map(|h| h.1.to_bits()),
+                    "round {round}, ray {i}"
+                );
+                if let (Some((a, t)), Some((b, _))) = (found, alone) {
+                    let tie = primitives
+                        .iter()
+                        .filter(|p| p.primitive.intersect(&ray) == t)
+                        .count()
+                        > 1;
+                    assert!(a == b || tie, "round {round}, ray {i}: {a} against {b}");
+                    ties += tie as u32;
+                }
+                hits += found.is_some() as u32;
+                misses += found.is_none() as u32;
+            }
+        }
+        assert!(
+            hits > 1000 && misses > 1000,
+            "{hits} hits, {misses} misses, {ties} ties"
         );
     }
 

@@ -9,7 +9,7 @@ mod mesh;
 mod normal_map;
 mod primitive;
 
-pub use bvh::{SceneGeometry, Seen, ShadowRay, MAX_PROBE_HITS};
+pub use bvh::{PrimitiveHit, SceneGeometry, Seen, ShadowRay, MAX_PROBE_HITS};
 pub use camera::{Camera, MIN_UP_SINE};
 pub use emitter::{EmissiveMesh, Emitter};
 pub use mesh::{load_obj, Shading, TriangleMesh};

@@ -6,7 +6,7 @@
 use super::checkpoint::Checkpoints;
 use super::estimate::{ShTransfer, ShadeContext, ShadingPoints};
 use super::fingerprint::fingerprint;
-use super::path::{trace_path, PathEvent, PathPart, SampleId};
+use super::path::{trace_path, CameraRay, PathEvent, PathPart, SampleId};
 use super::sampler::PixelSequence;
 use super::wavelet::{assemble_transport, slot_floats, write_slots, CubeTransfer};
 use super::{Estimator, Plan, Progress, Stream, TILE};
@@ -729,7 +729,7 @@ pub(super) fn for_each_sample(
     context: &ShadeContext,
     x: u32,
     y: u32,
-    mut shade: impl FnMut(SampleId, (Vec3, Vec3, PathPart)),
+    mut shade: impl FnMut(SampleId, CameraRay),
 ) {
     let settings = &context.scene.render;
     let camera = &context.scene.camera;
@@ -753,10 +753,21 @@ pub(super) fn for_each_sample(
     let sequence = PixelSequence::new(settings.sampler, settings.seed, pixel);
     let view_sequence = PixelSequence::view(settings.sampler, settings.seed, pixel);
     let mut view_batch = [Vec3::ZERO; LANES];
+    let origin = camera.position;
+    let camera_ray = |direction, part, first| CameraRay {
+        origin,
+        direction,
+        part,
+        first,
+    };
     for first in (0..settings.spp).step_by(LANES) {
-        for (index, direction) in (first..settings.spp).zip(directions(&sequence, first)) {
+        // A batch's camera rays are traced together (as many as there are samples left).
+        let batch = directions(&sequence, first);
+        let used = (settings.spp - first) as usize;
+        let hits = context.geometry.first_primitives(origin, &batch, used);
+        for ((index, direction), hit) in (first..settings.spp).zip(batch).zip(hits) {
             let id = SampleId { pixel, index };
-            shade(id, (camera.position, direction, part));
+            shade(id, camera_ray(direction, part, Some(hit)));
             let Some(view) = view else {
                 continue;
             };
@@ -767,7 +778,7 @@ pub(super) fn for_each_sample(
                 if lane == 0 {
                     view_batch = directions(&view_sequence, ray);
                 }
-                shade(id, (camera.position, view_batch[lane], view));
+                shade(id, camera_ray(view_batch[lane], view, None));
             }
         }
     }

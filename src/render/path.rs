@@ -23,7 +23,7 @@
 use super::estimate::ShadeContext;
 use super::subsurface::sample_entry;
 use super::{Stream, ENTRY_DEPTH};
-use crate::geometry::{offset_origin, Seen, SurfaceHit};
+use crate::geometry::{offset_origin, PrimitiveHit, Seen, SurfaceHit};
 use crate::material::{Brdf, ChannelMap, Frame, Material, Subsurface};
 use glam::Vec3;
 
@@ -70,6 +70,17 @@ pub(super) enum PathPart {
     View { weight: f32 },
 }
 
+/// A camera ray: from `origin` along unit `direction`, reporting as far as `part` asks, with
+/// the primitive it meets first if that was found already (`first`: a batch of camera rays is
+/// traced together, `SceneGeometry::first_primitives`).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct CameraRay {
+    pub origin: Vec3,
+    pub direction: Vec3,
+    pub part: PathPart,
+    pub first: Option<Option<PrimitiveHit>>,
+}
+
 /// Identifies a camera sample's sequences.
 #[derive(Clone, Copy)]
 pub(super) struct SampleId {
@@ -77,15 +88,15 @@ pub(super) struct SampleId {
     pub index: u32,
 }
 
-/// Follows the path of the camera ray `(origin, direction)` and reports what it meets, as far
-/// as `part` asks.
+/// Follows the path of a camera ray and reports what it meets, as far as its part asks.
 #[inline]
 pub(super) fn trace_path(
     context: &ShadeContext,
     id: SampleId,
-    (origin, direction, part): (Vec3, Vec3, PathPart),
+    ray: CameraRay,
     mut visit: impl FnMut(PathEvent),
 ) {
+    let (origin, direction, part) = (ray.origin, ray.direction, ray.part);
     let render = &context.scene.render;
     let throughput = match part {
         PathPart::View { weight } => ChannelMap::diagonal(Vec3::splat(weight)),
@@ -122,7 +133,10 @@ pub(super) fn trace_path(
         };
         h
     } else {
-        context.geometry.closest(origin, direction)
+        match ray.first {
+            Some(found) => found.map(|f| context.geometry.hit_at(origin, direction, f)),
+            None => context.geometry.closest(origin, direction),
+        }
     };
     let (mut bounces, mut depth, mut since_shaded_mirrors) = (0u32, 0u32, 0u32);
     loop {
