@@ -211,7 +211,31 @@ impl SceneGeometry {
         direction: Vec3,
         wanted: impl Fn(usize) -> bool,
     ) -> Seen {
-        let Some((placed, t)) = self.closest_primitive(origin, direction) else {
+        let found = self.closest_primitive(origin, direction);
+        self.seen(origin, direction, found, wanted)
+    }
+
+    /// What [`closest_seen`](Self::closest_seen) gives for a ray whose first primitive hit
+    /// `found` came from [`first_primitives`](Self::first_primitives).
+    pub fn seen_at(
+        &self,
+        origin: Vec3,
+        direction: Vec3,
+        found: Option<PrimitiveHit>,
+        wanted: impl Fn(usize) -> bool,
+    ) -> Seen {
+        let found = found.map(|f| (&self.primitives[f.id as usize], f.t));
+        self.seen(origin, direction, found, wanted)
+    }
+
+    fn seen(
+        &self,
+        origin: Vec3,
+        direction: Vec3,
+        found: Option<(&Placed, f32)>,
+        wanted: impl Fn(usize) -> bool,
+    ) -> Seen {
+        let Some((placed, t)) = found else {
             return Seen::Nothing;
         };
         let shape = placed.shape as usize;

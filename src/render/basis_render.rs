@@ -752,7 +752,8 @@ pub(super) fn for_each_sample(
     };
     let sequence = PixelSequence::new(settings.sampler, settings.seed, pixel);
     let view_sequence = PixelSequence::view(settings.sampler, settings.seed, pixel);
-    let mut view_batch = [Vec3::ZERO; LANES];
+    let (mut view_batch, mut view_hits) = ([Vec3::ZERO; LANES], [None; LANES]);
+    let view_total = settings.spp * view_rays;
     let origin = camera.position;
     let camera_ray = |direction, part, first| CameraRay {
         origin,
@@ -777,8 +778,13 @@ pub(super) fn for_each_sample(
                 let lane = ray as usize % LANES;
                 if lane == 0 {
                     view_batch = directions(&view_sequence, ray);
+                    let used = (view_total - ray) as usize;
+                    view_hits = context.geometry.first_primitives(origin, &view_batch, used);
                 }
-                shade(id, camera_ray(view_batch[lane], view, None));
+                shade(
+                    id,
+                    camera_ray(view_batch[lane], view, Some(view_hits[lane])),
+                );
             }
         }
     }

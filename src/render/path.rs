@@ -115,12 +115,17 @@ pub(super) fn trace_path(
     // A view ray needs the hit only where it can see light: on an emitter or a mirror
     // (`None` ends its path; a textured material is never a mirror, asked about all the same).
     // Other rays take `closest` as it is, so that their hit is written in place.
-    let view_hit = |origin: Vec3, direction: Vec3| {
+    // `first`: the ray's first primitive hit, if it was traced already (the camera's ray).
+    let view_hit = |origin: Vec3, direction: Vec3, first: Option<Option<PrimitiveHit>>| {
         let mirror = |m: usize| {
             let named = &context.scene.materials[m];
             named.maps.is_some() || named.model.delta_reflectance().is_some()
         };
-        match context.geometry.closest_seen(origin, direction, mirror) {
+        let seen = match first {
+            Some(found) => context.geometry.seen_at(origin, direction, found, mirror),
+            None => context.geometry.closest_seen(origin, direction, mirror),
+        };
+        match seen {
             Seen::Nothing => Some(None),
             Seen::Other => None,
             Seen::Surface(h) => Some(Some(h)),
@@ -128,7 +133,7 @@ pub(super) fn trace_path(
     };
     let viewing = matches!(part, PathPart::View { .. });
     let mut hit = if viewing {
-        let Some(h) = view_hit(origin, direction) else {
+        let Some(h) = view_hit(origin, direction, ray.first) else {
             return;
         };
         h
@@ -249,7 +254,7 @@ pub(super) fn trace_path(
         direction = next_direction;
         let origin = offset_origin(from.position, from.geometric_normal, from.error_scale);
         hit = if viewing {
-            let Some(h) = view_hit(origin, direction) else {
+            let Some(h) = view_hit(origin, direction, None) else {
                 return;
             };
             h
