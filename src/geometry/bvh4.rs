@@ -47,6 +47,24 @@ struct PacketEntry {
     rays: u32,
 }
 
+/// The lanes set in `hits`, the farthest by `near` first (of equals, the lower lane first),
+/// and how many: pushed in this order, the nearest child is popped first.
+#[inline(always)]
+fn far_to_near(hits: u32, near: &[f32; 4]) -> ([usize; 4], usize) {
+    let mut order = [0usize; 4];
+    let mut n = 0;
+    for lane in lanes(hits) {
+        let mut k = n;
+        while k > 0 && near[order[k - 1]] < near[lane] {
+            order[k] = order[k - 1];
+            k -= 1;
+        }
+        order[k] = lane;
+        n += 1;
+    }
+    (order, n)
+}
+
 /// The set bits of `mask`, lowest first.
 #[inline(always)]
 fn lanes(mut mask: u32) -> impl Iterator<Item = usize> {
@@ -199,18 +217,8 @@ impl Bvh4 {
                     nearest[lane] = nearest[lane].min(near[lane]);
                 }
             }
-            // The nearest child is pushed last, to be visited first.
-            let mut order = [0usize; 4];
-            let mut n = 0;
-            for lane in (0..4).filter(|&lane| met[lane] != 0) {
-                let mut k = n;
-                while k > 0 && nearest[order[k - 1]] < nearest[lane] {
-                    order[k] = order[k - 1];
-                    k -= 1;
-                }
-                order[k] = lane;
-                n += 1;
-            }
+            let met_any = (0..4).fold(0, |m, lane| m | (u32::from(met[lane] != 0) << lane));
+            let (order, n) = far_to_near(met_any, &nearest);
             for &lane in &order[..n] {
                 stack.push(PacketEntry {
                     child: node.child[lane],
@@ -246,22 +254,9 @@ impl Bvh4 {
                 continue;
             }
             let node = &self.nodes[entry.child as usize];
-            let (near, mut hits) = slabs.test(node, ray.tmax);
+            let (near, hits) = slabs.test(node, ray.tmax);
             let near = near.to_array();
-            // The nearest child is pushed last, to be visited first.
-            let mut order = [0usize; 4];
-            let mut n = 0;
-            while hits != 0 {
-                let lane = hits.trailing_zeros() as usize;
-                hits &= hits - 1;
-                let mut k = n;
-                while k > 0 && near[order[k - 1]] < near[lane] {
-                    order[k] = order[k - 1];
-                    k -= 1;
-                }
-                order[k] = lane;
-                n += 1;
-            }
+            let (order, n) = far_to_near(hits, &near);
             for &lane in &order[..n] {
                 stack.push(Entry {
                     child: node.child[lane],
