@@ -47,6 +47,23 @@ struct PacketEntry {
     rays: u32,
 }
 
+/// Notes in `best` the first of the `count` primitives from `first` that `ray` meets before its
+/// `tmax` (the nearest; of equals, the first), and shortens the ray to it.
+#[inline(always)]
+fn closest_in_leaf(
+    primitives: &[Placed],
+    (first, count): (u32, u32),
+    ray: &mut Ray,
+    best: &mut Option<(u32, f32)>,
+) {
+    for id in first..first + count {
+        let t = primitives[id as usize].primitive.intersect(ray);
+        if t < ray.tmax {
+            (*best, ray.tmax) = (Some((id, t)), t);
+        }
+    }
+}
+
 /// The lanes set in `hits`, the farthest by `near` first (of equals, the lower lane first),
 /// and how many: pushed in this order, the nearest child is popped first.
 #[inline(always)]
@@ -196,13 +213,8 @@ impl Bvh4 {
         while let Some(entry) = stack.pop() {
             if entry.count > 0 {
                 for i in lanes(entry.rays) {
-                    let ray = &mut rays[i];
-                    for id in entry.child..entry.child + entry.count {
-                        let t = primitives[id as usize].primitive.intersect(ray);
-                        if t < ray.tmax {
-                            (best[i], ray.tmax) = (Some((id, t)), t);
-                        }
-                    }
+                    let leaf = (entry.child, entry.count);
+                    closest_in_leaf(primitives, leaf, &mut rays[i], &mut best[i]);
                 }
                 continue;
             }
@@ -245,12 +257,7 @@ impl Bvh4 {
                 continue;
             }
             if entry.count > 0 {
-                for id in entry.child..entry.child + entry.count {
-                    let t = primitives[id as usize].primitive.intersect(&ray);
-                    if t < ray.tmax {
-                        (best, ray.tmax) = (Some((id, t)), t);
-                    }
-                }
+                closest_in_leaf(primitives, (entry.child, entry.count), &mut ray, &mut best);
                 continue;
             }
             let node = &self.nodes[entry.child as usize];
