@@ -137,10 +137,10 @@ impl SceneGeometry {
             let bvh = obvhs::bvh2::builder::build_bvh2(
                 &primitives,
                 BvhBuildParams {
-                    // A four-wide node test costs about one triangle test, where obvhs' default
-                    // (3) is tuned for its binary and eight-wide trees; leaves of at most four
-                    // go with it. Measured (docs/performance.md): the 100k-triangle mesh 0.92 →
-                    // 0.79 s against 8 and 3, the 80-triangle one 1.04 → 0.97 s.
+                    // A four-wide node test costs about one triangle test: smaller leaves than
+                    // obvhs' defaults (cost 3, up to 8) pay. Measured on the four-wide tree
+                    // (docs/performance.md): the 100k-triangle mesh 0.92 → 0.79 s, the
+                    // 80-triangle one 1.04 → 0.97 s.
                     collapse_traversal_cost: 1.0,
                     max_prims_per_leaf: 4,
                     ..BvhBuildParams::medium_build()
