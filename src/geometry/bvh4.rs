@@ -194,12 +194,9 @@ impl Bvh4 {
         const { assert!(N <= 8, "at most 8 rays in a packet") };
         let active = active & ((1 << N) - 1);
         if !self.shallow {
-            let mut i = 0;
-            return rays.map(|ray| {
-                i += 1;
-                (active & (1 << (i - 1)) != 0)
-                    .then(|| self.closest(primitives, ray))
-                    .flatten()
+            return std::array::from_fn(|i| {
+                let traced = active & (1 << i) != 0;
+                traced.then(|| self.closest(primitives, rays[i])).flatten()
             });
         }
         let slabs = rays.each_ref().map(Slabs::new);
@@ -286,13 +283,11 @@ impl Bvh4 {
         let mut node = 0;
         loop {
             let node_ref = &self.nodes[node as usize];
-            let (_, mut hits) = slabs.test(node_ref, ray.tmax);
+            let (_, hits) = slabs.test(node_ref, ray.tmax);
             // A leaf is tested at once; the first inner child met is visited next, the others
             // wait on the stack (in no order: any blocker will do).
             let mut next = None;
-            while hits != 0 {
-                let lane = hits.trailing_zeros() as usize;
-                hits &= hits - 1;
+            for lane in lanes(hits) {
                 let (child, count) = (node_ref.child[lane], node_ref.count[lane]);
                 if count > 0 {
                     let mut ids = child..child + count;
