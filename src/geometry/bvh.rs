@@ -6,7 +6,7 @@
 //! checks that the wrapper handles those rays.
 
 use super::bvh4::Bvh4;
-use super::primitive::{LocalHit, Placed, Primitive};
+use super::primitive::{Crossing, LocalHit, Placed, Primitive};
 use super::{Emitter, EmitterHit, GouraudTriangle, GouraudVertices, Shading, Shape, ShapeGeometry};
 use super::{SurfaceHit, TriangleMesh};
 use glam::{Vec3, Vec3A};
@@ -23,12 +23,12 @@ pub struct ShadowRay {
     pub distance: f32,
 }
 
-/// A ray's first hit as a primitive and the ray parameter there
+/// A ray's first hit as a primitive and where on it
 /// ([`SceneGeometry::first_primitives`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PrimitiveHit {
     id: u32,
-    t: f32,
+    crossing: Crossing,
 }
 
 /// What [`SceneGeometry::closest_seen`] finds.
@@ -170,8 +170,8 @@ impl SceneGeometry {
 
     /// The closest hit along a ray from `origin` in unit direction `direction`.
     pub fn closest(&self, origin: Vec3, direction: Vec3) -> Option<SurfaceHit> {
-        let (placed, t) = self.closest_primitive(origin, direction)?;
-        let local = placed.primitive.local_hit(origin, direction, t);
+        let (placed, crossing) = self.closest_primitive(origin, direction)?;
+        let local = placed.primitive.local_hit(origin, direction, crossing);
         Some(self.surface_hit(placed, &local, origin, -direction))
     }
 
@@ -190,14 +190,14 @@ impl SceneGeometry {
         let rays = directions.map(|d| make_ray(origin, d, f32::INFINITY));
         let active = (1u32 << count.min(N)) - 1;
         bvh.closest_packet(&self.primitives, rays, active)
-            .map(|found| found.map(|(id, t)| PrimitiveHit { id, t }))
+            .map(|found| found.map(|(id, crossing)| PrimitiveHit { id, crossing }))
     }
 
     /// The hit record of a ray's first primitive hit `hit` (from
     /// [`first_primitives`](Self::first_primitives) for the same ray).
     pub fn hit_at(&self, origin: Vec3, direction: Vec3, hit: PrimitiveHit) -> SurfaceHit {
         let placed = &self.primitives[hit.id as usize];
-        let local = placed.primitive.local_hit(origin, direction, hit.t);
+        let local = placed.primitive.local_hit(origin, direction, hit.crossing);
         self.surface_hit(placed, &local, origin, -direction)
     }
 
@@ -224,7 +224,7 @@ impl SceneGeometry {
         found: Option<PrimitiveHit>,
         wanted: impl Fn(usize) -> bool,
     ) -> Seen {
-        let found = found.map(|f| (&self.primitives[f.id as usize], f.t));
+        let found = found.map(|f| (&self.primitives[f.id as usize], f.crossing));
         self.seen(origin, direction, found, wanted)
     }
 
@@ -232,10 +232,10 @@ impl SceneGeometry {
         &self,
         origin: Vec3,
         direction: Vec3,
-        found: Option<(&Placed, f32)>,
+        found: Option<(&Placed, Crossing)>,
         wanted: impl Fn(usize) -> bool,
     ) -> Seen {
-        let Some((placed, t)) = found else {
+        let Some((placed, crossing)) = found else {
             return Seen::Nothing;
         };
         let shape = placed.shape as usize;
@@ -247,15 +247,15 @@ impl SceneGeometry {
         if !seen {
             return Seen::Other;
         }
-        let local = placed.primitive.local_hit(origin, direction, t);
+        let local = placed.primitive.local_hit(origin, direction, crossing);
         Seen::Surface(self.surface_hit(placed, &local, origin, -direction))
     }
 
-    /// The primitive a ray meets first, and the ray parameter there.
-    fn closest_primitive(&self, origin: Vec3, direction: Vec3) -> Option<(&Placed, f32)> {
+    /// The primitive a ray meets first, and where.
+    fn closest_primitive(&self, origin: Vec3, direction: Vec3) -> Option<(&Placed, Crossing)> {
         let ray = make_ray(origin, direction, f32::INFINITY);
-        let (id, t) = self.bvh.as_ref()?.closest(&self.primitives, ray)?;
-        Some((&self.primitives[id as usize], t))
+        let (id, crossing) = self.bvh.as_ref()?.closest(&self.primitives, ray)?;
+        Some((&self.primitives[id as usize], crossing))
     }
 
     /// Calls `each` with every surface of material `material` that the segment from `start`
@@ -279,11 +279,11 @@ impl SceneGeometry {
         // Other surfaces on the way are stepped over too, within a bound on the work.
         for _ in 0..MAX_PROBE_HITS * 4 {
             let ray = make_ray(origin, direction, left);
-            let Some((id, t)) = bvh.closest(&self.primitives, ray) else {
+            let Some((id, crossing)) = bvh.closest(&self.primitives, ray) else {
                 return;
             };
             let placed = &self.primitives[id as usize];
-            let local = placed.primitive.local_hit(origin, direction, t);
+            let local = placed.primitive.local_hit(origin, direction, crossing);
             let step = local.error_scale.max(local.position.abs().max_element()) / 65536.0;
             // The same surface met again from just past it (a grazing segment) is not a second hit.
             let again = previous.is_some_and(|p| p.distance(local.position) <= 4.0 * step);
@@ -299,7 +299,7 @@ impl SceneGeometry {
                 }
             }
             previous = Some(local.position);
-            left -= t + step;
+            left -= crossing.t + step;
             if left <= 0.0 {
                 return;
             }

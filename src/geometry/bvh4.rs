@@ -14,7 +14,7 @@
 //! (rounding is monotonic), so the value is the one `min` would pick. An empty slot has the box
 //! lo = +∞, hi = −∞, which no ray meets.
 
-use super::primitive::Placed;
+use super::primitive::{Crossing, Placed};
 use glam::{Vec3A, Vec4};
 use obvhs::bvh2::Bvh2;
 use obvhs::ray::Ray;
@@ -54,12 +54,12 @@ fn closest_in_leaf(
     primitives: &[Placed],
     (first, count): (u32, u32),
     ray: &mut Ray,
-    best: &mut Option<(u32, f32)>,
+    best: &mut Option<(u32, Crossing)>,
 ) {
     for id in first..first + count {
-        let t = primitives[id as usize].primitive.intersect(ray);
-        if t < ray.tmax {
-            (*best, ray.tmax) = (Some((id, t)), t);
+        let crossing = primitives[id as usize].primitive.crossing(ray);
+        if crossing.t < ray.tmax {
+            (*best, ray.tmax) = (Some((id, crossing)), crossing.t);
         }
     }
 }
@@ -161,7 +161,7 @@ impl Bvh4 {
     /// The primitive a ray meets first before `ray.tmax`, and the ray parameter there; of
     /// hits at exactly the same distance, the first one found.
     #[inline]
-    pub fn closest(&self, primitives: &[Placed], ray: Ray) -> Option<(u32, f32)> {
+    pub fn closest(&self, primitives: &[Placed], ray: Ray) -> Option<(u32, Crossing)> {
         if self.shallow {
             self.closest_with(primitives, ray, &mut ArrayStack::new())
         } else {
@@ -190,7 +190,7 @@ impl Bvh4 {
         primitives: &[Placed],
         mut rays: [Ray; N],
         active: u32,
-    ) -> [Option<(u32, f32)>; N] {
+    ) -> [Option<(u32, Crossing)>; N] {
         const { assert!(N <= 8, "at most 8 rays in a packet") };
         let active = active & ((1 << N) - 1);
         if !self.shallow {
@@ -245,7 +245,7 @@ impl Bvh4 {
         primitives: &[Placed],
         mut ray: Ray,
         stack: &mut impl Stack<Entry>,
-    ) -> Option<(u32, f32)> {
+    ) -> Option<(u32, Crossing)> {
         let slabs = Slabs::new(&ray);
         let mut best = None;
         stack.push(root());
@@ -540,31 +540,33 @@ mod tests {
         );
         let (mut hits, mut axis_hits) = (0, 0);
         for (i, ray) in rays(6000, &mut next).into_iter().enumerate() {
-            let all: Vec<f32> = primitives
+            let all: Vec<Crossing> = primitives
                 .iter()
-                .map(|p| p.primitive.intersect(&ray))
+                .map(|p| p.primitive.crossing(&ray))
                 .collect();
             let first = all
                 .iter()
                 .enumerate()
-                .fold(None, |best: Option<(u32, f32)>, (id, &t)| match best {
-                    Some((_, b)) if t >= b => best,
-                    _ if t < ray.tmax => Some((id as u32, t)),
+                .fold(None, |best: Option<(u32, f32)>, (id, c)| match best {
+                    Some((_, b)) if c.t >= b => best,
+                    _ if c.t < ray.tmax => Some((id as u32, c.t)),
                     _ => best,
                 });
             for shallow in [true, false] {
                 bvh.shallow = shallow;
                 let found = bvh.closest(&primitives, ray);
                 assert_eq!(
-                    found.map(|h| h.1.to_bits()),
+                    found.map(|h| h.1.t.to_bits()),
                     first.map(|h| h.1.to_bits()),
                     "ray {i}"
                 );
-                if let (Some((a, t)), Some((b, _))) = (found, first) {
-                    let ties = all.iter().filter(|&&u| u == t).count();
+                if let (Some((a, crossing)), Some((b, _))) = (found, first) {
+                    let ties = all.iter().filter(|u| u.t == crossing.t).count();
                     assert!(a == b || ties > 1, "ray {i}: primitive {a} against {b}");
+                    // Where on the primitive, as its own test gives it.
+                    assert_eq!(crossing, all[a as usize], "ray {i}");
                 }
-                let free = !all.iter().any(|&t| t < ray.tmax);
+                let free = !all.iter().any(|c| c.t < ray.tmax);
                 assert_eq!(bvh.unoccluded(&primitives, ray), free, "ray {i}");
             }
             hits += first.is_some() as u32;
@@ -611,17 +613,19 @@ mod tests {
                 }
                 let alone = bvh.closest(&primitives, ray);
                 assert_eq!(
-                    found.map(|h| h.1.to_bits()),
-                    alone.map(|h| h.1.to_bits()),
+                    found.map(|h| h.1.t.to_bits()),
+                    alone.map(|h| h.1.t.to_bits()),
                     "round {round}, ray {i}"
                 );
-                if let (Some((a, t)), Some((b, _))) = (found, alone) {
+                if let (Some((a, crossing)), Some((b, _))) = (found, alone) {
                     let tie = primitives
                         .iter()
-                        .filter(|p| p.primitive.intersect(&ray) == t)
+                        .filter(|p| p.primitive.intersect(&ray) == crossing.t)
                         .count()
                         > 1;
                     assert!(a == b || tie, "round {round}, ray {i}: {a} against {b}");
+                    let own = primitives[a as usize].primitive.crossing(&ray);
+                    assert_eq!(crossing, own, "round {round}, ray {i}");
                     ties += tie as u32;
                 }
                 hits += found.is_some() as u32;
@@ -707,7 +711,7 @@ mod tests {
                 let all = primitives.iter().map(|p| p.primitive.intersect(&ray));
                 let t = all.fold(f32::INFINITY, f32::min);
                 assert_eq!(
-                    bvh.closest(&primitives, ray).map(|h| h.1),
+                    bvh.closest(&primitives, ray).map(|h| h.1.t),
                     (t < ray.tmax).then_some(t)
                 );
                 assert_eq!(bvh.unoccluded(&primitives, ray), t >= ray.tmax);

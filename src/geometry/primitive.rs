@@ -1,6 +1,7 @@
 //! The primitives the BVH holds: exact spheres, parallelograms, disks (area lights) and single
 //! triangles.
-//! `intersect` returns the ray parameter of the nearest hit in (tmin, tmax), or +∞.
+//! `intersect` returns the ray parameter of the nearest hit in (tmin, tmax), or +∞; `crossing`
+//! also where on the primitive it lies.
 
 use glam::{Vec3, Vec3A};
 use obvhs::{aabb::Aabb, ray::Ray, Boundable};
@@ -34,6 +35,23 @@ pub enum Primitive {
     },
 }
 
+/// Where a ray meets a primitive: the ray parameter `t` (+∞ on a miss) and the primitive's
+/// own coordinates of the point, `(a, b)` of a parallelogram's `corner + a·u + b·v` or the
+/// barycentrics `(b1, b2)` of a triangle (0 for spheres and disks). The closest hit keeps
+/// them, so that its hit record ([`Primitive::local_hit`]) needs no second intersection.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Crossing {
+    pub t: f32,
+    pub coordinates: [f32; 2],
+}
+
+impl Crossing {
+    pub const MISS: Crossing = Crossing {
+        t: f32::INFINITY,
+        coordinates: [0.0; 2],
+    };
+}
+
 /// A primitive and the shape it belongs to.
 #[derive(Clone, Copy, Debug)]
 pub struct Placed {
@@ -63,36 +81,55 @@ impl Primitive {
         }
     }
 
+    /// The ray parameter of the nearest hit in (`ray.tmin`, `ray.tmax`), or +∞.
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> f32 {
+        self.crossing(ray).t
+    }
+
+    /// Where `ray` meets the primitive first in (`ray.tmin`, `ray.tmax`): its
+    /// [`Crossing`], with t = +∞ on a miss.
+    #[inline]
+    pub fn crossing(&self, ray: &Ray) -> Crossing {
         let (o, d) = (Vec3::from(ray.origin), Vec3::from(ray.direction));
-        let t = match *self {
+        let (t, coordinates) = match *self {
             Primitive::Sphere { center, radius } => {
-                intersect_sphere(o, d, center, radius, ray.tmin)
+                (intersect_sphere(o, d, center, radius, ray.tmin), [0.0; 2])
             }
             Primitive::Parallelogram {
                 corner,
                 u,
                 v,
                 inv_norm2,
-            } => intersect_parallelogram(o, d, (corner, u, v), inv_norm2).0,
+            } => {
+                let (t, a, b) = intersect_parallelogram(o, d, (corner, u, v), inv_norm2);
+                (t, [a, b])
+            }
             Primitive::Disk {
                 center,
                 normal,
                 radius,
-            } => intersect_disk(o, d, center, normal, radius),
-            Primitive::Triangle { v0, e1, e2, .. } => intersect_triangle(o, d, v0, e1, e2).0,
+            } => (intersect_disk(o, d, center, normal, radius), [0.0; 2]),
+            Primitive::Triangle { v0, e1, e2, .. } => {
+                let (t, b1, b2) = intersect_triangle(o, d, v0, e1, e2);
+                (t, [b1, b2])
+            }
         };
         if t > ray.tmin && t < ray.tmax {
-            t
+            Crossing { t, coordinates }
         } else {
-            f32::INFINITY
+            Crossing::MISS
         }
     }
 
-    /// The hit point and normal for a hit at `t` along (o, d), recomputed from the primitive's
-    /// parameters rather than from `o + t·d`, so that its error scales with the primitive.
-    pub fn local_hit(&self, o: Vec3, d: Vec3, t: f32) -> LocalHit {
+    /// The hit point and normal where the ray (o, d) meets the primitive at `crossing` (its
+    /// [`crossing`](Self::crossing) for that ray), recomputed from the primitive's parameters
+    /// rather than from `o + t·d`, so that its error scales with the primitive.
+    pub fn local_hit(&self, o: Vec3, d: Vec3, crossing: Crossing) -> LocalHit {
+        let Crossing {
+            t,
+            coordinates: [a, b],
+        } = crossing;
         match *self {
             Primitive::Sphere { center, radius } => {
                 let normal = (o + d * t - center).normalize();
@@ -103,22 +140,14 @@ impl Primitive {
                     error_scale: center.abs().max_element() + radius,
                 }
             }
-            Primitive::Parallelogram {
-                corner,
-                u,
-                v,
-                inv_norm2,
-            } => {
-                let (_, a, b) = intersect_parallelogram(o, d, (corner, u, v), inv_norm2);
-                LocalHit {
-                    position: corner + u * a + v * b,
-                    normal: u.cross(v).normalize(),
-                    barycentric: [1.0, 0.0, 0.0],
-                    error_scale: corner.abs().max_element()
-                        + u.abs().max_element()
-                        + v.abs().max_element(),
-                }
-            }
+            Primitive::Parallelogram { corner, u, v, .. } => LocalHit {
+                position: corner + u * a + v * b,
+                normal: u.cross(v).normalize(),
+                barycentric: [1.0, 0.0, 0.0],
+                error_scale: corner.abs().max_element()
+                    + u.abs().max_element()
+                    + v.abs().max_element(),
+            },
             Primitive::Disk {
                 center,
                 normal,
@@ -133,17 +162,15 @@ impl Primitive {
                     error_scale: center.abs().max_element() + radius,
                 }
             }
-            Primitive::Triangle { v0, e1, e2, .. } => {
-                let (_, b1, b2) = intersect_triangle(o, d, v0, e1, e2);
-                LocalHit {
-                    position: v0 + e1 * b1 + e2 * b2,
-                    normal: e1.cross(e2).normalize(),
-                    barycentric: [1.0 - b1 - b2, b1, b2],
-                    error_scale: v0.abs().max_element()
-                        + e1.abs().max_element()
-                        + e2.abs().max_element(),
-                }
-            }
+            // (a, b) are the barycentrics b1, b2.
+            Primitive::Triangle { v0, e1, e2, .. } => LocalHit {
+                position: v0 + e1 * a + e2 * b,
+                normal: e1.cross(e2).normalize(),
+                barycentric: [1.0 - a - b, a, b],
+                error_scale: v0.abs().max_element()
+                    + e1.abs().max_element()
+                    + e2.abs().max_element(),
+            },
         }
     }
 }
@@ -343,6 +370,12 @@ mod tests {
     fn parallelogram_and_triangle_bounds() {
         let q = Primitive::parallelogram(Vec3::ZERO, Vec3::X, Vec3::Y);
         assert!((q.intersect(&ray(Vec3::new(0.5, 0.5, 2.0), -Vec3::Z)) - 2.0).abs() < 1e-6);
+        // The crossing's coordinates are (a, b) of corner + a·u + b·v, and the hit lies there.
+        let o = Vec3::new(0.25, 0.75, 2.0);
+        let crossing = q.crossing(&ray(o, -Vec3::Z));
+        assert_eq!(crossing.coordinates, [0.25, 0.75]);
+        let hit = q.local_hit(o, -Vec3::Z, crossing);
+        assert_eq!(hit.position, Vec3::new(0.25, 0.75, 0.0));
         assert_eq!(
             q.intersect(&ray(Vec3::new(1.5, 0.5, 2.0), -Vec3::Z)),
             f32::INFINITY
@@ -358,9 +391,14 @@ mod tests {
             t.intersect(&ray(Vec3::new(0.75, 0.75, -1.0), Vec3::Z)),
             f32::INFINITY
         );
-        let hit = t.local_hit(Vec3::new(0.25, 0.25, -1.0), Vec3::Z, 1.0);
-        assert!(
-            (hit.barycentric[1] - 0.25).abs() < 1e-6 && (hit.barycentric[0] - 0.5).abs() < 1e-6
-        );
+        // At v0 + 0.2·e1 + 0.3·e2: barycentrics (0.5, 0.2, 0.3), from the crossing's.
+        let o = Vec3::new(0.2, 0.3, -1.0);
+        let crossing = t.crossing(&ray(o, Vec3::Z));
+        let hit = t.local_hit(o, Vec3::Z, crossing);
+        let expected = [0.5, 0.2, 0.3];
+        for (got, want) in hit.barycentric.into_iter().zip(expected) {
+            assert!((got - want).abs() < 1e-6, "{:?}", hit.barycentric);
+        }
+        assert!((hit.position - Vec3::new(0.2, 0.3, 0.0)).length() < 1e-6);
     }
 }
