@@ -193,12 +193,21 @@ impl SceneGeometry {
             .map(|found| found.map(|(id, crossing)| PrimitiveHit { id, crossing }))
     }
 
-    /// The hit record of a ray's first primitive hit `hit` (from
-    /// [`first_primitives`](Self::first_primitives) for the same ray).
-    pub fn hit_at(&self, origin: Vec3, direction: Vec3, hit: PrimitiveHit) -> SurfaceHit {
+    /// The hit record of a ray's first primitive hit `found` (from
+    /// [`first_primitives`](Self::first_primitives) for the same ray): what
+    /// [`closest`](Self::closest) gives. (Taking and giving the `Option` lets the record be
+    /// written in place, as `closest` writes it: mapped over by the caller, it was built and
+    /// then copied, measured.)
+    pub fn hit_at(
+        &self,
+        origin: Vec3,
+        direction: Vec3,
+        found: Option<PrimitiveHit>,
+    ) -> Option<SurfaceHit> {
+        let hit = found?;
         let placed = &self.primitives[hit.id as usize];
         let local = placed.primitive.local_hit(origin, direction, hit.crossing);
-        self.surface_hit(placed, &local, origin, -direction)
+        Some(self.surface_hit(placed, &local, origin, -direction))
     }
 
     /// The closest hit as [`closest`](Self::closest) gives it, but worked out only on an area
@@ -588,7 +597,7 @@ mod tests {
             });
             let found = geometry.first_primitives(origin, &directions, count);
             for (i, (&d, f)) in directions.iter().zip(found).enumerate() {
-                let ours = f.map(|f| geometry.hit_at(origin, d, f).position.to_array());
+                let ours = geometry.hit_at(origin, d, f).map(|h| h.position.to_array());
                 let theirs = (i < count)
                     .then(|| geometry.closest(origin, d).map(|h| h.position.to_array()))
                     .flatten();

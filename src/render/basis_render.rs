@@ -7,6 +7,7 @@ use super::checkpoint::Checkpoints;
 use super::estimate::{ShTransfer, ShadeContext, ShadingPoints};
 use super::fingerprint::fingerprint;
 use super::path::{trace_path, CameraRay, PathEvent, PathPart, SampleId};
+use super::point_lanes::PointLights;
 use super::sampler::PixelSequence;
 use super::wavelet::{assemble_transport, slot_floats, write_slots, CubeTransfer};
 use super::{Estimator, Plan, Progress, Stream, TILE};
@@ -219,8 +220,9 @@ struct TermRenderer<'a> {
     shifts: usize,
     sources: usize,
     /// Whether a vertex's light terms are estimated together, their shadow rays traced
-    /// after them ([`ShadeContext::batches_lights`]).
+    /// after them ([`ShadeContext::batches_lights`]), and its point lights grouped.
     light_batch: bool,
+    point_lights: PointLights,
 }
 
 /// One pixel's running sums (f64, per term) and the scratch the SH estimators write into:
@@ -259,6 +261,7 @@ impl<'a> TermRenderer<'a> {
             .collect();
         let context = ShadeContext::new(scene, geometry);
         let light_batch = context.batches_lights(&simple, plan.shifts > 1);
+        let point_lights = context.point_lights(&simple);
         TermRenderer {
             context,
             layout,
@@ -276,6 +279,7 @@ impl<'a> TermRenderer<'a> {
             shifts: plan.shifts,
             sources: plan.source_terms(),
             light_batch,
+            point_lights,
         }
     }
 
@@ -361,7 +365,7 @@ impl<'a> TermRenderer<'a> {
                     // The lights first, their shadow rays held back and traced after them.
                     let sample = (id.pixel, id.index, depth);
                     self.context.estimate_lights(
-                        &self.simple,
+                        (&self.simple, &self.point_lights),
                         &points,
                         material,
                         sample,

@@ -10,6 +10,7 @@
 use super::basis_render::{add, for_each_sample, render_tiles, Tile};
 use super::estimate::{fluorescent_map, EnvironmentLight, ShadeContext, WHITE};
 use super::path::{trace_path, PathEvent, SampleId};
+use super::point_lanes::PointLights;
 use super::{Estimator, Plan, Progress, Stream};
 use crate::environment::MapSampler;
 use crate::error::Result;
@@ -43,6 +44,7 @@ pub fn render_direct(
     let context = ShadeContext::new(scene, &geometry);
     let renderer = DirectRenderer {
         light_batch: context.batches_lights(&estimators, plan.shifts > 1),
+        point_lights: context.point_lights(&estimators),
         context,
         estimators,
         lit,
@@ -93,8 +95,10 @@ struct DirectRenderer<'a> {
     lit: Vec<(Estimator, [f32; 3])>,
     /// The lit terms' estimators, in `lit`'s order.
     estimators: Vec<Estimator>,
-    /// Whether a vertex's lights are estimated together ([`ShadeContext::batches_lights`]).
+    /// Whether a vertex's lights are estimated together ([`ShadeContext::batches_lights`]),
+    /// and their point lights grouped.
     light_batch: bool,
+    point_lights: PointLights,
     environment: Option<EnvironmentLight<'a>>,
     shadows: bool,
     /// Whether light changes channel on the way (fluorescence): throughputs and estimates are
@@ -164,7 +168,7 @@ impl DirectRenderer<'_> {
         let points = self.context.shading_points(hit, wo);
         if self.light_batch {
             let sample = (id.pixel, id.index, depth);
-            let terms = &self.estimators;
+            let terms = (&self.estimators[..], &self.point_lights);
             self.context
                 .estimate_lights(terms, &points, material, sample, lights);
         }

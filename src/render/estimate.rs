@@ -3,6 +3,7 @@
 //! type through [`LightKind::sample`](crate::light::LightKind::sample); the SH transfer
 //! estimates all bands at once from one direction per sample.
 
+use super::point_lanes::{Lanes, PointAt, PointLights};
 use super::sampler::{light_sample, stream_sample, Stream};
 use super::{EnvironmentPlan, Estimator, TransferPath};
 use crate::environment::MapSampler;
@@ -112,6 +113,32 @@ enum Unshadowed {
     },
 }
 
+/// [`ShadeContext::unshadowed`] of lane `lane` of a point light group at `point` (a regular
+/// lane: [`Lanes::regular`]), whose shadow rays start at `origin`: the same tests in the same
+/// order, and the BRDF, which is evaluated light by light.
+#[inline(always)]
+fn lane_share(
+    lanes: &Lanes,
+    lane: usize,
+    material: &Material,
+    point: &ShadingPoint,
+    origin: Vec3,
+) -> Unshadowed {
+    if lanes.facing & (1 << lane) == 0 {
+        return Unshadowed::Dark;
+    }
+    let f = material.eval(point.wo_local, lanes.wi_local(lane));
+    if f == Vec3::ZERO {
+        return Unshadowed::Dark;
+    }
+    let value = f * (lanes.cos_theta[lane] * lanes.irradiance[lane]);
+    let ray = ShadowRay {
+        direction: lanes.ray_direction(lane),
+        distance: lanes.ray_distance[lane],
+    };
+    Unshadowed::Shadowed { value, origin, ray }
+}
+
 /// The most shadow rays of a shading point held back before they are traced.
 const BATCH: usize = 8;
 
@@ -178,6 +205,22 @@ impl ShadingPoint {
             error_scale,
             frame,
             wo_local: frame.local_from_world(wo),
+        }
+    }
+
+    /// The point as [`PointGroup::at`](super::point_lanes::PointGroup::at) takes it.
+    #[inline]
+    pub(super) fn lanes_at(&self) -> PointAt {
+        PointAt {
+            position: self.position,
+            origin: offset_origin(
+                self.shadow_position,
+                self.geometric_normal,
+                self.error_scale,
+            ),
+            geometric_normal: self.geometric_normal,
+            shading_normal: self.shading_normal,
+            smooth: self.smooth,
         }
     }
 
@@ -339,6 +382,18 @@ impl ShadeContext<'_> {
         !fluorescent && lights >= FEWEST_BATCHED
     }
 
+    /// The point lights among `terms`, grouped for [`estimate_lights`](Self::estimate_lights).
+    pub(super) fn point_lights(&self, terms: &[Estimator]) -> PointLights {
+        let lights: Vec<Option<&LightKind>> = terms
+            .iter()
+            .map(|e| match e {
+                Estimator::DirectLight { light } => Some(&self.scene.lights[*light].kind),
+                _ => None,
+            })
+            .collect();
+        PointLights::new(&lights)
+    }
+
     /// Whether [`estimate_lights`](Self::estimate_lights) estimates `estimator` on `material`:
     /// every light sampled on its own, that is all but an area light at a glossy surface
     /// (which adds a BRDF ray by MIS).
@@ -364,7 +419,7 @@ impl ShadeContext<'_> {
     #[inline(never)]
     pub(super) fn estimate_lights(
         &self,
-        terms: &[Estimator],
+        (terms, lanes): (&[Estimator], &PointLights),
         points: &ShadingPoints,
         material: &Material,
         (pixel, index, depth): (u32, u32, u32),
@@ -373,40 +428,79 @@ impl ShadeContext<'_> {
         out.fill(Vec3::ZERO);
         points.for_each(|point, weight| {
             let mut batch = ShadowBatch::new();
+            // The point lights four at a time; a lane outside the normal range of distances
+            // as the other lights are.
+            let at = point.lanes_at();
+            for group in &lanes.groups {
+                let shared = group.at(&at, &point.frame);
+                for (lane, &t) in group.terms[..group.len].iter().enumerate() {
+                    let share = if shared.regular & (1 << lane) != 0 {
+                        lane_share(&shared, lane, material, point, at.origin)
+                    } else {
+                        self.light_share(terms[t], material, point, (pixel, index, depth))
+                    };
+                    self.add_share((t, share), weight, &mut batch, out);
+                }
+            }
             for (t, &estimator) in terms.iter().enumerate() {
-                let Estimator::DirectLight { light } = estimator else {
-                    continue;
-                };
-                if !self.in_batch(estimator, material) {
+                if lanes.grouped[t] || !self.in_batch(estimator, material) {
                     continue;
                 }
-                let kind = &self.scene.lights[light].kind;
-                let [u, _] = self.estimator_sample(estimator, material, pixel, index, depth);
-                let share = match kind.sample(point.position, u) {
-                    Some(incident) => self.unshadowed(kind, material, point, &incident),
-                    None => Unshadowed::Dark,
-                };
-                match share {
-                    // A zero is added as `estimate_at` adds it: a sum of zeros keeps its sign
-                    // bit as there.
-                    Unshadowed::Dark => out[t] += Vec3::ZERO * weight,
-                    Unshadowed::Lit(value) => out[t] += value * weight,
-                    Unshadowed::Shadowed { value, origin, ray } => {
-                        // One origin per point (`ShadingPoint::shadow_origin` does not depend
-                        // on the direction).
-                        debug_assert!(batch.len == 0 || batch.origin == origin);
-                        let n = batch.len;
-                        (batch.origin, batch.terms[n]) = (origin, t);
-                        (batch.values[n], batch.rays[n]) = (value, ray);
-                        batch.len += 1;
-                        if batch.len == BATCH {
-                            self.trace_batch(&mut batch, weight, out);
-                        }
-                    }
-                }
+                let share = self.light_share(estimator, material, point, (pixel, index, depth));
+                self.add_share((t, share), weight, &mut batch, out);
             }
             self.trace_batch(&mut batch, weight, out);
         });
+    }
+
+    /// Adds term `t`'s `share` at a point of weight `weight` to `out`, or holds its shadow ray
+    /// back in `batch` (tracing the batch once it is full).
+    #[inline(always)]
+    fn add_share(
+        &self,
+        (t, share): (usize, Unshadowed),
+        weight: f32,
+        batch: &mut ShadowBatch,
+        out: &mut [Vec3],
+    ) {
+        match share {
+            // A zero is added as `estimate_at` adds it: a sum of zeros keeps its sign bit as
+            // there.
+            Unshadowed::Dark => out[t] += Vec3::ZERO * weight,
+            Unshadowed::Lit(value) => out[t] += value * weight,
+            Unshadowed::Shadowed { value, origin, ray } => {
+                // One origin per point (`ShadingPoint::shadow_origin` does not depend on the
+                // direction).
+                debug_assert!(batch.len == 0 || batch.origin == origin);
+                let n = batch.len;
+                (batch.origin, batch.terms[n]) = (origin, t);
+                (batch.values[n], batch.rays[n]) = (value, ray);
+                batch.len += 1;
+                if batch.len == BATCH {
+                    self.trace_batch(batch, weight, out);
+                }
+            }
+        }
+    }
+
+    /// A light's share at `point` before its shadow ray is traced, one light alone.
+    #[inline(always)]
+    fn light_share(
+        &self,
+        estimator: Estimator,
+        material: &Material,
+        point: &ShadingPoint,
+        (pixel, index, depth): (u32, u32, u32),
+    ) -> Unshadowed {
+        let Estimator::DirectLight { light } = estimator else {
+            unreachable!("only lights are batched")
+        };
+        let kind = &self.scene.lights[light].kind;
+        let [u, _] = self.estimator_sample(estimator, material, pixel, index, depth);
+        match kind.sample(point.position, u) {
+            Some(incident) => self.unshadowed(kind, material, point, &incident),
+            None => Unshadowed::Dark,
+        }
     }
 
     /// Traces the held-back shadow rays and adds each visible value, times `weight`, to its

@@ -8,6 +8,7 @@ mod estimate;
 mod fingerprint;
 mod path;
 mod plan;
+mod point_lanes;
 mod progress;
 mod sampler;
 mod subsurface;

@@ -139,7 +139,7 @@ pub(super) fn trace_path(
         h
     } else {
         match ray.first {
-            Some(found) => found.map(|f| context.geometry.hit_at(origin, direction, f)),
+            Some(found) => context.geometry.hit_at(origin, direction, found),
             None => context.geometry.closest(origin, direction),
         }
     };
