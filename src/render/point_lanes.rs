@@ -17,8 +17,8 @@ use glam::{Vec3, Vec4};
 /// Lights per group: the lanes of a 128-bit vector.
 const WIDTH: usize = 4;
 
-/// Up to four point lights without a range window, axis by axis. A partial group repeats its
-/// last light in the unused lanes (computed, never read).
+/// Up to four point lights, axis by axis. A partial group repeats its last light in the unused
+/// lanes (computed, never read).
 #[derive(Clone, Debug)]
 pub(super) struct PointGroup {
     /// The term of each lane's light; `len` of them are used.
@@ -27,6 +27,10 @@ pub(super) struct PointGroup {
     position: [Vec4; 3],
     /// The attenuation `1/(a0 + a1·d + a2·d²)`'s coefficients.
     attenuation: [Vec4; 3],
+    /// Each light's range (+∞ without one, where the window `clamp(1 − (d/r)⁴, 0, 1)` is
+    /// exactly 1), and whether any light of the group has one.
+    range: Vec4,
+    windowed: bool,
 }
 
 /// The point lights of a batch, grouped, and which terms they are.
@@ -38,18 +42,18 @@ pub(super) struct PointLights {
 }
 
 impl PointLights {
-    /// The point lights without a range among `lights`, the light of each term (`None` for
-    /// other terms), grouped four by four in term order.
+    /// The point lights among `lights`, the light of each term (`None` for other terms),
+    /// grouped four by four in term order.
     pub fn new(lights: &[Option<&LightKind>]) -> Self {
-        let points: Vec<(usize, Vec3, [f32; 3])> = lights
+        let points: Vec<(usize, Vec3, [f32; 3], Option<f32>)> = lights
             .iter()
             .enumerate()
             .filter_map(|(t, kind)| match kind {
                 Some(LightKind::Point {
                     position,
                     attenuation,
-                    range: None,
-                }) => Some((t, *position, *attenuation)),
+                    range,
+                }) => Some((t, *position, *attenuation, *range)),
                 _ => None,
             })
             .collect();
@@ -67,6 +71,8 @@ impl PointLights {
                     len: chunk.len(),
                     position: [0, 1, 2].map(|a| axis(&|i| lane(i).1[a])),
                     attenuation: [0, 1, 2].map(|a| axis(&|i| lane(i).2[a])),
+                    range: axis(&|i| lane(i).3.unwrap_or(f32::INFINITY)),
+                    windowed: chunk.iter().any(|light| light.3.is_some()),
                 }
             })
             .collect();
@@ -145,7 +151,15 @@ impl PointGroup {
         let (distance, first) = length(to_light);
         let wi = to_light.map(|a| a / distance);
         let [a0, a1, a2] = self.attenuation;
-        let irradiance = Vec4::ONE / (a0 + distance * (a1 + distance * a2));
+        let mut irradiance = Vec4::ONE / (a0 + distance * (a1 + distance * a2));
+        if self.windowed {
+            // `range_window`, clamped as f32::clamp clamps (a vector max and min treat NaN
+            // otherwise).
+            let reach = distance / self.range;
+            let q = reach * reach;
+            let window = (Vec4::ONE - q * q).to_array().map(|w| w.clamp(0.0, 1.0));
+            irradiance *= Vec4::from_array(window);
+        }
         // ShadeContext::unshadowed: the geometric side, the cosine, the frame.
         // Light arrives where the scalar code does not turn it away: where `x <= 0` is false.
         let behind = dot(wi, point.geometric_normal).cmple(Vec4::ZERO).bitmask();
@@ -208,7 +222,7 @@ mod tests {
             let origin = position + geometric_normal * 1e-4;
             let frame = Frame::from_normal(shading_normal);
             let count = 1 + round % 9;
-            let lights: Vec<(Vec3, [f32; 3])> = (0..count)
+            let lights: Vec<(Vec3, [f32; 3], Option<f32>)> = (0..count)
                 .map(|i| {
                     let at = match (round + i) % 11 {
                         0 => position + Vec3::splat(1e-21),
@@ -217,15 +231,17 @@ mod tests {
                         _ => position + vector(30.0) - 15.0,
                     };
                     let a = vector(1.0);
-                    (at, [a.x * 0.5, a.y * 0.3, 0.5 + a.z])
+                    // A third with a range, some of them out of it.
+                    let range = ((round + i) % 3 == 0).then_some(2.0 + a.x * 38.0);
+                    (at, [a.x * 0.5, a.y * 0.3, 0.5 + a.z], range)
                 })
                 .collect();
             let kinds: Vec<LightKind> = lights
                 .iter()
-                .map(|&(position, attenuation)| LightKind::Point {
+                .map(|&(position, attenuation, range)| LightKind::Point {
                     position,
                     attenuation,
-                    range: None,
+                    range,
                 })
                 .collect();
             let terms: Vec<Option<&LightKind>> = kinds.iter().map(Some).collect();
@@ -243,7 +259,7 @@ mod tests {
                 let lanes = group.at(&point, &frame);
                 for (lane, &t) in group.terms[..group.len].iter().enumerate() {
                     seen += 1;
-                    let (light, _) = lights[t];
+                    let (light, ..) = lights[t];
                     let to_origin = light - origin;
                     let normal = |v: Vec3| v.length_squared().is_normal();
                     let regular = normal(light - position) && normal(to_origin);
@@ -280,9 +296,9 @@ mod tests {
         );
     }
 
-    /// Only point lights without a range are grouped, in term order, four to a group.
+    /// Only point lights are grouped, in term order, four to a group.
     #[test]
-    fn groups_hold_the_point_lights_without_a_range() {
+    fn groups_hold_the_point_lights() {
         let point = |x: f32, range| LightKind::Point {
             position: Vec3::new(x, 1.0, 0.0),
             attenuation: [0.0, 0.0, 1.0],
@@ -310,11 +326,18 @@ mod tests {
             Some(&f),
         ];
         let lights = PointLights::new(&terms);
-        let grouped = [true, false, true, false, false, true, true, true];
+        let grouped = [true, false, true, false, true, true, true, true];
         assert_eq!(lights.grouped, grouped);
         let groups: Vec<&[usize]> = lights.groups.iter().map(|g| &g.terms[..g.len]).collect();
-        assert_eq!(groups, [&[0, 2, 5, 6][..], &[7][..]]);
+        assert_eq!(groups, [&[0, 2, 4, 5][..], &[6, 7][..]]);
         // A partial group's unused lanes repeat its last light.
-        assert_eq!(lights.groups[1].position[0], Vec4::splat(5.0));
+        let second = &lights.groups[1];
+        assert_eq!(second.position[0], Vec4::new(4.0, 5.0, 5.0, 5.0));
+        // The window is applied where a light of the group has a range.
+        assert!(lights.groups[0].windowed && !second.windowed);
+        assert_eq!(
+            lights.groups[0].range,
+            Vec4::new(f32::INFINITY, f32::INFINITY, 5.0, f32::INFINITY)
+        );
     }
 }
