@@ -1,5 +1,6 @@
-//! A vertex's point lights four at a time, in vector lanes: each light's direction, distance
-//! and falloff at a shading point, the cosines its shading needs and its shadow ray. With many
+//! A vertex's point and spot lights four at a time, in vector lanes: each light's direction,
+//! distance, falloff, range window and cone at a shading point, the cosines its shading needs
+//! and its shadow ray. With many
 //! lights this geometry is most of the shading, and its square roots and divisions, one after
 //! another in scalar code, wait on each other.
 //!
@@ -17,8 +18,8 @@ use glam::{Vec3, Vec4};
 /// Lights per group: the lanes of a 128-bit vector.
 const WIDTH: usize = 4;
 
-/// Up to four point lights, axis by axis. A partial group repeats its last light in the unused
-/// lanes (computed, never read).
+/// Up to four point or spot lights, axis by axis. A partial group repeats its last light in
+/// the unused lanes (computed, never read).
 #[derive(Clone, Debug)]
 pub(super) struct PointGroup {
     /// The term of each lane's light; `len` of them are used.
@@ -28,9 +29,27 @@ pub(super) struct PointGroup {
     /// The attenuation `1/(a0 + a1·d + a2·d²)`'s coefficients.
     attenuation: [Vec4; 3],
     /// Each light's range (+∞ without one, where the window `clamp(1 − (d/r)⁴, 0, 1)` is
-    /// exactly 1), and whether any light of the group has one.
+    /// exactly 1).
     range: Vec4,
-    windowed: bool,
+    /// The spot lights' axes and their cones' `s` and `o` (`Cone::factor`); the lanes that are
+    /// spot lights (the others' cone factor is 1).
+    axis: [Vec4; 3],
+    cone: [Vec4; 2],
+    spots: u32,
+    /// Whether any light of the group has a range or a cone: otherwise its irradiance is the
+    /// falloff alone.
+    shared: bool,
+}
+
+/// One light as a group holds it.
+#[derive(Clone, Copy)]
+struct Punctual {
+    term: usize,
+    position: Vec3,
+    attenuation: [f32; 3],
+    range: Option<f32>,
+    /// The axis and the cone's (s, o), for a spot light.
+    spot: Option<(Vec3, [f32; 2])>,
 }
 
 /// The point lights of a batch, grouped, and which terms they are.
@@ -42,18 +61,41 @@ pub(super) struct PointLights {
 }
 
 impl PointLights {
-    /// The point lights among `lights`, the light of each term (`None` for other terms),
-    /// grouped four by four in term order.
+    /// The point and spot lights among `lights`, the light of each term (`None` for other
+    /// terms), grouped four by four in term order.
     pub fn new(lights: &[Option<&LightKind>]) -> Self {
-        let points: Vec<(usize, Vec3, [f32; 3], Option<f32>)> = lights
+        let points: Vec<Punctual> = lights
             .iter()
             .enumerate()
-            .filter_map(|(t, kind)| match kind {
-                Some(LightKind::Point {
+            .filter_map(|(term, kind)| match *(*kind)? {
+                LightKind::Point {
                     position,
                     attenuation,
                     range,
-                }) => Some((t, *position, *attenuation, *range)),
+                } => Some(Punctual {
+                    term,
+                    position,
+                    attenuation,
+                    range,
+                    spot: None,
+                }),
+                LightKind::Spot {
+                    position,
+                    direction,
+                    attenuation,
+                    range,
+                    cone,
+                } => {
+                    // `Cone::factor`'s s and o, formed as it forms them.
+                    let scale = 1.0 / (cone.cos_inner - cone.cos_outer).max(0.001);
+                    Some(Punctual {
+                        term,
+                        position,
+                        attenuation,
+                        range,
+                        spot: Some((direction, [scale, cone.cos_outer * scale])),
+                    })
+                }
                 _ => None,
             })
             .collect();
@@ -63,16 +105,21 @@ impl PointLights {
             .map(|chunk| {
                 let lane = |i: usize| chunk[i.min(chunk.len() - 1)];
                 let axis = |f: &dyn Fn(usize) -> f32| Vec4::new(f(0), f(1), f(2), f(3));
-                for &(t, ..) in chunk {
-                    grouped[t] = true;
+                for light in chunk {
+                    grouped[light.term] = true;
                 }
+                let spot = |i: usize| lane(i).spot.unwrap_or((Vec3::Z, [0.0; 2]));
+                let spots = (0..WIDTH).fold(0, |m, i| m | (u32::from(lane(i).spot.is_some()) << i));
                 PointGroup {
-                    terms: std::array::from_fn(|i| lane(i).0),
+                    terms: std::array::from_fn(|i| lane(i).term),
                     len: chunk.len(),
-                    position: [0, 1, 2].map(|a| axis(&|i| lane(i).1[a])),
-                    attenuation: [0, 1, 2].map(|a| axis(&|i| lane(i).2[a])),
-                    range: axis(&|i| lane(i).3.unwrap_or(f32::INFINITY)),
-                    windowed: chunk.iter().any(|light| light.3.is_some()),
+                    position: [0, 1, 2].map(|a| axis(&|i| lane(i).position[a])),
+                    attenuation: [0, 1, 2].map(|a| axis(&|i| lane(i).attenuation[a])),
+                    range: axis(&|i| lane(i).range.unwrap_or(f32::INFINITY)),
+                    axis: [0, 1, 2].map(|a| axis(&|i| spot(i).0[a])),
+                    cone: [0, 1].map(|k| axis(&|i| spot(i).1[k])),
+                    spots,
+                    shared: chunk.iter().any(|l| l.range.is_some() || l.spot.is_some()),
                 }
             })
             .collect();
@@ -96,12 +143,12 @@ pub(super) struct PointAt {
 pub(super) struct Lanes {
     /// The lanes whose values below are the scalar code's (both squared distances normal).
     pub regular: u32,
-    /// Lanes whose light can arrive: in front of the geometric surface (or smooth), and at
-    /// a positive cosine to the shading normal.
+    /// Lanes whose light can arrive: inside a spot light's cone, in front of the geometric
+    /// surface (or smooth), and at a positive cosine to the shading normal.
     pub facing: u32,
     /// `wi · n_shading`.
     pub cos_theta: [f32; WIDTH],
-    /// `1/(a0 + a1·d + a2·d²)` at the light's distance d.
+    /// `1/(a0 + a1·d + a2·d²)` at the light's distance d, times its range window and cone.
     pub irradiance: [f32; WIDTH],
     /// `wi` in the point's frame.
     wi_local: [Vec4; 3],
@@ -128,6 +175,25 @@ fn dot([ax, ay, az]: [Vec4; 3], b: Vec3) -> Vec4 {
     ax * b.x + ay * b.y + az * b.z
 }
 
+/// `a · b` for two vectors given axis by axis.
+#[inline(always)]
+fn dot_lanes([ax, ay, az]: [Vec4; 3], [bx, by, bz]: [Vec4; 3]) -> Vec4 {
+    ax * bx + ay * by + az * bz
+}
+
+/// `x.clamp(0, 1)` lane by lane, as f32::clamp clamps (a vector max and min treat NaN
+/// otherwise).
+#[inline(always)]
+fn unit_clamp(x: Vec4) -> Vec4 {
+    Vec4::from_array(x.to_array().map(|x| x.clamp(0.0, 1.0)))
+}
+
+/// A lane mask as a vector mask.
+#[inline(always)]
+fn bits(mask: u32) -> glam::BVec4A {
+    glam::BVec4A::new(mask & 1 != 0, mask & 2 != 0, mask & 4 != 0, mask & 8 != 0)
+}
+
 /// `|v|²` as `Vec3::length_squared`, its square root and the lanes where it is normal.
 #[inline(always)]
 fn length([x, y, z]: [Vec4; 3]) -> (Vec4, u32) {
@@ -152,13 +218,24 @@ impl PointGroup {
         let wi = to_light.map(|a| a / distance);
         let [a0, a1, a2] = self.attenuation;
         let mut irradiance = Vec4::ONE / (a0 + distance * (a1 + distance * a2));
-        if self.windowed {
-            // `range_window`, clamped as f32::clamp clamps (a vector max and min treat NaN
-            // otherwise).
+        // The share the scalar code multiplies the falloff by: `Cone::factor` (1 for a point
+        // light) times `range_window` (exactly 1 without a range: d/∞ = 0).
+        let mut dark = 0;
+        if self.shared {
             let reach = distance / self.range;
             let q = reach * reach;
-            let window = (Vec4::ONE - q * q).to_array().map(|w| w.clamp(0.0, 1.0));
-            irradiance *= Vec4::from_array(window);
+            let window = unit_clamp(Vec4::ONE - q * q);
+            let cone = if self.spots != 0 {
+                let [scale, offset] = self.cone;
+                let t = unit_clamp(-dot_lanes(wi, self.axis) * scale - offset);
+                Vec4::select(bits(self.spots), t * t, Vec4::ONE)
+            } else {
+                Vec4::ONE
+            };
+            let share = cone * window;
+            // A spot light with no share sends nothing (`incident` gives `None`).
+            dark = share.cmple(Vec4::ZERO).bitmask() & self.spots;
+            irradiance *= share;
         }
         // ShadeContext::unshadowed: the geometric side, the cosine, the frame.
         // Light arrives where the scalar code does not turn it away: where `x <= 0` is false.
@@ -173,7 +250,7 @@ impl PointGroup {
         let (ray_distance, second) = length(to_light);
         Lanes {
             regular: first & second,
-            facing: !(behind | grazing) & 0b1111,
+            facing: !(behind | grazing | dark) & 0b1111,
             cos_theta: cos_theta.to_array(),
             irradiance: irradiance.to_array(),
             wi_local,
@@ -186,7 +263,7 @@ impl PointGroup {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::light::length;
+    use crate::light::{length, Cone};
 
     /// Uniform numbers in [0, 1) from a fixed seed (xorshift).
     fn random() -> impl FnMut() -> f32 {
@@ -209,6 +286,7 @@ mod tests {
         let mut next = random();
         let mut vector = |scale: f32| Vec3::new(next(), next(), next()) * scale;
         let (mut regular_lanes, mut irregular, mut facing, mut turned_away) = (0, 0, 0, 0);
+        let (mut outside, mut spots_lit) = (0, 0);
         for round in 0..3000 {
             let position = vector(20.0) - 10.0;
             let mut geometric_normal = (vector(2.0) - 1.0 + Vec3::Y * 0.2).normalize();
@@ -236,12 +314,31 @@ mod tests {
                     (at, [a.x * 0.5, a.y * 0.3, 0.5 + a.z], range)
                 })
                 .collect();
+            // Every other light a spot light, aimed near the point: some inside the cone, some
+            // in its rim, some outside.
             let kinds: Vec<LightKind> = lights
                 .iter()
-                .map(|&(position, attenuation, range)| LightKind::Point {
-                    position,
-                    attenuation,
-                    range,
+                .enumerate()
+                .map(|(i, &(at, attenuation, range))| {
+                    if (round + i) % 2 == 0 {
+                        return LightKind::Point {
+                            position: at,
+                            attenuation,
+                            range,
+                        };
+                    }
+                    let aim = (position - at).normalize_or(Vec3::Y);
+                    let cos_outer = 0.8 + 0.15 * attenuation[0];
+                    LightKind::Spot {
+                        position: at,
+                        direction: (aim + (vector(1.2) - 0.6)).normalize(),
+                        attenuation,
+                        range,
+                        cone: Cone {
+                            cos_inner: (cos_outer + attenuation[1] * 0.1).min(1.0),
+                            cos_outer,
+                        },
+                    }
                 })
                 .collect();
             let terms: Vec<Option<&LightKind>> = kinds.iter().map(Some).collect();
@@ -269,7 +366,13 @@ mod tests {
                         continue;
                     }
                     regular_lanes += 1;
-                    let incident = kinds[t].incident(position).expect("a light away from p");
+                    // Outside a spot light's cone nothing arrives.
+                    let Some(incident) = kinds[t].incident(position) else {
+                        assert!(matches!(kinds[t], LightKind::Spot { .. }), "{round} {t}");
+                        assert_eq!(lanes.facing & (1 << lane), 0, "{round} {t}");
+                        outside += 1;
+                        continue;
+                    };
                     let wi = incident.wi;
                     let bits = |v: Vec3| v.to_array().map(f32::to_bits);
                     let cos = wi.dot(shading_normal);
@@ -281,6 +384,8 @@ mod tests {
                     let arrives = front && cos > 0.0;
                     assert_eq!(lanes.facing & (1 << lane) != 0, arrives, "{round} {t}");
                     facing += arrives as u32;
+                    let spot = matches!(kinds[t], LightKind::Spot { .. });
+                    spots_lit += (spot && incident.irradiance > 0.0) as u32;
                     turned_away += !arrives as u32;
                     let distance = length(to_origin);
                     assert_eq!(lanes.ray_distance[lane].to_bits(), distance.to_bits());
@@ -294,11 +399,12 @@ mod tests {
             regular_lanes > 10_000 && irregular > 1000 && facing > 3000 && turned_away > 3000,
             "{regular_lanes} {irregular} {facing} {turned_away}"
         );
+        assert!(outside > 1000 && spots_lit > 1000, "{outside} {spots_lit}");
     }
 
-    /// Only point lights are grouped, in term order, four to a group.
+    /// Only point and spot lights are grouped, in term order, four to a group.
     #[test]
-    fn groups_hold_the_point_lights() {
+    fn groups_hold_the_point_and_spot_lights() {
         let point = |x: f32, range| LightKind::Point {
             position: Vec3::new(x, 1.0, 0.0),
             attenuation: [0.0, 0.0, 1.0],
@@ -307,11 +413,21 @@ mod tests {
         let directional = LightKind::Directional {
             direction: Vec3::NEG_Y,
         };
+        let spot = LightKind::Spot {
+            position: Vec3::new(3.0, 1.0, 0.0),
+            direction: Vec3::NEG_Y,
+            attenuation: [0.0, 0.0, 1.0],
+            range: None,
+            cone: Cone {
+                cos_inner: 0.9,
+                cos_outer: 0.8,
+            },
+        };
         let (a, b, c, d, e) = (
             point(0.0, None),
             point(1.0, None),
             point(2.0, Some(5.0)),
-            point(3.0, None),
+            spot,
             point(4.0, None),
         );
         let f = point(5.0, None);
@@ -333,8 +449,10 @@ mod tests {
         // A partial group's unused lanes repeat its last light.
         let second = &lights.groups[1];
         assert_eq!(second.position[0], Vec4::new(4.0, 5.0, 5.0, 5.0));
-        // The window is applied where a light of the group has a range.
-        assert!(lights.groups[0].windowed && !second.windowed);
+        // The share (window and cone) is formed where a light of the group has one, the cone
+        // for the spot light's lane.
+        assert!(lights.groups[0].shared && !second.shared);
+        assert_eq!((lights.groups[0].spots, second.spots), (0b1000, 0));
         assert_eq!(
             lights.groups[0].range,
             Vec4::new(f32::INFINITY, f32::INFINITY, 5.0, f32::INFINITY)
