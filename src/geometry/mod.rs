@@ -14,7 +14,7 @@ pub use camera::{Camera, MIN_UP_SINE};
 pub use emitter::{EmissiveMesh, Emitter};
 pub use mesh::{load_obj, Shading, TriangleMesh};
 pub use normal_map::{mikktspace_tangents, NormalMap, MIN_COSINE_TO_SURFACE};
-pub use primitive::Primitive;
+pub use primitive::{Crossing, Primitive};
 
 use glam::Vec3;
 use std::sync::Arc;
