@@ -84,9 +84,16 @@ impl Cone {
     /// `o = −cos_outer·s`.
     #[inline]
     pub fn factor(&self, cos_angle: f32) -> f32 {
-        let scale = 1.0 / (self.cos_inner - self.cos_outer).max(0.001);
-        let t = (cos_angle * scale - self.cos_outer * scale).clamp(0.0, 1.0);
+        let [scale, offset] = self.ramp();
+        let t = (cos_angle * scale - offset).clamp(0.0, 1.0);
         t * t
+    }
+
+    /// The ramp of [`factor`](Self::factor): `[s, cos_outer·s]`, `t = clamp(cos·s − cos_outer·s, 0, 1)`.
+    #[inline]
+    pub fn ramp(&self) -> [f32; 2] {
+        let scale = 1.0 / (self.cos_inner - self.cos_outer).max(0.001);
+        [scale, self.cos_outer * scale]
     }
 }
 

@@ -31,7 +31,7 @@ pub(super) struct PointGroup {
     /// Each light's range (+∞ without one, where the window `clamp(1 − (d/r)⁴, 0, 1)` is
     /// exactly 1).
     range: Vec4,
-    /// The spot lights' axes and their cones' `s` and `o` (`Cone::factor`); the lanes that are
+    /// The spot lights' axes and their cones' ramps (`Cone::ramp`); the lanes that are
     /// spot lights (the others' cone factor is 1).
     axis: [Vec4; 3],
     cone: [Vec4; 2],
@@ -48,7 +48,7 @@ struct Punctual {
     position: Vec3,
     attenuation: [f32; 3],
     range: Option<f32>,
-    /// The axis and the cone's (s, o), for a spot light.
+    /// The axis and the cone's ramp (`Cone::ramp`), for a spot light.
     spot: Option<(Vec3, [f32; 2])>,
 }
 
@@ -85,17 +85,13 @@ impl PointLights {
                     attenuation,
                     range,
                     cone,
-                } => {
-                    // `Cone::factor`'s s and o, formed as it forms them.
-                    let scale = 1.0 / (cone.cos_inner - cone.cos_outer).max(0.001);
-                    Some(Punctual {
-                        term,
-                        position,
-                        attenuation,
-                        range,
-                        spot: Some((direction, [scale, cone.cos_outer * scale])),
-                    })
-                }
+                } => Some(Punctual {
+                    term,
+                    position,
+                    attenuation,
+                    range,
+                    spot: Some((direction, cone.ramp())),
+                }),
                 _ => None,
             })
             .collect();
