@@ -220,7 +220,7 @@ struct TermRenderer<'a> {
     shifts: usize,
     sources: usize,
     /// Whether a vertex's light terms are estimated together, their shadow rays traced
-    /// after them ([`ShadeContext::batches_lights`]), and its point lights grouped.
+    /// after them ([`ShadeContext::batches_lights`]), and its point and spot lights grouped.
     light_batch: bool,
     point_lights: PointLights,
 }

@@ -96,7 +96,7 @@ struct DirectRenderer<'a> {
     /// The lit terms' estimators, in `lit`'s order.
     estimators: Vec<Estimator>,
     /// Whether a vertex's lights are estimated together ([`ShadeContext::batches_lights`]),
-    /// and their point lights grouped.
+    /// and their point and spot lights grouped.
     light_batch: bool,
     point_lights: PointLights,
     environment: Option<EnvironmentLight<'a>>,

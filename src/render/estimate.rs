@@ -113,7 +113,7 @@ enum Unshadowed {
     },
 }
 
-/// [`ShadeContext::unshadowed`] of lane `lane` of a point light group at `point` (a regular
+/// [`ShadeContext::unshadowed`] of lane `lane` of a group of point and spot lights at `point` (a regular
 /// lane: [`Lanes::regular`]), whose shadow rays start at `origin`: the same tests in the same
 /// order, and the BRDF, which is evaluated light by light.
 #[inline(always)]
@@ -382,7 +382,8 @@ impl ShadeContext<'_> {
         !fluorescent && lights >= FEWEST_BATCHED
     }
 
-    /// The point lights among `terms`, grouped for [`estimate_lights`](Self::estimate_lights).
+    /// The point and spot lights among `terms`, grouped for
+    /// [`estimate_lights`](Self::estimate_lights).
     pub(super) fn point_lights(&self, terms: &[Estimator]) -> PointLights {
         let lights: Vec<Option<&LightKind>> = terms
             .iter()
@@ -410,12 +411,14 @@ impl ShadeContext<'_> {
 
     /// [`estimate_at`](Self::estimate_at) of every term of `terms` that
     /// [`in_batch`](Self::in_batch) takes, into the same index of `out` (zeroed first, the
-    /// others left 0), at sample `index` of pixel `pixel` at path vertex `depth`. At each
-    /// shading point every light is shaded first, its shadow ray held back, and the rays
-    /// are then traced one after another, [`BATCH`] at a time
+    /// others left 0), at sample `index` of pixel `pixel` at path vertex `depth`; `lanes`
+    /// are the point and spot lights of `terms`, grouped. At each shading point every light
+    /// is shaded first (those of `lanes` four at a time, `PointGroup::at`), its shadow ray
+    /// held back, and the rays are then traced one after another, [`BATCH`] at a time
     /// ([`SceneGeometry::unoccluded_rays`]): the same rays and values as `estimate_at`'s, and
-    /// every term's sum over the points formed in its order, so the values are its own bit
-    /// for bit. (Not inlined: the term-by-term path stays as compact as it was.)
+    /// every term's sum over the points formed in its order (each term gets one addition per
+    /// point, so the order the terms are shaded in changes nothing), so the values are its own
+    /// bit for bit. (Not inlined: the term-by-term path stays as compact as it was.)
     #[inline(never)]
     pub(super) fn estimate_lights(
         &self,
@@ -428,8 +431,8 @@ impl ShadeContext<'_> {
         out.fill(Vec3::ZERO);
         points.for_each(|point, weight| {
             let mut batch = ShadowBatch::new();
-            // The point lights four at a time; a lane outside the normal range of distances
-            // as the other lights are.
+            // The point and spot lights four at a time; a lane outside the normal range of
+            // distances is shaded as the other lights are.
             let at = point.lanes_at();
             for group in &lanes.groups {
                 let shared = group.at(&at, &point.frame);
