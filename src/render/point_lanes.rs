@@ -1,8 +1,7 @@
 //! A vertex's point and spot lights four at a time, in vector lanes: each light's direction,
 //! distance, falloff, range window and cone at a shading point, the cosines its shading needs
-//! and its shadow ray. With many
-//! lights this geometry is most of the shading, and its square roots and divisions, one after
-//! another in scalar code, wait on each other.
+//! and its shadow ray. With many lights this geometry is most of the shading, and its square
+//! roots and divisions, one after another in scalar code, wait on each other.
 //!
 //! Each lane does what the scalar code does for one light ([`LightKind::incident`],
 //! `ShadeContext::unshadowed`), operation for operation in the same order: IEEE square roots,
@@ -52,7 +51,7 @@ struct Punctual {
     spot: Option<(Vec3, [f32; 2])>,
 }
 
-/// The point lights of a batch, grouped, and which terms they are.
+/// The point and spot lights of a batch, grouped, and which terms they are.
 #[derive(Clone, Debug, Default)]
 pub(super) struct PointLights {
     pub groups: Vec<PointGroup>,
