@@ -432,17 +432,19 @@ impl ShadeContext<'_> {
         points.for_each(|point, weight| {
             let mut batch = ShadowBatch::new();
             // The point and spot lights four at a time; a lane outside the normal range of
-            // distances is shaded as the other lights are.
-            let at = point.lanes_at();
-            for group in &lanes.groups {
-                let shared = group.at(&at, &point.frame);
-                for (lane, &t) in group.terms[..group.len].iter().enumerate() {
-                    let share = if shared.regular & (1 << lane) != 0 {
-                        lane_share(&shared, lane, material, point, at.origin)
-                    } else {
-                        self.light_share(terms[t], material, point, (pixel, index, depth))
-                    };
-                    self.add_share((t, share), weight, &mut batch, out);
+            // distances is shaded as the other lights are. (Without any, no origin is formed.)
+            if !lanes.groups.is_empty() {
+                let at = point.lanes_at();
+                for group in &lanes.groups {
+                    let shared = group.at(&at, &point.frame);
+                    for (lane, &t) in group.terms[..group.len].iter().enumerate() {
+                        let share = if shared.regular & (1 << lane) != 0 {
+                            lane_share(&shared, lane, material, point, at.origin)
+                        } else {
+                            self.light_share(terms[t], material, point, (pixel, index, depth))
+                        };
+                        self.add_share((t, share), weight, &mut batch, out);
+                    }
                 }
             }
             for (t, &estimator) in terms.iter().enumerate() {
