@@ -1,7 +1,10 @@
 """Writes the two generated scenes of tools/render_bench.py into a folder: `big_mesh.toml`, a
 displaced grid of 100,352 triangles (Phong-shaded) under a point light and a sun, and
 `lights16.toml`, three spheres on a floor under 16 coloured point lights. Generated, not
-committed: the mesh is 7 MB of OBJ text."""
+committed: the mesh is 7 MB of OBJ text. Two variants of lights16 that the bench does not run,
+for the lights' shading (docs/performance.md, "Point and spot lights in vector lanes"):
+`lights16_ranges.toml`, every other light with a range, and `lights16_spots.toml`, every other
+light a spot light pointing down."""
 
 import math
 import sys
@@ -67,17 +70,33 @@ type = "directional"
 direction = [-0.5, -1.0, -0.3]
 irradiance = 1.0
 """)
+    for name, variant in [("lights16", None), ("lights16_ranges", "range"),
+                          ("lights16_spots", "spot")]:
+        (out / f"{name}.toml").write_text(lights16(variant))
+
+
+def lights16(variant):
+    """lights16's text; with `variant` "range" or "spot", every other light given a range
+    (3.3 to 7.8) or made a spot light pointing down (25° inner, 40° outer half-angle)."""
     lights = []
     for k in range(16):
         a = 2 * math.pi * k / 16
         r, g, b = (0.5 + 0.5 * math.cos(a + s) for s in (0.0, 2.1, 4.2))
+        kind, extra = "point", ""
+        if variant == "range" and k % 2 == 1:
+            extra = f"range = {3.0 + 0.3 * (k + 1):.1f}\n"
+        if variant == "spot" and k % 2 == 1:
+            kind = "spot"
+            extra = "direction = [0.1, -1.0, 0.05]\ninner_cone = 25.0\nouter_cone = 40.0\n"
         lights.append(
-            f'[[light]]\nname = "l{k}"\ntype = "point"\n'
+            f'[[light]]\nname = "l{k}"\ntype = "{kind}"\n'
             f"position = [{3 * math.cos(a):.4f}, {1.5 + 0.5 * math.sin(3 * a):.4f}, {3 * math.sin(a):.4f}]\n"
-            f"intensity = 3.0\ncolor = [{r:.3f}, {g:.3f}, {b:.3f}]\n"
+            f"intensity = 3.0\ncolor = [{r:.3f}, {g:.3f}, {b:.3f}]\n" + extra
         )
-    (out / "lights16.toml").write_text(
-        "# 16 point lights (tools/render_bench_scenes.py)\n" + HEADER + """
+    what = {None: "16 point lights", "range": "16 point lights, 8 with a range",
+            "spot": "8 point and 8 spot lights"}[variant]
+    return (
+        f"# {what} (tools/render_bench_scenes.py)\n" + HEADER + """
 [[material]]
 name = "white"
 type = "lambert"
