@@ -77,7 +77,7 @@ irradiance = 1.0
 
 def lights16(variant):
     """lights16's text; with `variant` "range" or "spot", every other light given a range
-    (3.3 to 7.8) or made a spot light pointing down (25° inner, 40° outer half-angle)."""
+    (3.6 to 7.8) or made a spot light pointing down (25° inner, 40° outer half-angle)."""
     lights = []
     for k in range(16):
         a = 2 * math.pi * k / 16
