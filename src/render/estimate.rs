@@ -127,16 +127,32 @@ fn lane_share(
     if lanes.facing & (1 << lane) == 0 {
         return Unshadowed::Dark;
     }
-    let f = material.eval(point.wo_local, lanes.wi_local(lane));
-    if f == Vec3::ZERO {
+    let at = (lanes.cos_theta[lane], lanes.irradiance[lane]);
+    let Some(value) = lit_value(material, point, lanes.wi_local(lane), at) else {
         return Unshadowed::Dark;
-    }
-    let value = f * (lanes.cos_theta[lane] * lanes.irradiance[lane]);
+    };
     let ray = ShadowRay {
         direction: lanes.ray_direction(lane),
         distance: lanes.ray_distance[lane],
     };
     Unshadowed::Shadowed { value, origin, ray }
+}
+
+/// `f(wo, wi) · cosθi · E` at `point` for light arriving along `wi_local` (in the point's
+/// frame) at `(cos_theta, irradiance)`, or `None` where the BRDF gives nothing: the step
+/// [`ShadeContext::unshadowed`] and [`lane_share`] share.
+#[inline(always)]
+fn lit_value(
+    material: &Material,
+    point: &ShadingPoint,
+    wi_local: Vec3,
+    (cos_theta, irradiance): (f32, f32),
+) -> Option<Vec3> {
+    let f = material.eval(point.wo_local, wi_local);
+    if f == Vec3::ZERO {
+        return None;
+    }
+    Some(f * (cos_theta * irradiance))
 }
 
 /// The most shadow rays of a shading point held back before they are traced.
@@ -700,11 +716,11 @@ impl ShadeContext<'_> {
         if cos_theta <= 0.0 {
             return Unshadowed::Dark;
         }
-        let f = material.eval(point.wo_local, point.frame.local_from_world(incident.wi));
-        if f == Vec3::ZERO {
+        let wi_local = point.frame.local_from_world(incident.wi);
+        let at = (cos_theta, incident.irradiance);
+        let Some(value) = lit_value(material, point, wi_local, at) else {
             return Unshadowed::Dark;
-        }
-        let value = f * (cos_theta * incident.irradiance);
+        };
         let towards = |target: Vec3, shortening: f32| {
             let to_light = target - origin;
             let distance = crate::light::length(to_light);
