@@ -15,7 +15,8 @@
 //! lo = +∞, hi = −∞, which no ray meets.
 
 use super::primitive::{Crossing, Placed};
-use glam::{Vec3A, Vec4};
+use super::ray_lanes::{crossings, RayLanes};
+use glam::{BVec4A, Vec3, Vec3A, Vec4};
 use obvhs::bvh2::Bvh2;
 use obvhs::ray::Ray;
 use std::mem::MaybeUninit;
@@ -64,6 +65,40 @@ fn closest_in_leaf(
     }
 }
 
+/// [`closest_in_leaf`] for each ray of a packet whose bit is set in `active`, four rays at a
+/// time ([`crossings`]): for each ray the same primitives in the same order, against the same
+/// `tmax`, so the same hit bit for bit. `quads` are the rays in lanes, from one origin,
+/// starting at `tmin`; `tmax` each ray's, shortened by its hits.
+#[inline(always)]
+fn closest_in_leaf_packet<const N: usize>(
+    primitives: &[Placed],
+    (first, count): (u32, u32),
+    (quads, tmin, active): (&[RayLanes; 2], f32, u32),
+    tmax: &mut [f32; 8],
+    best: &mut [Option<(u32, Crossing)>; N],
+) {
+    for id in first..first + count {
+        let primitive = &primitives[id as usize].primitive;
+        for (q, quad) in quads.iter().enumerate() {
+            let mask = (active >> (4 * q)) & 0b1111;
+            if mask == 0 {
+                continue;
+            }
+            let (t, [a, b]) = crossings(primitive, quad, tmin);
+            let far = Vec4::from_slice(&tmax[4 * q..4 * q + 4]);
+            let hit = t.cmpgt(Vec4::splat(tmin)) & t.cmplt(far);
+            for lane in lanes(hit.bitmask() & mask) {
+                let i = 4 * q + lane;
+                let crossing = Crossing {
+                    t: t[lane],
+                    coordinates: [a[lane], b[lane]],
+                };
+                (best[i], tmax[i]) = (Some((id, crossing)), t[lane]);
+            }
+        }
+    }
+}
+
 /// The lanes set in `hits`, the farthest by `near` first (of equals, the lower lane first),
 /// and how many: pushed in this order, the nearest child is popped first.
 #[inline(always)]
@@ -80,6 +115,13 @@ fn far_to_near(hits: u32, near: &[f32; 4]) -> ([usize; 4], usize) {
         n += 1;
     }
     (order, n)
+}
+
+/// Bits 0–3 of `mask` moved to bits 0, 8, 16 and 24 (the product adds `mask` shifted by 0, 7,
+/// 14 and 21; each kept bit receives one of them alone).
+#[inline(always)]
+fn spread(mask: u32) -> u32 {
+    (mask & 0b1111).wrapping_mul(0x0020_4081) & 0x0101_0101
 }
 
 /// The set bits of `mask`, lowest first.
@@ -188,7 +230,7 @@ impl Bvh4 {
     pub fn closest_packet<const N: usize>(
         &self,
         primitives: &[Placed],
-        mut rays: [Ray; N],
+        rays: [Ray; N],
         active: u32,
     ) -> [Option<(u32, Crossing)>; N] {
         const { assert!(N <= 8, "at most 8 rays in a packet") };
@@ -200,6 +242,22 @@ impl Bvh4 {
             });
         }
         let slabs = rays.each_ref().map(Slabs::new);
+        let (origin, tmin) = (Vec3::from(rays[0].origin), rays[0].tmin);
+        debug_assert!(rays
+            .iter()
+            .all(|r| Vec3::from(r.origin) == origin && r.tmin == tmin));
+        // The rays four by four in lanes, for the leaves; a partial four repeats ray 0 (never
+        // read: its lanes are not in any mask).
+        let quads: [RayLanes; 2] = std::array::from_fn(|q| {
+            let direction = |lane: usize| {
+                let i = 4 * q + lane;
+                Vec3::from(rays[if i < N { i } else { 0 }].direction)
+            };
+            RayLanes::new(origin, std::array::from_fn(direction))
+        });
+        // Each ray's tmax, shortened by its hits, eight in a row (a leaf loads four at once).
+        let mut tmax: [f32; 8] =
+            std::array::from_fn(|i| rays.get(i).map_or(f32::NEG_INFINITY, |r| r.tmax));
         let mut best = [None; N];
         let mut stack = ArrayStack::<PacketEntry>::new();
         stack.push(PacketEntry {
@@ -209,23 +267,24 @@ impl Bvh4 {
         });
         while let Some(entry) = stack.pop() {
             if entry.count > 0 {
-                for i in lanes(entry.rays) {
-                    let leaf = (entry.child, entry.count);
-                    closest_in_leaf(primitives, leaf, &mut rays[i], &mut best[i]);
-                }
+                let leaf = (entry.child, entry.count);
+                let packet = (&quads, tmin, entry.rays);
+                closest_in_leaf_packet(primitives, leaf, packet, &mut tmax, &mut best);
                 continue;
             }
             let node = &self.nodes[entry.child as usize];
             // For each child, the rays that meet its box and the nearest entry among them.
-            let (mut met, mut nearest) = ([0u32; 4], [f32::INFINITY; 4]);
+            // `met` holds child k's rays in its byte k (bit i: ray i), so that a ray's four
+            // answers are added at once; a lane's nearest entry is kept where its box was met
+            // (an entry there is never NaN, so the vector minimum is `f32::min`).
+            let (mut met, mut nearest) = (0u32, Vec4::INFINITY);
             for i in lanes(entry.rays) {
-                let (near, hits) = slabs[i].test(node, rays[i].tmax);
-                let near = near.to_array();
-                for lane in lanes(hits) {
-                    met[lane] |= 1 << i;
-                    nearest[lane] = nearest[lane].min(near[lane]);
-                }
+                let (near, hit) = slabs[i].test_lanes(node, tmax[i]);
+                nearest = Vec4::select(hit, nearest.min(near), nearest);
+                met |= spread(hit.bitmask()) << i;
             }
+            let met = [0, 1, 2, 3].map(|lane| (met >> (8 * lane)) & 0xff);
+            let nearest = nearest.to_array();
             let met_any = (0..4).fold(0, |m, lane| m | (u32::from(met[lane] != 0) << lane));
             let (order, n) = far_to_near(met_any, &nearest);
             for &lane in &order[..n] {
@@ -369,6 +428,13 @@ impl Slabs {
     /// `tmax` (obvhs' test: exit ≥ entry, exit ≥ 0, entry < tmax).
     #[inline(always)]
     fn test(&self, node: &Node, tmax: f32) -> (Vec4, u32) {
+        let (entry, hit) = self.test_lanes(node, tmax);
+        (entry, hit.bitmask())
+    }
+
+    /// [`test`](Self::test) with the children met as a lane mask.
+    #[inline(always)]
+    fn test_lanes(&self, node: &Node, tmax: f32) -> (Vec4, BVec4A) {
         // Written as a choice between two constants, so that the index needs no bounds check.
         let slab = |a: usize, upper: bool| {
             let bound = if upper {
@@ -382,7 +448,7 @@ impl Slabs {
         let entry = slab(0, x).max(slab(1, y)).max(slab(2, z));
         let exit = slab(0, !x).min(slab(1, !y)).min(slab(2, !z));
         let hit = exit.cmpge(entry) & exit.cmpge(Vec4::ZERO) & entry.cmplt(Vec4::splat(tmax));
-        (entry, hit.bitmask())
+        (entry, hit)
     }
 }
 

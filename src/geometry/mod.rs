@@ -5,9 +5,11 @@ mod bvh;
 mod bvh4;
 mod camera;
 mod emitter;
+pub(crate) mod lanes;
 mod mesh;
 mod normal_map;
 mod primitive;
+mod ray_lanes;
 
 pub use bvh::{PrimitiveHit, SceneGeometry, Seen, ShadowRay, MAX_PROBE_HITS};
 pub use camera::{Camera, MIN_UP_SINE};

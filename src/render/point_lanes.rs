@@ -10,6 +10,7 @@
 //! ~1e-19 of a point or beyond ~1e19), [`crate::light`]'s `length` rescales; such a lane is left
 //! to the scalar code ([`Lanes::regular`]).
 
+use crate::geometry::lanes::{dot, dot_lanes};
 use crate::light::LightKind;
 use crate::material::Frame;
 use glam::{Vec3, Vec4};
@@ -162,18 +163,6 @@ impl Lanes {
         let [x, y, z] = &self.ray_direction;
         Vec3::new(x[lane], y[lane], z[lane])
     }
-}
-
-/// `a · b` for vectors given axis by axis, summed as `Vec3::dot` sums: (x + y) + z.
-#[inline(always)]
-fn dot([ax, ay, az]: [Vec4; 3], b: Vec3) -> Vec4 {
-    ax * b.x + ay * b.y + az * b.z
-}
-
-/// `a · b` for two vectors given axis by axis.
-#[inline(always)]
-fn dot_lanes([ax, ay, az]: [Vec4; 3], [bx, by, bz]: [Vec4; 3]) -> Vec4 {
-    ax * bx + ay * by + az * bz
 }
 
 /// `x.clamp(0, 1)` lane by lane, as f32::clamp clamps (a vector max and min treat NaN
