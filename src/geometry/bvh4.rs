@@ -278,8 +278,10 @@ impl Bvh4 {
             // answers are added at once; a lane's nearest entry is kept where its box was met
             // (an entry there is never NaN, so the vector minimum is `f32::min`).
             let (mut met, mut nearest) = (0u32, Vec4::INFINITY);
+            // The rays share their origin, so the bounds less it too.
+            let offsets = offsets(node, &slabs[0].origin);
             for i in lanes(entry.rays) {
-                let (near, hit) = slabs[i].test_lanes(node, tmax[i]);
+                let (near, hit) = slabs[i].test_offsets(&offsets, tmax[i]);
                 nearest = Vec4::select(hit, nearest.min(near), nearest);
                 met |= spread(hit.bitmask()) << i;
             }
@@ -435,14 +437,17 @@ impl Slabs {
     /// [`test`](Self::test) with the children met as a lane mask.
     #[inline(always)]
     fn test_lanes(&self, node: &Node, tmax: f32) -> (Vec4, BVec4A) {
+        self.test_offsets(&offsets(node, &self.origin), tmax)
+    }
+
+    /// [`test_lanes`](Self::test_lanes) of a node whose bounds less the ray's origin are
+    /// `offsets` (rays from one origin share them).
+    #[inline(always)]
+    fn test_offsets(&self, offsets: &[Vec4; 6], tmax: f32) -> (Vec4, BVec4A) {
         // Written as a choice between two constants, so that the index needs no bounds check.
         let slab = |a: usize, upper: bool| {
-            let bound = if upper {
-                node.bounds[3 + a]
-            } else {
-                node.bounds[a]
-            };
-            (bound - self.origin[a]) * self.inv_direction[a]
+            let offset = if upper { offsets[3 + a] } else { offsets[a] };
+            offset * self.inv_direction[a]
         };
         let [x, y, z] = self.negative;
         let entry = slab(0, x).max(slab(1, y)).max(slab(2, z));
@@ -450,6 +455,13 @@ impl Slabs {
         let hit = exit.cmpge(entry) & exit.cmpge(Vec4::ZERO) & entry.cmplt(Vec4::splat(tmax));
         (entry, hit)
     }
+}
+
+/// A node's bounds less `origin` (in every lane), axis by axis as `Node::bounds`: the first
+/// step of each slab distance `(bound − origin) · inv_direction`.
+#[inline(always)]
+fn offsets(node: &Node, origin: &[Vec4; 3]) -> [Vec4; 6] {
+    std::array::from_fn(|k| node.bounds[k] - origin[k % 3])
 }
 
 /// A traversal's stack: of entries for a closest hit, of node indices for occlusion.
