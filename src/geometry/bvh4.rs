@@ -518,19 +518,10 @@ impl<T: Copy> Stack<T> for ArrayStack<T> {
 mod tests {
     use super::*;
     use crate::geometry::primitive::Primitive;
+    use crate::geometry::test_numbers as random;
     use glam::Vec3;
     use obvhs::{aabb::Aabb, Boundable, BvhBuildParams};
     use std::time::Duration;
-
-    fn random() -> impl FnMut() -> f32 {
-        let mut x = 0x2545_f491_4f6c_dd1du64;
-        move || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 40) as f32 / (1u64 << 24) as f32
-        }
-    }
 
     /// Spheres, triangles and axis-aligned parallelograms (boxes flat on one axis) at random,
     /// in BVH order, and the collapsed tree over them.

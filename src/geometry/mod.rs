@@ -21,6 +21,19 @@ pub use primitive::{Crossing, Primitive};
 use glam::Vec3;
 use std::sync::Arc;
 
+/// Uniform numbers in [0, 1) from a fixed seed (xorshift64), the same on every run: the random
+/// rays, primitives and lights of the lane and traversal tests.
+#[cfg(test)]
+pub(crate) fn test_numbers() -> impl FnMut() -> f32 {
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 40) as f32 / (1u64 << 24) as f32
+    }
+}
+
 /// A shape of the scene with its material (an index into the scene's materials).
 #[derive(Clone, Debug)]
 pub struct Shape {

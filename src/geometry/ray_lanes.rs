@@ -116,15 +116,25 @@ fn unit(x: Vec4) -> glam::BVec4A {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::test_numbers as random;
     use obvhs::ray::Ray;
 
-    fn random() -> impl FnMut() -> f32 {
-        let mut x = 0x2545_f491_4f6c_dd1du64;
-        move || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 40) as f32 / (1u64 << 24) as f32
+    /// Asserts that each lane's crossing of four rays from `origin` is the one-ray test's, bit
+    /// for bit (`crossing` applies (tmin, tmax) after the test; so does the lanes' caller).
+    fn compare_lanes(primitive: &Primitive, origin: Vec3, directions: [Vec3; 4], case: &str) {
+        let (t, [a, b]) = crossings(primitive, &RayLanes::new(origin, directions), 0.0);
+        for (lane, &d) in directions.iter().enumerate() {
+            let alone = primitive.crossing(&Ray::new(origin.into(), d.into(), 0.0, f32::INFINITY));
+            let laned = if t[lane] > 0.0 && t[lane] < f32::INFINITY {
+                (t[lane], [a[lane], b[lane]])
+            } else {
+                (f32::INFINITY, [0.0; 2])
+            };
+            assert_eq!(
+                (laned.0.to_bits(), laned.1.map(f32::to_bits)),
+                (alone.t.to_bits(), alone.coordinates.map(f32::to_bits)),
+                "{case}, lane {lane}, {primitive:?}"
+            );
         }
     }
 
@@ -177,22 +187,7 @@ mod tests {
             // From each start, rays straight down and one in the plane (parallel to it).
             for (k, &start) in starts.iter().enumerate() {
                 let directions = [down, down, Vec3::X, down];
-                let rays = RayLanes::new(start, directions);
-                let (t, [a, b]) = crossings(&primitive, &rays, 0.0);
-                for (lane, &d) in directions.iter().enumerate() {
-                    let ray = Ray::new(start.into(), d.into(), 0.0, f32::INFINITY);
-                    let alone = primitive.crossing(&ray);
-                    let laned = if t[lane] > 0.0 && t[lane] < f32::INFINITY {
-                        (t[lane], [a[lane], b[lane]])
-                    } else {
-                        (f32::INFINITY, [0.0; 2])
-                    };
-                    assert_eq!(
-                        (laned.0.to_bits(), laned.1.map(f32::to_bits)),
-                        (alone.t.to_bits(), alone.coordinates.map(f32::to_bits)),
-                        "{primitive:?}, start {k}, lane {lane}"
-                    );
-                }
+                compare_lanes(&primitive, start, directions, &format!("start {k}"));
             }
             // The first three starts are hits at the bound; the fourth misses.
             let hits: Vec<bool> = starts
@@ -263,22 +258,10 @@ mod tests {
                 }
                 d
             });
-            let rays = RayLanes::new(origin, directions);
-            let (t, [a, b]) = crossings(&primitive, &rays, 0.0);
+            compare_lanes(&primitive, origin, directions, &format!("round {round}"));
             for (lane, &direction) in directions.iter().enumerate() {
                 let ray = Ray::new(origin.into(), direction.into(), 0.0, f32::INFINITY);
                 let alone = primitive.crossing(&ray);
-                // crossing() applies (tmin, tmax) after the test; so does the caller of the lanes.
-                let laned = if t[lane] > 0.0 && t[lane] < f32::INFINITY {
-                    (t[lane], [a[lane], b[lane]])
-                } else {
-                    (f32::INFINITY, [0.0; 2])
-                };
-                assert_eq!(
-                    (laned.0.to_bits(), laned.1.map(f32::to_bits)),
-                    (alone.t.to_bits(), alone.coordinates.map(f32::to_bits)),
-                    "round {round}, lane {lane}, {primitive:?}"
-                );
                 if alone.t.is_finite() {
                     hits[kind] += 1;
                     edges += alone.coordinates.iter().any(|&c| c == 0.0 || c == 1.0) as u32;

@@ -247,18 +247,8 @@ impl PointGroup {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::test_numbers as random;
     use crate::light::{length, Cone};
-
-    /// Uniform numbers in [0, 1) from a fixed seed (xorshift).
-    fn random() -> impl FnMut() -> f32 {
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 40) as f32 / (1u64 << 24) as f32
-        }
-    }
 
     /// Every lane gives what the scalar code gives its light, bit for bit: direction, falloff,
     /// cosines, frame, the facing tests and the shadow ray; and the lanes it calls regular are
