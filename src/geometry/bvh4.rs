@@ -222,8 +222,10 @@ impl Bvh4 {
     }
 
     /// [`closest`](Self::closest) for each of up to 8 rays whose bit is set in `active`
-    /// (`None` for the others), walking the tree once for all:
-    /// a node is visited for the rays that met its box, and its children are tested for each
+    /// (`None` for the others), walking the tree once for all. The rays must share their
+    /// origin and `tmin` (a pixel's camera rays): a node's bounds less the origin are formed
+    /// once, and a leaf tests its primitives against four rays at a time ([`crossings`]).
+    /// A node is visited for the rays that met its box, and its children are tested for each
     /// of them, in the order of the nearest entry among them. The same ray parameters bit for
     /// bit; of hits at exactly the same distance, the first one this walk finds (which may be
     /// another than `closest` finds).
