@@ -22,6 +22,9 @@ impl Brdf for Lambert {
         }
         self.albedo * FRAC_1_PI
     }
+    fn constant(&self) -> Option<Vec3> {
+        Some(self.albedo * FRAC_1_PI)
+    }
     fn ambient_albedo(&self) -> Vec3 {
         self.albedo
     }

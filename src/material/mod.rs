@@ -67,6 +67,12 @@ pub trait Brdf {
     fn lobe_width(&self) -> LobeWidth {
         LobeWidth::Diffuse
     }
+    /// The value `eval` takes for every pair of directions above the surface, if it is one
+    /// constant (Lambert's `albedo/π`): shading may then skip the incident direction's local
+    /// coordinates. `None` for every model whose value depends on the directions.
+    fn constant(&self) -> Option<Vec3> {
+        None
+    }
     /// Whether an unoccluded surface's SH transfer has the closed form `albedo/π · A_l · Y_lm(n)`
     /// (Ramamoorthi–Hanrahan), which holds for a Lambertian BRDF only.
     fn closed_form_sh_transfer(&self) -> bool {
@@ -218,6 +224,10 @@ impl Brdf for Material {
     }
     fn lobe_width(&self) -> LobeWidth {
         each_model!(self, m => m.lobe_width())
+    }
+    #[inline]
+    fn constant(&self) -> Option<Vec3> {
+        each_model!(self, m => m.constant())
     }
     fn closed_form_sh_transfer(&self) -> bool {
         each_model!(self, m => m.closed_form_sh_transfer())

@@ -128,7 +128,7 @@ fn lane_share(
         return Unshadowed::Dark;
     }
     let at = (lanes.cos_theta[lane], lanes.irradiance[lane]);
-    let Some(value) = lit_value(material, point, lanes.wi_local(lane), at) else {
+    let Some(value) = lit_value(material, point, || lanes.wi_local(lane), at) else {
         return Unshadowed::Dark;
     };
     let ray = ShadowRay {
@@ -138,17 +138,26 @@ fn lane_share(
     Unshadowed::Shadowed { value, origin, ray }
 }
 
-/// `f(wo, wi) · cosθi · E` at `point` for light arriving along `wi_local` (in the point's
-/// frame) at `(cos_theta, irradiance)`, or `None` where the BRDF gives nothing: the step
-/// [`ShadeContext::unshadowed`] and [`lane_share`] share.
+/// `f(wo, wi) · cosθi · E` at `point` for light arriving along `wi_local()` (in the point's
+/// frame) at `(cos_theta, irradiance)`, `cos_theta` not ≤ 0, or `None` where the BRDF gives
+/// nothing: the step [`ShadeContext::unshadowed`] and [`lane_share`] share.
+///
+/// A BRDF that is one constant above the surface ([`Brdf::constant`]) needs no incident
+/// direction: its value is that constant where `wo` lies above (`wo.z ≤ 0` gives 0, as `eval`
+/// tests it) and `wi` does, which the caller's `cos_theta` says (it is `wi_local.z`, the same
+/// dot product with the same normal).
 #[inline(always)]
 fn lit_value(
     material: &Material,
     point: &ShadingPoint,
-    wi_local: Vec3,
+    wi_local: impl FnOnce() -> Vec3,
     (cos_theta, irradiance): (f32, f32),
 ) -> Option<Vec3> {
-    let f = material.eval(point.wo_local, wi_local);
+    let f = match material.constant() {
+        Some(_) if point.wo_local.z <= 0.0 => Vec3::ZERO,
+        Some(f) => f,
+        None => material.eval(point.wo_local, wi_local()),
+    };
     if f == Vec3::ZERO {
         return None;
     }
@@ -716,7 +725,7 @@ impl ShadeContext<'_> {
         if cos_theta <= 0.0 {
             return Unshadowed::Dark;
         }
-        let wi_local = point.frame.local_from_world(incident.wi);
+        let wi_local = || point.frame.local_from_world(incident.wi);
         let at = (cos_theta, incident.irradiance);
         let Some(value) = lit_value(material, point, wi_local, at) else {
             return Unshadowed::Dark;
@@ -867,5 +876,89 @@ pub(super) fn fluorescent_map(
             m.crossing(1) * shift_channels(white, 1),
             m.crossing(2) * shift_channels(white, 2),
         ],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::test_numbers;
+    use crate::material::Phong;
+
+    /// `lit_value` of a constant BRDF (Lambert) is what evaluating it gives, bit for bit, for
+    /// viewers above, in and below the surface (`wo.z` of 0 and −0 exactly) and for light at
+    /// every cosine the callers pass (above 0), and it never asks for the incident direction;
+    /// a model that is not constant (Phong) is evaluated.
+    #[test]
+    fn a_constant_brdf_is_lit_as_its_evaluation_is() {
+        let mut next = test_numbers();
+        let lambert = Material::Lambert(Lambert {
+            albedo: Vec3::new(0.8, 0.3, 0.05),
+        });
+        let phong = Material::Phong(Phong {
+            diffuse: Vec3::splat(0.3),
+            specular: Vec3::splat(0.6),
+            exponent: 12.0,
+        });
+        assert!(lambert.constant().is_some() && phong.constant().is_none());
+        let (mut lit, mut dark) = (0, 0);
+        for round in 0..4000 {
+            let mut vector = || Vec3::new(next() - 0.5, next() - 0.5, next() - 0.5).normalize();
+            let normal = vector();
+            let (mut wo, wi) = (vector(), vector());
+            match round % 5 {
+                0 => wo = (wo - normal * wo.dot(normal)).normalize() + Vec3::ZERO,
+                1 => wo = -normal,
+                _ => {}
+            }
+            let point =
+                ShadingPoint::new((Vec3::ZERO, Vec3::ZERO, false), (normal, normal), wo, 1.0);
+            if round % 5 == 0 {
+                // Exactly in the plane, of either sign.
+                let sign = if round % 2 == 0 { 1.0 } else { -1.0 };
+                let mut p =
+                    ShadingPoint::new((Vec3::ZERO, Vec3::ZERO, false), (normal, normal), wo, 1.0);
+                p.wo_local.z = 0.0 * sign;
+                check(&lambert, &phong, &p, wi, (&mut lit, &mut dark));
+            }
+            check(&lambert, &phong, &point, wi, (&mut lit, &mut dark));
+        }
+        assert!(lit > 500 && dark > 500, "{lit} lit, {dark} dark");
+
+        fn check(
+            lambert: &Material,
+            phong: &Material,
+            point: &ShadingPoint,
+            wi: Vec3,
+            (lit, dark): (&mut u32, &mut u32),
+        ) {
+            let wi_local = point.frame.local_from_world(wi);
+            let cos_theta = wi.dot(point.shading_normal);
+            if cos_theta <= 0.0 {
+                return;
+            }
+            let at = (cos_theta, 0.7);
+            let evaluated = |m: &Material| {
+                let f = m.eval(point.wo_local, wi_local);
+                (f != Vec3::ZERO).then(|| f * (cos_theta * 0.7))
+            };
+            let bits = |v: Option<Vec3>| v.map(|v| v.to_array().map(f32::to_bits));
+            let constant = lit_value(lambert, point, || panic!("asked for wi"), at);
+            assert_eq!(
+                bits(constant),
+                bits(evaluated(lambert)),
+                "wo {} wi {wi}",
+                point.wo_local
+            );
+            let other = lit_value(phong, point, || wi_local, at);
+            assert_eq!(
+                bits(other),
+                bits(evaluated(phong)),
+                "wo {} wi {wi}",
+                point.wo_local
+            );
+            *lit += constant.is_some() as u32;
+            *dark += constant.is_none() as u32;
+        }
     }
 }

@@ -136,6 +136,12 @@ impl Visit for Pointwise {
     fn visit<M: Brdf>(&mut self, name: &str, m: &M, _bound: f64) {
         for (wo, wi) in direction_pairs(4096) {
             let (f, g) = (m.eval(wo, wi), m.eval(wi, wo));
+            // A model that says it is one constant above the surface is that constant, bit for
+            // bit (shading skips its `eval`).
+            if let Some(c) = m.constant() {
+                let bits = |v: Vec3| v.to_array().map(f32::to_bits);
+                assert_eq!(bits(f), bits(c), "{name}: constant {c} against {f}");
+            }
             assert!(
                 f.is_finite() && f.min_element() >= 0.0,
                 "{name}: f = {f} at wo={wo} wi={wi}"
