@@ -14,16 +14,25 @@ pub struct Lambert {
     pub albedo: Vec3,
 }
 
+impl Lambert {
+    /// `f` wherever both directions lie above the surface.
+    #[inline]
+    fn value(&self) -> Vec3 {
+        self.albedo * FRAC_1_PI
+    }
+}
+
 impl Brdf for Lambert {
     #[inline]
     fn eval(&self, wo: Vec3, wi: Vec3) -> Vec3 {
         if wo.z <= 0.0 || wi.z <= 0.0 {
             return Vec3::ZERO;
         }
-        self.albedo * FRAC_1_PI
+        self.value()
     }
+    #[inline]
     fn constant(&self) -> Option<Vec3> {
-        Some(self.albedo * FRAC_1_PI)
+        Some(self.value())
     }
     fn ambient_albedo(&self) -> Vec3 {
         self.albedo
