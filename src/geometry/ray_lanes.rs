@@ -9,7 +9,7 @@
 //! Where the scalar test returns early (a ray parallel to a plane, a degenerate determinant,
 //! a point outside), the lane is computed all the same and its result replaced by a miss.
 
-use super::lanes::{along, cross, cross_from, dot, Vec3x4};
+use super::lanes::{along, cross, cross_from, dot, dot_lanes, Vec3x4};
 use super::primitive::Primitive;
 use glam::{Vec3, Vec4};
 
@@ -50,7 +50,7 @@ pub(super) fn crossings(primitive: &Primitive, rays: &RayLanes, tmin: f32) -> (V
             let b = dot(d, oc);
             let [dx, dy, dz] = d;
             let w = [oc.x - dx * b, oc.y - dy * b, oc.z - dz * b];
-            let h = radius * radius - (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+            let h = radius * radius - dot_lanes(w, w);
             let root = h.sqrt();
             let near = -b - root;
             let t = Vec4::select(near.cmpgt(Vec4::splat(tmin)), near, -b + root);
@@ -86,8 +86,7 @@ pub(super) fn crossings(primitive: &Primitive, rays: &RayLanes, tmin: f32) -> (V
                 wy - across * normal.y,
                 wz - across * normal.z,
             ];
-            let [px, py, pz] = in_plane;
-            let within = (px * px + py * py + pz * pz).cmple(Vec4::splat(radius * radius));
+            let within = dot_lanes(in_plane, in_plane).cmple(Vec4::splat(radius * radius));
             miss(denominator.cmpne(Vec4::ZERO) & within, t, [Vec4::ZERO; 2])
         }
         Primitive::Triangle { v0, e1, e2, .. } => {
