@@ -6,7 +6,7 @@
 //! checks that the wrapper handles those rays.
 
 use super::bvh4::Bvh4;
-use super::primitive::{Crossing, LocalHit, Placed, Primitive};
+use super::primitive::{Crossing, LocalHit, Placed, Primitive, PrimitiveHit};
 use super::{Emitter, EmitterHit, GouraudTriangle, GouraudVertices, Shading, Shape, ShapeGeometry};
 use super::{SurfaceHit, TriangleMesh};
 use glam::{Vec3, Vec3A};
@@ -21,14 +21,6 @@ pub const MAX_PROBE_HITS: usize = 8;
 pub struct ShadowRay {
     pub direction: Vec3,
     pub distance: f32,
-}
-
-/// A ray's first hit as a primitive and where on it
-/// ([`SceneGeometry::first_primitives`]).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PrimitiveHit {
-    id: u32,
-    crossing: Crossing,
 }
 
 /// What [`SceneGeometry::closest_seen`] finds.
@@ -190,7 +182,6 @@ impl SceneGeometry {
         let rays = directions.map(|d| make_ray(origin, d, f32::INFINITY));
         let active = (1u32 << count.min(N)) - 1;
         bvh.closest_packet(&self.primitives, rays, active)
-            .map(|found| found.map(|(id, crossing)| PrimitiveHit { id, crossing }))
     }
 
     /// The hit record of a ray's first primitive hit `found` (from
@@ -263,7 +254,7 @@ impl SceneGeometry {
     /// The primitive a ray meets first, and where.
     fn closest_primitive(&self, origin: Vec3, direction: Vec3) -> Option<(&Placed, Crossing)> {
         let ray = make_ray(origin, direction, f32::INFINITY);
-        let (id, crossing) = self.bvh.as_ref()?.closest(&self.primitives, ray)?;
+        let PrimitiveHit { id, crossing } = self.bvh.as_ref()?.closest(&self.primitives, ray)?;
         Some((&self.primitives[id as usize], crossing))
     }
 
@@ -288,7 +279,7 @@ impl SceneGeometry {
         // Other surfaces on the way are stepped over too, within a bound on the work.
         for _ in 0..MAX_PROBE_HITS * 4 {
             let ray = make_ray(origin, direction, left);
-            let Some((id, crossing)) = bvh.closest(&self.primitives, ray) else {
+            let Some(PrimitiveHit { id, crossing }) = bvh.closest(&self.primitives, ray) else {
                 return;
             };
             let placed = &self.primitives[id as usize];

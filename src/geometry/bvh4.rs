@@ -14,7 +14,7 @@
 //! (rounding is monotonic), so the value is the one `min` would pick. An empty slot has the box
 //! lo = +∞, hi = −∞, which no ray meets.
 
-use super::primitive::{Crossing, Placed};
+use super::primitive::{Crossing, Placed, PrimitiveHit};
 use super::ray_lanes::{crossings, RayLanes};
 use glam::{BVec4A, Vec3, Vec3A, Vec4};
 use obvhs::bvh2::Bvh2;
@@ -55,12 +55,12 @@ fn closest_in_leaf(
     primitives: &[Placed],
     (first, count): (u32, u32),
     ray: &mut Ray,
-    best: &mut Option<(u32, Crossing)>,
+    best: &mut Option<PrimitiveHit>,
 ) {
     for id in first..first + count {
         let crossing = primitives[id as usize].primitive.crossing(ray);
         if crossing.t < ray.tmax {
-            (*best, ray.tmax) = (Some((id, crossing)), crossing.t);
+            (*best, ray.tmax) = (Some(PrimitiveHit { id, crossing }), crossing.t);
         }
     }
 }
@@ -75,7 +75,7 @@ fn closest_in_leaf_packet<const N: usize>(
     (first, count): (u32, u32),
     (quads, tmin, active): (&[RayLanes; 2], f32, u32),
     tmax: &mut [f32; 8],
-    best: &mut [Option<(u32, Crossing)>; N],
+    best: &mut [Option<PrimitiveHit>; N],
 ) {
     for id in first..first + count {
         let primitive = &primitives[id as usize].primitive;
@@ -93,7 +93,7 @@ fn closest_in_leaf_packet<const N: usize>(
                     t: t[lane],
                     coordinates: [a[lane], b[lane]],
                 };
-                (best[i], tmax[i]) = (Some((id, crossing)), t[lane]);
+                (best[i], tmax[i]) = (Some(PrimitiveHit { id, crossing }), t[lane]);
             }
         }
     }
@@ -203,7 +203,7 @@ impl Bvh4 {
     /// The primitive a ray meets first before `ray.tmax`, and the ray parameter there; of
     /// hits at exactly the same distance, the first one found.
     #[inline]
-    pub fn closest(&self, primitives: &[Placed], ray: Ray) -> Option<(u32, Crossing)> {
+    pub fn closest(&self, primitives: &[Placed], ray: Ray) -> Option<PrimitiveHit> {
         if self.shallow {
             self.closest_with(primitives, ray, &mut ArrayStack::new())
         } else {
@@ -234,7 +234,7 @@ impl Bvh4 {
         primitives: &[Placed],
         rays: [Ray; N],
         active: u32,
-    ) -> [Option<(u32, Crossing)>; N] {
+    ) -> [Option<PrimitiveHit>; N] {
         const { assert!(N <= 8, "at most 8 rays in a packet") };
         let active = active & ((1 << N) - 1);
         if !self.shallow {
@@ -308,7 +308,7 @@ impl Bvh4 {
         primitives: &[Placed],
         mut ray: Ray,
         stack: &mut impl Stack<Entry>,
-    ) -> Option<(u32, Crossing)> {
+    ) -> Option<PrimitiveHit> {
         let slabs = Slabs::new(&ray);
         let mut best = None;
         stack.push(root());
@@ -627,11 +627,11 @@ mod tests {
                 bvh.shallow = shallow;
                 let found = bvh.closest(&primitives, ray);
                 assert_eq!(
-                    found.map(|h| h.1.t.to_bits()),
+                    found.map(|h| h.crossing.t.to_bits()),
                     first.map(|h| h.1.to_bits()),
                     "ray {i}"
                 );
-                if let (Some((a, crossing)), Some((b, _))) = (found, first) {
+                if let (Some(PrimitiveHit { id: a, crossing }), Some((b, _))) = (found, first) {
                     let ties = all.iter().filter(|u| u.t == crossing.t).count();
                     assert!(a == b || ties > 1, "ray {i}: primitive {a} against {b}");
                     // Where on the primitive, as its own test gives it.
@@ -684,11 +684,13 @@ mod tests {
                 }
                 let alone = bvh.closest(&primitives, ray);
                 assert_eq!(
-                    found.map(|h| h.1.t.to_bits()),
-                    alone.map(|h| h.1.t.to_bits()),
+                    found.map(|h| h.crossing.t.to_bits()),
+                    alone.map(|h| h.crossing.t.to_bits()),
                     "round {round}, ray {i}"
                 );
-                if let (Some((a, crossing)), Some((b, _))) = (found, alone) {
+                if let (Some(PrimitiveHit { id: a, crossing }), Some(PrimitiveHit { id: b, .. })) =
+                    (found, alone)
+                {
                     let tie = primitives
                         .iter()
                         .filter(|p| p.primitive.intersect(&ray) == crossing.t)
@@ -782,7 +784,7 @@ mod tests {
                 let all = primitives.iter().map(|p| p.primitive.intersect(&ray));
                 let t = all.fold(f32::INFINITY, f32::min);
                 assert_eq!(
-                    bvh.closest(&primitives, ray).map(|h| h.1.t),
+                    bvh.closest(&primitives, ray).map(|h| h.crossing.t),
                     (t < ray.tmax).then_some(t)
                 );
                 assert_eq!(bvh.unoccluded(&primitives, ray), t >= ray.tmax);

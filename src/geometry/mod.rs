@@ -11,12 +11,12 @@ mod normal_map;
 mod primitive;
 mod ray_lanes;
 
-pub use bvh::{PrimitiveHit, SceneGeometry, Seen, ShadowRay, MAX_PROBE_HITS};
+pub use bvh::{SceneGeometry, Seen, ShadowRay, MAX_PROBE_HITS};
 pub use camera::{Camera, MIN_UP_SINE};
 pub use emitter::{EmissiveMesh, Emitter};
 pub use mesh::{load_obj, Shading, TriangleMesh};
 pub use normal_map::{mikktspace_tangents, NormalMap, MIN_COSINE_TO_SURFACE};
-pub use primitive::{Crossing, Primitive};
+pub use primitive::{Crossing, Primitive, PrimitiveHit};
 
 use glam::Vec3;
 use std::sync::Arc;

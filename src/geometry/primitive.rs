@@ -45,6 +45,15 @@ pub struct Crossing {
     pub coordinates: [f32; 2],
 }
 
+/// A ray's first hit as a primitive (its index among the scene's) and where on it: what a
+/// walk of the tree finds, handed back to [`SceneGeometry::hit_at`](super::SceneGeometry::hit_at)
+/// for its record ([`SceneGeometry::first_primitives`](super::SceneGeometry::first_primitives)).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PrimitiveHit {
+    pub(super) id: u32,
+    pub(super) crossing: Crossing,
+}
+
 impl Crossing {
     pub const MISS: Crossing = Crossing {
         t: f32::INFINITY,

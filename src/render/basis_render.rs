@@ -225,6 +225,16 @@ struct TermRenderer<'a> {
     point_lights: PointLights,
 }
 
+/// A shaded vertex as a term's estimate takes it: the sample, the vertex's shading points and
+/// material, the path's throughput to it and its depth.
+type Vertex<'v> = (
+    SampleId,
+    &'v ShadingPoints,
+    &'v Material,
+    &'v ChannelMap,
+    u32,
+);
+
 /// One pixel's running sums (f64, per term) and the scratch the SH estimators write into:
 /// allocated once per pixel, so that the per-sample work allocates nothing.
 struct PixelSums {
@@ -372,22 +382,14 @@ impl<'a> TermRenderer<'a> {
                         &mut pixel.lights,
                     );
                 }
+                let vertex = (id, &points, material, &throughput, depth);
                 for (t, &estimator) in self.simple.iter().enumerate() {
-                    if self.light_batch && self.context.in_batch(estimator, material) {
+                    if !self.light_batch {
+                        self.add_term(&mut pixel.sums, (t, estimator), vertex);
+                    } else if self.context.in_batch(estimator, material) {
                         add(&mut pixel.sums[t], throughput.shifts[0] * pixel.lights[t]);
-                        continue;
-                    }
-                    let u = self
-                        .context
-                        .estimator_sample(estimator, material, id.pixel, id.index, depth);
-                    if self.shifts == 1 {
-                        let v = self.context.estimate_at(estimator, &points, material, u);
-                        add(&mut pixel.sums[t], throughput.shifts[0] * v);
                     } else {
-                        let v = self
-                            .context
-                            .estimate_map_at(estimator, &points, material, u);
-                        self.add_shifts(&mut pixel.sums, t, &throughput, &v);
+                        self.add_term_apart(&mut pixel.sums, (t, estimator), vertex);
                     }
                 }
                 self.sh_vertex(pixel, id, (hit, &points, material), throughput, depth);
@@ -403,6 +405,35 @@ impl<'a> TermRenderer<'a> {
                 }
             }
         }
+    }
+
+    /// Adds term `t`'s estimate at a vertex (`estimator` at `points` on `material`, times
+    /// `throughput`) to its sums, and with fluorescence to its cross terms' sums.
+    #[inline(always)]
+    fn add_term(
+        &self,
+        sums: &mut [[f64; 3]],
+        (t, estimator): (usize, Estimator),
+        (id, points, material, throughput, depth): Vertex,
+    ) {
+        let u = self
+            .context
+            .estimator_sample(estimator, material, id.pixel, id.index, depth);
+        if self.shifts == 1 {
+            let v = self.context.estimate_at(estimator, points, material, u);
+            add(&mut sums[t], throughput.shifts[0] * v);
+        } else {
+            let v = self.context.estimate_map_at(estimator, points, material, u);
+            self.add_shifts(sums, t, throughput, &v);
+        }
+    }
+
+    /// [`add_term`](Self::add_term) out of line, for a term a light batch leaves out (an area
+    /// light at a glossy surface): inlined there too, it made the batch's own loop slower
+    /// (16 lights: 57 instructions per sample more, measured).
+    #[inline(never)]
+    fn add_term_apart(&self, sums: &mut [[f64; 3]], term: (usize, Estimator), vertex: Vertex) {
+        self.add_term(sums, term, vertex);
     }
 
     /// Adds the shifts of `throughput · v` to source term `t` and its cross terms.

@@ -351,7 +351,7 @@ impl ShadeContext<'_> {
     /// The radiance of one light or ambient term at a hit shaded as `material`, at the hit's
     /// [`shading_points`](Self::shading_points) (which carry the direction `wo` towards the
     /// camera); `u` are the term's sample pairs ([`estimator_sample`](Self::estimator_sample)).
-    #[inline]
+    #[inline(always)]
     pub(super) fn estimate_at(
         &self,
         estimator: Estimator,
