@@ -416,14 +416,16 @@ impl<'a> TermRenderer<'a> {
         (t, estimator): (usize, Estimator),
         (id, points, material, throughput, depth): Vertex,
     ) {
-        let u = self
-            .context
-            .estimator_sample(estimator, material, id.pixel, id.index, depth);
+        let sample = (id.pixel, id.index, depth);
         if self.shifts == 1 {
-            let v = self.context.estimate_at(estimator, points, material, u);
+            let v = self
+                .context
+                .estimate_at(estimator, points, material, sample);
             add(&mut sums[t], throughput.shifts[0] * v);
         } else {
-            let v = self.context.estimate_map_at(estimator, points, material, u);
+            let v = self
+                .context
+                .estimate_map_at(estimator, points, material, sample);
             self.add_shifts(sums, t, throughput, &v);
         }
     }

@@ -177,16 +177,17 @@ impl DirectRenderer<'_> {
                 add_weighted(sum, &throughput.scaled(lights[t]), weight, self.fluorescent);
                 continue;
             }
-            let u = self
-                .context
-                .estimator_sample(*estimator, material, id.pixel, id.index, depth);
+            let sample = (id.pixel, id.index, depth);
             let v = if self.fluorescent {
                 throughput
                     * self
                         .context
-                        .estimate_map_at(*estimator, &points, material, u)
+                        .estimate_map_at(*estimator, &points, material, sample)
             } else {
-                throughput.scaled(self.context.estimate_at(*estimator, &points, material, u))
+                throughput.scaled(
+                    self.context
+                        .estimate_at(*estimator, &points, material, sample),
+                )
             };
             add_weighted(sum, &v, weight, self.fluorescent);
         }

@@ -198,6 +198,24 @@ impl ShadowBatch {
 }
 
 impl ShadingPoints {
+    /// `value` at the one point, or its sum over the vertices times their weights (in vertex
+    /// order, from 0): what [`for_each`](Self::for_each) adding `value · weight` gives, but
+    /// for the sign of a zero (−0 at the one point, where the sum from 0 gives +0), which no
+    /// sum it is added to can tell.
+    #[inline(always)]
+    pub(super) fn sum(&self, mut value: impl FnMut(&ShadingPoint) -> Vec3) -> Vec3 {
+        match self {
+            ShadingPoints::One(point) => value(point),
+            ShadingPoints::Vertices(points, weights) => {
+                let mut sum = Vec3::ZERO;
+                for (point, &weight) in points.iter().zip(weights) {
+                    sum += value(point) * weight;
+                }
+                sum
+            }
+        }
+    }
+
     /// Calls `shade` with each point and its weight, in vertex order.
     #[inline]
     pub(super) fn for_each(&self, mut shade: impl FnMut(&ShadingPoint, f32)) {
@@ -350,40 +368,47 @@ impl ShadeContext<'_> {
 
     /// The radiance of one light or ambient term at a hit shaded as `material`, at the hit's
     /// [`shading_points`](Self::shading_points) (which carry the direction `wo` towards the
-    /// camera); `u` are the term's sample pairs ([`estimator_sample`](Self::estimator_sample)).
+    /// camera), for sample `index` of pixel `pixel` at path vertex `depth`: the term's sample
+    /// pairs ([`estimator_sample`](Self::estimator_sample)) are drawn only where it uses them.
     #[inline(always)]
     pub(super) fn estimate_at(
         &self,
         estimator: Estimator,
         points: &ShadingPoints,
         material: &Material,
-        u: [(f32, f32); 2],
+        (pixel, index, depth): (u32, u32, u32),
     ) -> Vec3 {
+        let u = || self.estimator_sample(estimator, material, pixel, index, depth);
         match estimator {
             Estimator::Ambient => match self.scene.ambient.and_then(|a| a.occlusion) {
                 None => material.ambient_albedo(),
                 Some(occlusion) => {
+                    let [u, _] = u();
                     let mut sum = 0.0;
                     points.for_each(|point, weight| {
-                        sum += self.unoccluded_share(point, occlusion, u[0]) * weight
+                        sum += self.unoccluded_share(point, occlusion, u) * weight
                     });
                     material.ambient_albedo() * sum
                 }
             },
             Estimator::DirectLight { light } => {
                 let kind = &self.scene.lights[light].kind;
-                let mut sum = Vec3::ZERO;
-                points.for_each(|point, weight| {
-                    sum += match kind {
-                        // A glossy lobe sees a small emitter badly through points on it alone:
-                        // its own direction too, combined by MIS.
-                        LightKind::Area(emitter) if material.has_specular() => {
+                match kind {
+                    // A glossy lobe sees a small emitter badly through points on it alone:
+                    // its own direction too, combined by MIS.
+                    LightKind::Area(emitter) if material.has_specular() => {
+                        let u = u();
+                        points.sum(|point| {
                             self.area_light_mis(light, kind, emitter, material, point, u)
-                        }
-                        _ => self.direct_light(kind, material, point, u[0]),
-                    } * weight
-                });
-                sum
+                        })
+                    }
+                    LightKind::Area(_) => {
+                        let [u, _] = u();
+                        points.sum(|point| self.direct_light(kind, material, point, u))
+                    }
+                    // Point, spot and directional lights take no sample.
+                    _ => points.sum(|point| self.direct_light(kind, material, point, (0.5, 0.5))),
+                }
             }
             Estimator::Sh { .. } => unreachable!("SH terms are estimated together by estimate_sh"),
         }
@@ -557,19 +582,20 @@ impl ShadeContext<'_> {
 
     /// [`estimate_at`](Self::estimate_at) as a channel map: diagonal, except on a fluorescent
     /// surface, whose re-emission in other channels is the white Lambertian surface's estimate
-    /// times the crossing albedos (the same samples `u`).
+    /// times the crossing albedos (from the same light sample: which one a term draws does not
+    /// depend on the material).
     #[inline]
     pub(super) fn estimate_map_at(
         &self,
         estimator: Estimator,
         points: &ShadingPoints,
         material: &Material,
-        u: [(f32, f32); 2],
+        sample: (u32, u32, u32),
     ) -> ChannelMap {
-        let own = self.estimate_at(estimator, points, material, u);
+        let own = self.estimate_at(estimator, points, material, sample);
         match material {
             Material::Fluorescent(m) if m.crosses() => {
-                let white = self.estimate_at(estimator, points, &WHITE, u);
+                let white = self.estimate_at(estimator, points, &WHITE, sample);
                 fluorescent_map(own, white, m)
             }
             _ => ChannelMap::diagonal(own),
