@@ -354,7 +354,7 @@ impl Bvh4 {
                 let (child, count) = (node_ref.child[lane], node_ref.count[lane]);
                 if count > 0 {
                     let mut ids = child..child + count;
-                    if ids.any(|id| primitives[id as usize].primitive.intersect(&ray) < ray.tmax) {
+                    if ids.any(|id| primitives[id as usize].primitive.blocks(&ray)) {
                         return false;
                     }
                 } else if next.is_none() {

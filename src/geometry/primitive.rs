@@ -96,6 +96,33 @@ impl Primitive {
         self.crossing(ray).t
     }
 
+    /// Whether `ray` meets the primitive in (`ray.tmin`, `ray.tmax`): `intersect(ray) <
+    /// ray.tmax`, with the same ray parameter, but no coordinates kept and always inlined (a
+    /// shadow ray's leaf test: one call per primitive was a tenth of a mesh render's
+    /// instructions).
+    #[inline(always)]
+    pub fn blocks(&self, ray: &Ray) -> bool {
+        let (o, d) = (Vec3::from(ray.origin), Vec3::from(ray.direction));
+        let t = match *self {
+            Primitive::Sphere { center, radius } => {
+                intersect_sphere(o, d, center, radius, ray.tmin)
+            }
+            Primitive::Parallelogram {
+                corner,
+                u,
+                v,
+                inv_norm2,
+            } => intersect_parallelogram(o, d, (corner, u, v), inv_norm2).0,
+            Primitive::Disk {
+                center,
+                normal,
+                radius,
+            } => intersect_disk(o, d, center, normal, radius),
+            Primitive::Triangle { v0, e1, e2, .. } => intersect_triangle(o, d, v0, e1, e2).0,
+        };
+        t > ray.tmin && t < ray.tmax
+    }
+
     /// Where `ray` meets the primitive first in (`ray.tmin`, `ray.tmax`): its
     /// [`Crossing`], with t = +∞ on a miss.
     #[inline]

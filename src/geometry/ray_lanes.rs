@@ -200,7 +200,9 @@ mod tests {
     /// Every lane's crossing is the one-ray test's bit for bit (ray parameter and
     /// coordinates, hits and misses) for spheres, parallelograms, disks and triangles: rays
     /// aimed at and around each (edges and corners within rounding), some parallel to its
-    /// plane, from inside a sphere, and triangles that are degenerate.
+    /// plane, from inside a sphere, and triangles that are degenerate; and a shadow ray's
+    /// test (`Primitive::blocks`) says what the crossing says, with the span ending before,
+    /// at and after the hit.
     #[test]
     fn each_lane_is_the_one_ray_test_bit_for_bit() {
         let mut next = random();
@@ -268,6 +270,24 @@ mod tests {
                     misses[kind] += 1;
                 }
                 parallel += ((round + lane) % 23 == 0) as u32;
+                // A shadow ray's test agrees with the crossing, at and around its ray
+                // parameter: short of it, exactly at it (not before tmax), just past it.
+                let t = alone.t;
+                let past = if t.is_finite() {
+                    f32::from_bits(t.to_bits() + 1)
+                } else {
+                    t
+                };
+                let spans = [(0.0, f32::INFINITY), (0.0, t), (0.0, past), (t * 0.5, 2.0)];
+                for (tmin, tmax) in spans {
+                    let ray = Ray::new(origin.into(), direction.into(), tmin, tmax);
+                    let expected = primitive.intersect(&ray) < tmax;
+                    assert_eq!(
+                        primitive.blocks(&ray),
+                        expected,
+                        "round {round}, lane {lane}"
+                    );
+                }
             }
         }
         // Each kind both hit and missed often; edges and parallel rays among them.
