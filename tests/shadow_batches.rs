@@ -86,6 +86,24 @@ fn each_light_of_a_batched_render_is_its_render_unbatched() {
     }
 }
 
+/// Without the area light every term is one that every batch takes, and the vertex's terms
+/// are the batch's values as they come (`whole_batch` in `render/basis_render.rs`): each is
+/// still the light's render alone, bit for bit.
+#[test]
+fn a_batch_of_lights_alone_is_each_light_unbatched() {
+    let lights = &lights()[1..];
+    let all = basis(&scene_with(lights));
+    assert_eq!(all.layer_names().len(), lights.len());
+    for (k, light) in lights.iter().enumerate() {
+        let alone = basis(&scene_with(std::slice::from_ref(light)));
+        let (batched, single) = (term_bits(&all, k), term_bits(&alone, 0));
+        let lit = single.iter().filter(|&&b| f32::from_bits(b) > 0.0).count();
+        assert!(lit > single.len() / 10, "light {k}: {lit} lit values");
+        let differ = batched.iter().zip(&single).filter(|(a, b)| a != b).count();
+        assert_eq!(differ, 0, "light {k}: {differ} values differ unbatched");
+    }
+}
+
 #[test]
 fn direct_with_batches_matches_the_relit_basis() {
     // `direct` batches the lit terms too; it must still agree with the relit basis within the

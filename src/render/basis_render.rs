@@ -222,6 +222,9 @@ struct TermRenderer<'a> {
     /// Whether a vertex's light terms are estimated together, their shadow rays traced
     /// after them ([`ShadeContext::batches_lights`]), and its point and spot lights grouped.
     light_batch: bool,
+    /// Whether every term is a light that every batch takes ([`ShadeContext::all_in_batch`]):
+    /// then a vertex's terms are the batch's values, with no term to ask about.
+    whole_batch: bool,
     point_lights: PointLights,
 }
 
@@ -272,6 +275,7 @@ impl<'a> TermRenderer<'a> {
         let context = ShadeContext::new(scene, geometry);
         let light_batch = context.batches_lights(&simple, plan.shifts > 1);
         let point_lights = context.point_lights(&simple);
+        let whole_batch = light_batch && context.all_in_batch(&simple);
         TermRenderer {
             context,
             layout,
@@ -289,6 +293,7 @@ impl<'a> TermRenderer<'a> {
             shifts: plan.shifts,
             sources: plan.source_terms(),
             light_batch,
+            whole_batch,
             point_lights,
         }
     }
@@ -383,13 +388,20 @@ impl<'a> TermRenderer<'a> {
                     );
                 }
                 let vertex = (id, &points, material, &throughput, depth);
-                for (t, &estimator) in self.simple.iter().enumerate() {
-                    if !self.light_batch {
-                        self.add_term(&mut pixel.sums, (t, estimator), vertex);
-                    } else if self.context.in_batch(estimator, material) {
-                        add(&mut pixel.sums[t], throughput.shifts[0] * pixel.lights[t]);
-                    } else {
-                        self.add_term_apart(&mut pixel.sums, (t, estimator), vertex);
+                if self.whole_batch {
+                    let throughput = throughput.shifts[0];
+                    for (sum, &v) in pixel.sums.iter_mut().zip(&pixel.lights) {
+                        add(sum, throughput * v);
+                    }
+                } else {
+                    for (t, &estimator) in self.simple.iter().enumerate() {
+                        if !self.light_batch {
+                            self.add_term(&mut pixel.sums, (t, estimator), vertex);
+                        } else if self.context.in_batch(estimator, material) {
+                            add(&mut pixel.sums[t], throughput.shifts[0] * pixel.lights[t]);
+                        } else {
+                            self.add_term_apart(&mut pixel.sums, (t, estimator), vertex);
+                        }
                     }
                 }
                 self.sh_vertex(pixel, id, (hit, &points, material), throughput, depth);

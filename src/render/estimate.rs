@@ -459,6 +459,18 @@ impl ShadeContext<'_> {
         }
     }
 
+    /// Whether [`in_batch`](Self::in_batch) takes every term of `terms` on every material:
+    /// all are point, spot or directional lights (an area light at a glossy surface is left
+    /// out, and so is any other term).
+    pub(super) fn all_in_batch(&self, terms: &[Estimator]) -> bool {
+        terms.iter().all(|e| match e {
+            Estimator::DirectLight { light } => {
+                !matches!(self.scene.lights[*light].kind, LightKind::Area(_))
+            }
+            _ => false,
+        })
+    }
+
     /// [`estimate_at`](Self::estimate_at) of every term of `terms` that
     /// [`in_batch`](Self::in_batch) takes, into the same index of `out` (zeroed first, the
     /// others left 0), at sample `index` of pixel `pixel` at path vertex `depth`; `lanes`
