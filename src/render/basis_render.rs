@@ -8,7 +8,7 @@ use super::estimate::{ShTransfer, ShadeContext, ShadingPoints};
 use super::fingerprint::fingerprint;
 use super::path::{trace_path, CameraRay, PathEvent, PathPart, SampleId};
 use super::point_lanes::PointLights;
-use super::sampler::PixelSequence;
+use super::sampler::{PixelSequence, StreamSequence};
 use super::wavelet::{assemble_transport, slot_floats, write_slots, CubeTransfer};
 use super::{Estimator, Plan, Progress, Stream, TILE};
 use crate::basis::Shard;
@@ -248,6 +248,8 @@ struct PixelSums {
     /// With fluorescence: the white surface's SH transfer and each band's channel map.
     sh_white: Vec<Vec3>,
     sh_maps: Vec<ChannelMap>,
+    /// The SH transfer's sequence where the camera ray lands (depth 0), made once per pixel.
+    sh_sequence: Option<StreamSequence>,
     scratch: Vec<f32>,
     escaped: DVec3,
     escaped_direction: Vec3,
@@ -315,6 +317,7 @@ impl<'a> TermRenderer<'a> {
             sh: vec![Vec3::ZERO; sh_terms],
             sh_white: vec![Vec3::ZERO; fluorescent_sh],
             sh_maps: vec![ChannelMap::ZERO; fluorescent_sh],
+            sh_sequence: self.sh_sequence(y * self.context.scene.render.width + x),
             scratch: vec![0.0f32; sh_terms],
             escaped: DVec3::ZERO,
             escaped_direction: Vec3::ZERO,
@@ -328,6 +331,15 @@ impl<'a> TermRenderer<'a> {
             });
         });
         self.write_means(&mut pixel, out);
+    }
+
+    /// With an SH environment, the transfer's sequence of pixel `pixel` at its first vertices
+    /// (depth 0): what [`ShadeContext::sample`] draws there, made once for all its samples.
+    fn sh_sequence(&self, pixel: u32) -> Option<StreamSequence> {
+        let render = &self.context.scene.render;
+        self.transfer
+            .as_ref()
+            .map(|_| StreamSequence::new(render.sampler, render.seed, pixel, Stream::ShTransfer, 0))
     }
 
     /// Adds what one path event contributes to the pixel's sums.
@@ -500,9 +512,12 @@ impl<'a> TermRenderer<'a> {
         let Some(transfer) = &self.transfer else {
             return;
         };
-        let u = self
-            .context
-            .sample(id.pixel, id.index, Stream::ShTransfer, depth);
+        let u = match (depth, &pixel.sh_sequence) {
+            (0, Some(sequence)) => sequence.point(id.index),
+            _ => self
+                .context
+                .sample(id.pixel, id.index, Stream::ShTransfer, depth),
+        };
         if self.shifts > 1 {
             self.context.estimate_sh_map(
                 transfer,
@@ -835,6 +850,44 @@ pub(super) fn for_each_sample(
                     camera_ray(view_batch[lane], view, Some(view_hits[lane])),
                 );
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::NoProgress;
+
+    /// The SH transfer's sequence a pixel keeps for its first vertices draws what the shading
+    /// context draws for them, sample by sample, with either sampler.
+    #[test]
+    fn a_pixels_sh_sequence_is_the_streams_at_its_first_vertices() {
+        for sampler in ["sobol", "random"] {
+            let text = format!(
+                "[render]\nwidth = 8\nheight = 4\nspp = 4\nsampler = \"{sampler}\"\nseed = 7\n\
+                 [camera]\nposition = [0.0, 0.0, 4.0]\nlook_at = [0.0, 0.0, 0.0]\n\
+                 [[material]]\nname = \"m\"\ntype = \"lambert\"\nalbedo = [0.5, 0.5, 0.5]\n\
+                 [[shape]]\ntype = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\nradius = 1.0\nmaterial = \"m\"\n\
+                 [environment]\ntype = \"sky\"\nsun_direction = [0.6, 0.5, 0.4]\n"
+            );
+            let scene = Scene::from_toml(&text, "sh.toml", ".").unwrap();
+            let plan = Plan::new(&scene);
+            let geometry = SceneGeometry::with_emitters(&scene.shapes, &scene.emitters());
+            let renderer = TermRenderer::new(&scene, &plan, &geometry, PixelLayout::new(&plan));
+            for pixel in [0, 5, 31] {
+                let sequence = renderer.sh_sequence(pixel).expect("an SH environment");
+                for index in 0..64 {
+                    let drawn = renderer.context.sample(pixel, index, Stream::ShTransfer, 0);
+                    assert_eq!(
+                        sequence.point(index),
+                        drawn,
+                        "{sampler}, pixel {pixel}, {index}"
+                    );
+                }
+            }
+            // The render itself runs on it.
+            assert!(render_basis(&scene, &plan, &NoProgress).is_ok());
         }
     }
 }

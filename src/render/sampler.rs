@@ -140,8 +140,38 @@ pub fn stream_sample(
     stream: Stream,
     depth: u32,
 ) -> (f32, f32) {
-    let s = hash(pixel_seed(seed, pixel) ^ hash(stream as u32 + (depth << 8)));
-    sample_2d(sampler, s, sample)
+    StreamSequence::new(sampler, seed, pixel, stream, depth).point(sample)
+}
+
+/// One stream's 2D sequence at one pixel and path vertex, its seed and scrambles worked out
+/// once: `point(sample)` is [`stream_sample`] of that sample (which is made through it), for a
+/// caller that draws every sample of the pixel from it.
+#[derive(Clone, Copy, Debug)]
+pub struct StreamSequence {
+    sampler: PixelSampler,
+    seed: u32,
+    sobol: SobolScrambles,
+}
+
+impl StreamSequence {
+    #[inline]
+    pub fn new(sampler: PixelSampler, seed: u64, pixel: u32, stream: Stream, depth: u32) -> Self {
+        let seed = hash(pixel_seed(seed, pixel) ^ hash(stream as u32 + (depth << 8)));
+        StreamSequence {
+            sampler,
+            seed,
+            sobol: SobolScrambles::new(seed),
+        }
+    }
+
+    /// Point `sample` of the sequence ([`sample_2d`]'s).
+    #[inline]
+    pub fn point(&self, sample: u32) -> (f32, f32) {
+        match self.sampler {
+            PixelSampler::Random => random_2d(self.seed, sample),
+            PixelSampler::Sobol | PixelSampler::Center => self.sobol.point(sample),
+        }
+    }
 }
 
 /// [`stream_sample`] for area light `light`'s own `stream` (`AreaLight`: its points on the
@@ -370,6 +400,35 @@ mod tests {
                         "{first} {i}"
                     );
                     assert_eq!((view_center.0[i], view_center.1[i]), (0.5, 0.5));
+                }
+            }
+        }
+    }
+
+    /// A stream's points, against their definitions: the stream's seed from the pixel's,
+    /// the stream and the depth, then Owen-scrambled Sobol dimensions 0 and 1
+    /// (`sobol_burley`'s) or independent uniform points of that seed.
+    #[test]
+    fn a_streams_points_are_their_definitions() {
+        for (pixel, stream, depth) in [(0, Stream::ShTransfer, 0), (77, Stream::Continue, 3)] {
+            let seed = 0x1234_5678_9abc_def0u64;
+            let s = hash(pixel_seed(seed, pixel) ^ hash(stream as u32 + (depth << 8)));
+            for index in [0, 1, 2, 63, 1000, u32::MAX] {
+                let sobol = (
+                    sobol_burley::sample(index, 0, s),
+                    sobol_burley::sample(index, 1, s),
+                );
+                let random = (
+                    unit_float(hash(s ^ hash(index.wrapping_mul(2)))),
+                    unit_float(hash(s ^ hash(index.wrapping_mul(2) + 1))),
+                );
+                for (sampler, expected) in [
+                    (PixelSampler::Sobol, sobol),
+                    (PixelSampler::Center, sobol),
+                    (PixelSampler::Random, random),
+                ] {
+                    let drawn = stream_sample(sampler, seed, pixel, index, stream, depth);
+                    assert_eq!(drawn, expected, "{sampler:?}, pixel {pixel}, index {index}");
                 }
             }
         }
