@@ -399,13 +399,14 @@ impl<'a> TermRenderer<'a> {
                         &mut pixel.lights,
                     );
                 }
-                let vertex = (id, &points, material, &throughput, depth);
                 if self.whole_batch {
+                    // The light terms come first among the sums, in the batch's order.
                     let throughput = throughput.shifts[0];
                     for (sum, &v) in pixel.sums.iter_mut().zip(&pixel.lights) {
                         add(sum, throughput * v);
                     }
                 } else {
+                    let vertex = (id, &points, material, &throughput, depth);
                     for (t, &estimator) in self.simple.iter().enumerate() {
                         if !self.light_batch {
                             self.add_term(&mut pixel.sums, (t, estimator), vertex);

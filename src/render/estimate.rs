@@ -337,9 +337,7 @@ impl ShadeContext<'_> {
     ) -> [(f32, f32); 2] {
         let render = &self.scene.render;
         match estimator {
-            Estimator::DirectLight { light }
-                if matches!(self.scene.lights[light].kind, LightKind::Area(_)) =>
-            {
+            Estimator::DirectLight { light } if self.is_area_light(light) => {
                 let u = |stream| {
                     light_sample(
                         render.sampler,
@@ -422,12 +420,7 @@ impl ShadeContext<'_> {
     pub(super) fn batches_lights(&self, terms: &[Estimator], fluorescent: bool) -> bool {
         let lights = terms
             .iter()
-            .filter(|e| match e {
-                Estimator::DirectLight { light } => {
-                    !matches!(self.scene.lights[*light].kind, LightKind::Area(_))
-                }
-                _ => false,
-            })
+            .filter(|e| self.is_light_without_area(e))
             .count();
         !fluorescent && lights >= FEWEST_BATCHED
     }
@@ -452,8 +445,7 @@ impl ShadeContext<'_> {
     pub(super) fn in_batch(&self, estimator: Estimator, material: &Material) -> bool {
         match estimator {
             Estimator::DirectLight { light } => {
-                let area = matches!(self.scene.lights[light].kind, LightKind::Area(_));
-                !(area && material.has_specular())
+                !(self.is_area_light(light) && material.has_specular())
             }
             _ => false,
         }
@@ -463,12 +455,18 @@ impl ShadeContext<'_> {
     /// all are point, spot or directional lights (an area light at a glossy surface is left
     /// out, and so is any other term).
     pub(super) fn all_in_batch(&self, terms: &[Estimator]) -> bool {
-        terms.iter().all(|e| match e {
-            Estimator::DirectLight { light } => {
-                !matches!(self.scene.lights[*light].kind, LightKind::Area(_))
-            }
-            _ => false,
-        })
+        terms.iter().all(|e| self.is_light_without_area(e))
+    }
+
+    /// Whether light `light` is an area light.
+    #[inline]
+    fn is_area_light(&self, light: usize) -> bool {
+        matches!(self.scene.lights[light].kind, LightKind::Area(_))
+    }
+
+    /// Whether `estimator` is the term of a point, spot or directional light.
+    fn is_light_without_area(&self, estimator: &Estimator) -> bool {
+        matches!(*estimator, Estimator::DirectLight { light } if !self.is_area_light(light))
     }
 
     /// [`estimate_at`](Self::estimate_at) of every term of `terms` that
