@@ -457,7 +457,7 @@ impl<'a> TermRenderer<'a> {
 
     /// [`add_term`](Self::add_term) out of line, for a term a light batch leaves out (an area
     /// light at a glossy surface): inlined there too, it made the batch's own loop slower
-    /// (16 lights: 57 instructions per sample more, measured).
+    /// (16 lights: 77 instructions per sample more, measured).
     #[inline(never)]
     fn add_term_apart(&self, sums: &mut [[f64; 3]], term: (usize, Estimator), vertex: Vertex) {
         self.add_term(sums, term, vertex);
