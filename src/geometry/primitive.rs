@@ -97,29 +97,12 @@ impl Primitive {
     }
 
     /// Whether `ray` meets the primitive in (`ray.tmin`, `ray.tmax`): `intersect(ray) <
-    /// ray.tmax`, with the same ray parameter, but no coordinates kept and always inlined (a
-    /// shadow ray's leaf test: one call per primitive was a tenth of a mesh render's
+    /// ray.tmax`, with the same ray parameter, but always inlined, so that the coordinates are
+    /// dropped (a shadow ray's leaf test: one call per primitive was a tenth of a mesh render's
     /// instructions).
     #[inline(always)]
     pub fn blocks(&self, ray: &Ray) -> bool {
-        let (o, d) = (Vec3::from(ray.origin), Vec3::from(ray.direction));
-        let t = match *self {
-            Primitive::Sphere { center, radius } => {
-                intersect_sphere(o, d, center, radius, ray.tmin)
-            }
-            Primitive::Parallelogram {
-                corner,
-                u,
-                v,
-                inv_norm2,
-            } => intersect_parallelogram(o, d, (corner, u, v), inv_norm2).0,
-            Primitive::Disk {
-                center,
-                normal,
-                radius,
-            } => intersect_disk(o, d, center, normal, radius),
-            Primitive::Triangle { v0, e1, e2, .. } => intersect_triangle(o, d, v0, e1, e2).0,
-        };
+        let (t, _) = self.meets(ray);
         t > ray.tmin && t < ray.tmax
     }
 
@@ -127,8 +110,20 @@ impl Primitive {
     /// [`Crossing`], with t = +∞ on a miss.
     #[inline]
     pub fn crossing(&self, ray: &Ray) -> Crossing {
+        let (t, coordinates) = self.meets(ray);
+        if t > ray.tmin && t < ray.tmax {
+            Crossing { t, coordinates }
+        } else {
+            Crossing::MISS
+        }
+    }
+
+    /// The ray parameter of the primitive's own test and the coordinates there, before the
+    /// span (`tmin`, `tmax`) is applied ([`crossing`](Self::crossing), [`blocks`](Self::blocks)).
+    #[inline(always)]
+    fn meets(&self, ray: &Ray) -> (f32, [f32; 2]) {
         let (o, d) = (Vec3::from(ray.origin), Vec3::from(ray.direction));
-        let (t, coordinates) = match *self {
+        match *self {
             Primitive::Sphere { center, radius } => {
                 (intersect_sphere(o, d, center, radius, ray.tmin), [0.0; 2])
             }
@@ -150,11 +145,6 @@ impl Primitive {
                 let (t, b1, b2) = intersect_triangle(o, d, v0, e1, e2);
                 (t, [b1, b2])
             }
-        };
-        if t > ray.tmin && t < ray.tmax {
-            Crossing { t, coordinates }
-        } else {
-            Crossing::MISS
         }
     }
 

@@ -157,6 +157,12 @@ impl StreamSequence {
     #[inline]
     pub fn new(sampler: PixelSampler, seed: u64, pixel: u32, stream: Stream, depth: u32) -> Self {
         let seed = hash(pixel_seed(seed, pixel) ^ hash(stream as u32 + (depth << 8)));
+        StreamSequence::seeded(sampler, seed)
+    }
+
+    /// The sequence of 32-bit seed `seed`.
+    #[inline]
+    fn seeded(sampler: PixelSampler, seed: u32) -> Self {
         StreamSequence {
             sampler,
             seed,
@@ -164,7 +170,7 @@ impl StreamSequence {
         }
     }
 
-    /// Point `sample` of the sequence ([`sample_2d`]'s).
+    /// Point `sample` of the sequence.
     #[inline]
     pub fn point(&self, sample: u32) -> (f32, f32) {
         match self.sampler {
@@ -193,10 +199,7 @@ pub fn light_sample(
 /// Point `sample` of the 2D sequence seeded by `s`.
 #[inline]
 fn sample_2d(sampler: PixelSampler, s: u32, sample: u32) -> (f32, f32) {
-    match sampler {
-        PixelSampler::Random => random_2d(s, sample),
-        PixelSampler::Sobol | PixelSampler::Center => sobol_2d(sample, s),
-    }
+    StreamSequence::seeded(sampler, s).point(sample)
 }
 
 /// Point `sample` of the independent uniform sequence seeded by `s`.
@@ -208,15 +211,10 @@ fn random_2d(s: u32, sample: u32) -> (f32, f32) {
     )
 }
 
-/// Point `sample` of the Owen-scrambled Sobol sequence seeded by `seed`, dimensions 0 and 1:
-/// bit for bit `(sobol_burley::sample(sample, 0, seed), sobol_burley::sample(sample, 1, seed))`,
-/// without its loop over the index bits (a quarter of a render's time, measured).
-#[inline]
-pub fn sobol_2d(sample: u32, seed: u32) -> (f32, f32) {
-    SobolScrambles::new(seed).point(sample)
-}
-
-/// The scrambles of one seed's Sobol sequence ([`sobol_2d`]): they depend on the seed alone.
+/// The scrambles of one seed's Owen-scrambled Sobol sequence (dimensions 0 and 1): they depend
+/// on the seed alone. Its points are bit for bit `(sobol_burley::sample(sample, 0, seed),
+/// sobol_burley::sample(sample, 1, seed))`, without that loop over the index bits (a quarter of
+/// a render's time, measured).
 #[derive(Clone, Copy, Debug)]
 struct SobolScrambles {
     /// Of the index (Owen's shuffle of the sequence's order).
@@ -343,7 +341,7 @@ mod tests {
                     sobol_burley::sample(sample, 0, seed),
                     sobol_burley::sample(sample, 1, seed),
                 );
-                let got = sobol_2d(sample, seed);
+                let got = SobolScrambles::new(seed).point(sample);
                 assert_eq!(got.0.to_bits(), expected.0.to_bits(), "{sample} {seed}");
                 assert_eq!(got.1.to_bits(), expected.1.to_bits(), "{sample} {seed}");
             }
