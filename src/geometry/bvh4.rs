@@ -46,6 +46,7 @@ struct PacketEntry {
     child: u32,
     count: u32,
     rays: u32,
+    near: f32,
 }
 
 /// Notes in `best` the first of the `count` primitives from `first` that `ray` meets before its
@@ -225,10 +226,14 @@ impl Bvh4 {
     /// (`None` for the others), walking the tree once for all. The rays must share their
     /// origin and `tmin` (a pixel's camera rays): a node's bounds less the origin are formed
     /// once, and a leaf tests its primitives against four rays at a time ([`crossings`]).
-    /// A node is visited for the rays that met its box, and its children are tested for each
-    /// of them, in the order of the nearest entry among them. The same ray parameters bit for
-    /// bit; of hits at exactly the same distance, the first one this walk finds (which may be
-    /// another than `closest` finds).
+    /// The same ray parameters bit for bit; of hits at exactly the same distance, the first
+    /// one this walk finds (which may be another than `closest` finds).
+    ///
+    /// Where the rays' directions agree in sign on every axis (a pixel's rays nearly always
+    /// do), a node's boxes are tested once for the packet, against the bounds of its inverse
+    /// directions ([`Frustum`]); a ray then tests the primitives of every leaf the packet
+    /// enters, which holds every leaf its own walk would enter. Elsewhere each ray is tested
+    /// against the boxes, and a node is visited for the rays that met its box.
     pub fn closest_packet<const N: usize>(
         &self,
         primitives: &[Placed],
@@ -243,51 +248,74 @@ impl Bvh4 {
                 traced.then(|| self.closest(primitives, rays[i])).flatten()
             });
         }
-        let slabs = rays.each_ref().map(Slabs::new);
         let (origin, tmin) = (Vec3::from(rays[0].origin), rays[0].tmin);
         debug_assert!(rays
             .iter()
             .all(|r| Vec3::from(r.origin) == origin && r.tmin == tmin));
-        // The rays four by four in lanes, for the leaves; a partial four repeats ray 0 (never
-        // read: its lanes are not in any mask).
-        let quads: [RayLanes; 2] = std::array::from_fn(|q| {
-            let direction = |lane: usize| {
-                let i = 4 * q + lane;
-                Vec3::from(rays[if i < N { i } else { 0 }].direction)
-            };
-            RayLanes::new(origin, std::array::from_fn(direction))
-        });
-        // Each ray's tmax, shortened by its hits, eight in a row (a leaf loads four at once).
-        let mut tmax: [f32; 8] =
-            std::array::from_fn(|i| rays.get(i).map_or(f32::NEG_INFINITY, |r| r.tmax));
-        let mut best = [None; N];
+        let walk = PacketWalk::new(&rays, active, origin);
+        match Frustum::new(&rays, active) {
+            // Every ray goes into each child the packet meets, and the packet ends where the
+            // farthest of them does (an inactive ray's end is −∞).
+            Some(frustum) => self.walk_packet(primitives, walk, farthest, |offsets, rays, tmax| {
+                let (near, hit) = frustum.test_offsets(offsets, farthest(tmax));
+                let met = hit.bitmask();
+                ([0, 1, 2, 3].map(|lane| rays * ((met >> lane) & 1)), near)
+            }),
+            None => {
+                let slabs = rays.each_ref().map(Slabs::new);
+                self.walk_packet(
+                    primitives,
+                    walk,
+                    |_| f32::INFINITY,
+                    |offsets, rays, tmax| {
+                        // For each child, the rays that meet its box and the nearest entry among them.
+                        // `met` holds child k's rays in its byte k (bit i: ray i), so that a ray's four
+                        // answers are added at once; a lane's nearest entry is kept where its box was
+                        // met (an entry there is never NaN, so the vector minimum is `f32::min`).
+                        let (mut met, mut nearest) = (0u32, Vec4::INFINITY);
+                        for i in lanes(rays) {
+                            let (near, hit) = slabs[i].test_offsets(offsets, tmax[i]);
+                            nearest = Vec4::select(hit, nearest.min(near), nearest);
+                            met |= spread(hit.bitmask()) << i;
+                        }
+                        ([0, 1, 2, 3].map(|lane| (met >> (8 * lane)) & 0xff), nearest)
+                    },
+                )
+            }
+        }
+    }
+
+    /// The walk of [`closest_packet`](Self::closest_packet), with `children` the node test:
+    /// given a node's bounds less the origin, the rays that reached it and their `tmax`, the
+    /// rays that go on into each child (none: not met) and the nearest entry into each.
+    #[inline(always)]
+    fn walk_packet<const N: usize>(
+        &self,
+        primitives: &[Placed],
+        mut walk: PacketWalk<N>,
+        far: impl Fn(&[f32; 8]) -> f32,
+        children: impl Fn(&[Vec4; 6], u32, &[f32; 8]) -> ([u32; 4], Vec4),
+    ) -> [Option<PrimitiveHit>; N] {
         let mut stack = ArrayStack::<PacketEntry>::new();
         stack.push(PacketEntry {
             child: 0,
             count: 0,
-            rays: active,
+            rays: walk.active,
+            near: f32::NEG_INFINITY,
         });
         while let Some(entry) = stack.pop() {
+            if entry.near >= far(&walk.tmax) {
+                continue;
+            }
             if entry.count > 0 {
                 let leaf = (entry.child, entry.count);
-                let packet = (&quads, tmin, entry.rays);
-                closest_in_leaf_packet(primitives, leaf, packet, &mut tmax, &mut best);
+                let packet = (&walk.quads, walk.tmin, entry.rays);
+                closest_in_leaf_packet(primitives, leaf, packet, &mut walk.tmax, &mut walk.best);
                 continue;
             }
             let node = &self.nodes[entry.child as usize];
-            // For each child, the rays that meet its box and the nearest entry among them.
-            // `met` holds child k's rays in its byte k (bit i: ray i), so that a ray's four
-            // answers are added at once; a lane's nearest entry is kept where its box was met
-            // (an entry there is never NaN, so the vector minimum is `f32::min`).
-            let (mut met, mut nearest) = (0u32, Vec4::INFINITY);
-            // The rays share their origin, so the bounds less it too.
-            let offsets = offsets(node, &slabs[0].origin);
-            for i in lanes(entry.rays) {
-                let (near, hit) = slabs[i].test_offsets(&offsets, tmax[i]);
-                nearest = Vec4::select(hit, nearest.min(near), nearest);
-                met |= spread(hit.bitmask()) << i;
-            }
-            let met = [0, 1, 2, 3].map(|lane| (met >> (8 * lane)) & 0xff);
+            let offsets = offsets(node, &walk.origin);
+            let (met, nearest) = children(&offsets, entry.rays, &walk.tmax);
             let nearest = nearest.to_array();
             let met_any = (0..4).fold(0, |m, lane| m | (u32::from(met[lane] != 0) << lane));
             let (order, n) = far_to_near(met_any, &nearest);
@@ -296,10 +324,11 @@ impl Bvh4 {
                     child: node.child[lane],
                     count: node.count[lane],
                     rays: met[lane],
+                    near: nearest[lane],
                 });
             }
         }
-        best
+        walk.best
     }
 
     #[inline(always)]
@@ -454,6 +483,122 @@ impl Slabs {
         let [x, y, z] = self.negative;
         let entry = slab(0, x).max(slab(1, y)).max(slab(2, z));
         let exit = slab(0, !x).min(slab(1, !y)).min(slab(2, !z));
+        let hit = exit.cmpge(entry) & exit.cmpge(Vec4::ZERO) & entry.cmplt(Vec4::splat(tmax));
+        (entry, hit)
+    }
+}
+
+/// The farthest end among a packet's rays.
+#[inline(always)]
+fn farthest(tmax: &[f32; 8]) -> f32 {
+    Vec4::from_slice(&tmax[..4])
+        .max(Vec4::from_slice(&tmax[4..]))
+        .max_element()
+}
+
+/// A packet's walk as it goes: the rays four by four in lanes (for the leaves), each ray's
+/// `tmax` shortened by its hits, and the hits.
+struct PacketWalk<const N: usize> {
+    quads: [RayLanes; 2],
+    tmin: f32,
+    /// Eight in a row (a leaf loads four at once); −∞ for a ray not traced.
+    tmax: [f32; 8],
+    best: [Option<PrimitiveHit>; N],
+    active: u32,
+    /// The rays' common origin in every lane.
+    origin: [Vec4; 3],
+}
+
+impl<const N: usize> PacketWalk<N> {
+    #[inline(always)]
+    fn new(rays: &[Ray; N], active: u32, origin: Vec3) -> Self {
+        // A partial four repeats ray 0 (never read: its lanes are not in any mask).
+        let quads = std::array::from_fn(|q| {
+            let direction = |lane: usize| {
+                let i = 4 * q + lane;
+                Vec3::from(rays[if i < N { i } else { 0 }].direction)
+            };
+            RayLanes::new(origin, std::array::from_fn(direction))
+        });
+        let tmax = std::array::from_fn(|i| {
+            let traced = active & (1 << i) != 0;
+            rays.get(i)
+                .filter(|_| traced)
+                .map_or(f32::NEG_INFINITY, |r| r.tmax)
+        });
+        PacketWalk {
+            quads,
+            tmin: rays[0].tmin,
+            tmax,
+            best: [None; N],
+            active,
+            origin: origin.to_array().map(Vec4::splat),
+        }
+    }
+}
+
+/// The rays of a packet as one, for a box test that answers for all of them: their common
+/// origin, and on each axis the least and the greatest of their inverse directions, all of
+/// one sign.
+///
+/// Conservative, in floating point: the rays share the origin, so a slab distance
+/// `(bound − origin) · inv` differs between them only in `inv`, and a correctly rounded product
+/// is monotonic in each factor. Each ray's distance to a slab therefore lies between the two
+/// formed with the least and the greatest inverse, and so each ray's entry (the greatest of
+/// its near distances) is at least the packet's least entry, and its exit at most the packet's
+/// greatest exit. A ray that meets a box (exit ≥ entry, exit ≥ 0, entry < its tmax) makes the
+/// packet meet it against the farthest tmax. Neither factor is ever NaN: bounds less the
+/// origin are finite or ±∞ (an empty slot), and inverse directions are finite and nonzero
+/// (`safe_inverse`), so no product is 0 · ∞.
+struct Frustum {
+    inv_least: [Vec4; 3],
+    inv_greatest: [Vec4; 3],
+    /// Whether the rays run towards −∞ on each axis (then they meet the upper bound first).
+    negative: [bool; 3],
+}
+
+impl Frustum {
+    /// The packet of the rays set in `active`, or `None` where their inverse directions
+    /// differ in sign on an axis (or are not finite, or no ray is active).
+    #[inline(always)]
+    fn new<const N: usize>(rays: &[Ray; N], active: u32) -> Option<Self> {
+        let (mut least, mut greatest) = (Vec3A::INFINITY, Vec3A::NEG_INFINITY);
+        for i in lanes(active) {
+            least = least.min(rays[i].inv_direction);
+            greatest = greatest.max(rays[i].inv_direction);
+        }
+        let one_sign = least.cmpgt(Vec3A::ZERO) | greatest.cmplt(Vec3A::ZERO);
+        if !(one_sign.all() && least.is_finite() && greatest.is_finite()) {
+            return None;
+        }
+        let negative = greatest.cmplt(Vec3A::ZERO).bitmask();
+        Some(Frustum {
+            inv_least: least.to_array().map(Vec4::splat),
+            inv_greatest: greatest.to_array().map(Vec4::splat),
+            negative: [0, 1, 2].map(|a| (negative >> a) & 1 == 1),
+        })
+    }
+
+    /// Whether any of the rays may meet each child's box before `tmax` (bit k: child k) and
+    /// the least entry into each, from the node's bounds less the origin: [`Slabs`]' test
+    /// with each slab distance widened to the interval of the rays' distances.
+    #[inline(always)]
+    fn test_offsets(&self, offsets: &[Vec4; 6], tmax: f32) -> (Vec4, BVec4A) {
+        let products = |a: usize, upper: bool| {
+            let offset = if upper { offsets[3 + a] } else { offsets[a] };
+            (offset * self.inv_least[a], offset * self.inv_greatest[a])
+        };
+        let least = |a, upper| {
+            let (p, q) = products(a, upper);
+            p.min(q)
+        };
+        let greatest = |a, upper| {
+            let (p, q) = products(a, upper);
+            p.max(q)
+        };
+        let [x, y, z] = self.negative;
+        let entry = least(0, x).max(least(1, y)).max(least(2, z));
+        let exit = greatest(0, !x).min(greatest(1, !y)).min(greatest(2, !z));
         let hit = exit.cmpge(entry) & exit.cmpge(Vec4::ZERO) & entry.cmplt(Vec4::splat(tmax));
         (entry, hit)
     }
@@ -653,13 +798,15 @@ mod tests {
 
     /// A packet's walk finds each active ray's closest hit as the one-ray walk does (the same
     /// parameter bit for bit, the same primitive but at a tie), and nothing for the others:
-    /// packets of nearby directions (as a pixel's camera rays) and of scattered ones, with the
-    /// fixed stack and with the fallback for deep trees.
+    /// packets of nearby directions (as a pixel's camera rays, most tested as one) and of
+    /// scattered ones (tested ray by ray), with the fixed stack and with the fallback for deep
+    /// trees.
     #[test]
     fn a_packet_finds_what_each_ray_finds() {
         let mut next = random();
         let (primitives, mut bvh) = scene(400, &mut next);
         let (mut hits, mut misses, mut ties) = (0, 0, 0);
+        let mut walks = [0; 2];
         for round in 0..1500 {
             let origin = Vec3A::new(next() * 10.0 - 5.0, next() * 5.0 - 2.5, next() * 10.0 - 5.0);
             let axis = Vec3A::new(next() - 0.5, next() - 0.5, next() - 0.5).normalize();
@@ -676,6 +823,7 @@ mod tests {
             });
             let active = [0xff, 0x0f, 0xa5, 0x01][round % 4];
             bvh.shallow = round % 5 != 0;
+            walks[Frustum::new(&rays, active).is_some() as usize] += bvh.shallow as u32;
             let packet = bvh.closest_packet(&primitives, rays, active);
             for (i, (&ray, found)) in rays.iter().zip(packet).enumerate() {
                 if active & (1 << i) == 0 {
@@ -705,10 +853,101 @@ mod tests {
                 misses += found.is_none() as u32;
             }
         }
+        // Both walks are taken: ray by ray, and as a packet.
         assert!(
-            hits > 1000 && misses > 1000,
-            "{hits} hits, {misses} misses, {ties} ties"
+            hits > 1000 && misses > 1000 && walks[0] > 200 && walks[1] > 200,
+            "{hits} hits, {misses} misses, {ties} ties, walks {walks:?}"
         );
+    }
+
+    /// A packet's box test meets every box that one of its rays meets, and enters no later
+    /// than the earliest of them: nearby rays (a pixel's) and scattered ones of one sign, boxes
+    /// flat on an axis or two, directions with a zero component, origins on a box's face, and
+    /// rays ending before, at and past their hits. It still misses most boxes that no ray meets.
+    #[test]
+    fn a_packets_box_test_meets_what_its_rays_meet() {
+        let mut next = random();
+        let (mut met, mut missed, mut culled) = (0, 0, 0);
+        for round in 0..4000 {
+            let mut node = empty_node();
+            for lane in 0..4 - round % 2 {
+                let lo = Vec3A::new(next(), next(), next()) * 4.0 - 2.0;
+                let mut extent = Vec3A::new(next(), next(), next()) * 2.0;
+                for a in 0..(round + lane) % 3 {
+                    extent[(round + a) % 3] = 0.0;
+                }
+                for a in 0..3 {
+                    node.bounds[a][lane] = lo[a];
+                    node.bounds[3 + a][lane] = lo[a] + extent[a];
+                }
+            }
+            let mut origin = Vec3A::new(next(), next(), next()) * 8.0 - 4.0;
+            if round % 5 == 0 {
+                origin.x = node.bounds[0][0];
+            }
+            // Aimed at a point in and around one of the boxes.
+            let k = round % (4 - round % 2);
+            let lo = Vec3A::new(node.bounds[0][k], node.bounds[1][k], node.bounds[2][k]);
+            let hi = Vec3A::new(node.bounds[3][k], node.bounds[4][k], node.bounds[5][k]);
+            let jitter = Vec3A::new(next(), next(), next()) * 1.4 - 0.7;
+            let mut aim = (lo + hi) * 0.5 + (hi - lo + 0.1) * jitter - origin;
+            if round % 7 == 0 {
+                // Some rays run along y = const below: y ≥ 0 for all, as +0 is positive.
+                aim.y = aim.y.abs();
+            }
+            let spread = [0.002, 0.05, 0.5][round % 3];
+            let rays: [Ray; 8] = std::array::from_fn(|i| {
+                let jitter = Vec3A::new(next(), next(), next()) - 0.5;
+                let mut d = aim.normalize() + jitter * spread;
+                // Every sign as the aim's.
+                d = d.abs() * Vec3A::select(aim.cmplt(Vec3A::ZERO), -Vec3A::ONE, Vec3A::ONE);
+                if round % 7 == 0 && i % 2 == 0 {
+                    d.y = 0.0;
+                }
+                Ray::new(origin, d.normalize() + Vec3A::ZERO, 0.0, 1.0 + 6.0 * next())
+            });
+            let active = [0xff, 0x0f, 0xa5, 0x01][round % 4];
+            let Some(frustum) = Frustum::new(&rays, active) else {
+                panic!("round {round}: rays of one sign make a packet")
+            };
+            let offsets = offsets(&node, &origin.to_array().map(Vec4::splat));
+            let far = lanes(active)
+                .map(|i| rays[i].tmax)
+                .fold(f32::NEG_INFINITY, f32::max);
+            let (entry, hits) = frustum.test_offsets(&offsets, far);
+            let mut any = BVec4A::FALSE;
+            for i in lanes(active) {
+                let (near, hit) = Slabs::new(&rays[i]).test_offsets(&offsets, rays[i].tmax);
+                any |= hit;
+                for lane in 0..4 {
+                    if hit.test(lane) {
+                        assert!(hits.test(lane), "round {round}, ray {i}, box {lane}");
+                        assert!(entry[lane] <= near[lane], "round {round}, ray {i}");
+                    }
+                }
+            }
+            met += any.bitmask().count_ones();
+            missed += (!any & !hits).bitmask().count_ones();
+            culled += (hits & !any).bitmask().count_ones();
+        }
+        // Rays meet boxes often; where none does, the packet's test mostly says so too.
+        assert!(
+            met > 500 && missed > 4 * culled,
+            "{met} met, {missed} missed, {culled} not"
+        );
+    }
+
+    /// Rays whose directions differ in sign on an axis are not a packet.
+    #[test]
+    fn rays_of_two_signs_are_not_a_packet() {
+        let ray = |d: Vec3A| Ray::new(Vec3A::ZERO, d.normalize(), 0.0, f32::INFINITY);
+        let rays = [
+            ray(Vec3A::new(0.3, 0.2, 1.0)),
+            ray(Vec3A::new(0.3, -0.2, 1.0)),
+        ];
+        assert!(Frustum::new(&rays, 0b11).is_none());
+        assert!(Frustum::new(&rays, 0b01).is_some());
+        assert!(Frustum::new(&rays, 0b10).is_some());
     }
 
     /// Each lane's box test is obvhs' `Aabb::intersect_ray` followed by `< tmax` (as its
