@@ -315,16 +315,21 @@ impl SceneGeometry {
     }
 
     /// Whether each of `rays`, all from `origin`, is unoccluded, as bit i for ray i (at most
-    /// 32): [`unoccluded`](Self::unoccluded) for each, one after another. (Kept out of line:
-    /// inlined into the shading loop that fills `rays`, the whole took 1.2× as long with 16
-    /// lights, measured.)
+    /// 8): [`unoccluded`](Self::unoccluded) for each, the rays walking the tree together
+    /// ([`Bvh4::unoccluded_packet`]). (Kept out of line: inlined into the shading loop that
+    /// fills `rays`, the whole took 1.2× as long with 16 lights, measured.)
     #[inline(never)]
     pub fn unoccluded_rays(&self, origin: Vec3, rays: &[ShadowRay]) -> u32 {
-        assert!(rays.len() <= 32, "at most 32 rays at once");
-        rays.iter().enumerate().fold(0, |visible, (i, ray)| {
-            let free = self.unoccluded(origin, ray.direction, ray.distance);
-            visible | (u32::from(free) << i)
-        })
+        assert!(rays.len() <= 8, "at most 8 rays at once");
+        let all = (1u32 << rays.len()) - 1;
+        let Some(bvh) = self.bvh.as_ref().filter(|_| !rays.is_empty()) else {
+            return all;
+        };
+        // Past the last ray a packet's extra ones (copies of the first) are not traced.
+        let ray = |r: &ShadowRay| make_ray(origin, r.direction, r.distance);
+        let first = ray(&rays[0]);
+        let packet: [Ray; 8] = std::array::from_fn(|i| rays.get(i).map_or(first, ray));
+        bvh.unoccluded_packet(&self.primitives, packet, all)
     }
 
     /// The vertices of the Gouraud-shaded triangle `g` of a hit whose geometric normal is

@@ -285,6 +285,89 @@ impl Bvh4 {
         }
     }
 
+    /// Whether each of up to 8 rays whose bit is set in `active` is unoccluded
+    /// ([`unoccluded`](Self::unoccluded)), as bit i for ray i (0 for the others), walking the
+    /// tree once for all. The rays must share their origin and `tmin` (a shading point's shadow
+    /// rays): a node's bounds less the origin are formed once, and each ray is tested against
+    /// its boxes. A node is visited for the rays that met its box and are not yet blocked, and
+    /// a leaf tests its primitives for each of them, so a ray is blocked exactly where its own
+    /// walk finds a blocker (in whatever order: any will do).
+    pub fn unoccluded_packet<const N: usize>(
+        &self,
+        primitives: &[Placed],
+        rays: [Ray; N],
+        active: u32,
+    ) -> u32 {
+        const { assert!(N <= 8, "at most 8 rays in a packet") };
+        let active = active & ((1 << N) - 1);
+        if !self.shallow {
+            return lanes(active).fold(0, |visible, i| {
+                visible | (u32::from(self.unoccluded(primitives, rays[i])) << i)
+            });
+        }
+        let origin = Vec3::from(rays[0].origin).to_array().map(Vec4::splat);
+        debug_assert!(rays
+            .iter()
+            .all(|r| r.origin == rays[0].origin && r.tmin == rays[0].tmin));
+        let mut visible = active;
+        let mut stack = ArrayStack::<PacketEntry>::new();
+        let mut node = 0;
+        let mut reaching = active;
+        loop {
+            let node_ref = &self.nodes[node as usize];
+            let offsets = offsets(node_ref, &origin);
+            // In byte k the rays that met child k (as in `closest_packet`).
+            let mut met = 0u32;
+            for i in lanes(reaching) {
+                // Formed where it is used: most shadow rays meet no box below the root.
+                let (_, hit) = Slabs::new(&rays[i]).test_offsets(&offsets, rays[i].tmax);
+                met |= spread(hit.bitmask()) << i;
+            }
+            // A leaf is tested at once; the first inner child met is visited next, the others
+            // wait on the stack.
+            let mut next = None;
+            for lane in 0..4 {
+                let met = (met >> (8 * lane)) & visible & 0xff;
+                if met == 0 {
+                    continue;
+                }
+                let (child, count) = (node_ref.child[lane], node_ref.count[lane]);
+                if count > 0 {
+                    for id in child..child + count {
+                        let primitive = &primitives[id as usize].primitive;
+                        for i in lanes(met & visible) {
+                            if primitive.blocks(&rays[i]) {
+                                visible &= !(1 << i);
+                            }
+                        }
+                    }
+                } else if next.is_none() {
+                    next = Some((child, met));
+                } else {
+                    stack.push(PacketEntry {
+                        child,
+                        count,
+                        rays: met,
+                        near: 0.0,
+                    });
+                }
+            }
+            // A ray blocked since its node was met goes no further.
+            let next = next
+                .filter(|&(_, rays)| rays & visible != 0)
+                .or_else(|| loop {
+                    let entry = stack.pop()?;
+                    if entry.rays & visible != 0 {
+                        break Some((entry.child, entry.rays));
+                    }
+                });
+            match next {
+                Some((n, rays)) => (node, reaching) = (n, rays & visible),
+                None => return visible,
+            }
+        }
+    }
+
     /// The walk of [`closest_packet`](Self::closest_packet), with `children` the node test:
     /// given a node's bounds less the origin, the rays that reached it and their `tmax`, the
     /// rays that go on into each child (none: not met) and the nearest entry into each.
@@ -857,6 +940,41 @@ mod tests {
         assert!(
             hits > 1000 && misses > 1000 && walks[0] > 200 && walks[1] > 200,
             "{hits} hits, {misses} misses, {ties} ties, walks {walks:?}"
+        );
+    }
+
+    /// A packet of shadow rays from one point is unoccluded ray by ray as each ray alone is,
+    /// and says nothing of the rays not traced: rays scattered over the sphere (a shading
+    /// point's lights) and nearby ones, ending before and past their blockers, with the fixed
+    /// stack and with the fallback for deep trees.
+    #[test]
+    fn a_shadow_packet_is_each_ray_alone() {
+        let mut next = random();
+        let (primitives, mut bvh) = scene(400, &mut next);
+        let (mut free, mut blocked) = (0, 0);
+        for round in 0..1500 {
+            let origin = Vec3A::new(next() * 10.0 - 5.0, next() * 5.0 - 2.5, next() * 10.0 - 5.0);
+            let axis = Vec3A::new(next() - 0.5, next() - 0.5, next() - 0.5).normalize();
+            let spread = if round % 2 == 0 { 0.05 } else { 2.0 };
+            let rays: [Ray; 8] = std::array::from_fn(|_| {
+                let jitter = Vec3A::new(next() - 0.5, next() - 0.5, next() - 0.5) * spread;
+                let d = (axis + jitter).normalize() + Vec3A::ZERO;
+                Ray::new(origin, d, 0.0, 0.5 + 12.0 * next())
+            });
+            let active = [0xff, 0x0f, 0xa5, 0x01, 0x07][round % 5];
+            bvh.shallow = round % 7 != 0;
+            let visible = bvh.unoccluded_packet(&primitives, rays, active);
+            assert_eq!(visible & !active, 0, "round {round}: a ray not traced");
+            for i in lanes(active) {
+                let alone = bvh.unoccluded(&primitives, rays[i]);
+                assert_eq!(visible & (1 << i) != 0, alone, "round {round}, ray {i}");
+                free += alone as u32;
+                blocked += !alone as u32;
+            }
+        }
+        assert!(
+            free > 1000 && blocked > 500,
+            "{free} free, {blocked} blocked"
         );
     }
 
