@@ -316,7 +316,7 @@ impl SceneGeometry {
 
     /// Whether each of `rays`, all from `origin`, is unoccluded, as bit i for ray i (at most
     /// 8): [`unoccluded`](Self::unoccluded) for each, the rays walking the tree together
-    /// ([`Bvh4::unoccluded_packet`]). (Kept out of line: inlined into the shading loop that
+    /// ([`Bvh4::unoccluded_packet`]) where it is not too deep, one after another where it is. (Kept out of line: inlined into the shading loop that
     /// fills `rays`, the whole took 1.2× as long with 16 lights, measured.)
     #[inline(never)]
     pub fn unoccluded_rays(&self, origin: Vec3, rays: &[ShadowRay]) -> u32 {
@@ -325,6 +325,12 @@ impl SceneGeometry {
         let Some(bvh) = self.bvh.as_ref().filter(|_| !rays.is_empty()) else {
             return all;
         };
+        if !bvh.walks_shadow_packets() {
+            return rays.iter().enumerate().fold(0, |visible, (i, ray)| {
+                let free = self.unoccluded(origin, ray.direction, ray.distance);
+                visible | (u32::from(free) << i)
+            });
+        }
         // Past the last ray a packet's extra ones (copies of the first) are not traced.
         let ray = |r: &ShadowRay| make_ray(origin, r.direction, r.distance);
         let first = ray(&rays[0]);

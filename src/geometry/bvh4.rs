@@ -125,6 +125,17 @@ fn spread(mask: u32) -> u32 {
     (mask & 0b1111).wrapping_mul(0x0020_4081) & 0x0101_0101
 }
 
+/// The children met by any ray, bit k for child k, of `met` that holds child k's rays in its
+/// byte k: each byte folded onto its lowest bit, and those four bits gathered (the product
+/// adds the bits at 0, 8, 16 and 24 shifted to 24, 25, 26 and 27, with no carries).
+#[inline(always)]
+fn children_met(met: u32) -> u32 {
+    let mut folded = met | (met >> 4);
+    folded |= folded >> 2;
+    folded |= folded >> 1;
+    ((folded & 0x0101_0101).wrapping_mul(0x0102_0408) >> 24) & 0b1111
+}
+
 /// The set bits of `mask`, lowest first.
 #[inline(always)]
 fn lanes(mut mask: u32) -> impl Iterator<Item = usize> {
@@ -143,7 +154,16 @@ pub struct Bvh4 {
     nodes: Vec<Node>,
     /// Whether a traversal fits [`ArrayStack`] (else it takes a growing one).
     shallow: bool,
+    /// Whether a point's shadow rays walk the tree together ([`Bvh4::unoccluded_packet`]).
+    shadow_packets: bool,
 }
+
+/// The deepest tree whose shadow rays from one point walk it together. Deeper, the rays to
+/// different lights part ways near the root and the shared walk costs more than it saves:
+/// 16 lights over a grid mesh, instructions per sample of the packet walk against the rays
+/// walked one by one, were 8224 / 8653 at depth 4 (128 triangles), 10661 / 10526 at depth 6
+/// (1152), 12794 / 11830 at depth 8 (10368) and 16411 / 14432 at depth 10 (100,352).
+const SHADOW_PACKET_DEPTH: usize = 4;
 
 /// The entries [`ArrayStack`] holds. A node pushes at most four entries after popping one, so
 /// a tree of depth d never holds more than 3·d + 1.
@@ -197,8 +217,12 @@ impl Bvh4 {
             }
             nodes[index] = node;
         }
-        let shallow = 3 * depth(&nodes) < ARRAY_STACK;
-        Bvh4 { nodes, shallow }
+        let depth = depth(&nodes);
+        Bvh4 {
+            nodes,
+            shallow: 3 * depth < ARRAY_STACK,
+            shadow_packets: depth <= SHADOW_PACKET_DEPTH,
+        }
     }
 
     /// The primitive a ray meets first before `ray.tmax`, and the ray parameter there; of
@@ -285,9 +309,15 @@ impl Bvh4 {
         }
     }
 
+    /// Whether [`unoccluded_packet`](Self::unoccluded_packet) walks its rays together (else
+    /// one after another).
+    pub fn walks_shadow_packets(&self) -> bool {
+        self.shallow && self.shadow_packets
+    }
+
     /// Whether each of up to 8 rays whose bit is set in `active` is unoccluded
     /// ([`unoccluded`](Self::unoccluded)), as bit i for ray i (0 for the others), walking the
-    /// tree once for all. The rays must share their origin and `tmin` (a shading point's shadow
+    /// tree once for all (in a tree deeper than [`SHADOW_PACKET_DEPTH`], one by one). The rays must share their origin and `tmin` (a shading point's shadow
     /// rays): a node's bounds less the origin are formed once, and each ray is tested against
     /// its boxes. A node is visited for the rays that met its box and are not yet blocked, and
     /// a leaf tests its primitives for each of them, so a ray is blocked exactly where its own
@@ -300,7 +330,7 @@ impl Bvh4 {
     ) -> u32 {
         const { assert!(N <= 8, "at most 8 rays in a packet") };
         let active = active & ((1 << N) - 1);
-        if !self.shallow {
+        if !self.walks_shadow_packets() {
             return lanes(active).fold(0, |visible, i| {
                 visible | (u32::from(self.unoccluded(primitives, rays[i])) << i)
             });
@@ -326,11 +356,8 @@ impl Bvh4 {
             // A leaf is tested at once; the first inner child met is visited next, the others
             // wait on the stack.
             let mut next = None;
-            for lane in 0..4 {
-                let met = (met >> (8 * lane)) & visible & 0xff;
-                if met == 0 {
-                    continue;
-                }
+            for lane in lanes(children_met(met)) {
+                let met = (met >> (8 * lane)) & 0xff;
                 let (child, count) = (node_ref.child[lane], node_ref.count[lane]);
                 if count > 0 {
                     for id in child..child + count {
@@ -963,6 +990,8 @@ mod tests {
             });
             let active = [0xff, 0x0f, 0xa5, 0x01, 0x07][round % 5];
             bvh.shallow = round % 7 != 0;
+            // The shared walk whatever the depth (in most rounds), or ray by ray.
+            bvh.shadow_packets = round % 11 != 0;
             let visible = bvh.unoccluded_packet(&primitives, rays, active);
             assert_eq!(visible & !active, 0, "round {round}: a ray not traced");
             for i in lanes(active) {
@@ -1053,6 +1082,20 @@ mod tests {
             met > 500 && missed > 4 * culled,
             "{met} met, {missed} missed, {culled} not"
         );
+    }
+
+    /// The children met by any ray are the nonzero bytes, for every byte value in each place.
+    #[test]
+    fn the_children_met_are_the_nonzero_bytes() {
+        for byte in 0..=255u32 {
+            for place in 0..4 {
+                let met =
+                    byte << (8 * place) | (byte.reverse_bits() >> 24) << (8 * ((place + 2) % 4));
+                let expected =
+                    (0..4).fold(0, |m, k| m | u32::from((met >> (8 * k)) & 0xff != 0) << k);
+                assert_eq!(children_met(met), expected, "{met:#010x}");
+            }
+        }
     }
 
     /// Rays whose directions differ in sign on an axis are not a packet.
