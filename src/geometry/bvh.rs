@@ -316,8 +316,9 @@ impl SceneGeometry {
 
     /// Whether each of `rays`, all from `origin`, is unoccluded, as bit i for ray i (at most
     /// 8): [`unoccluded`](Self::unoccluded) for each, the rays walking the tree together
-    /// ([`Bvh4::unoccluded_packet`]) where it is not too deep, one after another where it is. (Kept out of line: inlined into the shading loop that
-    /// fills `rays`, the whole took 1.2× as long with 16 lights, measured.)
+    /// (`Bvh4::unoccluded_packet`) where it is not too deep, one after another where it is.
+    /// (Kept out of line: inlined into the shading loop that fills `rays`, the whole took
+    /// 1.2× as long with 16 lights, measured.)
     #[inline(never)]
     pub fn unoccluded_rays(&self, origin: Vec3, rays: &[ShadowRay]) -> u32 {
         assert!(rays.len() <= 8, "at most 8 rays at once");

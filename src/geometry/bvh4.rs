@@ -40,7 +40,8 @@ struct Entry {
     near: f32,
 }
 
-/// A child still to visit in a packet's walk, and the rays (bit i for ray i) that met its box.
+/// A child still to visit in a packet's walk, the rays (bit i for ray i) that go into it, and
+/// the nearest entry into its box among them (not used by the shadow walk).
 #[derive(Clone, Copy)]
 struct PacketEntry {
     child: u32,
@@ -280,24 +281,30 @@ impl Bvh4 {
         match Frustum::new(&rays, active) {
             // Every ray goes into each child the packet meets, and the packet ends where the
             // farthest of them does (an inactive ray's end is −∞).
-            Some(frustum) => self.walk_packet(primitives, walk, farthest, |offsets, rays, tmax| {
-                let (near, hit) = frustum.test_offsets(offsets, farthest(tmax));
-                let met = hit.bitmask();
-                ([0, 1, 2, 3].map(|lane| rays * ((met >> lane) & 1)), near)
-            }),
+            Some(frustum) => {
+                self.walk_packet(primitives, walk, farthest, |offsets, reaching, tmax| {
+                    let (near, hit) = frustum.test_offsets(offsets, farthest(tmax));
+                    let met = hit.bitmask();
+                    (
+                        [0, 1, 2, 3].map(|lane| reaching * ((met >> lane) & 1)),
+                        near,
+                    )
+                })
+            }
             None => {
                 let slabs = rays.each_ref().map(Slabs::new);
                 self.walk_packet(
                     primitives,
                     walk,
                     |_| f32::INFINITY,
-                    |offsets, rays, tmax| {
-                        // For each child, the rays that meet its box and the nearest entry among them.
-                        // `met` holds child k's rays in its byte k (bit i: ray i), so that a ray's four
-                        // answers are added at once; a lane's nearest entry is kept where its box was
-                        // met (an entry there is never NaN, so the vector minimum is `f32::min`).
+                    |offsets, reaching, tmax| {
+                        // For each child, the rays that meet its box and the nearest entry
+                        // among them. `met` holds child k's rays in its byte k (bit i: ray i),
+                        // so that a ray's four answers are added at once; a lane's nearest
+                        // entry is kept where its box was met (an entry there is never NaN, so
+                        // the vector minimum is `f32::min`).
                         let (mut met, mut nearest) = (0u32, Vec4::INFINITY);
-                        for i in lanes(rays) {
+                        for i in lanes(reaching) {
                             let (near, hit) = slabs[i].test_offsets(offsets, tmax[i]);
                             nearest = Vec4::select(hit, nearest.min(near), nearest);
                             met |= spread(hit.bitmask()) << i;
@@ -317,11 +324,12 @@ impl Bvh4 {
 
     /// Whether each of up to 8 rays whose bit is set in `active` is unoccluded
     /// ([`unoccluded`](Self::unoccluded)), as bit i for ray i (0 for the others), walking the
-    /// tree once for all (in a tree deeper than [`SHADOW_PACKET_DEPTH`], one by one). The rays must share their origin and `tmin` (a shading point's shadow
-    /// rays): a node's bounds less the origin are formed once, and each ray is tested against
-    /// its boxes. A node is visited for the rays that met its box and are not yet blocked, and
-    /// a leaf tests its primitives for each of them, so a ray is blocked exactly where its own
-    /// walk finds a blocker (in whatever order: any will do).
+    /// tree once for all (in a tree deeper than [`SHADOW_PACKET_DEPTH`], one by one). The rays
+    /// must share their origin and `tmin` (a shading point's shadow rays): a node's bounds
+    /// less the origin are formed once, and each ray is tested against its boxes. A node is
+    /// visited for the rays that met its box and are not yet blocked, and a leaf tests its
+    /// primitives for each of them, so a ray is blocked exactly where its own walk finds a
+    /// blocker (in whatever order: any will do).
     pub fn unoccluded_packet<const N: usize>(
         &self,
         primitives: &[Placed],
@@ -590,12 +598,26 @@ impl Slabs {
             let offset = if upper { offsets[3 + a] } else { offsets[a] };
             offset * self.inv_direction[a]
         };
-        let [x, y, z] = self.negative;
-        let entry = slab(0, x).max(slab(1, y)).max(slab(2, z));
-        let exit = slab(0, !x).min(slab(1, !y)).min(slab(2, !z));
-        let hit = exit.cmpge(entry) & exit.cmpge(Vec4::ZERO) & entry.cmplt(Vec4::splat(tmax));
-        (entry, hit)
+        slab_test(self.negative, (slab, slab), tmax)
     }
+}
+
+/// The slab test of four boxes, given each axis's distance to its near bound (`entering`) and
+/// to its far one (`leaving`) as functions of the axis and of whether the bound is the upper
+/// one: the entry is the greatest near distance, the exit the least far one, and a box is met
+/// where exit ≥ entry, exit ≥ 0 and entry < `tmax` (obvhs' test). `negative` says per axis
+/// whether the ray runs towards −∞ (then its near bound is the upper one).
+#[inline(always)]
+fn slab_test(
+    negative: [bool; 3],
+    (entering, leaving): (impl Fn(usize, bool) -> Vec4, impl Fn(usize, bool) -> Vec4),
+    tmax: f32,
+) -> (Vec4, BVec4A) {
+    let [x, y, z] = negative;
+    let entry = entering(0, x).max(entering(1, y)).max(entering(2, z));
+    let exit = leaving(0, !x).min(leaving(1, !y)).min(leaving(2, !z));
+    let hit = exit.cmpge(entry) & exit.cmpge(Vec4::ZERO) & entry.cmplt(Vec4::splat(tmax));
+    (entry, hit)
 }
 
 /// The farthest end among a packet's rays.
@@ -706,11 +728,7 @@ impl Frustum {
             let (p, q) = products(a, upper);
             p.max(q)
         };
-        let [x, y, z] = self.negative;
-        let entry = least(0, x).max(least(1, y)).max(least(2, z));
-        let exit = greatest(0, !x).min(greatest(1, !y)).min(greatest(2, !z));
-        let hit = exit.cmpge(entry) & exit.cmpge(Vec4::ZERO) & entry.cmplt(Vec4::splat(tmax));
-        (entry, hit)
+        slab_test(self.negative, (least, greatest), tmax)
     }
 }
 
