@@ -41,7 +41,7 @@ struct Entry {
 }
 
 /// A child still to visit in a packet's walk, the rays (bit i for ray i) that go into it, and
-/// the nearest entry into its box among them (not used by the shadow walk).
+/// the nearest entry into its box among them.
 #[derive(Clone, Copy)]
 struct PacketEntry {
     child: u32,
@@ -155,7 +155,8 @@ pub struct Bvh4 {
     nodes: Vec<Node>,
     /// Whether a traversal fits [`ArrayStack`] (else it takes a growing one).
     shallow: bool,
-    /// Whether a point's shadow rays walk the tree together ([`Bvh4::unoccluded_packet`]).
+    /// Whether a point's shadow rays walk the tree together ([`Bvh4::unoccluded_packet`]):
+    /// not deeper than [`SHADOW_PACKET_DEPTH`].
     shadow_packets: bool,
 }
 
@@ -282,8 +283,8 @@ impl Bvh4 {
             // Every ray goes into each child the packet meets, and the packet ends where the
             // farthest of them does (an inactive ray's end is −∞).
             Some(frustum) => {
-                self.walk_packet(primitives, walk, farthest, |offsets, reaching, tmax| {
-                    let (near, hit) = frustum.test_offsets(offsets, farthest(tmax));
+                self.walk_packet(primitives, walk, farthest, |offsets, reaching, _, far| {
+                    let (near, hit) = frustum.test_offsets(offsets, far);
                     let met = hit.bitmask();
                     (
                         [0, 1, 2, 3].map(|lane| reaching * ((met >> lane) & 1)),
@@ -297,7 +298,7 @@ impl Bvh4 {
                     primitives,
                     walk,
                     |_| f32::INFINITY,
-                    |offsets, reaching, tmax| {
+                    |offsets, reaching, tmax, _| {
                         // For each child, the rays that meet its box and the nearest entry
                         // among them. `met` holds child k's rays in its byte k (bit i: ray i),
                         // so that a ray's four answers are added at once; a lane's nearest
@@ -316,16 +317,17 @@ impl Bvh4 {
         }
     }
 
-    /// Whether [`unoccluded_packet`](Self::unoccluded_packet) walks its rays together (else
-    /// one after another).
+    /// Whether a point's shadow rays pay for walking the tree together
+    /// ([`unoccluded_packet`](Self::unoccluded_packet)): in a tree at most
+    /// [`SHADOW_PACKET_DEPTH`] levels deep.
     pub fn walks_shadow_packets(&self) -> bool {
-        self.shallow && self.shadow_packets
+        self.shadow_packets
     }
 
     /// Whether each of up to 8 rays whose bit is set in `active` is unoccluded
     /// ([`unoccluded`](Self::unoccluded)), as bit i for ray i (0 for the others), walking the
-    /// tree once for all (in a tree deeper than [`SHADOW_PACKET_DEPTH`], one by one). The rays
-    /// must share their origin and `tmin` (a shading point's shadow rays): a node's bounds
+    /// tree once for all (in a tree too deep for [`ArrayStack`], one by one). The rays must
+    /// share their origin and `tmin` (a shading point's shadow rays): a node's bounds
     /// less the origin are formed once, and each ray is tested against its boxes. A node is
     /// visited for the rays that met its box and are not yet blocked, and a leaf tests its
     /// primitives for each of them, so a ray is blocked exactly where its own walk finds a
@@ -338,7 +340,7 @@ impl Bvh4 {
     ) -> u32 {
         const { assert!(N <= 8, "at most 8 rays in a packet") };
         let active = active & ((1 << N) - 1);
-        if !self.walks_shadow_packets() {
+        if !self.shallow {
             return lanes(active).fold(0, |visible, i| {
                 visible | (u32::from(self.unoccluded(primitives, rays[i])) << i)
             });
@@ -348,7 +350,8 @@ impl Bvh4 {
             .iter()
             .all(|r| r.origin == rays[0].origin && r.tmin == rays[0].tmin));
         let mut visible = active;
-        let mut stack = ArrayStack::<PacketEntry>::new();
+        // Inner children still to visit, and the rays that met each.
+        let mut stack = ArrayStack::<(u32, u32)>::new();
         let mut node = 0;
         let mut reaching = active;
         loop {
@@ -379,21 +382,16 @@ impl Bvh4 {
                 } else if next.is_none() {
                     next = Some((child, met));
                 } else {
-                    stack.push(PacketEntry {
-                        child,
-                        count,
-                        rays: met,
-                        near: 0.0,
-                    });
+                    stack.push((child, met));
                 }
             }
             // A ray blocked since its node was met goes no further.
             let next = next
                 .filter(|&(_, rays)| rays & visible != 0)
                 .or_else(|| loop {
-                    let entry = stack.pop()?;
-                    if entry.rays & visible != 0 {
-                        break Some((entry.child, entry.rays));
+                    let (child, rays) = stack.pop()?;
+                    if rays & visible != 0 {
+                        break Some((child, rays));
                     }
                 });
             match next {
@@ -412,7 +410,7 @@ impl Bvh4 {
         primitives: &[Placed],
         mut walk: PacketWalk<N>,
         far: impl Fn(&[f32; 8]) -> f32,
-        children: impl Fn(&[Vec4; 6], u32, &[f32; 8]) -> ([u32; 4], Vec4),
+        children: impl Fn(&[Vec4; 6], u32, &[f32; 8], f32) -> ([u32; 4], Vec4),
     ) -> [Option<PrimitiveHit>; N] {
         let mut stack = ArrayStack::<PacketEntry>::new();
         stack.push(PacketEntry {
@@ -422,7 +420,8 @@ impl Bvh4 {
             near: f32::NEG_INFINITY,
         });
         while let Some(entry) = stack.pop() {
-            if entry.near >= far(&walk.tmax) {
+            let far = far(&walk.tmax);
+            if entry.near >= far {
                 continue;
             }
             if entry.count > 0 {
@@ -433,7 +432,7 @@ impl Bvh4 {
             }
             let node = &self.nodes[entry.child as usize];
             let offsets = offsets(node, &walk.origin);
-            let (met, nearest) = children(&offsets, entry.rays, &walk.tmax);
+            let (met, nearest) = children(&offsets, entry.rays, &walk.tmax, far);
             let nearest = nearest.to_array();
             let met_any = (0..4).fold(0, |m, lane| m | (u32::from(met[lane] != 0) << lane));
             let (order, n) = far_to_near(met_any, &nearest);
@@ -567,11 +566,10 @@ impl Slabs {
     #[inline(always)]
     fn new(ray: &Ray) -> Self {
         let (o, inv) = (ray.origin.to_array(), ray.inv_direction.to_array());
-        let negative = (ray.inv_direction.cmplt(Vec3A::ZERO)).bitmask();
         Slabs {
             origin: o.map(Vec4::splat),
             inv_direction: inv.map(Vec4::splat),
-            negative: [0, 1, 2].map(|a| (negative >> a) & 1 == 1),
+            negative: negative_axes(ray.inv_direction),
         }
     }
 
@@ -618,6 +616,13 @@ fn slab_test(
     let exit = leaving(0, !x).min(leaving(1, !y)).min(leaving(2, !z));
     let hit = exit.cmpge(entry) & exit.cmpge(Vec4::ZERO) & entry.cmplt(Vec4::splat(tmax));
     (entry, hit)
+}
+
+/// Whether an inverse direction runs towards −∞ on each axis.
+#[inline(always)]
+fn negative_axes(inv_direction: Vec3A) -> [bool; 3] {
+    let negative = inv_direction.cmplt(Vec3A::ZERO).bitmask();
+    [0, 1, 2].map(|a| (negative >> a) & 1 == 1)
 }
 
 /// The farthest end among a packet's rays.
@@ -703,11 +708,10 @@ impl Frustum {
         if !(one_sign.all() && least.is_finite() && greatest.is_finite()) {
             return None;
         }
-        let negative = greatest.cmplt(Vec3A::ZERO).bitmask();
         Some(Frustum {
             inv_least: least.to_array().map(Vec4::splat),
             inv_greatest: greatest.to_array().map(Vec4::splat),
-            negative: [0, 1, 2].map(|a| (negative >> a) & 1 == 1),
+            negative: negative_axes(greatest),
         })
     }
 
@@ -1008,8 +1012,6 @@ mod tests {
             });
             let active = [0xff, 0x0f, 0xa5, 0x01, 0x07][round % 5];
             bvh.shallow = round % 7 != 0;
-            // The shared walk whatever the depth (in most rounds), or ray by ray.
-            bvh.shadow_packets = round % 11 != 0;
             let visible = bvh.unoccluded_packet(&primitives, rays, active);
             assert_eq!(visible & !active, 0, "round {round}: a ray not traced");
             for i in lanes(active) {
