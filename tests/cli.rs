@@ -155,8 +155,14 @@ impl Work {
     }
 
     fn run(&self, args: &[&str]) -> Output {
+        self.run_with(args, &[])
+    }
+
+    /// Runs a command with the environment variables `vars` set.
+    fn run_with(&self, args: &[&str], vars: &[(&str, &str)]) -> Output {
         Command::new(BIN)
             .args(args)
+            .envs(vars.iter().copied())
             .current_dir(self.dir.path())
             .output()
             .expect("run relight")
@@ -164,7 +170,12 @@ impl Work {
 
     /// Runs a command that must succeed; returns its stdout.
     fn ok(&self, args: &[&str]) -> String {
-        let out = self.run(args);
+        self.ok_with(args, &[])
+    }
+
+    /// [`ok`](Self::ok) with the environment variables `vars` set.
+    fn ok_with(&self, args: &[&str], vars: &[(&str, &str)]) -> String {
+        let out = self.run_with(args, vars);
         assert!(
             out.status.success(),
             "relight {args:?} failed: {}",
@@ -534,6 +545,50 @@ fn render_is_independent_of_thread_count() {
         bits(&two),
         "basis pixels differ between 1 and 2 threads"
     );
+}
+
+/// The camera's batch work runs compiled for AVX2 where the CPU has it; `RELIGHT_PORTABLE=1`
+/// keeps the portable build. The basis is the same bit for bit, camera rays and view rays
+/// alike. (On a CPU without AVX2 both runs take the portable build; the unit test in
+/// `render/camera_rays.rs` says so.)
+#[test]
+fn render_is_independent_of_the_cpus_vector_instructions() {
+    let work = Work::new();
+    work.write("scene.toml", scene_sized(40, 24, 12));
+    for (value, name) in [("1", "portable.exr"), ("0", "detected.exr")] {
+        let output = format!("out/{name}");
+        let args = ["render", "scene.toml", "--view-rays", "2", "-o", &output];
+        work.ok_with(&args, &[("RELIGHT_PORTABLE", value)]);
+    }
+    work.assert_outputs(&["detected.exr", "portable.exr"]);
+    let load = |name: &str| BasisSet::load(&work.path(&format!("out/{name}"))).expect("load");
+    let (portable, detected) = (load("portable.exr"), load("detected.exr"));
+    assert_eq!(portable.terms, detected.terms);
+    let bits = |b: &BasisSet| b.data.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+    assert!(
+        bits(&portable) == bits(&detected),
+        "basis pixels differ between the portable and the AVX2 build"
+    );
+}
+
+/// A value of `RELIGHT_PORTABLE` that is neither 1 nor 0 is named in a warning, and the
+/// render goes on.
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn an_unknown_relight_portable_value_is_named_and_ignored() {
+    let work = Work::new();
+    work.write("scene.toml", base_scene());
+    let out = work.run_with(
+        &["render", "scene.toml", "-o", "out/basis.exr"],
+        &[("RELIGHT_PORTABLE", "yes")],
+    );
+    assert!(out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("RELIGHT_PORTABLE 'yes' is neither 1 nor 0: ignored"),
+        "{stderr}"
+    );
+    work.assert_outputs(&["basis.exr"]);
 }
 
 #[test]

@@ -179,7 +179,12 @@ impl SceneGeometry {
         let Some(bvh) = &self.bvh else {
             return [None; N];
         };
-        let rays = directions.map(|d| make_ray(origin, d, f32::INFINITY));
+        // A loop, not `map`: in a large caller the compiler can leave map's closure out of line
+        // (a call per ray, measured).
+        let mut rays = [make_ray(origin, Vec3::X, f32::INFINITY); N];
+        for (ray, &d) in rays.iter_mut().zip(directions) {
+            *ray = make_ray(origin, d, f32::INFINITY);
+        }
         let active = (1u32 << count.min(N)) - 1;
         bvh.closest_packet(&self.primitives, rays, active)
     }

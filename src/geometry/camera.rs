@@ -39,7 +39,7 @@ impl Camera {
     }
 
     /// The unit direction through image point (px, py) in pixels of a `width × height` image.
-    #[inline]
+    #[inline(always)]
     pub fn direction(&self, px: f32, py: f32, width: u32, height: u32) -> Vec3 {
         let aspect = width as f32 / height as f32;
         let sx = (2.0 * px / width as f32 - 1.0) * self.tan_half_fov * aspect;
@@ -49,14 +49,18 @@ impl Camera {
 
     /// [`direction`](Self::direction) through N image points at once (x and y lanes), bit
     /// for bit, in a loop the compiler can run in vector lanes.
-    #[inline]
+    #[inline(always)]
     pub fn directions<const N: usize>(
         &self,
         (px, py): ([f32; N], [f32; N]),
         width: u32,
         height: u32,
     ) -> [Vec3; N] {
-        std::array::from_fn(|i| self.direction(px[i], py[i], width, height))
+        let mut out = [Vec3::ZERO; N];
+        for (i, d) in out.iter_mut().enumerate() {
+            *d = self.direction(px[i], py[i], width, height);
+        }
+        out
     }
 
     /// The image point (px, py) a world point projects to, if it is in front of the camera.

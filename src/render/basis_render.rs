@@ -3,6 +3,7 @@
 //! divided by `spp` once. Each pixel depends only on (scene, seed, pixel), so the result is
 //! bit-identical whatever the number of threads.
 
+use super::camera_rays::{self, BatchPixel};
 use super::checkpoint::Checkpoints;
 use super::estimate::{ShTransfer, ShadeContext, ShadingPoints};
 use super::fingerprint::fingerprint;
@@ -352,6 +353,10 @@ impl<'a> TermRenderer<'a> {
                 throughput,
                 direct_view: true,
             } => {
+                // Only a background takes them (without an environment there is none).
+                if !self.layout.background {
+                    return;
+                }
                 let throughput = throughput.shifts[0];
                 pixel.escaped += throughput.as_dvec3();
                 pixel.escaped_direction += direction * throughput.element_sum();
@@ -810,10 +815,14 @@ pub(super) fn for_each_sample(
     };
     // Directions are made LANES at a time (in vector lanes), the camera rays' and the view
     // rays' each from their own sequence; past the last ray a batch's extra ones are not used.
+    let image = BatchPixel {
+        x,
+        y,
+        width: settings.width,
+        height: settings.height,
+    };
     let directions = |sequence: &PixelSequence, first: u32| {
-        let (dx, dy) = sequence.offsets::<LANES>(first);
-        let points = (dx.map(|d| x as f32 + d), dy.map(|d| y as f32 + d));
-        camera.directions(points, settings.width, settings.height)
+        camera_rays::directions::<LANES>(camera, sequence, first, image)
     };
     let sequence = PixelSequence::new(settings.sampler, settings.seed, pixel);
     let view_sequence = PixelSequence::view(settings.sampler, settings.seed, pixel);

@@ -2,6 +2,7 @@
 //! basis renderer (rayon over tiles) and `direct`, the plain one-configuration renderer.
 
 mod basis_render;
+mod camera_rays;
 mod checkpoint;
 mod direct;
 mod estimate;

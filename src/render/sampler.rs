@@ -49,7 +49,7 @@ impl PixelSequence {
 
     /// Points `first..first + N`, as x and y lanes: [`pixel_offset`] bit for bit (or the view
     /// sequence's points), in a loop without branches that the compiler can run in vector lanes.
-    #[inline]
+    #[inline(always)]
     pub fn offsets<const N: usize>(&self, first: u32) -> ([f32; N], [f32; N]) {
         let (mut xs, mut ys) = ([0.5; N], [0.5; N]);
         match self.sampler {
