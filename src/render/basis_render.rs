@@ -327,6 +327,11 @@ impl<'a> TermRenderer<'a> {
             cut: (Vec::new(), Vec::new()),
         };
         for_each_sample(&self.context, x, y, |id, ray| {
+            // A camera ray that met nothing reports only its escape, which only a background
+            // takes (`record`): without one, there is nothing to follow.
+            if !self.layout.background && matches!(ray.first, Some(None)) {
+                return;
+            }
             trace_path(&self.context, id, ray, |event| {
                 self.record(&mut pixel, id, event)
             });
