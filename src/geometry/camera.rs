@@ -56,6 +56,8 @@ impl Camera {
         width: u32,
         height: u32,
     ) -> [Vec3; N] {
+        // A loop, as in `SceneGeometry::first_primitives`: no closure for the compiler to keep
+        // out of line.
         let mut out = [Vec3::ZERO; N];
         for (i, d) in out.iter_mut().enumerate() {
             *d = self.direction(px[i], py[i], width, height);

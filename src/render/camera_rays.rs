@@ -8,7 +8,8 @@
 //! and the encoding: eight 32-bit lanes to a register, and a 32-bit multiply of lanes for the
 //! Sobol scrambles' hashes, which SSE2 emulates with shuffles. Only this batch work is built
 //! twice: compiled for AVX2 as a whole (`-C target-cpu=native`), the renderer is 4–11% faster,
-//! and most of that is here (`docs/performance.md`, Render speed).
+//! and this is about a third of the instructions that saves on `diffuse`; the shadow walks
+//! built twice gained nothing measurable (`docs/performance.md`, Render speed).
 
 use super::sampler::PixelSequence;
 use crate::geometry::Camera;
