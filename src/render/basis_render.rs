@@ -326,12 +326,10 @@ impl<'a> TermRenderer<'a> {
             transport: vec![[0.0; 3]; self.cube.as_ref().map_or(0, |c| c.texels())],
             cut: (Vec::new(), Vec::new()),
         };
-        for_each_sample(&self.context, x, y, |id, ray| {
-            // A camera ray that met nothing reports only its escape, which only a background
-            // takes (`record`): without one, there is nothing to follow.
-            if !self.layout.background && matches!(ray.first, Some(None)) {
-                return;
-            }
+        // A camera ray that met nothing reports only its escape, whose sums (`record`) only a
+        // background takes: without one, such a ray is not followed.
+        let misses = self.layout.background;
+        for_each_sample(&self.context, (x, y, misses), |id, ray| {
             trace_path(&self.context, id, ray, |event| {
                 self.record(&mut pixel, id, event)
             });
@@ -358,10 +356,6 @@ impl<'a> TermRenderer<'a> {
                 throughput,
                 direct_view: true,
             } => {
-                // Only a background takes them (without an environment there is none).
-                if !self.layout.background {
-                    return;
-                }
                 let throughput = throughput.shifts[0];
                 pixel.escaped += throughput.as_dvec3();
                 pixel.escaped_direction += direction * throughput.element_sum();
@@ -798,12 +792,11 @@ where
 /// Calls `shade(id, (origin, direction, part))` for each of the pixel's `spp` camera rays and,
 /// with n > 1 view rays per sample (`[render] view_rays`), for the n view rays after each, at
 /// weight 1/n (exact: n is a power of two); the camera ray then leaves what it sees directly
-/// to them ([`PathPart`]).
+/// to them ([`PathPart`]). Without `misses`, a ray that met nothing is not shaded.
 #[inline]
 pub(super) fn for_each_sample(
     context: &ShadeContext,
-    x: u32,
-    y: u32,
+    (x, y, misses): (u32, u32, bool),
     mut shade: impl FnMut(SampleId, CameraRay),
 ) {
     let settings = &context.scene.render;
@@ -847,7 +840,9 @@ pub(super) fn for_each_sample(
         let hits = context.geometry.first_primitives(origin, &batch, used);
         for ((index, direction), hit) in (first..settings.spp).zip(batch).zip(hits) {
             let id = SampleId { pixel, index };
-            shade(id, camera_ray(direction, part, Some(hit)));
+            if misses || hit.is_some() {
+                shade(id, camera_ray(direction, part, Some(hit)));
+            }
             let Some(view) = view else {
                 continue;
             };
@@ -860,10 +855,12 @@ pub(super) fn for_each_sample(
                     let used = (view_total - ray) as usize;
                     view_hits = context.geometry.first_primitives(origin, &view_batch, used);
                 }
-                shade(
-                    id,
-                    camera_ray(view_batch[lane], view, Some(view_hits[lane])),
-                );
+                if misses || view_hits[lane].is_some() {
+                    shade(
+                        id,
+                        camera_ray(view_batch[lane], view, Some(view_hits[lane])),
+                    );
+                }
             }
         }
     }

@@ -112,7 +112,9 @@ impl DirectRenderer<'_> {
         let mut sum = [0.0f64; 3];
         // One vertex's light terms, from `estimate_lights` (scratch).
         let mut lights = vec![Vec3::ZERO; if self.light_batch { self.lit.len() } else { 0 }];
-        for_each_sample(&self.context, x, y, |id, ray| {
+        // A ray that met nothing sees only the map, if there is one.
+        let misses = self.environment.is_some();
+        for_each_sample(&self.context, (x, y, misses), |id, ray| {
             trace_path(&self.context, id, ray, |event| match event {
                 // Seen directly or through mirrors: the map itself, in both cases.
                 PathEvent::Escape {
