@@ -792,7 +792,9 @@ where
 /// Calls `shade(id, (origin, direction, part))` for each of the pixel's `spp` camera rays and,
 /// with n > 1 view rays per sample (`[render] view_rays`), for the n view rays after each, at
 /// weight 1/n (exact: n is a power of two); the camera ray then leaves what it sees directly
-/// to them ([`PathPart`]). Without `misses`, a ray that met nothing is not shaded.
+/// to them ([`PathPart`]). Without `misses`, a ray that met nothing is not shaded; nor is a
+/// camera ray that met nothing and left what it sees directly to view rays (all such a path
+/// reports is its escape).
 #[inline]
 pub(super) fn for_each_sample(
     context: &ShadeContext,
@@ -840,7 +842,7 @@ pub(super) fn for_each_sample(
         let hits = context.geometry.first_primitives(origin, &batch, used);
         for ((index, direction), hit) in (first..settings.spp).zip(batch).zip(hits) {
             let id = SampleId { pixel, index };
-            if misses || hit.is_some() {
+            if (misses && view.is_none()) || hit.is_some() {
                 shade(id, camera_ray(direction, part, Some(hit)));
             }
             let Some(view) = view else {
