@@ -97,7 +97,7 @@ fn directions_portable<const N: usize>(
     camera.directions(points, pixel.width, pixel.height)
 }
 
-#[cfg(test)]
+#[cfg(all(test, target_arch = "x86_64"))]
 mod tests {
     use super::*;
     use crate::scene::PixelSampler;
@@ -105,7 +105,6 @@ mod tests {
     /// Both builds give the same directions bit for bit, with both samplers, at pixels across
     /// a 1920 × 1080 image and at sequence positions up to the last, through a camera at an
     /// odd angle. (The whole render is compared in `tests/cli.rs`.)
-    #[cfg(target_arch = "x86_64")]
     #[test]
     fn the_avx2_build_gives_the_portable_builds_directions() {
         if !std::arch::is_x86_feature_detected!("avx2") {
