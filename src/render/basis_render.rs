@@ -792,9 +792,8 @@ where
 /// Calls `shade(id, (origin, direction, part))` for each of the pixel's `spp` camera rays and,
 /// with n > 1 view rays per sample (`[render] view_rays`), for the n view rays after each, at
 /// weight 1/n (exact: n is a power of two); the camera ray then leaves what it sees directly
-/// to them ([`PathPart`]). Without `misses`, a ray that met nothing is not shaded; nor is a
-/// camera ray that met nothing and left what it sees directly to view rays (all such a path
-/// reports is its escape).
+/// to them ([`PathPart`]). A ray that met nothing is shaded only with `misses` and where its
+/// part reports its escape ([`PathPart::sees_directly`]): that escape is all its path reports.
 #[inline]
 pub(super) fn for_each_sample(
     context: &ShadeContext,
@@ -842,7 +841,7 @@ pub(super) fn for_each_sample(
         let hits = context.geometry.first_primitives(origin, &batch, used);
         for ((index, direction), hit) in (first..settings.spp).zip(batch).zip(hits) {
             let id = SampleId { pixel, index };
-            if (misses && view.is_none()) || hit.is_some() {
+            if hit.is_some() || (misses && part.sees_directly()) {
                 shade(id, camera_ray(direction, part, Some(hit)));
             }
             let Some(view) = view else {
@@ -857,7 +856,7 @@ pub(super) fn for_each_sample(
                     let used = (view_total - ray) as usize;
                     view_hits = context.geometry.first_primitives(origin, &view_batch, used);
                 }
-                if misses || view_hits[lane].is_some() {
+                if view_hits[lane].is_some() || (misses && view.sees_directly()) {
                     shade(
                         id,
                         camera_ray(view_batch[lane], view, Some(view_hits[lane])),

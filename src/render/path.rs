@@ -70,6 +70,15 @@ pub(super) enum PathPart {
     View { weight: f32 },
 }
 
+impl PathPart {
+    /// Whether the path reports what the camera sees directly: its escape, for a ray that
+    /// meets nothing (all such a path reports).
+    #[inline]
+    pub fn sees_directly(self) -> bool {
+        self != PathPart::Shaded
+    }
+}
+
 /// A camera ray: from `origin` along unit `direction`, reporting as far as `part` asks, with
 /// the primitive it meets first if that was found already (`first`: a batch of camera rays is
 /// traced together, `SceneGeometry::first_primitives`).
@@ -107,7 +116,7 @@ pub(super) fn trace_path(
     // view rays report that, or through mirrors since the last shaded vertex.
     let reported = |depth: u32, since_shaded_mirrors: u32| {
         if depth == 0 {
-            part != PathPart::Shaded
+            part.sees_directly()
         } else {
             since_shaded_mirrors > 0
         }
