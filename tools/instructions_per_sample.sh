@@ -3,21 +3,33 @@
 # are too noisy (this shared VM's run-to-run spread is ±15% and worse): cachegrind counts the
 # instructions of a one-thread render at 16 spp and at 8 spp, and the difference over 8 · pixels
 # leaves out loading, the BVH build and writing. Deterministic; ~50× slower than a render.
-#   usage: tools/instructions_per_sample.sh SCENE.toml RELIGHT_BINARY...
+# With BRANCHES=1 it also simulates the branch predictor (cachegrind's own, a simple model of
+# a real one) and prints mispredicted branches per sample: branchy code that a count of
+# instructions flatters shows there.
+#   usage: [BRANCHES=1] tools/instructions_per_sample.sh SCENE.toml RELIGHT_BINARY...
 # Needs valgrind (apt-get install valgrind) and python3.
 set -euo pipefail
 scene=$1
 shift
 pixels=$(python3 -c "import sys, tomllib; r = tomllib.load(open(sys.argv[1], 'rb'))['render']; print(r['width'] * r['height'])" "$scene")
+branches=${BRANCHES:-0}
+sim=(--branch-sim=no)
+[ "$branches" = 1 ] && sim=(--branch-sim=yes)
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 for binary in "$@"; do
   counts=()
   for spp in 8 16; do
-    counts+=("$(RAYON_NUM_THREADS=1 valgrind --tool=cachegrind --cache-sim=no \
-      --cachegrind-out-file=/dev/null "$binary" render "$scene" --spp "$spp" -o "$out/basis.exr" 2>&1 |
-      sed -n 's/.*I *refs: *//p' | tr -d ,)")
+    log=$(RAYON_NUM_THREADS=1 valgrind --tool=cachegrind --cache-sim=no "${sim[@]}" \
+      --cachegrind-out-file=/dev/null "$binary" render "$scene" --spp "$spp" -o "$out/basis.exr" 2>&1)
+    counts+=("$(sed -n 's/.*I *refs: *//p' <<< "$log" | tr -d ,)")
+    counts+=("$(sed -n 's/.*Mispredicts: *\([0-9,]*\).*/\1/p' <<< "$log" | tr -d , | grep . || echo 0)")
   done
-  python3 -c "import sys; a, b, n = map(int, sys.argv[1:4]); print(f'{sys.argv[4]}: {(b - a) / 8 / n:.1f} instructions per sample')" \
-    "${counts[0]}" "${counts[1]}" "$pixels" "$binary"
+  python3 -c "
+import sys
+a, ma, b, mb, n = map(int, sys.argv[1:6])
+line = f'{sys.argv[6]}: {(b - a) / 8 / n:.1f} instructions per sample'
+if sys.argv[7] == '1':
+    line += f', {(mb - ma) / 8 / n:.2f} mispredicted branches per sample'
+print(line)" "${counts[@]}" "$pixels" "$binary" "$branches"
 done
