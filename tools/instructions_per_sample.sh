@@ -13,8 +13,11 @@ scene=$1
 shift
 pixels=$(python3 -c "import sys, tomllib; r = tomllib.load(open(sys.argv[1], 'rb'))['render']; print(r['width'] * r['height'])" "$scene")
 branches=${BRANCHES:-0}
-sim=(--branch-sim=no)
-[ "$branches" = 1 ] && sim=(--branch-sim=yes)
+case $branches in
+  0) sim=(--branch-sim=no) ;;
+  1) sim=(--branch-sim=yes) ;;
+  *) echo "error: BRANCHES=$branches: expected 0 or 1" >&2; exit 2 ;;
+esac
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 for binary in "$@"; do
