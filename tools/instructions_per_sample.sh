@@ -11,6 +11,7 @@
 set -euo pipefail
 scene=$1
 shift
+[ -f "$scene" ] || { echo "error: $scene: no such scene file" >&2; exit 2; }
 pixels=$(python3 -c "import sys, tomllib; r = tomllib.load(open(sys.argv[1], 'rb'))['render']; print(r['width'] * r['height'])" "$scene")
 branches=${BRANCHES:-0}
 case $branches in
@@ -23,8 +24,11 @@ trap 'rm -rf "$out"' EXIT
 for binary in "$@"; do
   counts=()
   for spp in 8 16; do
-    log=$(RAYON_NUM_THREADS=1 valgrind --tool=cachegrind --cache-sim=no "${sim[@]}" \
-      --cachegrind-out-file=/dev/null "$binary" render "$scene" --spp "$spp" -o "$out/basis.exr" 2>&1)
+    if ! log=$(RAYON_NUM_THREADS=1 valgrind --tool=cachegrind --cache-sim=no "${sim[@]}" \
+      --cachegrind-out-file=/dev/null "$binary" render "$scene" --spp "$spp" -o "$out/basis.exr" 2>&1); then
+      echo "error: $binary render $scene --spp $spp failed: $(grep -v '^==' <<< "$log" | tail -n 1)" >&2
+      exit 1
+    fi
     counts+=("$(sed -n 's/.*I *refs: *//p' <<< "$log" | tr -d ,)")
     counts+=("$(sed -n 's/.*Mispredicts: *\([0-9,]*\).*/\1/p' <<< "$log" | tr -d , | grep . || echo 0)")
   done
