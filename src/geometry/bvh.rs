@@ -11,6 +11,7 @@ use super::{Emitter, EmitterHit, GouraudTriangle, GouraudVertices, Shading, Shap
 use super::{SurfaceHit, TriangleMesh};
 use glam::{Vec3, Vec3A};
 use obvhs::{ray::Ray, BvhBuildParams};
+use rayon::prelude::*;
 use std::time::Duration;
 
 /// The most hits [`SceneGeometry::probe`] reports along one segment.
@@ -141,7 +142,7 @@ impl SceneGeometry {
             );
             primitives = bvh
                 .primitive_indices
-                .iter()
+                .par_iter()
                 .map(|&i| primitives[i as usize])
                 .collect();
             Bvh4::collapse(&bvh)

@@ -177,15 +177,17 @@ impl Bvh4 {
     pub fn collapse(bvh: &Bvh2) -> Self {
         let mut nodes = vec![empty_node()];
         let root = &bvh.nodes[0];
+        // A node's slots: the Bvh2 nodes that will be its (up to four) children.
+        let pair = |first: u32| ([first as usize, first as usize + 1, 0, 0], 2);
         let first = if root.is_leaf() {
-            vec![0]
+            ([0; 4], 1)
         } else {
-            vec![root.first_index as usize, root.first_index as usize + 1]
+            pair(root.first_index)
         };
         let mut pending = vec![(0usize, first)];
-        while let Some((index, mut slots)) = pending.pop() {
-            while slots.len() < 4 {
-                let widest = slots
+        while let Some((index, (mut slots, mut len))) = pending.pop() {
+            while len < 4 {
+                let widest = slots[..len]
                     .iter()
                     .enumerate()
                     .filter(|(_, &s)| !bvh.nodes[s].is_leaf())
@@ -197,10 +199,11 @@ impl Bvh4 {
                 let Some(k) = widest else { break };
                 let first = bvh.nodes[slots[k]].first_index as usize;
                 slots[k] = first;
-                slots.push(first + 1);
+                slots[len] = first + 1;
+                len += 1;
             }
             let mut node = empty_node();
-            for (lane, &s) in slots.iter().enumerate() {
+            for (lane, &s) in slots[..len].iter().enumerate() {
                 let source = &bvh.nodes[s];
                 let (lo, hi) = (source.aabb.min.to_array(), source.aabb.max.to_array());
                 for a in 0..3 {
@@ -213,8 +216,7 @@ impl Bvh4 {
                 } else {
                     node.child[lane] = nodes.len() as u32;
                     nodes.push(empty_node());
-                    let first = source.first_index as usize;
-                    pending.push((node.child[lane] as usize, vec![first, first + 1]));
+                    pending.push((node.child[lane] as usize, pair(source.first_index)));
                 }
             }
             nodes[index] = node;

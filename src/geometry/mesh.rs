@@ -102,7 +102,7 @@ pub fn load_obj(path: &Path) -> Result<TriangleMesh, String> {
     };
     let bytes =
         crate::io::read_input(path, "mesh", crate::io::BINARY_CAP).map_err(|e| e.to_string())?;
-    check_faces(&bytes).map_err(|m| format!("mesh '{}': {m}", path.display()))?;
+    super::obj_faces::check_faces(&bytes).map_err(|m| format!("mesh '{}': {m}", path.display()))?;
     // Materials come from the scene, not from the OBJ's .mtl: none are loaded.
     let (models, _materials) = tobj::load_obj_buf(&mut bytes.as_slice(), &options, |_| {
         Ok((Vec::new(), Default::default()))
@@ -218,51 +218,4 @@ mod tests {
         assert_eq!(mesh.normals[0], Vec3::ZERO);
         assert_eq!(mesh.normals[1], Vec3::Z);
     }
-}
-
-/// Checks every face line of an OBJ text before tobj reads it (tobj accepts faces it cannot
-/// honour): at least three vertices, and every position, texture-coordinate and normal index
-/// (1-based, or negative: relative to the last defined) within what is defined above the face.
-/// The error names the line.
-fn check_faces(bytes: &[u8]) -> Result<(), String> {
-    let text = String::from_utf8_lossy(bytes);
-    let (mut v, mut vt, mut vn) = (0i64, 0i64, 0i64);
-    for (n, line) in text.lines().enumerate() {
-        let mut words = line.split_whitespace();
-        match words.next() {
-            Some("v") => v += 1,
-            Some("vt") => vt += 1,
-            Some("vn") => vn += 1,
-            Some("f") => {
-                let corners: Vec<&str> = words.collect();
-                if corners.len() < 3 {
-                    return Err(format!(
-                        "line {}: a face needs at least 3 vertices, this one has {}",
-                        n + 1,
-                        corners.len()
-                    ));
-                }
-                for corner in corners {
-                    for (k, (index, count)) in corner.split('/').zip([v, vt, vn]).enumerate() {
-                        if index.is_empty() && k > 0 {
-                            continue; // `1//3`: no texture coordinate
-                        }
-                        let what = ["vertex", "texture coordinate", "normal"][k];
-                        let i: i64 = index.parse().map_err(|_| {
-                            format!("line {}: '{corner}' is not a face vertex", n + 1)
-                        })?;
-                        let resolved = if i < 0 { count + 1 + i } else { i };
-                        if resolved < 1 || resolved > count {
-                            return Err(format!(
-                                "line {}: the face refers to {what} {i}, but {count} are defined before it",
-                                n + 1
-                            ));
-                        }
-                    }
-                }
-            }
-            _ => {}
-        }
-    }
-    Ok(())
 }

@@ -8,6 +8,7 @@ mod emitter;
 pub(crate) mod lanes;
 mod mesh;
 mod normal_map;
+mod obj_faces;
 mod primitive;
 mod ray_lanes;
 
