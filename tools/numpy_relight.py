@@ -11,12 +11,17 @@ K = 9, 25 and 64, in every formulation a numpy user would write, labelled:
     python3 tools/numpy_relight.py              # numpy alone (pip install numpy)
     python3 tools/numpy_relight.py --kernel     # numpy, then `cargo bench --bench relight`
                                                 #   in the same run, side by side
+    python3 tools/numpy_relight.py --kernel --passes 3   # numpy and the bench alternated
 
-With `--kernel` the script runs the Rust bench between two numpy passes and prints, per K, the
-best numpy formulation against the f32 / f16 / rank-K/4 kernels and the bandwidth limit that
-the bench measures (its fastest reader), with ratios. numpy's time is the faster of its two
-passes, so a slow spell of the machine during one pass does not count against numpy. Both
-sides read a 1 GiB buffer before each timed call, so every relight starts from DRAM.
+With `--kernel` the script runs the Rust bench between numpy passes (`--passes N`: N bench
+passes, each between two numpy passes; 1 unless given) and prints, per K, the best numpy
+formulation against the f32 / f16 / rank-K/4 kernels and the bandwidth limit that the bench
+measures (its fastest reader), with ratios. Each side counts its best pass: numpy's fastest
+time over its passes, each kernel's fastest median over the bench's passes and the fastest
+reader over them as the limit, so that a slow spell of the machine during one pass (on a
+shared host memory bandwidth has moved by a third between passes minutes apart) counts
+against neither. A second table shows every pass. Both sides read a 1 GiB buffer before each
+timed call, so every relight starts from DRAM.
 
 `OPENBLAS_CORETYPE` and `OPENBLAS_L2_SIZE` are removed from the environment before numpy loads
 OpenBLAS: set on some machines for old OpenBLAS builds, they slow a current one. numpy asks the
@@ -123,36 +128,61 @@ def run_kernel_bench():
             return json.load(f)
 
 
-def print_side_by_side(numpy_runs, records):
-    print("\nSide by side, same run (ms; GB/s of the bytes each reads; × numpy = numpy's time /")
-    print("the kernel's; of limit = GB/s / the bench's fastest reader):")
+def print_side_by_side(numpy_runs, bench_runs):
+    print("\nSide by side, same run, each side's best pass (ms; GB/s of the bytes each reads;")
+    print("× numpy = numpy's time / the kernel's; of limit = GB/s / the fastest reader):")
     print("| K | limit GB/s | numpy planar | f32 kernel | f16 kernel | rank K/4 |")
     print("|---|---|---|---|---|---|")
     for k in KS:
         best = min(min(run[k]["planar"], run[k]["einsum"], run[k]["tensordot"]) for run in numpy_runs)
-        rows = {r["variant"]: r for r in records if r["size"] == SIZE and r["k"] == k and "bytes" in r}
-        limit = rows["f32"]["limit_gb_s"]
+        passes = [kernel_rows(records, k) for records in bench_runs]
+        limit = max(rows["f32"]["limit_gb_s"] for rows in passes)
         gb = 12 * k * SIZE * SIZE / 1e9
         cells = []
         for name in ("f32", "f16", "rank_K/4"):
-            r = rows[name]
-            ms = r["median_ms"]
-            rate = r["bytes"] / ms / 1e6
+            ms = min(rows[name]["median_ms"] for rows in passes)
+            rate = passes[0][name]["bytes"] / ms / 1e6
             cells.append(f"{ms:.2f} ms, {rate:.1f} GB/s, {rate / limit:.2f} of limit, {best * 1e3 / ms:.2f}× numpy")
         print(f"| {k} | {limit:.1f} | {best * 1e3:.2f} ms, {gb / best:.1f} GB/s, {gb / best / limit:.2f} of limit | " + " | ".join(cells) + " |")
+    print("\nEvery pass, in the order run (numpy planar ms; the bench's limit GB/s and f32 ms):")
+    print("| K | " + " | ".join(
+        f"numpy {i + 1} | bench {i + 1}" for i in range(len(bench_runs))) + f" | numpy {len(numpy_runs)} |")
+    print("|---|" + "---|" * (2 * len(bench_runs) + 1))
+    for k in KS:
+        cells = []
+        for i, records in enumerate(bench_runs):
+            rows = kernel_rows(records, k)
+            cells.append(f"{numpy_runs[i][k]['planar'] * 1e3:.2f}")
+            cells.append(f"{rows['f32']['limit_gb_s']:.1f} GB/s, {rows['f32']['median_ms']:.2f}")
+        cells.append(f"{numpy_runs[-1][k]['planar'] * 1e3:.2f}")
+        print(f"| {k} | " + " | ".join(cells) + " |")
+
+
+def kernel_rows(records, k):
+    """The bench's rows of the 1024² basis with K terms, by variant."""
+    return {r["variant"]: r for r in records if r["size"] == SIZE and r["k"] == k and "bytes" in r}
 
 
 def main():
-    with_kernel = "--kernel" in sys.argv[1:]
-    first = measure_numpy()
-    print_numpy(first)
+    args = sys.argv[1:]
+    with_kernel = "--kernel" in args
+    passes = 1
+    if "--passes" in args:
+        i = args.index("--passes")
+        if i + 1 >= len(args) or not args[i + 1].isdigit() or int(args[i + 1]) < 1:
+            sys.exit("numpy_relight.py: --passes needs a whole number of passes, at least 1")
+        passes = int(args[i + 1])
+    numpy_runs = [measure_numpy()]
+    print_numpy(numpy_runs[0])
     if not with_kernel:
         return
-    records = run_kernel_bench()
-    second = measure_numpy()
-    print("\nnumpy again, after the kernel bench:")
-    print_numpy(second)
-    print_side_by_side([first, second], records)
+    bench_runs = []
+    for n in range(passes):
+        bench_runs.append(run_kernel_bench())
+        numpy_runs.append(measure_numpy())
+        print(f"\nnumpy again, after kernel bench {n + 1} of {passes}:")
+        print_numpy(numpy_runs[-1])
+    print_side_by_side(numpy_runs, bench_runs)
 
 
 if __name__ == "__main__":
