@@ -522,8 +522,15 @@ fn render_reports_its_time_and_the_bvh_build() {
     };
     let total = number(") in ", " s (");
     let bvh = number(" s (", " s of it building the BVH)");
-    // Both rounded to 0.01 s, monotonically: the part stays within the whole.
+    // Both rounded to 0.001 s, monotonically: the part stays within the whole.
     assert!((0.0..=total).contains(&bvh), "{out}");
+    // To the millisecond (render_bench.py's time per sample on a fast scene at 64 spp is a
+    // total of about 0.1 s, which hundredths would resolve only to 10%).
+    for after in [" s (", " s of it building the BVH)"] {
+        let end = out.find(after).expect("the number's end");
+        let digits = out[..end].rsplit('.').next().expect("a decimal point");
+        assert_eq!(digits.len(), 3, "{out}");
+    }
 }
 
 #[test]

@@ -132,7 +132,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         n => format!(", {n} tiles resumed from checkpoints"),
     };
     println!(
-        "wrote {} ({}{share}{resumed}) in {:.2} s ({:.2} s of it building the BVH)",
+        "wrote {} ({}{share}{resumed}) in {:.3} s ({:.3} s of it building the BVH)",
         args.output.display(),
         basis_summary(&basis),
         elapsed.as_secs_f64(),
