@@ -28,6 +28,7 @@ OpenBLAS: set on some machines for old OpenBLAS builds, they slow a current one.
 kernel for transparent huge pages on large arrays, as the relight library does for its basis.
 `cargo test` does not need this script.
 """
+import argparse
 import json
 import os
 import subprocess
@@ -164,14 +165,15 @@ def kernel_rows(records, k):
 
 
 def main():
-    args = sys.argv[1:]
-    with_kernel = "--kernel" in args
-    passes = 1
-    if "--passes" in args:
-        i = args.index("--passes")
-        if i + 1 >= len(args) or not args[i + 1].isdigit() or int(args[i + 1]) < 1:
-            sys.exit("numpy_relight.py: --passes needs a whole number of passes, at least 1")
-        passes = int(args[i + 1])
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--kernel", action="store_true",
+                    help="also run `cargo bench --bench relight` between numpy passes, side by side")
+    ap.add_argument("--passes", type=int, default=1, metavar="N",
+                    help="with --kernel: N bench passes, each between two numpy passes (default 1)")
+    args = ap.parse_args()
+    if args.passes < 1:
+        ap.error("--passes needs a whole number of passes, at least 1")
+    with_kernel, passes = args.kernel, args.passes
     numpy_runs = [measure_numpy()]
     print_numpy(numpy_runs[0])
     if not with_kernel:
