@@ -11,13 +11,14 @@ use relight::basis::{Entries, WaveletTransport};
 use relight::environment::{haar, save_map, Cube, LatLong};
 use relight::lighting::CubeLight;
 use relight::{BasisSet, Image, NoProgress, Plan, Precision, Scene};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-/// A fresh folder for this test's maps and files.
-fn folder(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("relight-wavelet-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+/// A fresh folder for this test's maps and files, removed when it is dropped.
+fn folder(name: &str) -> tempfile::TempDir {
+    tempfile::Builder::new()
+        .prefix(&format!("relight-wavelet-{name}-"))
+        .tempdir()
+        .unwrap()
 }
 
 /// Writes `map` as `name` in `dir`.
@@ -90,7 +91,8 @@ fn mean_std(values: &[f64]) -> (f64, f64) {
 /// 0.007. The mean over pixels (independent seeds) is within 4 standard errors of 1.
 #[test]
 fn white_furnace() {
-    let dir = folder("furnace");
+    let tmp = folder("furnace");
+    let dir = tmp.path();
     write_map(&dir, "white.exr", &LatLong::constant(256, 128, Vec3::ONE));
     let scene = sphere_scene(&dir, 24, 18, 16, &wavelet_env("white.exr", "cube_size = 8"));
     let basis = basis(&scene);
@@ -162,7 +164,8 @@ fn vector_irradiance(v: &[Vec3]) -> glam::DVec3 {
 /// most range/(mean · √12 · √16) (uniform jitter; the sequence's stratification only lowers it).
 #[test]
 fn one_texel_is_a_small_area_light() {
-    let dir = folder("texel");
+    let tmp = folder("texel");
+    let dir = tmp.path();
     write_map(&dir, "white.exr", &LatLong::constant(64, 32, Vec3::ONE));
     let text = header(12, 12, 16, "sobol", [0.0, 2.0, 0.01], [0.0; 3])
         + &lambert("m", [1.0; 3])
@@ -242,7 +245,8 @@ fn one_texel_is_a_small_area_light() {
 /// rim share of the power, and the per-texel jitter noise as in the furnace.
 #[test]
 fn a_linear_sky_under_any_rotation() {
-    let dir = folder("linear");
+    let tmp = folder("linear");
+    let dir = tmp.path();
     let (a, b) = (1.0f32, Vec3::new(0.2, 0.5, -0.3));
     write_map(
         &dir,
@@ -350,7 +354,8 @@ fn sunny_sky(w: usize, h: usize) -> LatLong {
 /// Two spheres (and two lights) under `sunny_sky(128, 64)` in the wavelet basis on a 6×8×8
 /// cube, 20×15 at 4 spp, the map written in this test's folder `name`.
 fn sunny_basis(name: &str) -> BasisSet {
-    let dir = folder(name);
+    let tmp = folder(name);
+    let dir = tmp.path();
     write_map(&dir, "sky.exr", &sunny_sky(128, 64));
     let text = two_spheres(20, 15, 4) + &wavelet_env("sky.exr", "cube_size = 8");
     basis(&scene_in(&text, &dir))
@@ -472,7 +477,8 @@ fn a_quarter_turn_is_the_turned_map_exactly() {
 /// falls as the cube grows. Prints the errors and the slope (log error per log N).
 #[test]
 fn converges_to_direct_as_the_cube_grows() {
-    let dir = folder("converge");
+    let tmp = folder("converge");
+    let dir = tmp.path();
     write_map(&dir, "sky.exr", &sunny_sky(256, 128));
     let scene = |n: usize, spp: u32| {
         let text = header(24, 18, spp, "sobol", [0.0, 1.5, 4.0], [0.0, 0.0, 0.0])
@@ -510,7 +516,8 @@ fn converges_to_direct_as_the_cube_grows() {
 /// shards merge to the single render bit for bit.
 #[test]
 fn file_and_shards() {
-    let dir = folder("file");
+    let tmp = folder("file");
+    let dir = tmp.path();
     write_map(&dir, "sky.exr", &sunny_sky(128, 64));
     let text = two_spheres(40, 30, 2)
         + "[environment]\nfile = \"sky.exr\"\nbasis = \"wavelet\"\ncube_size = 8\nwavelet_threshold = 0.02\n";
@@ -575,7 +582,8 @@ fn file_and_shards() {
 /// says why; bad settings are one-line errors naming the key.
 #[test]
 fn auto_and_bad_input() {
-    let dir = folder("auto");
+    let tmp = folder("auto");
+    let dir = tmp.path();
     write_map(&dir, "sunny.exr", &sunny_sky(256, 128));
     write_map(
         &dir,
@@ -651,7 +659,8 @@ fn auto_and_bad_input() {
 /// refused with the figure; the plan says what it renders.
 #[test]
 fn the_memory_bound_is_stated_and_enforced() {
-    let dir = folder("memory");
+    let tmp = folder("memory");
+    let dir = tmp.path();
     write_map(&dir, "sky.exr", &sunny_sky(64, 32));
     let text =
         two_spheres(1024, 1024, 1) + &wavelet_env("sky.exr", "cube_size = 32\nwavelet_kept = 6144");
@@ -681,7 +690,8 @@ fn the_memory_bound_is_stated_and_enforced() {
 #[test]
 fn sweeps_and_compression_keep_the_transport() {
     let basis = sunny_basis("sweep");
-    let dir = folder("sweep");
+    let tmp = folder("sweep");
+    let dir = tmp.path();
     let relighter = relight::relight::Relighter::new(&basis, Precision::F32).unwrap();
     let sweep = relight::lighting::Sweep {
         parameter: relight::lighting::SweepParameter::EnvironmentRotation { axis: Vec3::Y },
