@@ -93,8 +93,8 @@ fn mean_std(values: &[f64]) -> (f64, f64) {
 fn white_furnace() {
     let tmp = folder("furnace");
     let dir = tmp.path();
-    write_map(&dir, "white.exr", &LatLong::constant(256, 128, Vec3::ONE));
-    let scene = sphere_scene(&dir, 24, 18, 16, &wavelet_env("white.exr", "cube_size = 8"));
+    write_map(dir, "white.exr", &LatLong::constant(256, 128, Vec3::ONE));
+    let scene = sphere_scene(dir, 24, 18, 16, &wavelet_env("white.exr", "cube_size = 8"));
     let basis = basis(&scene);
     let relit = relit_texels(&basis, &vec![[1.0; 3]; 6 * 64]);
     let pixels = covered(&basis);
@@ -166,12 +166,12 @@ fn vector_irradiance(v: &[Vec3]) -> glam::DVec3 {
 fn one_texel_is_a_small_area_light() {
     let tmp = folder("texel");
     let dir = tmp.path();
-    write_map(&dir, "white.exr", &LatLong::constant(64, 32, Vec3::ONE));
+    write_map(dir, "white.exr", &LatLong::constant(64, 32, Vec3::ONE));
     let text = header(12, 12, 16, "sobol", [0.0, 2.0, 0.01], [0.0; 3])
         + &lambert("m", [1.0; 3])
         + &quad([-1.0, 0.0, 1.0], [2.0, 0.0, 0.0], [0.0, 0.0, -2.0], "m")
         + &wavelet_env("white.exr", "cube_size = 8\nshadows = false");
-    let scene = scene_in(&text, &dir);
+    let scene = scene_in(&text, dir);
     let basis = basis(&scene);
     let cube = Cube::new(8);
     let pixels = covered(&basis);
@@ -249,12 +249,12 @@ fn a_linear_sky_under_any_rotation() {
     let dir = tmp.path();
     let (a, b) = (1.0f32, Vec3::new(0.2, 0.5, -0.3));
     write_map(
-        &dir,
+        dir,
         "linear.exr",
         &LatLong::from_fn(256, 128, |d| Vec3::splat(a + b.dot(d))),
     );
     let scene = sphere_scene(
-        &dir,
+        dir,
         24,
         18,
         16,
@@ -356,9 +356,9 @@ fn sunny_sky(w: usize, h: usize) -> LatLong {
 fn sunny_basis(name: &str) -> BasisSet {
     let tmp = folder(name);
     let dir = tmp.path();
-    write_map(&dir, "sky.exr", &sunny_sky(128, 64));
+    write_map(dir, "sky.exr", &sunny_sky(128, 64));
     let text = two_spheres(20, 15, 4) + &wavelet_env("sky.exr", "cube_size = 8");
-    basis(&scene_in(&text, &dir))
+    basis(&scene_in(&text, dir))
 }
 
 /// Two maps superpose: relit(A + B) − relit(A) − relit(B) is within the rounding bound. The
@@ -479,14 +479,14 @@ fn a_quarter_turn_is_the_turned_map_exactly() {
 fn converges_to_direct_as_the_cube_grows() {
     let tmp = folder("converge");
     let dir = tmp.path();
-    write_map(&dir, "sky.exr", &sunny_sky(256, 128));
+    write_map(dir, "sky.exr", &sunny_sky(256, 128));
     let scene = |n: usize, spp: u32| {
         let text = header(24, 18, spp, "sobol", [0.0, 1.5, 4.0], [0.0, 0.0, 0.0])
             + &lambert("m", [0.8; 3])
             + &sphere([0.0, 0.0, 0.0], 0.7, "m")
             + &ground(-0.7, "m")
             + &wavelet_env("sky.exr", &format!("cube_size = {n}\nwavelet_samples = 16"));
-        scene_in(&text, &dir)
+        scene_in(&text, dir)
     };
     let reference_scene = scene(4, 1024);
     let reference = direct(&reference_scene);
@@ -518,10 +518,10 @@ fn converges_to_direct_as_the_cube_grows() {
 fn file_and_shards() {
     let tmp = folder("file");
     let dir = tmp.path();
-    write_map(&dir, "sky.exr", &sunny_sky(128, 64));
+    write_map(dir, "sky.exr", &sunny_sky(128, 64));
     let text = two_spheres(40, 30, 2)
         + "[environment]\nfile = \"sky.exr\"\nbasis = \"wavelet\"\ncube_size = 8\nwavelet_threshold = 0.02\n";
-    let scene = scene_in(&text, &dir);
+    let scene = scene_in(&text, dir);
     let whole = basis(&scene);
     let path = dir.join("basis.exr");
     whole.save(&path, Precision::F32).unwrap();
@@ -584,16 +584,16 @@ fn file_and_shards() {
 fn auto_and_bad_input() {
     let tmp = folder("auto");
     let dir = tmp.path();
-    write_map(&dir, "sunny.exr", &sunny_sky(256, 128));
+    write_map(dir, "sunny.exr", &sunny_sky(256, 128));
     write_map(
-        &dir,
+        dir,
         "smooth.exr",
         &LatLong::from_fn(256, 128, |d| Vec3::splat(1.0 + 0.5 * d.y)),
     );
     let auto = |file: &str| {
         let text =
             two_spheres(8, 6, 1) + &format!("[environment]\nfile = \"{file}\"\nbasis = \"auto\"\n");
-        let scene = scene_in(&text, &dir);
+        let scene = scene_in(&text, dir);
         scene.environment_basis()
     };
     let (sunny, why) = auto("sunny.exr");
@@ -628,7 +628,7 @@ fn auto_and_bad_input() {
     ] {
         let text =
             two_spheres(8, 6, 1) + &format!("[environment]\nfile = \"sunny.exr\"\n{extra}\n");
-        let error = Scene::from_toml(&text, "bad.toml", &dir)
+        let error = Scene::from_toml(&text, "bad.toml", dir)
             .unwrap_err()
             .to_string();
         assert!(
@@ -638,13 +638,13 @@ fn auto_and_bad_input() {
     }
     let text =
         two_spheres(8, 6, 1) + "[environment]\nsh = [[1.0, 1.0, 1.0]]\nbasis = \"wavelet\"\n";
-    let error = Scene::from_toml(&text, "bad.toml", &dir)
+    let error = Scene::from_toml(&text, "bad.toml", dir)
         .unwrap_err()
         .to_string();
     assert!(error.contains("needs a map"), "{error}");
     // A lighting file cannot change the basis.
     let text = two_spheres(8, 6, 1) + &wavelet_env("sunny.exr", "cube_size = 4");
-    let basis = basis(&scene_in(&text, &dir));
+    let basis = basis(&scene_in(&text, dir));
     let error = relight::Lighting::from_toml("[environment]\ncube_size = 8\n", "l.toml")
         .and_then(|l| l.apply(&basis.rig))
         .unwrap_err()
@@ -661,10 +661,10 @@ fn auto_and_bad_input() {
 fn the_memory_bound_is_stated_and_enforced() {
     let tmp = folder("memory");
     let dir = tmp.path();
-    write_map(&dir, "sky.exr", &sunny_sky(64, 32));
+    write_map(dir, "sky.exr", &sunny_sky(64, 32));
     let text =
         two_spheres(1024, 1024, 1) + &wavelet_env("sky.exr", "cube_size = 32\nwavelet_kept = 6144");
-    let scene = scene_in(&text, &dir);
+    let scene = scene_in(&text, dir);
     let plan = Plan::new(&scene);
     let bytes = relight::render::wavelet_bytes(&scene, &plan).unwrap();
     assert_eq!(bytes, 1024 * 1024 * 4 * (1 + 4 * 6144));
