@@ -30,10 +30,13 @@ const STEP: usize = 24;
 /// Terms read together per pass over a chunk: enough streams to keep the prefetchers busy,
 /// few enough for the registers (8 measured no faster).
 const GROUP: usize = 4;
-/// How far ahead (in values) each term's stream is prefetched: 4 KiB of f32, one page ahead of
-/// the hardware prefetcher, which stops at 4 KiB boundaries (worth up to 20% at K = 9, within
-/// the noise at K = 25–64, in the round-robin probes on this machine).
-const PREFETCH: usize = 1024;
+/// How far ahead (in bytes) each term's stream is prefetched: 1 KiB of f32 values, 2 KiB of
+/// f16. Measured in round-robin runs at 1024² with 0 to 4 KiB ahead (docs/performance.md,
+/// "Prefetch distance"): on the Zen 5 host f32 ran fastest with 0–1 KiB (4 KiB, the
+/// earlier choice, was 1.12–1.13× slower at K = 64, even elsewhere), f16 with 2 KiB (1.1× no
+/// prefetch at K = 25–64); on the earlier host 4 KiB had been worth up to 20% at K = 9.
+const PREFETCH_F32: usize = 1024;
+const PREFETCH_F16: usize = 2048;
 
 /// A basis value type the kernel reads: f32, or f16 widened exactly to f32.
 pub trait BasisValue: Copy + Send + Sync {
@@ -163,10 +166,11 @@ fn accumulate_with<T, const N: usize>(
 }
 
 /// The vector loops: three 8-lane AVX vectors per 24-float step, `vmulps` then `vaddps` (the
-/// portable loop's operations, lane by lane), each stream prefetched [`PREFETCH`] values ahead.
+/// portable loop's operations, lane by lane), each stream prefetched [`PREFETCH_F32`] or
+/// [`PREFETCH_F16`] bytes ahead.
 #[cfg(target_arch = "x86_64")]
 mod avx {
-    use super::{accumulate_with, PREFETCH, STEP};
+    use super::{accumulate_with, PREFETCH_F16, PREFETCH_F32, STEP};
     use half::f16;
     use std::arch::x86_64::*;
 
@@ -177,7 +181,7 @@ mod avx {
         terms: &[(&[f32], [f32; STEP]); N],
         first: bool,
     ) {
-        accumulate(out, terms, first, |p| _mm256_loadu_ps(p));
+        accumulate::<_, N, PREFETCH_F32>(out, terms, first, |p| _mm256_loadu_ps(p));
         let (whole, tail) = tail(out.len(), terms);
         accumulate_with(&mut out[whole..], &tail, first, |b, i| b[i]);
     }
@@ -189,17 +193,17 @@ mod avx {
         terms: &[(&[f16], [f32; STEP]); N],
         first: bool,
     ) {
-        accumulate(out, terms, first, |p| {
+        accumulate::<_, N, PREFETCH_F16>(out, terms, first, |p| {
             _mm256_cvtph_ps(_mm_loadu_si128(p as *const __m128i))
         });
         let (whole, tail) = tail(out.len(), terms);
         accumulate_with(&mut out[whole..], &tail, first, |b, i| b[i].to_f32());
     }
 
-    /// The whole 24-float steps of `out`; inlined into the callers above, whose target
-    /// features the intrinsics need.
+    /// The whole 24-float steps of `out`, each stream prefetched `AHEAD` bytes ahead; inlined
+    /// into the callers above, whose target features the intrinsics need.
     #[inline(always)]
-    unsafe fn accumulate<T, const N: usize>(
+    unsafe fn accumulate<T, const N: usize, const AHEAD: usize>(
         out: &mut [f32],
         terms: &[(&[T], [f32; STEP]); N],
         first: bool,
@@ -214,7 +218,8 @@ mod avx {
         while base < whole {
             for (b, _) in terms {
                 // A hint only: the address may lie past the slice (never dereferenced).
-                _mm_prefetch::<_MM_HINT_T0>(b.as_ptr().wrapping_add(base + PREFETCH) as *const i8);
+                let ahead = b.as_ptr().wrapping_add(base) as *const i8;
+                _mm_prefetch::<_MM_HINT_T0>(ahead.wrapping_add(AHEAD));
             }
             for v in 0..3 {
                 let at = base + 8 * v;
