@@ -3,9 +3,9 @@
 //! Blocked so that each output chunk (192 KiB) stays in cache while all K terms are added into
 //! it, four terms per pass, so the basis is read once; rayon across chunks; the inner loop runs
 //! over 24 floats (8 RGB pixels) with a weight pattern repeated to match: on x86-64 with AVX as
-//! three 8-lane vectors, each term's stream prefetched 4 KiB ahead; elsewhere a portable loop
-//! with the same operations. No allocation per call: the active terms are gathered on the
-//! stack, four at a time. The basis buffers themselves are in huge pages
+//! three 8-lane vectors, each term's stream prefetched 1 KiB (f32) or 2 KiB (f16) ahead;
+//! elsewhere a portable loop with the same operations. No allocation per call: the active terms
+//! are gathered on the stack, four at a time. The basis buffers themselves are in huge pages
 //! ([`crate::image::buffer`]).
 //!
 //! Accumulation is plain f32 `mul` then `add`, terms in index order, and terms whose three
@@ -31,10 +31,11 @@ const STEP: usize = 24;
 /// few enough for the registers (8 measured no faster).
 const GROUP: usize = 4;
 /// How far ahead (in bytes) each term's stream is prefetched: 1 KiB of f32 values, 2 KiB of
-/// f16. Measured in round-robin runs at 1024² with 0 to 4 KiB ahead (docs/performance.md,
+/// f16. Measured in round-robin runs at 1024² with 0 to 16 KiB ahead (docs/performance.md,
 /// "Prefetch distance"): on the Zen 5 host f32 ran fastest with 0–1 KiB (4 KiB, the
-/// earlier choice, was 1.12–1.13× slower at K = 64, even elsewhere), f16 with 2 KiB (1.1× no
-/// prefetch at K = 25–64); on the earlier host 4 KiB had been worth up to 20% at K = 9.
+/// earlier choice, was 1.13–1.15× slower at K = 64, 1.02–1.05× at K = 9–25), f16 with 2 KiB
+/// (up to 1.14× no prefetch's speed); on the earlier host 4 KiB of f32 had been worth up to
+/// 20% at K = 9 against none.
 const PREFETCH_F32: usize = 1024;
 const PREFETCH_F16: usize = 2048;
 
