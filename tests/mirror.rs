@@ -207,7 +207,7 @@ fn radiance(d: Vec3) -> Vec3 {
 fn radiance_f64(d: glam::DVec3) -> (glam::DVec3, f64) {
     let mut y = [0.0f64; 4];
     relight::sh::eval_into_f64(1, d, &mut y);
-    let c = |i: usize| glam::DVec3::from(Vec3::from(SKY[i]).as_dvec3());
+    let c = |i: usize| Vec3::from(SKY[i]).as_dvec3();
     let l = (0..4).fold(glam::DVec3::ZERO, |sum, i| sum + c(i) * y[i]);
     let magnitude = (0..4).fold(glam::DVec3::ZERO, |sum, i| sum + (c(i) * y[i]).abs());
     (

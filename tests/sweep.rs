@@ -10,6 +10,9 @@ use relight::scene::SweepFile;
 use relight::{BasisSet, Precision};
 use relight::{Lighting, Relighter};
 
+/// The lighting-file text of one frame, from its value and colour.
+type LightingText = Box<dyn Fn(f32, glam::Vec3) -> String>;
+
 fn small_basis(with_environment: bool) -> BasisSet {
     let mut text = two_spheres(19, 13, 2);
     if with_environment {
@@ -55,7 +58,7 @@ fn a_sweep_frame_equals_a_one_off_apply() {
     )
     .unwrap()
     .sweep;
-    let cases: [(&Sweep, Box<dyn Fn(f32, glam::Vec3) -> String>); 5] = [
+    let cases: [(&Sweep, LightingText); 5] = [
         (
             &fade,
             Box::new(|x, _| format!("[light.key]\nintensity = {x:?}\n")),
@@ -82,7 +85,10 @@ fn a_sweep_frame_equals_a_one_off_apply() {
     for (sweep, lighting) in cases {
         let mut frames = Vec::new();
         relighter
-            .sweep(&basis.rig, sweep, |_, image| Ok(frames.push(image.clone())))
+            .sweep(&basis.rig, sweep, |_, image| {
+                frames.push(image.clone());
+                Ok(())
+            })
             .unwrap();
         assert_eq!(frames.len(), sweep.frames);
         for (i, frame) in frames.iter().enumerate() {

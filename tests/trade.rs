@@ -26,7 +26,7 @@ fn options() -> TradeOptions {
     }
 }
 
-fn rows<'a>(t: &'a trade::Trade, knob: Knob) -> Vec<&'a TradeRow> {
+fn rows(t: &trade::Trade, knob: Knob) -> Vec<&TradeRow> {
     t.rows.iter().filter(|r| r.knob == knob).collect()
 }
 

@@ -49,9 +49,7 @@ fn float_vector(values: &[f32]) -> AttributeValue {
 
 fn read_float_vector(value: &AttributeValue) -> Option<Vec<f32>> {
     match value {
-        AttributeValue::Custom { kind, bytes }
-            if kind.to_string() == FLOAT_VECTOR && bytes.len() % 4 == 0 =>
-        {
+        AttributeValue::Custom { kind, bytes } if kind.eq(FLOAT_VECTOR) && bytes.len() % 4 == 0 => {
             Some(
                 bytes
                     .chunks_exact(4)
@@ -499,7 +497,7 @@ pub(super) fn check_storable(basis: &BasisSet, path: &Path, precision: Precision
             .iter()
             .chain(throughput)
             .chain(wavelet)
-            .find(|v| !(v.abs() <= half::f16::MAX.to_f32()))
+            .find(|v| v.is_nan() || v.abs() > half::f16::MAX.to_f32())
         {
             return Err(Error::file(
                 path,
