@@ -3,6 +3,7 @@
 //! v = (j + ½)/H, φ = 2πu, θ = πv, and holds the radiance arriving from
 //! `(sin φ sin θ, cos θ, −cos φ sin θ)`: u = 0 faces −z, u = ¼ faces +x, the top row faces +y.
 
+use super::box_lanes;
 use super::texel::{fast_texels, fast_uv, LANES, UNDECIDED};
 use glam::Vec3;
 use std::f64::consts::PI;
@@ -197,8 +198,25 @@ impl LatLong {
                 continue;
             }
             let (u, v) = fast_uv(d);
-            for k in 0..LANES {
-                out[range.start + k] = if widths[k] <= 0.0 {
+            let out = &mut out[range];
+            // Squares within 2×2 texels four at a time (the same values bit for bit), the
+            // others one by one.
+            let mut done = 0;
+            for at in (0..LANES).step_by(box_lanes::WIDTH) {
+                let lanes = at..at + box_lanes::WIDTH;
+                let ys = std::array::from_fn(|k| d[at + k].y);
+                let lanes_done = box_lanes::box_2x2(
+                    self,
+                    u[lanes.clone()].try_into().expect("four lanes"),
+                    v[lanes.clone()].try_into().expect("four lanes"),
+                    &ys,
+                    widths[lanes.clone()].try_into().expect("four lanes"),
+                    &mut out[lanes],
+                );
+                done |= lanes_done.unwrap_or(0) << at;
+            }
+            for k in (0..LANES).filter(|k| done & (1 << k) == 0) {
+                out[k] = if widths[k] <= 0.0 {
                     self.lookup(d[k])
                 } else {
                     self.box_at((u[k], v[k]), d[k].y, widths[k])
@@ -369,6 +387,121 @@ mod tests {
             "u = 0.75 faces −x"
         );
         assert!(close(direction_of(0.3, 0.0), Vec3::Y), "top row faces +y");
+    }
+
+    /// A 37×19 map of distinct texels, and directions with footprints of many sizes: about
+    /// the seam (u near 0 and 1), near both poles, on texel edges, and scattered.
+    fn footprint_cases() -> (LatLong, Vec<Vec3>, Vec<f32>) {
+        let (w, h) = (37, 19);
+        let map = LatLong {
+            width: w,
+            height: h,
+            data: (0..w * h)
+                .map(|k| Vec3::new(1.0 + k as f32, 0.25 * (k % 11) as f32, 1e3 / (1 + k) as f32))
+                .collect(),
+        };
+        let mut dirs = Vec::new();
+        for k in 0..4000 {
+            let t = k as f64;
+            let u = match k % 4 {
+                0 => (t * 0.618034).fract(),
+                1 => 1e-7 * (k % 13) as f64,
+                2 => 1.0 - 1e-7 * (k % 13) as f64,
+                _ => ((k % 37) as f64) / 37.0,
+            };
+            let v = match k % 5 {
+                0 => 1e-4 * (k % 7) as f64,
+                1 => 1.0 - 1e-4 * (k % 7) as f64,
+                2 => ((k % 19) as f64) / 19.0,
+                _ => (t * 0.414214).fract(),
+            };
+            dirs.push(direction_of(u, v));
+        }
+        let widths = (0..dirs.len())
+            .map(|k| match k % 6 {
+                0 => 0.0,
+                1 => 1e-6,
+                2 => 0.02 * (k % 5) as f32,
+                3 => 0.05,
+                4 => 0.3,
+                _ => 2.0,
+            })
+            .collect();
+        (map, dirs, widths)
+    }
+
+    #[test]
+    fn four_lanes_of_squares_are_the_scalar_squares_bit_for_bit() {
+        let (map, dirs, widths) = footprint_cases();
+        let mut lanes = 0;
+        for (d, h) in dirs.chunks_exact(LANES).zip(widths.chunks_exact(LANES)) {
+            let d: &[Vec3; LANES] = d.try_into().unwrap();
+            let (u, v) = fast_uv(d);
+            for at in (0..LANES).step_by(box_lanes::WIDTH) {
+                let r = at..at + box_lanes::WIDTH;
+                let ys = std::array::from_fn(|k| d[at + k].y);
+                let mut out = [Vec3::NAN; box_lanes::WIDTH];
+                let u4 = u[r.clone()].try_into().unwrap();
+                let v4 = v[r.clone()].try_into().unwrap();
+                let h4 = h[r.clone()].try_into().unwrap();
+                let Some(done) = box_lanes::box_2x2(&map, u4, v4, &ys, h4, &mut out) else {
+                    return; // no AVX: nothing but the scalar path
+                };
+                for k in 0..box_lanes::WIDTH {
+                    if done & (1 << k) == 0 {
+                        assert!(out[k].is_nan(), "a lane not done is left alone");
+                        continue;
+                    }
+                    assert!(h[at + k] > 0.0, "a point lane is the lookup's");
+                    let want = map.box_at((u[at + k], v[at + k]), ys[k], h[at + k]);
+                    assert_eq!(
+                        out[k].to_array().map(f32::to_bits),
+                        want.to_array().map(f32::to_bits),
+                        "direction {:?}, half-width {}",
+                        d[at + k],
+                        h[at + k]
+                    );
+                    lanes += 1;
+                }
+            }
+        }
+        // The lanes did the work: every square of half-width 1e-6 away from the poles lies
+        // within 2×2 texels, and those are a sixth of the cases (k % 6 = 1) times the three
+        // fifths of the rows not at a pole (k % 5 ≥ 2, less the v = 0 of k % 19 = 0): just
+        // under a tenth, so at least a twelfth of all lanes.
+        assert!(lanes >= dirs.len() / 12, "{lanes} of {} lanes", dirs.len());
+    }
+
+    #[test]
+    fn many_squares_are_each_square_bit_for_bit() {
+        let (map, dirs, widths) = footprint_cases();
+        // A tail past the last whole batch too.
+        let (dirs, widths) = (&dirs[..dirs.len() - 3], &widths[..widths.len() - 3]);
+        let mut many = vec![Vec3::NAN; dirs.len()];
+        map.box_average_many(dirs, widths, &mut many);
+        let whole = dirs.len() - dirs.len() % LANES;
+        for (b, d) in dirs[..whole].chunks_exact(LANES).enumerate() {
+            let (u, v) = fast_uv(d.try_into().unwrap());
+            for k in 0..LANES {
+                let i = b * LANES + k;
+                let want = if widths[i] <= 0.0 {
+                    map.lookup(d[k])
+                } else {
+                    map.box_at((u[k], v[k]), d[k].y, widths[i])
+                };
+                assert_eq!(
+                    many[i].to_array().map(f32::to_bits),
+                    want.to_array().map(f32::to_bits)
+                );
+            }
+        }
+        for i in whole..dirs.len() {
+            let want = map.box_average(dirs[i], widths[i]);
+            assert_eq!(
+                many[i].to_array().map(f32::to_bits),
+                want.to_array().map(f32::to_bits)
+            );
+        }
     }
 
     #[test]

@@ -13,6 +13,7 @@
 //! assert!(pdf > 0.0 && radiance == map.lookup(direction));
 //! ```
 
+mod box_lanes;
 mod cube;
 mod file;
 pub mod haar;
