@@ -3,10 +3,11 @@
 //!
 //! Each lane performs the scalar `box_at`'s operations in its order, all of them correctly
 //! rounded IEEE operations (no FMA), so a lane's value is the scalar one bit for bit. `min`
-//! and `max` here compare values that are never NaN and never two zeros (the lanes where an
-//! input is NaN are left to the scalar path), where `vminpd`/`vmaxpd` and Rust's
-//! `f64::min`/`max` agree; truncation to `i32` is `as i64` for the non-negative values below
-//! 2³¹ it is applied to (texel rows and columns offset by one map width). A lane whose square
+//! and `max` here compare values that are never NaN (the lanes where an input is NaN are left
+//! to the scalar path) and, where two zeros meet, both +0 (a difference of equal values), so
+//! `vminpd`/`vmaxpd` and Rust's `f64::min`/`max` agree; truncation to `i32` is `as i64` for
+//! the non-negative values below 2³¹ it is applied to (texel rows, and columns offset by one
+//! map width: a map 2³⁰ texels wide or more goes the scalar way). A lane whose square
 //! leaves 2×2 texels, or whose overlaps sum to zero, is not written: the caller takes the
 //! scalar path there.
 
@@ -18,17 +19,18 @@ pub(super) const WIDTH: usize = 4;
 
 /// The 2×2 box averages of the lanes about `(u[k], v[k])` (direction y component `y[k]`,
 /// half-width `half[k]` > 0) into `out[k]`, as bit `k` of the result for the lanes written;
-/// `None` where the CPU lacks AVX (every lane to the scalar path).
+/// `None` where the CPU lacks AVX or the map is 2³⁰ texels wide or more (every lane to the
+/// scalar path).
 pub(super) fn box_2x2(
     map: &LatLong,
     u: &[f64; WIDTH],
     v: &[f64; WIDTH],
     y: &[f32; WIDTH],
     half: &[f32; WIDTH],
-    out: &mut [Vec3],
+    out: &mut [Vec3; WIDTH],
 ) -> Option<u32> {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx") {
+    if std::arch::is_x86_feature_detected!("avx") && map.width < 1 << 30 {
         // SAFETY: the CPU supports AVX (checked just above).
         return Some(unsafe { avx::box_2x2(map, u, v, y, half, out) });
     }
@@ -50,7 +52,7 @@ mod avx {
         v: &[f64; WIDTH],
         y: &[f32; WIDTH],
         half: &[f32; WIDTH],
-        out: &mut [Vec3],
+        out: &mut [Vec3; WIDTH],
     ) -> u32 {
         let (w, h) = (map.width as f64, map.height as f64);
         let splat = |x: f64| _mm256_set1_pd(x);
@@ -74,7 +76,7 @@ mod avx {
         let (cy, cx) = (mul(v, splat(h)), mul(u, splat(w)));
         let dv = mul(half, splat(h / PI));
         let du = min(div(mul(half, splat(w / (2.0 * PI))), sin), splat(0.5 * w));
-        // (cy − dv).max(0): a difference of 0 is +0, so never two zeros compared.
+        // (cy − dv).max(0) and the like below: a difference of 0 is +0, as is the bound.
         let (y0, y1) = (max(sub(cy, dv), splat(0.0)), min(add(cy, dv), splat(h)));
         let (x0, x1) = (sub(cx, du), add(cx, du));
         let j0 = _mm256_cvttpd_epi32(y0);

@@ -211,7 +211,7 @@ impl LatLong {
                     v[lanes.clone()].try_into().expect("four lanes"),
                     &ys,
                     widths[lanes.clone()].try_into().expect("four lanes"),
-                    &mut out[lanes],
+                    (&mut out[lanes]).try_into().expect("four lanes"),
                 );
                 done |= lanes_done.unwrap_or(0) << at;
             }
