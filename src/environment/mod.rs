@@ -1,7 +1,8 @@
 //! Environment lighting: lat-long radiance maps (`map.rs`), their files (`file.rs`: OpenEXR and
 //! Radiance `.hdr`), a procedural clear sky (`sky.rs`), power-preserving downsampling
 //! (`resample.rs`), importance sampling ∝ luminance × solid angle (`sampling.rs`) and the
-//! texel of a direction by polynomial angles with an exact fallback (`texel.rs`); the cube map
+//! texel of a direction by polynomial angles with an exact fallback (`texel.rs`) and the
+//! footprint average of four directions at once (`box_lanes.rs`); the cube map
 //! of the wavelet basis (`cube.rs`: exact texel solid angles, resampling onto it) and the 2D Haar
 //! transform of its faces (`haar.rs`).
 //!
