@@ -111,23 +111,12 @@ mod avx {
         _mm_storeu_si128(rows.as_mut_ptr() as *mut __m128i, j0);
         _mm_storeu_si128(columns.as_mut_ptr() as *mut __m128i, i0);
         let mut t = [[[0.0f64; WIDTH]; 4]; 3];
-        let (n, last_row) = (map.width as i64, map.height as i64 - 1);
         for lane in 0..WIDTH {
             if done & (1 << lane) == 0 {
                 continue;
             }
             let (j, i) = (rows[lane] as i64, columns[lane] as i64);
-            let texel = |j: i64, i: i64| {
-                let j = j.clamp(0, last_row) as usize;
-                let i = if i < 0 {
-                    i + n
-                } else if i >= n {
-                    i - n
-                } else {
-                    i
-                };
-                map.data[j * map.width + i as usize]
-            };
+            let texel = |j: i64, i: i64| map.texel_near(j, i);
             for (corner, value) in [
                 texel(j, i),
                 texel(j, i + 1),

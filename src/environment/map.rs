@@ -229,6 +229,23 @@ impl LatLong {
         }
     }
 
+    /// Texel (column `i`, row `j`) of a footprint: the row clamped to the map, the column
+    /// (within one width of it, as a footprint's are) wrapped by one comparison, not a
+    /// division.
+    #[inline(always)]
+    pub(super) fn texel_near(&self, j: i64, i: i64) -> Vec3 {
+        let j = j.clamp(0, self.height as i64 - 1) as usize;
+        let n = self.width as i64;
+        let i = if i < 0 {
+            i + n
+        } else if i >= n {
+            i - n
+        } else {
+            i
+        };
+        self.data[j * self.width + i as usize]
+    }
+
     /// The box average about the direction at `(u, v)` whose y component is `y`.
     #[inline(always)]
     fn box_at(&self, (u, v): (f64, f64), y: f32, half_width: f32) -> Vec3 {
@@ -247,20 +264,8 @@ impl LatLong {
         let j0 = y0 as i64;
         let i0 = (x0 + w) as i64 - self.width as i64;
         let (row_split, column_split) = ((j0 + 1) as f64, (i0 + 1) as f64);
-        // Columns here lie within one width of the map (x0 > −w, x1 < 2w): wrapped by one
-        // comparison, not a division.
-        let n = self.width as i64;
-        let texel = |j: i64, i: i64| {
-            let j = j.clamp(0, self.height as i64 - 1) as usize;
-            let i = if i < 0 {
-                i + n
-            } else if i >= n {
-                i - n
-            } else {
-                i
-            };
-            self.data[j * self.width + i as usize].as_dvec3()
-        };
+        // Columns here lie within one width of the map (x0 > −w, x1 < 2w).
+        let texel = |j: i64, i: i64| self.texel_near(j, i).as_dvec3();
         if y1 <= row_split + 1.0 && x1 <= column_split + 1.0 {
             // A square within 2×2 texels (most footprints; one texel is the case where the
             // second row's and column's overlaps are 0, and gives that texel exactly): the
