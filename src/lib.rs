@@ -29,6 +29,7 @@
 //! ```
 
 pub mod basis;
+pub mod cpu;
 pub mod demo;
 pub mod environment;
 pub mod error;

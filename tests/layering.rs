@@ -5,7 +5,8 @@
 use std::path::{Path, PathBuf};
 
 /// The library's top-level modules, lowest first (ARCHITECTURE.md, "Layers").
-const LAYERS: [&str; 16] = [
+const LAYERS: [&str; 17] = [
+    "cpu",
     "error",
     "image",
     "io",
