@@ -11,6 +11,10 @@
 //! `is_x86_feature_detected!` cannot tell: it answers true, without asking the CPU, for every
 //! feature the build was compiled with. Hence `cpuid` here, read as Intel's and AMD's manuals
 //! give its bits, and the OS's register state (`xgetbv`) for the AVX and AVX-512 registers.
+//!
+//! Before Rust 1.89 the AVX-512 features were unstable, and stable `cfg(target_feature)` does
+//! not report them even where `target-cpu` turns them on (rust-lang/rust#44839): a build with
+//! such a toolchain checks the other features only.
 
 /// The features checked, one bit each in this order.
 pub const NAMES: [&str; 18] = [
