@@ -24,6 +24,8 @@
 //! **The limit** is the fastest reader's GB/s. Each kernel is reported in ms, in GB/s of the
 //! bytes it must read (f16: half of f32's; rank r: r images) and as a fraction of the limit;
 //! `memcpy` (reads and writes) and the `naive` per-pixel loop are references, not limits.
+//! `f16` is `Relighter`'s f16 path (its copy tiled up to 32 images, planar beyond);
+//! `f16_planar` the planar kernel on a planar f16 copy, the layout it replaced there.
 //! The basis buffers are in huge pages, as the library allocates them (`relight::image::buffer`).
 //!
 //! **Sweep table**: frames/s of `Relighter::sweep` for an environment turntable on a basis of
@@ -380,6 +382,17 @@ fn kernel_group(size: usize, k: usize, rounds: usize, evict: Option<&Evict>) -> 
             }),
         });
     }
+    // The f16 copy planar, as `Relighter` keeps it past 32 images (tiled up to 32).
+    let planar_f16: Vec<half::f16> = buffer::from_fn(flat.len(), |i| half::f16::from_f32(flat[i]));
+    let mut image = Image::new(size as u32, size as u32);
+    variants.push(Variant {
+        name: "f16_planar".into(),
+        bytes: bytes / 2,
+        run: Box::new(move || {
+            relight::basis::relight_into(&planar_f16, black_box(weights), image.as_mut_slice());
+            black_box(&mut image);
+        }),
+    });
     let mut image = Image::new(size as u32, size as u32);
     variants.push(Variant {
         name: "naive".into(),

@@ -1,13 +1,15 @@
 //! The basis: one image per term, with what is needed to relight it ([`Rig`] defaults and the
 //! render settings), stored as an OpenEXR file with one named layer per term (`file/`);
 //! optionally compressed to fewer component images and a mixing matrix (`compress.rs`); relit by
-//! the weighted-sum kernel (`kernel.rs`); its images live in huge pages ([`crate::image::buffer`]).
+//! the weighted-sum kernel (`kernel.rs`, and `tiled.rs` for the tiled f16 copy a relighter
+//! keeps); its images live in huge pages ([`crate::image::buffer`]).
 
 mod compress;
 mod file;
 mod kernel;
 mod merge;
 mod shard;
+mod tiled;
 mod wavelet;
 
 pub use crate::environment::WaveletSettings;
@@ -21,6 +23,7 @@ pub use file::{
 pub use kernel::{relight_into, BasisValue};
 pub use merge::Merger;
 pub use shard::{Shard, MAX_SHARDS, TILE};
+pub use tiled::{relight_tiled_into, tile_f16, MAX_TERMS as TILED_MAX_TERMS};
 pub use wavelet::{entry, index, select_largest, Entries, WaveletTransport};
 
 use crate::error::{Error, Result};

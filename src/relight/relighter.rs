@@ -1,9 +1,11 @@
 //! The sweep API: a [`Relighter`] holds a basis in the precision chosen for relighting (f32, or
-//! f16 converted once: half the bytes to read per frame) and relights into a caller-owned image
+//! f16 converted once: half the bytes to read per frame, tiled for up to 32 images) and relights into a caller-owned image
 //! for any weights or rig; [`Relighter::sweep`] renders every frame of a [`Sweep`] into one
 //! reused buffer.
 
-use crate::basis::{relight_into, BasisSet, Entries, Precision};
+use crate::basis::{
+    relight_into, relight_tiled_into, tile_f16, BasisSet, Entries, Precision, TILED_MAX_TERMS,
+};
 use crate::error::{Error, Result};
 use crate::image::buffer;
 use crate::image::Image;
@@ -33,11 +35,20 @@ use std::sync::Mutex;
 pub struct Relighter<'a> {
     basis: &'a BasisSet,
     /// The basis images as f16, when relighting from half floats.
-    half: Option<Vec<f16>>,
+    half: Option<HalfImages>,
     /// The wavelet transport's entries packed in f16, when relighting from half floats.
     half_wavelet: Option<Vec<[u16; 4]>>,
     /// The wavelet light vector's buffers, kept from frame to frame.
     light: Mutex<CubeLight>,
+}
+
+/// An f16 copy of the basis images, in the layout its relight reads fastest: tiled (every
+/// image's values of 16 pixels together, `basis::tile_f16`) up to [`TILED_MAX_TERMS`]
+/// images, where that was measured 1.06–1.27× as fast at 1024² (docs/performance.md, "An f16
+/// basis in tiles"); planar beyond. The pixels are the same either way.
+enum HalfImages {
+    Planar(Vec<f16>),
+    Tiled(Vec<f16>),
 }
 
 impl<'a> Relighter<'a> {
@@ -56,9 +67,18 @@ impl<'a> Relighter<'a> {
                         "basis value {v} overflows f16 (max 65504): relight in f32"
                     )));
                 }
+                let (images, height, width, _) = basis.data.dim();
+                let n = height * width * 3;
                 Some(match basis.data.as_slice() {
-                    Some(values) => buffer::from_fn(values.len(), |i| f16::from_f32(values[i])),
-                    None => basis.data.iter().map(|v| f16::from_f32(*v)).collect(),
+                    Some(values) if images <= TILED_MAX_TERMS => {
+                        HalfImages::Tiled(tile_f16(values, n, images))
+                    }
+                    Some(values) => HalfImages::Planar(buffer::from_fn(values.len(), |i| {
+                        f16::from_f32(values[i])
+                    })),
+                    None => {
+                        HalfImages::Planar(basis.data.iter().map(|v| f16::from_f32(*v)).collect())
+                    }
                 })
             }
         };
@@ -89,7 +109,12 @@ impl<'a> Relighter<'a> {
             Some(half) => {
                 self.basis.check_relight_sizes(weights, out)?;
                 let images = self.basis.image_weights(weights);
-                relight_into(half, &images, out.as_mut_slice());
+                match half {
+                    HalfImages::Planar(values) => relight_into(values, &images, out.as_mut_slice()),
+                    HalfImages::Tiled(values) => {
+                        relight_tiled_into(values, &images, out.as_mut_slice())
+                    }
+                }
                 Ok(())
             }
         }
