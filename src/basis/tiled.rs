@@ -1,12 +1,13 @@
 //! The tiled layout of an f16 basis, and its relight: for each block of 16 RGB pixels (48
 //! values), every term's values of that block together, so that a relight reads one
-//! sequential stream and writes each output block once, streamed past the cache.
+//! sequential stream and writes each output block once. (Streamed stores past the cache
+//! were measured no faster: docs/performance.md.)
 //!
 //! The planar kernel ([`super::relight_into`]) reads K streams per output chunk and reads
 //! its output back for ownership between groups of terms; with few terms that output is a
-//! large share of the traffic. Tiled, an f16 relight at 1024² ran 1.16–1.27× as fast at
-//! K = 9, 1.06–1.07× at K = 25 and 0.98–1.06× at K = 64 (docs/performance.md, "An f16 basis
-//! in tiles"), so [`crate::Relighter`] keeps its f16 copy tiled up to [`MAX_TERMS`] terms.
+//! large share of the traffic. Tiled, an f16 relight at 1024² ran 1.01–1.27× as fast at
+//! K = 9, 1.06–1.10× at K = 25 and 0.98–1.06× at K = 64 (docs/performance.md, "An f16 basis
+//! in tiles"), so [`crate::Relighter`] keeps its f16 copy tiled up to [`MAX_TERMS`] images.
 //!
 //! The sums are the planar kernel's: per value, `w₀b₀` first, then `+ wₜbₜ` for each
 //! further term whose weights are not all zero, in term order, plain `vmulps` then `vaddps`
@@ -166,8 +167,6 @@ mod avx {
             return;
         }
         let (head, rest) = terms[..count].split_first().expect("count > 0");
-        // Streamed stores need 32-byte alignment (an image's buffer has it; a slice may not).
-        let aligned = out.as_ptr() as usize % 32 == 0;
         let load = |p: *const f16| _mm256_cvtph_ps(_mm_loadu_si128(p as *const __m128i));
         let mut p = src.as_ptr();
         let mut o = out.as_mut_ptr();
@@ -184,17 +183,11 @@ mod avx {
                 }
             }
             for (v, a) in acc.iter().enumerate() {
-                if aligned {
-                    _mm256_stream_ps(o.add(8 * v), *a);
-                } else {
-                    _mm256_storeu_ps(o.add(8 * v), *a);
-                }
+                _mm256_storeu_ps(o.add(8 * v), *a);
             }
             p = p.add(k * BLOCK);
             o = o.add(BLOCK);
         }
-        // The streamed stores are ordered before anything the caller does next.
-        _mm_sfence();
     }
 }
 
@@ -274,7 +267,7 @@ mod tests {
         }
     }
 
-    /// The vector loop and the portable loop are the same operations, aligned output or not.
+    /// The vector loop and the portable loop are the same operations.
     #[test]
     fn vector_and_portable_blocks_agree_bit_for_bit() {
         let (k, blocks) = (7, 37);
@@ -292,9 +285,9 @@ mod tests {
             .collect();
         let mut portable = vec![0.0f32; blocks * BLOCK];
         blocks_portable(&values, &weights, &mut portable);
-        // One float past the start: the vector loop then stores without streaming.
-        for shift in [0usize, 1] {
-            let mut buffer = crate::image::buffer::zeroed::<f32>(blocks * BLOCK + 1);
+        // Aligned or not: the loads and stores take any address.
+        let mut buffer = crate::image::buffer::zeroed::<f32>(blocks * BLOCK + 8);
+        for shift in [0usize, 1, 4] {
             let out = &mut buffer[shift..shift + blocks * BLOCK];
             blocks_into(&values, &weights, out);
             assert_eq!(bits(out), bits(&portable), "shift {shift}");

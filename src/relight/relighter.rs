@@ -1,7 +1,7 @@
-//! The sweep API: a [`Relighter`] holds a basis in the precision chosen for relighting (f32, or
-//! f16 converted once: half the bytes to read per frame, tiled for up to 32 images) and relights into a caller-owned image
-//! for any weights or rig; [`Relighter::sweep`] renders every frame of a [`Sweep`] into one
-//! reused buffer.
+//! The sweep API: a [`Relighter`] holds a basis in the precision chosen for relighting (f32,
+//! or f16 converted once: half the bytes to read per frame, tiled for up to 32 images) and
+//! relights into a caller-owned image for any weights or rig; [`Relighter::sweep`] renders
+//! every frame of a [`Sweep`] into one reused buffer.
 
 use crate::basis::{
     relight_into, relight_tiled_into, tile_f16, BasisSet, Entries, Precision, TILED_MAX_TERMS,
@@ -44,7 +44,7 @@ pub struct Relighter<'a> {
 
 /// An f16 copy of the basis images, in the layout its relight reads fastest: tiled (every
 /// image's values of 16 pixels together, `basis::tile_f16`) up to [`TILED_MAX_TERMS`]
-/// images, where that was measured 1.06–1.27× as fast at 1024² (docs/performance.md, "An f16
+/// images, where that was measured 1.01–1.27× as fast at 1024² (docs/performance.md, "An f16
 /// basis in tiles"); planar beyond. The pixels are the same either way.
 enum HalfImages {
     Planar(Vec<f16>),
