@@ -258,11 +258,12 @@ mod avx {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
 
-    /// The straightforward sum in the kernel's order: the reference both paths must match exactly.
-    fn naive(basis: &[f32], weights: &[Weight], n: usize) -> Vec<f32> {
+    /// The straightforward sum in the kernel's order: the reference both paths (and the tiled
+    /// relight, `tiled.rs`) must match exactly.
+    pub(in crate::basis) fn naive(basis: &[f32], weights: &[Weight], n: usize) -> Vec<f32> {
         (0..n)
             .map(|i| {
                 let mut sum: Option<f32> = None;

@@ -197,16 +197,8 @@ mod tests {
 
     /// The straightforward sum in the planar kernel's order, on the f16-rounded values.
     fn naive(planar: &[f32], weights: &[Weight], n: usize) -> Vec<f32> {
-        (0..n)
-            .map(|i| {
-                let mut sum: Option<f32> = None;
-                for (k, w) in weights.iter().enumerate().filter(|(_, w)| active(w)) {
-                    let p = w[i % 3] * f16::from_f32(planar[k * n + i]).to_f32();
-                    sum = Some(sum.map_or(p, |s| s + p));
-                }
-                sum.unwrap_or(0.0)
-            })
-            .collect()
+        let widened: Vec<f32> = planar.iter().map(|v| f16::from_f32(*v).to_f32()).collect();
+        super::super::kernel::tests::naive(&widened, weights, n)
     }
 
     fn bits(v: &[f32]) -> Vec<u32> {
