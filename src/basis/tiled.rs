@@ -7,7 +7,8 @@
 //! its output back for ownership between groups of terms; with few terms that output is a
 //! large share of the traffic. Tiled, an f16 relight at 1024² ran 1.01–1.27× as fast at
 //! K = 9, 1.06–1.10× at K = 25 and 0.98–1.06× at K = 64 (docs/performance.md, "An f16 basis
-//! in tiles"), so [`crate::Relighter`] keeps its f16 copy tiled up to [`MAX_TERMS`] images.
+//! in tiles"), so the relighter (`relight::Relighter`) keeps its f16 copy tiled up to
+//! [`MAX_TERMS`] images.
 //!
 //! The sums are the planar kernel's: per value, `w₀b₀` first, then `+ wₜbₜ` for each
 //! further term whose weights are not all zero, in term order, plain `vmulps` then `vaddps`
