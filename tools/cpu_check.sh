@@ -22,8 +22,9 @@ status=0
 for b in "${binaries[@]}"; do
   if [ ! -x "$b" ]; then echo "$b: not an executable file" >&2; status=2; continue; fi
   for m in "${models[@]}"; do
-    out=$(qemu-x86_64 -cpu "$m" "$b" --version 2>&1 | grep -v "TCG doesn't support")
-    rc=${PIPESTATUS[0]}
+    out=$(qemu-x86_64 -cpu "$m" "$b" --version 2>&1)
+    rc=$?
+    out=$(grep -v "TCG doesn't support" <<<"$out")
     case $rc in
       0) verdict="starts" ;;
       1) if grep -q "^error: this relight was built for a CPU with" <<<"$out"; then
