@@ -16,66 +16,55 @@
 //! not report them even where `target-cpu` turns them on (rust-lang/rust#44839): a build with
 //! such a toolchain checks the other features only.
 
-/// The features checked, one bit each in this order.
-pub const NAMES: [&str; 18] = [
-    "sse3", "ssse3", "sse4.1", "sse4.2", "popcnt", "avx", "avx2", "fma", "bmi1", "bmi2", "lzcnt",
-    "f16c", "movbe", "avx512f", "avx512cd", "avx512bw", "avx512dq", "avx512vl",
-];
+/// One table of the features checked, from which [`NAMES`], [`assumed`] and `CPUID_BITS`
+/// are made, so that their orders cannot drift apart: per feature, its name (as
+/// `cfg(target_feature)` spells it), where `cpuid` reports it — the word (0: leaf 1 ECX,
+/// 1: leaf 7 EBX, 2: leaf 0x8000_0001 ECX) and the bit — and the registers the OS must save
+/// for it (0: none beyond XMM, 1: YMM, 2: YMM and the AVX-512 state).
+macro_rules! features {
+    ($($name:literal: $word:literal, $bit:literal, $state:literal;)*) => {
+        /// The features checked, one bit each in this order.
+        pub const NAMES: [&str; 18] = [$($name),*];
 
-/// The features of [`NAMES`] this build was compiled to assume, as bits.
-pub const fn assumed() -> u32 {
-    let on = [
-        cfg!(target_feature = "sse3"),
-        cfg!(target_feature = "ssse3"),
-        cfg!(target_feature = "sse4.1"),
-        cfg!(target_feature = "sse4.2"),
-        cfg!(target_feature = "popcnt"),
-        cfg!(target_feature = "avx"),
-        cfg!(target_feature = "avx2"),
-        cfg!(target_feature = "fma"),
-        cfg!(target_feature = "bmi1"),
-        cfg!(target_feature = "bmi2"),
-        cfg!(target_feature = "lzcnt"),
-        cfg!(target_feature = "f16c"),
-        cfg!(target_feature = "movbe"),
-        cfg!(target_feature = "avx512f"),
-        cfg!(target_feature = "avx512cd"),
-        cfg!(target_feature = "avx512bw"),
-        cfg!(target_feature = "avx512dq"),
-        cfg!(target_feature = "avx512vl"),
-    ];
-    let mut bits = 0;
-    let mut i = 0;
-    while i < on.len() {
-        bits |= (on[i] as u32) << i;
-        i += 1;
-    }
-    bits
+        /// The features of [`NAMES`] this build was compiled to assume, as bits.
+        pub const fn assumed() -> u32 {
+            let on = [$(cfg!(target_feature = $name)),*];
+            let mut bits = 0;
+            let mut i = 0;
+            while i < on.len() {
+                bits |= (on[i] as u32) << i;
+                i += 1;
+            }
+            bits
+        }
+
+        /// Where `cpuid` reports each feature of [`NAMES`], in its order: the word, the bit
+        /// as a mask, and the register state the OS must save.
+        #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+        const CPUID_BITS: [(u8, u32, u8); 18] = [$(($word, 1 << $bit, $state)),*];
+    };
 }
 
-/// Where `cpuid` reports each feature of [`NAMES`], in its order: the word (0: leaf 1 ECX,
-/// 1: leaf 7 EBX, 2: leaf 0x8000_0001 ECX), its bit as a mask, and the registers the OS must
-/// save for it (0: none beyond XMM, 1: YMM, 2: YMM and the AVX-512 state).
-const CPUID_BITS: [(u8, u32, u8); 18] = [
-    (0, 1 << 0, 0),  // sse3
-    (0, 1 << 9, 0),  // ssse3
-    (0, 1 << 19, 0), // sse4.1
-    (0, 1 << 20, 0), // sse4.2
-    (0, 1 << 23, 0), // popcnt
-    (0, 1 << 28, 1), // avx
-    (1, 1 << 5, 1),  // avx2
-    (0, 1 << 12, 1), // fma
-    (1, 1 << 3, 0),  // bmi1
-    (1, 1 << 8, 0),  // bmi2
-    (2, 1 << 5, 0),  // lzcnt (AMD's ABM bit)
-    (0, 1 << 29, 1), // f16c
-    (0, 1 << 22, 0), // movbe
-    (1, 1 << 16, 2), // avx512f
-    (1, 1 << 28, 2), // avx512cd
-    (1, 1 << 30, 2), // avx512bw
-    (1, 1 << 17, 2), // avx512dq
-    (1, 1 << 31, 2), // avx512vl
-];
+features! {
+    "sse3": 0, 0, 0;
+    "ssse3": 0, 9, 0;
+    "sse4.1": 0, 19, 0;
+    "sse4.2": 0, 20, 0;
+    "popcnt": 0, 23, 0;
+    "avx": 0, 28, 1;
+    "avx2": 1, 5, 1;
+    "fma": 0, 12, 1;
+    "bmi1": 1, 3, 0;
+    "bmi2": 1, 8, 0;
+    "lzcnt": 2, 5, 0; // AMD's ABM bit
+    "f16c": 0, 29, 1;
+    "movbe": 0, 22, 0;
+    "avx512f": 1, 16, 2;
+    "avx512cd": 1, 28, 2;
+    "avx512bw": 1, 30, 2;
+    "avx512dq": 1, 17, 2;
+    "avx512vl": 1, 31, 2;
+}
 
 /// Bit i of a feature set: feature i of [`NAMES`]. A table, so that no shift by a variable
 /// amount is needed (`shlx`, BMI2, is one of the very instructions checked for).

@@ -20,7 +20,7 @@ use half::f16;
 use rayon::prelude::*;
 
 /// Values per block: 16 RGB pixels, a multiple of 3 (channel phase) and of 8 (vectors).
-pub const BLOCK: usize = 48;
+const BLOCK: usize = 48;
 /// Blocks per rayon task: 192 KiB of output, the planar kernel's chunk.
 const TASK_BLOCKS: usize = 1024;
 /// The most terms a tiled basis has (their weight patterns live on the stack of each task).
@@ -101,6 +101,14 @@ fn blocks_into(src: &[f16], weights: &[Weight], out: &mut [f32]) {
     blocks_portable(src, weights, out);
 }
 
+/// `p₀ + p₁ + …` from the left, starting from the first product (0 with none): the planar
+/// kernel's order, which keeps a −0.0 first product where a sum from +0.0 would not.
+fn sum_in_order(mut products: impl Iterator<Item = f32>) -> f32 {
+    products
+        .next()
+        .map_or(0.0, |first| products.fold(first, |acc, p| acc + p))
+}
+
 /// The portable loop over whole blocks: the same operations, value by value.
 fn blocks_portable(src: &[f16], weights: &[Weight], out: &mut [f32]) {
     let k = weights.len();
@@ -114,13 +122,11 @@ fn blocks_portable(src: &[f16], weights: &[Weight], out: &mut [f32]) {
     for (b, o) in out.chunks_exact_mut(BLOCK).enumerate() {
         let block = &src[b * BLOCK * k..][..BLOCK * k];
         for (j, o) in o.iter_mut().enumerate() {
-            let mut terms = patterns.iter();
-            *o = match terms.next() {
-                None => 0.0,
-                Some((t, w)) => terms.fold(w[j] * block[t * BLOCK + j].to_f32(), |acc, (t, w)| {
-                    acc + w[j] * block[t * BLOCK + j].to_f32()
-                }),
-            };
+            *o = sum_in_order(
+                patterns
+                    .iter()
+                    .map(|(t, w)| w[j] * block[t * BLOCK + j].to_f32()),
+            );
         }
     }
 }
@@ -131,13 +137,13 @@ fn tail_into(tails: &[f16], weights: &[Weight], out: &mut [f32], start: usize) {
     let len = out.len();
     for (j, o) in out.iter_mut().enumerate() {
         let c = (start + j) % 3;
-        let mut terms = weights.iter().enumerate().filter(|(_, w)| active(w));
-        *o = match terms.next() {
-            None => 0.0,
-            Some((t, w)) => terms.fold(w[c] * tails[t * len + j].to_f32(), |acc, (t, w)| {
-                acc + w[c] * tails[t * len + j].to_f32()
-            }),
-        };
+        *o = sum_in_order(
+            weights
+                .iter()
+                .enumerate()
+                .filter(|(_, w)| active(w))
+                .map(|(t, w)| w[c] * tails[t * len + j].to_f32()),
+        );
     }
 }
 
