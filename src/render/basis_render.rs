@@ -361,8 +361,7 @@ impl<'a> TermRenderer<'a> {
                 pixel.escaped_direction += direction * throughput.element_sum();
                 // Unit in f64 (an f32 unit vector is unit only to 6e-8, which alone would
                 // read as a spread of 3e-4 rad).
-                pixel.escaped_resultant +=
-                    direction.as_dvec3().normalize_or_zero() * throughput.element_sum() as f64;
+                pixel.escaped_resultant += unit_f64(direction) * throughput.element_sum() as f64;
             }
             PathEvent::Escape {
                 direction,
@@ -674,6 +673,31 @@ fn check_finite_transport(w: &WaveletTransport, scene: &Scene) -> Result<()> {
     )))
 }
 
+/// `d` made unit in f64, for the footprint's resultant: an f32 direction is unit only to about
+/// 6e-8, which alone would read as a spread of 3e-4 rad. A camera ray's or a mirror's
+/// direction is unit in f32, so |d|² = 1 + ε with |ε| ≤ [`NEAR_UNIT`], and 1/|d| is the
+/// series 1 − ε/2 + 3ε²/8 cut after its ε² term: the first term left out, 5ε³/16 < 4e-19, is
+/// under a hundredth of f64's half-ulp, so this is 1/|d| to the series' own roundings, within
+/// a few ulp of `normalize_or_zero` (tested), without its square root and division, which
+/// took 3–7% of an environment map's render (`docs/performance.md`). Any other `d` takes
+/// `normalize_or_zero`.
+#[inline]
+fn unit_f64(d: Vec3) -> DVec3 {
+    let d = d.as_dvec3();
+    // Exact: |d|² lies in [1/2, 2] (Sterbenz).
+    let e = d.length_squared() - 1.0;
+    if e.abs() <= NEAR_UNIT {
+        d * (1.0 + e * (-0.5 + e * 0.375))
+    } else {
+        d.normalize_or_zero()
+    }
+}
+
+/// How far from 1 the squared length of a direction [`unit_f64`] takes as unit may be: three
+/// times the worst of 400,000 directions made unit in f32 by glam's `normalize` (3.3e-7, about
+/// three f32 ulps of 1; tested).
+const NEAR_UNIT: f64 = 1e-6;
+
 /// `sum += v`, in f64.
 #[inline]
 pub(super) fn add(sum: &mut [f64; 3], v: Vec3) {
@@ -871,6 +895,68 @@ pub(super) fn for_each_sample(
 mod tests {
     use super::*;
     use crate::render::NoProgress;
+
+    /// Directions unit in f32 as the renderer makes them (`normalize` of random vectors over
+    /// many magnitudes, and reflections of them): their squared length is within a third of
+    /// [`NEAR_UNIT`] of 1, and [`unit_f64`] makes them unit as `normalize_or_zero` does, to
+    /// 6u·|x| in each component x (u = 2⁻⁵³, the unit roundoff: each side is three roundings
+    /// from d/|d|, a square root, a reciprocal and a product or the series' last two steps and
+    /// the product, so each is within 3u·|x| of it to first order) and to 4e-16 in length (the
+    /// same roundings in the sum of squares). Other vectors take `normalize_or_zero` itself,
+    /// bit for bit.
+    #[test]
+    fn a_near_unit_direction_is_made_unit_in_f64() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
+        };
+        let (mut worst_e, mut worst_u) = (0.0f64, 0.0f64);
+        for i in 0..200_000 {
+            let scale = [1e-3, 1.0, 7.0, 1e4][i % 4];
+            let v = Vec3::new(next(), next(), next()) * scale;
+            let n = Vec3::new(next(), next(), next()).normalize_or_zero();
+            let Some(d) = v.try_normalize() else { continue };
+            // A mirror's direction, as `path.rs` reflects it.
+            let r = (d - 2.0 * d.dot(n) * n).normalize_or_zero();
+            for d in [d, r] {
+                let e = d.as_dvec3().length_squared() - 1.0;
+                worst_e = worst_e.max(e.abs());
+                let (fast, exact) = (unit_f64(d), d.as_dvec3().normalize_or_zero());
+                assert!(
+                    (fast.length() - 1.0).abs() <= 4e-16,
+                    "{d}: |{fast}| = {}",
+                    fast.length()
+                );
+                for c in 0..3 {
+                    let u = (fast[c] - exact[c]).abs() / (exact[c].abs() * f64::EPSILON / 2.0);
+                    worst_u = worst_u.max(if exact[c] == 0.0 { 0.0 } else { u });
+                    assert!(
+                        exact[c] == fast[c] || u <= 6.0,
+                        "{d}: {fast} against {exact}"
+                    );
+                }
+            }
+        }
+        assert!(
+            worst_e <= NEAR_UNIT / 3.0,
+            "an f32 unit direction is {worst_e} from unit"
+        );
+        assert!(
+            worst_u > 0.0,
+            "the series never differed: nothing was compared"
+        );
+        for d in [
+            Vec3::ZERO,
+            Vec3::X * 2.0,
+            Vec3::new(0.6, 0.8, 0.01),
+            Vec3::splat(1e-20),
+        ] {
+            assert_eq!(unit_f64(d), d.as_dvec3().normalize_or_zero(), "{d}");
+        }
+    }
 
     /// The SH transfer's sequence a pixel keeps for its first vertices draws what the shading
     /// context draws for them, sample by sample, with either sampler.
