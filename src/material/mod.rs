@@ -27,6 +27,7 @@ mod pbr;
 mod phong;
 pub mod subsurface;
 mod torrance_sparrow;
+mod turns;
 
 pub use crate::image::texture::Texture;
 pub use blinn_phong::BlinnPhong;
@@ -96,8 +97,8 @@ pub enum LobeWidth {
 #[inline]
 pub fn sample_cosine(u: (f32, f32)) -> Vec3 {
     let r = u.0.sqrt();
-    let phi = 2.0 * std::f32::consts::PI * u.1;
-    Vec3::new(r * phi.cos(), r * phi.sin(), (1.0 - u.0).max(0.0).sqrt())
+    let (sin, cos) = turns::sin_cos_turns(u.1);
+    Vec3::new(r * cos, r * sin, (1.0 - u.0).max(0.0).sqrt())
 }
 
 /// Rec.709 luminance of a linear RGB colour (the share a mixture sampler gives each lobe).
@@ -112,8 +113,8 @@ pub fn luminance(c: Vec3) -> f32 {
 pub fn sample_power_cosine(exponent: f32, u: (f32, f32)) -> Vec3 {
     let cos = u.0.powf(1.0 / (exponent + 1.0));
     let sin = (1.0 - cos * cos).max(0.0).sqrt();
-    let phi = 2.0 * std::f32::consts::PI * u.1;
-    Vec3::new(sin * phi.cos(), sin * phi.sin(), cos)
+    let (sin_phi, cos_phi) = turns::sin_cos_turns(u.1);
+    Vec3::new(sin * cos_phi, sin * sin_phi, cos)
 }
 
 /// A named material of the scene.
