@@ -145,8 +145,28 @@ pub(crate) fn for_each_basis(order: usize, d: DVec3, mut put: impl FnMut(usize, 
 /// # Panics
 /// If `out.len() < coefficient_count(order)`.
 pub fn eval_into(order: usize, d: Vec3, out: &mut [f32]) {
-    let out = &mut out[..coefficient_count(order)];
-    for_each_basis(order, d.as_dvec3(), |_, k, y| out[k] = y as f32);
+    let d = d.as_dvec3();
+    // The orders a render's SH transfer takes most (a Lambertian scene's 2, glossy ones' 4
+    // and up) with the order known where the recurrence is compiled, so that its loops unroll:
+    // the same operations on the same factors, the same bits (tested). At order 2 it took
+    // its share of an environment map's render from 4.6% to 3.1% (`perf record`).
+    match order {
+        1 => eval_unrolled::<1>(d, out),
+        2 => eval_unrolled::<2>(d, out),
+        3 => eval_unrolled::<3>(d, out),
+        4 => eval_unrolled::<4>(d, out),
+        _ => {
+            let out = &mut out[..coefficient_count(order)];
+            for_each_basis(order, d, |_, k, y| out[k] = y as f32);
+        }
+    }
+}
+
+/// [`eval_into`] for `ORDER`, a constant.
+#[inline(always)]
+fn eval_unrolled<const ORDER: usize>(d: DVec3, out: &mut [f32]) {
+    let out = &mut out[..(ORDER + 1) * (ORDER + 1)];
+    for_each_basis(ORDER, d, |_, k, y| out[k] = y as f32);
 }
 
 /// [`eval_into`] in f64 throughout: for references, quadrature and tests.
@@ -259,6 +279,32 @@ mod tests {
                 assert!(
                     (got - want).abs() <= 1e-11,
                     "Y_{l},{m} = {got}, reference {want}"
+                );
+            }
+        }
+    }
+
+    /// Every order, the unrolled ones among them, is the f64 recurrence rounded once to f32,
+    /// bit for bit, and leaves the entries past its own untouched.
+    #[test]
+    fn each_order_is_the_f64_recurrence_rounded_once() {
+        for order in 0..=8 {
+            let n = coefficient_count(order);
+            for d in directions() {
+                let mut single = vec![f32::NAN; n + 3];
+                let mut double = vec![0.0; n];
+                eval_into(order, d.as_vec3(), &mut single);
+                eval_into_f64(order, d.as_vec3().as_dvec3(), &mut double);
+                for k in 0..n {
+                    assert_eq!(
+                        single[k].to_bits(),
+                        (double[k] as f32).to_bits(),
+                        "order {order}, index {k}"
+                    );
+                }
+                assert!(
+                    single[n..].iter().all(|v| v.is_nan()),
+                    "order {order} wrote past its end"
                 );
             }
         }
