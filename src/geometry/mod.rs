@@ -11,6 +11,7 @@ mod normal_map;
 mod obj_faces;
 mod primitive;
 mod ray_lanes;
+pub(crate) mod turns;
 
 pub use bvh::{SceneGeometry, Seen, ShadowRay, MAX_PROBE_HITS};
 pub use camera::{Camera, MIN_UP_SINE};

@@ -10,6 +10,7 @@
 //! shared estimator `f·cos θi·irradiance` is unbiased for every light type alike.
 
 use super::Incident;
+use crate::geometry::turns::sin_cos_turns;
 use crate::geometry::Emitter;
 use glam::Vec3;
 
@@ -127,9 +128,9 @@ fn sphere(p: Vec3, center: Vec3, radius: f32, u: (f32, f32)) -> Option<Incident>
     let one_minus_cos = u.0 * one_minus_cos_max;
     let cos = 1.0 - one_minus_cos;
     let sin = (one_minus_cos * (2.0 - one_minus_cos)).max(0.0).sqrt();
-    let phi = std::f32::consts::TAU * u.1;
+    let (sin_phi, cos_phi) = sin_cos_turns(u.1);
     let (t, b) = axis.any_orthonormal_pair();
-    let wi = (axis * cos + (t * phi.cos() + b * phi.sin()) * sin).normalize();
+    let wi = (axis * cos + (t * cos_phi + b * sin_phi) * sin).normalize();
     // The near root of |p + t·wi − c| = r: t = dc·cos − √(r² − dc²·sin²), written so that the
     // square root does not cancel (Haines et al., Ray Tracing Gems ch. 7).
     let along = to_center.dot(wi);

@@ -27,7 +27,6 @@ mod pbr;
 mod phong;
 pub mod subsurface;
 mod torrance_sparrow;
-mod turns;
 
 pub use crate::image::texture::Texture;
 pub use blinn_phong::BlinnPhong;
@@ -44,6 +43,7 @@ pub use phong::Phong;
 pub use subsurface::{Subsurface, SubsurfaceEntry};
 pub use torrance_sparrow::{TorranceSparrow, TorranceSparrowParams, MIN_ALPHA};
 
+use crate::geometry::turns::sin_cos_turns;
 use glam::Vec3;
 
 /// A bidirectional reflectance distribution function in the local shading frame.
@@ -97,7 +97,7 @@ pub enum LobeWidth {
 #[inline]
 pub fn sample_cosine(u: (f32, f32)) -> Vec3 {
     let r = u.0.sqrt();
-    let (sin, cos) = turns::sin_cos_turns(u.1);
+    let (sin, cos) = sin_cos_turns(u.1);
     Vec3::new(r * cos, r * sin, (1.0 - u.0).max(0.0).sqrt())
 }
 
@@ -113,7 +113,7 @@ pub fn luminance(c: Vec3) -> f32 {
 pub fn sample_power_cosine(exponent: f32, u: (f32, f32)) -> Vec3 {
     let cos = u.0.powf(1.0 / (exponent + 1.0));
     let sin = (1.0 - cos * cos).max(0.0).sqrt();
-    let (sin_phi, cos_phi) = turns::sin_cos_turns(u.1);
+    let (sin_phi, cos_phi) = sin_cos_turns(u.1);
     Vec3::new(sin * cos_phi, sin * sin_phi, cos)
 }
 

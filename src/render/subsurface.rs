@@ -20,6 +20,7 @@
 use super::estimate::ShadeContext;
 use super::path::SampleId;
 use super::Stream;
+use crate::geometry::turns::sin_cos_turns;
 use crate::geometry::SurfaceHit;
 use crate::material::{Frame, Subsurface};
 use glam::Vec3;
@@ -64,9 +65,9 @@ pub(super) fn sample_entry(
         return None;
     }
     let (along, across) = (axes[axis], [axes[(axis + 1) % 3], axes[(axis + 2) % 3]]);
-    let phi = 2.0 * std::f32::consts::PI * u_angle;
+    let (sin, cos) = sin_cos_turns(u_angle);
     let half = (r_max * r_max - r * r).sqrt();
-    let start = h.position + (across[0] * phi.cos() + across[1] * phi.sin()) * r - along * half;
+    let start = h.position + (across[0] * cos + across[1] * sin) * r - along * half;
     // One hit of the segment, uniformly, by reservoir sampling on a single number.
     let (mut chosen, mut found) = (None, 0u32);
     context

@@ -1,5 +1,6 @@
-//! `sin 2πt` and `cos 2πt` for a sampler's `t` in [0, 1], the azimuth of every direction the
-//! cosine and power-cosine samplers draw, without the C library: its `sincosf` took about 4%
+//! `sin 2πt` and `cos 2πt` for a sampler's `t` in [0, 1], the azimuth of the directions the
+//! cosine and power-cosine samplers draw, of the points on a sphere light and of a subsurface
+//! probe, without the C library: its `sincosf` took about 4%
 //! of an environment map's render, and its last bits may differ from one C library to the
 //! next, where this code gives the same bits on every x86-64 build (IEEE operations only).
 //!
@@ -13,7 +14,7 @@
 /// against f64 at a million points).
 #[inline]
 #[allow(clippy::excessive_precision)] // Cephes' coefficients as published
-pub(super) fn sin_cos_turns(t: f32) -> (f32, f32) {
+pub(crate) fn sin_cos_turns(t: f32) -> (f32, f32) {
     let q = (t * 4.0).round();
     let x = (t - q * 0.25) * std::f32::consts::TAU;
     let z = x * x;
