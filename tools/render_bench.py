@@ -11,7 +11,8 @@ reference (Mitsuba llvm at --reference-spp, two seeds averaged):
   reference's own noise taken out in quadrature (E[e²] = e_true² + e_ref², e_ref from the
   two reference seeds), is fitted as c·spp^(−a) over its spp levels, and the time each needs
   to reach the error Mitsuba reaches at its middle level is read off its own fit, times its
-  time per sample (both measured at Mitsuba's middle level). relight runs at fewer spp (`--relight-spp`, default 1 4 16):
+  time per sample (both measured at Mitsuba's middle level, the best of `--repeat` runs each,
+  interleaved). relight runs at fewer spp (`--relight-spp`, default 1 4 16):
   its error at 64 spp is already below what a reference of a few thousand Mitsuba samples
   can resolve.
 
@@ -138,11 +139,15 @@ def bench_scene(path: Path, args, binary, work):
     for spp in args.relight_spp:
         img, t = render_seconds(binary, path, spp, work)
         rows["relight"].append((spp, t, error(img)))
-    # Time per sample, both at Mitsuba's middle level (a render's fixed costs amortised alike).
+    # Time per sample, both at Mitsuba's middle level (a render's fixed costs amortised alike),
+    # the best of `repeat` runs each, interleaved, so that a slow spell of a shared machine
+    # falls on both alike (single timings here have moved by 1.3x between runs).
     middle = args.spp[len(args.spp) // 2]
-    _, t_relight = render_seconds(binary, path, middle, work)
-    per_sample = {"relight": t_relight / middle,
-                  "mitsuba": dict((s, t) for s, t, _ in rows["mitsuba"])[middle] / middle}
+    times = {"mitsuba": [], "relight": []}
+    for k in range(args.repeat):
+        times["mitsuba"].append(mc.render_mitsuba(d, middle, seed=k)[1])
+        times["relight"].append(render_seconds(binary, path, middle, work)[1])
+    per_sample = {name: min(t) / middle for name, t in times.items()}
     ours, theirs = shadow_rays_per_hit(scene)
     result = {"scene": path.name, "size": f"{w}×{h}", "hits": hits, "rows": rows, "e_ref": e_ref}
     target = dict((s, e) for s, _, e in rows["mitsuba"])[middle]
@@ -215,7 +220,8 @@ def main(argv=None):
     ap.add_argument("--speed-only", action="store_true",
                     help="time per sample only (no reference, no errors): both renderers at "
                          "the middle --spp level, best of --repeat runs each")
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="runs per timing of time per sample, the best kept (both modes)")
     args = ap.parse_args(argv)
     find_libllvm()
     mc.init_mitsuba("llvm_ad_rgb")
@@ -249,7 +255,7 @@ def main(argv=None):
             print(f"| {res['scene']} | {r['per_sample_ms']:.2f} | {m['per_sample_ms']:.2f} | "
                   f"{r['per_sample_ms'] / m['per_sample_ms']:.2f}× | {r['shadow_rays_per_s'] / 1e6:.1f} M | "
                   f"{m['shadow_rays_per_s'] / 1e6:.1f} M | {r['slope']:.2f} / {m['slope']:.2f} | "
-                  f"{r['time_at_target']:.2f} s | {m['time_at_target']:.2f} s | "
+                  f"{r['time_at_target'] * 1e3:.1f} ms | {m['time_at_target'] * 1e3:.0f} ms | "
                   f"{r['time_at_target'] / m['time_at_target']:.2f}× |", flush=True)
             print(f"<!-- {res['scene']}: errors relight {[f'{e:.2e}' for _, _, e in res['rows']['relight']]} at {args.relight_spp} spp, "
                   f"Mitsuba {[f'{e:.2e}' for _, _, e in res['rows']['mitsuba']]} at {args.spp} spp, reference noise {res['e_ref']:.2e}; "
