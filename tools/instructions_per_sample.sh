@@ -7,7 +7,9 @@
 # a real one) and prints mispredicted branches per sample: branchy code that a count of
 # instructions flatters shows there.
 #   usage: [BRANCHES=1] tools/instructions_per_sample.sh SCENE.toml RELIGHT_BINARY...
-# Needs valgrind (apt-get install valgrind) and python3.
+# Needs valgrind (apt-get install valgrind) and python3. valgrind runs no AVX-512, so on a host
+# with it the default build (`-C target-cpu=native`) refuses to start under it: count builds
+# made with RUSTFLAGS="-C target-cpu=x86-64-v3" (AVX2), which valgrind runs.
 set -euo pipefail
 scene=$1
 shift
@@ -27,6 +29,10 @@ for binary in "$@"; do
     if ! log=$(RAYON_NUM_THREADS=1 valgrind --tool=cachegrind --cache-sim=no "${sim[@]}" \
       --cachegrind-out-file=/dev/null "$binary" render "$scene" --spp "$spp" -o "$out/basis.exr" 2>&1); then
       echo "error: $binary render $scene --spp $spp failed: $(grep -v '^==' <<< "$log" | tail -n 1)" >&2
+      if grep -q "which this CPU lacks" <<< "$log"; then
+        # valgrind's virtual CPU has no AVX-512, so a build for an AVX-512 host refuses there.
+        echo "hint: valgrind's CPU has no AVX-512; count a build made for x86-64-v3: RUSTFLAGS=\"-C target-cpu=x86-64-v3\" cargo build --release --target-dir target/v3" >&2
+      fi
       exit 1
     fi
     counts+=("$(sed -n 's/.*I *refs: *//p' <<< "$log" | tr -d ,)")
