@@ -1,8 +1,8 @@
-//! `sin 2πt` and `cos 2πt` for a sampler's `t` in [0, 1], the azimuth of the directions the
+//! `sin 2πt` and `cos 2πt` for a sampler's `t` in [0, 1] (the azimuth of the directions the
 //! cosine and power-cosine samplers draw, of the points on a sphere light and of a subsurface
-//! probe, without the C library: its `sincosf` took about 4%
-//! of an environment map's render, and its last bits may differ from one C library to the
-//! next, where this code gives the same bits on every x86-64 build (IEEE operations only).
+//! probe), without the C library: its `sincosf` took 4–5% of an environment map's render, and
+//! its last bits may differ from one C library to the next, where this code gives the same
+//! bits on every build (IEEE operations only, which Rust never fuses).
 //!
 //! The quarter turn nearest `t` is taken out exactly: `t − q/4` lies in [−1/8, 1/8] and, for
 //! q ≥ 1, within a factor of two of q/4 (Sterbenz), so the difference is exact. What is left,
@@ -39,9 +39,9 @@ mod tests {
     use super::*;
 
     /// Against f64 at a million evenly spaced `t` and at the quarter turns' edges: each value
-    /// within 1.2e-7 (two f32 ulps of 1: the polynomial's own ulp, x's rounding in 2π·f, half
-    /// an ulp of |x| ≤ π/4 times a slope ≤ 1, and the result's rounding), and sin² + cos²
-    /// within 3e-7 of 1 (twice that, plus the squares' roundings).
+    /// within 1.2e-7, two f32 ulps of values in [½, 1) (the polynomial's own ulp; x's
+    /// rounding in 2π·f, half an ulp of |x| ≤ π/4 times a slope ≤ 1; the result's rounding),
+    /// and sin² + cos² within 3e-7 of 1 (twice that, plus the squares' roundings).
     #[test]
     fn the_turns_are_sine_and_cosine_of_two_pi_t() {
         let edges = (0..=8).flat_map(|k| {
