@@ -325,8 +325,10 @@ impl ShadeContext<'_> {
     /// `pixel` on `material`: an area light's point on its emitter and, where the material has
     /// a specular lobe (MIS), its BRDF direction (their own streams); ambient occlusion's
     /// direction; other terms use none. (A Sobol point costs a loop over the index's bits:
-    /// one not used is not computed.)
-    #[inline]
+    /// one not used is not computed.) Always inlined: in the x86-64-v3 build the compiler
+    /// left it out of line once the cosine sampler's azimuth became inline code, and a render
+    /// with area lights ran 3.8% more instructions per sample (cachegrind).
+    #[inline(always)]
     pub fn estimator_sample(
         &self,
         estimator: Estimator,
