@@ -359,8 +359,7 @@ impl<'a> TermRenderer<'a> {
                 let throughput = throughput.shifts[0];
                 pixel.escaped += throughput.as_dvec3();
                 pixel.escaped_direction += direction * throughput.element_sum();
-                // Unit in f64 (an f32 unit vector is unit only to 6e-8, which alone would
-                // read as a spread of 3e-4 rad).
+                // Unit in f64, for the footprint (why: `unit_f64`).
                 pixel.escaped_resultant += unit_f64(direction) * throughput.element_sum() as f64;
             }
             PathEvent::Escape {
