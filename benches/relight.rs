@@ -4,7 +4,7 @@
 //! cargo bench --bench relight                        # the tables below, printed as markdown
 //! cargo bench --bench relight -- --json results.json # also as JSON (tools/numpy_relight.py)
 //! cargo bench --bench relight -- --quick             # 5 rounds instead of 25 (a smoke run)
-//! cargo bench --bench relight -- --only sweep        # one table: `kernel` or `sweep`
+//! cargo bench --bench relight -- --only sweep        # one table: `kernel`, `sweep` or `write`
 //! cargo bench --bench relight -- --warm              # without reading a 1 GiB buffer first
 //! ```
 //!
@@ -31,6 +31,13 @@
 //! **Sweep table**: frames/s of `Relighter::sweep` for an environment turntable on a basis of
 //! SH terms with a direction term (half the pixels see the sky), per frame: the weights (SH
 //! rotation of the coefficients), the kernel and the direction term, each timed alone.
+//!
+//! **Write table**: encoding a rendered basis as OpenEXR, in memory, with the `exr` crate's own
+//! writer (ZIP at deflate level 4, how relight wrote a basis before) and with relight's
+//! (`relight::io::write_exr`: the same ZIP at level 1, every core), on the same image, round
+//! robin; and `BasisSet::save`, the whole file write with its `fsync`. Two bases, rendered
+//! first: `scenes/city.toml` (320×240, 81 SH terms and the sky's direction term, 8 spp) and
+//! `scenes/gltf/shelf.glb` (960×480, 2 lights, 4 spp).
 
 use rayon::prelude::*;
 use relight::basis::{Background, BasisMeta, Rank};
@@ -521,6 +528,69 @@ fn sweep_group(
     round_robin(variants, rounds, evict)
 }
 
+/// Encodes the basis of `scene` (rendered at `spp`) both ways, and saves it.
+fn write_group(scene: &str, spp: u32, rounds: usize) -> (Vec<Timing>, Vec<(String, usize)>) {
+    use exr::prelude::{read_all_flat_layers_from_file, WritableImage};
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(scene);
+    let mut scene = relight::Scene::load(&path).expect("the scene loads");
+    scene.render.spp = spp;
+    let plan = relight::Plan::new(&scene);
+    let basis = relight::render_basis(&scene, &plan, &relight::NoProgress).expect("it renders");
+    let dir = std::env::temp_dir().join(format!("relight-write-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a temporary folder");
+    let file = dir.join("basis.exr");
+    basis.save(&file, Precision::F32).expect("the basis saves");
+    let image = read_all_flat_layers_from_file(&file).expect("the basis reads back");
+    let samples: usize = image
+        .layer_data
+        .iter()
+        .flat_map(|l| l.channel_data.list.iter())
+        .map(|c| c.sample_data.len() * 4)
+        .sum();
+    let encoded = |ours: bool| {
+        let mut out = std::io::Cursor::new(Vec::new());
+        if ours {
+            relight::io::write_exr(&image, &mut out).expect("encodes");
+        } else {
+            image.write().to_buffered(&mut out).expect("encodes");
+        }
+        out.into_inner().len()
+    };
+    let sizes = vec![
+        ("exr_zip_level_4".to_string(), encoded(false)),
+        ("relight_zip_level_1".to_string(), encoded(true)),
+    ];
+    let (image, basis, file) = (&image, &basis, &file);
+    let variants = vec![
+        Variant {
+            name: "exr_zip_level_4".into(),
+            bytes: samples,
+            run: Box::new(move || {
+                let mut out = std::io::Cursor::new(Vec::new());
+                image.write().to_buffered(&mut out).unwrap();
+                black_box(out);
+            }),
+        },
+        Variant {
+            name: "relight_zip_level_1".into(),
+            bytes: samples,
+            run: Box::new(move || {
+                let mut out = std::io::Cursor::new(Vec::new());
+                relight::io::write_exr(image, &mut out).unwrap();
+                black_box(out);
+            }),
+        },
+        Variant {
+            name: "save_to_file".into(),
+            bytes: samples,
+            run: Box::new(move || basis.save(file, Precision::F32).unwrap()),
+        },
+    ];
+    let timings = round_robin(variants, rounds, None);
+    std::fs::remove_dir_all(&dir).expect("the temporary folder goes");
+    (timings, sizes)
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let json = args
@@ -535,7 +605,7 @@ fn main() {
     let only = args
         .iter()
         .position(|a| a == "--only")
-        .map(|i| args.get(i + 1).expect("--only kernel|sweep").as_str());
+        .map(|i| args.get(i + 1).expect("--only kernel|sweep|write").as_str());
     let warm = args.iter().any(|a| a == "--warm");
     let evict = (!warm).then(Evict::new);
     let threads = rayon::current_num_threads();
@@ -545,11 +615,14 @@ fn main() {
         "each from DRAM (a 1 GiB buffer read before each)"
     };
     println!("relight kernel, {threads} threads, median of {rounds} round-robin rounds, {start}");
-    println!("\n| size | K | variant | ms (median) | ms (min) | GB/s read | of the limit |");
-    println!("|---|---|---|---|---|---|---|");
+    let table = |name: &str| only.is_none_or(|o| o == name);
+    if table("kernel") {
+        println!("\n| size | K | variant | ms (median) | ms (min) | GB/s read | of the limit |");
+        println!("|---|---|---|---|---|---|---|");
+    }
     let mut records = Vec::new();
     let kernel_sizes = [(1024, 9), (1024, 25), (1024, 64), (512, 8), (512, 25)];
-    for (size, k) in kernel_sizes.into_iter().filter(|_| only != Some("sweep")) {
+    for (size, k) in kernel_sizes.into_iter().filter(|_| table("kernel")) {
         let timings = kernel_group(size, k, rounds, evict.as_ref());
         let limit = timings
             .iter()
@@ -572,11 +645,13 @@ fn main() {
         }
     }
     let frames = 36;
-    println!("\nEnvironment turntable, {frames} frames, city map, half the pixels see the sky");
-    println!("\n| size | SH order (K) | step | ms per frame | frames/s |");
-    println!("|---|---|---|---|---|");
+    if table("sweep") {
+        println!("\nEnvironment turntable, {frames} frames, city map, half the pixels see the sky");
+        println!("\n| size | SH order (K) | step | ms per frame | frames/s |");
+        println!("|---|---|---|---|---|");
+    }
     let sweep_sizes = [(1024, 4), (1024, 8), (512, 8)];
-    for (size, order) in sweep_sizes.into_iter().filter(|_| only != Some("kernel")) {
+    for (size, order) in sweep_sizes.into_iter().filter(|_| table("sweep")) {
         let k = (order + 1) * (order + 1);
         for t in sweep_group(size, order, frames, rounds.min(7), evict.as_ref()) {
             let per_frame = t.median_ms / frames as f64;
@@ -588,6 +663,30 @@ fn main() {
             records.push(format!(
                 "{{\"size\": {size}, \"k\": {k}, \"variant\": \"{}\", \"median_ms\": {per_frame:.4}, \"frames\": {frames}}}",
                 t.name
+            ));
+        }
+    }
+    if table("write") {
+        println!("\nWriting a rendered basis: encoded in memory both ways, and the whole save");
+        println!("\n| basis | variant | ms (median) | ms (min) | MB/s of samples | file MB |");
+        println!("|---|---|---|---|---|---|");
+    }
+    let bases = [("scenes/city.toml", 8), ("scenes/gltf/shelf.glb", 4)];
+    for (scene, spp) in bases.into_iter().filter(|_| table("write")) {
+        let (timings, sizes) = write_group(scene, spp, rounds.min(9));
+        let size_of = |name: &str| sizes.iter().find(|(n, _)| n == name).map(|(_, s)| *s);
+        for t in &timings {
+            let mb = size_of(&t.name).map_or("".into(), |s| format!("{:.2}", s as f64 / 1e6));
+            println!(
+                "| {scene} | {} | {:.1} | {:.1} | {:.0} | {mb} |",
+                t.name,
+                t.median_ms,
+                t.min_ms,
+                t.gb_per_s() * 1e3
+            );
+            records.push(format!(
+                "{{\"basis\": \"{scene}\", \"variant\": \"{}\", \"median_ms\": {:.4}, \"min_ms\": {:.4}, \"bytes\": {}}}",
+                t.name, t.median_ms, t.min_ms, t.bytes
             ));
         }
     }

@@ -109,9 +109,7 @@ pub fn save_map(map: &LatLong, path: &Path) -> Result<()> {
             ..Encoding::SMALL_LOSSLESS
         };
         let layer = Layer::new((map.width, map.height), attributes, encoding, pixels);
-        Image::from_layer(layer)
-            .write()
-            .to_buffered(w)
+        crate::io::write_exr(&Image::from_layer(layer), w)
             .map_err(|e| Error::file(path, format!("cannot write EXR: {e}")))
     })
 }

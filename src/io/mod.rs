@@ -3,6 +3,7 @@
 //! and the sRGB curve live only here — never before the weighted sum.
 
 mod atomic;
+mod exr_zip;
 mod input;
 mod output;
 mod srgb;
@@ -10,6 +11,7 @@ mod srgb;
 pub use atomic::{
     remove_temporaries_on_interrupt, stop_on_interrupt, write_atomic, INTERRUPTED_EXIT,
 };
+pub use exr_zip::write_image as write_exr;
 pub use input::{
     check_budget, memory_budget, open_input, read_input, read_text, set_memory_budget, size,
     BINARY_CAP, MEMORY_BUDGET, TEXT_CAP,

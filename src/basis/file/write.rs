@@ -61,9 +61,7 @@ pub fn save(basis: &BasisSet, path: &Path, precision: Precision, layout: Layout)
     attributes.other = image_attributes(basis, version);
     let image = Image::from_layers(attributes, parts);
     write_atomic(path, |w| {
-        image
-            .write()
-            .to_buffered(w)
+        crate::io::write_exr(&image, w)
             .map_err(|e| Error::file(path, format!("cannot write basis EXR: {e}")))
     })
 }
