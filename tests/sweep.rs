@@ -234,14 +234,19 @@ fn write_frames_writes_every_frame_and_a_failure_says_how_many_it_wrote() {
     .unwrap();
     let relighter = Relighter::new(&basis, Precision::F32).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let written = write_frames(
-        &relighter,
-        &basis.rig,
-        &file,
-        dir.path(),
-        &relight::NoProgress,
-    )
-    .unwrap();
+    // The frames are written on a thread of their own: the progress counts each one written.
+    struct Count(std::sync::atomic::AtomicU64);
+    impl relight::render::Progress for Count {
+        fn start(&self, total: u64) {
+            assert_eq!(total, 4);
+        }
+        fn advance(&self, n: u64) {
+            self.0.fetch_add(n, std::sync::atomic::Ordering::Relaxed);
+        }
+    }
+    let count = Count(std::sync::atomic::AtomicU64::new(0));
+    let written = write_frames(&relighter, &basis.rig, &file, dir.path(), &count).unwrap();
+    assert_eq!(count.0.into_inner(), 4);
     assert_eq!(written.files.len(), 4);
     for (i, path) in written.files.iter().enumerate() {
         assert_eq!(*path, frame_path(dir.path(), &file, i));
