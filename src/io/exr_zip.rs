@@ -2,8 +2,8 @@
 //!
 //! The `exr` crate deflates a ZIP block at level 4 (miniz), on a pool of its own. On a basis
 //! that is most of the time `relight render` spends outside the render: the 81-term city basis
-//! (84 MB of samples) took 0.82 s to write, as long as its 64-spp render. Deflate level 1 takes
-//! a quarter of the time for files 4–14% larger (`docs/performance.md`, "Writing the basis").
+//! (84 MB of samples) took 0.82 s to encode, about as long as its 64-spp render. Deflate level 1
+//! takes a quarter of the time for files 4–13% larger (`docs/performance.md`, "Writing files").
 //!
 //! What is written is still ZIP as OpenEXR defines it, so any reader decodes it: each block's
 //! little-endian bytes split into the even- and the odd-indexed ones, each byte replaced by its
