@@ -288,3 +288,56 @@ fn bases_written_by_the_release_before_still_load_and_relight_as_they_did() {
         assert_eq!(bits(&relit), bits(&before), "{image}");
     }
 }
+
+/// The reader copies each layer once, into the basis (or, for the direction term's layers,
+/// into arrays of their own), and checks it there: a non-finite value is a one-line error
+/// naming the layer, never a basis with that value in it.
+#[test]
+fn a_layer_with_a_non_finite_value_is_refused_by_name() {
+    use exr::prelude::*;
+    let dir = tempfile::tempdir().unwrap();
+    let good = dir.path().join("good.exr");
+    small_basis().save(&good, Precision::F32).unwrap();
+    let with_map = dir.path().join("map.exr");
+    map_basis().save(&with_map, Precision::F32).unwrap();
+    let (width, height) = (21usize, 11usize);
+    // The file `from` with channel `channel` of part 0 changed by `change`, written by exr's
+    // own writer.
+    let changed_in = |from: &Path, channel: &str, change: &dyn Fn(&mut Vec<f32>)| {
+        let mut image = read_all_flat_layers_from_file(from).unwrap();
+        let samples = image.layer_data[0]
+            .channel_data
+            .list
+            .iter_mut()
+            .find(|c| c.name.to_string() == channel)
+            .map(|c| &mut c.sample_data)
+            .unwrap();
+        let FlatSamples::F32(values) = samples else {
+            panic!("{channel} is f32")
+        };
+        change(values);
+        let path = dir.path().join(format!("{channel}.exr"));
+        image.write().to_file(&path).unwrap();
+        BasisSet::load(&path).map(|_| ()).unwrap_err().to_string()
+    };
+    let changed =
+        |channel: &str, change: &dyn Fn(&mut Vec<f32>)| changed_in(&good, channel, change);
+    let err = changed("light.sun.G", &|v| v[width * height - 1] = f32::NAN);
+    assert!(
+        err.contains("layer 'light.sun': holds a non-finite value (NaN)"),
+        "{err}"
+    );
+    let err = changed("ambient.B", &|v| v[3] = f32::NEG_INFINITY);
+    assert!(
+        err.contains("layer 'ambient': holds a non-finite value (-inf)"),
+        "{err}"
+    );
+    let err = changed_in(&with_map, "env.throughput.R", &|v| v[0] = f32::INFINITY);
+    assert!(
+        err.contains("layer 'env.throughput': holds a non-finite value (inf)"),
+        "{err}"
+    );
+    // The unchanged files load: the errors come from the changes.
+    assert!(BasisSet::load(&good).is_ok());
+    assert!(BasisSet::load(&with_map).is_ok());
+}

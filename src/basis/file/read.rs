@@ -21,9 +21,17 @@ type Part = Layer<AnyChannels<FlatSamples>>;
 /// One RGB layer of the file, from a part of its own or from the channels `<name>.R/G/B`.
 struct NamedLayer<'a> {
     name: String,
-    rgb: Array3<f32>,
+    rgb: Rgb<'a>,
     /// The attributes of the part it came from.
     attributes: &'a Attributes,
+}
+
+/// The R, G, B channels of one layer as the reader decoded them, each `width × height`
+/// samples (checked): copied once, into where they are kept ([`Rgb::write_into`]).
+struct Rgb<'a> {
+    width: usize,
+    height: usize,
+    channels: [&'a FlatSamples; 3],
 }
 
 /// The layers of a basis file sorted by role.
@@ -37,10 +45,10 @@ struct Roles<'a> {
     footprint: Option<Array3<f32>>,
 }
 
-/// What the weighted layers turn into.
-struct Weighted {
+/// What the weighted layers turn into: the terms (or components) and their layers, in order.
+struct Weighted<'a> {
     terms: Vec<TermId>,
-    images: Vec<Array3<f32>>,
+    images: Vec<NamedLayer<'a>>,
     mixing: Option<Mixing>,
 }
 
@@ -104,8 +112,12 @@ pub fn load(path: &Path) -> Result<BasisSet> {
         buffer::zeroed(k * height * width * 3),
     )
     .expect("k × height × width × 3 values");
-    for (k, image) in weighted.images.into_iter().enumerate() {
-        data.slice_mut(ndarray::s![k, .., .., ..]).assign(&image);
+    for (k, layer) in weighted.images.iter().enumerate() {
+        let out = data.slice_mut(ndarray::s![k, .., .., ..]);
+        layer
+            .rgb
+            .write_into(out)
+            .map_err(|m| bad(format!("layer '{}': {m}", layer.name)))?;
     }
     Ok(BasisSet {
         meta: header.meta(width, height),
@@ -120,13 +132,13 @@ pub fn load(path: &Path) -> Result<BasisSet> {
 
 /// The terms (or components) of the weighted layers, as the format `version` describes them:
 /// per-layer attributes (1), a term table on layer `pc.0` (2) or on part 0 (3).
-fn weighted(
+fn weighted<'a>(
     version: i32,
-    layers: Vec<NamedLayer>,
+    layers: Vec<NamedLayer<'a>>,
     part0: &Attributes,
     rig: &mut Rig,
     sh_defaults: &mut Vec<(usize, Vec3)>,
-) -> std::result::Result<Weighted, String> {
+) -> std::result::Result<Weighted<'a>, String> {
     if version == MULTIPART_VERSION {
         return per_layer_terms(layers, rig, sh_defaults);
     }
@@ -363,7 +375,7 @@ fn named_layers(
             if layers.iter().any(|l| l.name == name) {
                 return Err(format!("layer '{name}' appears twice"));
             }
-            let rgb = read_rgb(size, channels).map_err(|m| format!("layer '{name}': {m}"))?;
+            let rgb = Rgb::new(size, channels).map_err(|m| format!("layer '{name}': {m}"))?;
             layers.push(NamedLayer {
                 name,
                 rgb,
@@ -374,34 +386,56 @@ fn named_layers(
     Ok(layers)
 }
 
-/// The R, G, B channels of one layer as (height, width, 3); every value finite.
-fn read_rgb(
-    (width, height): (usize, usize),
-    channels: [Option<&FlatSamples>; 3],
-) -> std::result::Result<Array3<f32>, String> {
-    let mut out = Array3::<f32>::zeros((height, width, 3));
-    for (c, samples) in channels.into_iter().enumerate() {
-        let name = ["R", "G", "B"][c];
-        let samples = samples.ok_or_else(|| format!("has no {name} channel"))?;
-        if samples.len() != width * height {
-            return Err(format!(
-                "channel {name} has {} samples, expected {}",
-                samples.len(),
-                width * height
-            ));
+impl<'a> Rgb<'a> {
+    /// The channels of a `width × height` layer, each present and of that many samples.
+    fn new(
+        (width, height): (usize, usize),
+        channels: [Option<&'a FlatSamples>; 3],
+    ) -> std::result::Result<Self, String> {
+        let mut present = Vec::with_capacity(3);
+        for (c, samples) in channels.into_iter().enumerate() {
+            let name = ["R", "G", "B"][c];
+            let samples = samples.ok_or_else(|| format!("has no {name} channel"))?;
+            if samples.len() != width * height {
+                return Err(format!(
+                    "channel {name} has {} samples, expected {}",
+                    samples.len(),
+                    width * height
+                ));
+            }
+            present.push(samples);
         }
-        for (t, v) in out
-            .slice_mut(ndarray::s![.., .., c])
-            .iter_mut()
-            .zip(samples.values_as_f32())
-        {
-            *t = v;
+        Ok(Rgb {
+            width,
+            height,
+            channels: [present[0], present[1], present[2]],
+        })
+    }
+
+    /// The layer into `out`, (height, width, 3); every value must be finite.
+    fn write_into(&self, mut out: ndarray::ArrayViewMut3<f32>) -> std::result::Result<(), String> {
+        assert_eq!(out.dim(), (self.height, self.width, 3), "the layer's shape");
+        for (c, samples) in self.channels.iter().enumerate() {
+            for (t, v) in out
+                .slice_mut(ndarray::s![.., .., c])
+                .iter_mut()
+                .zip(samples.values_as_f32())
+            {
+                *t = v;
+            }
         }
+        if let Some(v) = out.iter().find(|v| !v.is_finite()) {
+            return Err(format!("holds a non-finite value ({v})"));
+        }
+        Ok(())
     }
-    if let Some(v) = out.iter().find(|v| !v.is_finite()) {
-        return Err(format!("holds a non-finite value ({v})"));
+
+    /// The layer as an array of its own, (height, width, 3).
+    fn to_array(&self) -> std::result::Result<Array3<f32>, String> {
+        let mut out = Array3::<f32>::zeros((self.height, self.width, 3));
+        self.write_into(out.view_mut())?;
+        Ok(out)
     }
-    Ok(out)
 }
 
 /// Sorts the layers by role; every layer but `env.map` must be `width × height`.
@@ -411,9 +445,16 @@ fn roles(
 ) -> std::result::Result<Roles<'_>, String> {
     let mut roles = Roles::default();
     for layer in layers {
-        let (h, w, _) = layer.rgb.dim();
+        let (w, h) = (layer.rgb.width, layer.rgb.height);
+        let array = || {
+            layer
+                .rgb
+                .to_array()
+                .map_err(|m| format!("layer '{}': {m}", layer.name))
+        };
         if layer.name == "env.map" {
-            let data = layer.rgb.as_slice().expect("standard layout");
+            let rgb = array()?;
+            let data = rgb.as_slice().expect("standard layout");
             let data = data.chunks_exact(3).map(Vec3::from_slice).collect();
             roles.map = Some(LatLong {
                 width: w,
@@ -429,9 +470,9 @@ fn roles(
             ));
         }
         match layer.name.as_str() {
-            "env.direction" => roles.directions = Some(layer.rgb),
-            "env.throughput" => roles.throughput = Some(layer.rgb),
-            "env.footprint" => roles.footprint = Some(layer.rgb),
+            "env.direction" => roles.directions = Some(array()?),
+            "env.throughput" => roles.throughput = Some(array()?),
+            "env.footprint" => roles.footprint = Some(array()?),
             _ => roles.weighted.push(layer),
         }
     }
@@ -439,11 +480,11 @@ fn roles(
 }
 
 /// Version 1: each term layer carries its own default setting, in file order.
-fn per_layer_terms(
-    layers: Vec<NamedLayer>,
+fn per_layer_terms<'a>(
+    layers: Vec<NamedLayer<'a>>,
     rig: &mut Rig,
     sh_defaults: &mut Vec<(usize, Vec3)>,
-) -> std::result::Result<Weighted, String> {
+) -> std::result::Result<Weighted<'a>, String> {
     let (mut terms, mut images) = (Vec::new(), Vec::new());
     for layer in layers {
         let get = |a: &str| layer.attributes.get(&key(a));
@@ -453,7 +494,7 @@ fn per_layer_terms(
             return Err(at("appears twice".into()));
         }
         terms.push(term);
-        images.push(layer.rgb);
+        images.push(layer);
     }
     Ok(Weighted {
         terms,
@@ -464,12 +505,12 @@ fn per_layer_terms(
 
 /// A term table: the terms in table order, with either their own layers or, for a compressed
 /// basis, the components `pc.0` … `pc.<r−1>` and the mixing.
-fn tabled(
+fn tabled<'a>(
     table: &Get,
-    mut layers: Vec<NamedLayer>,
+    mut layers: Vec<NamedLayer<'a>>,
     rig: &mut Rig,
     sh_defaults: &mut Vec<(usize, Vec3)>,
-) -> std::result::Result<Weighted, String> {
+) -> std::result::Result<Weighted<'a>, String> {
     let terms = read_term_table(table, rig, sh_defaults)?;
     let names = rig.light_names();
     let (order, mixing): (Vec<String>, _) = if is_compressed(table) {
@@ -487,7 +528,7 @@ fn tabled(
             .iter()
             .position(|l| l.name == *name)
             .ok_or_else(|| format!("the layer '{name}' is missing"))?;
-        images.push(layers.swap_remove(i).rgb);
+        images.push(layers.swap_remove(i));
     }
     if let Some(extra) = layers.first() {
         return Err(format!(
