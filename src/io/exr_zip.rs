@@ -33,7 +33,7 @@ const LEVEL: u8 = 1;
 const ROUND: usize = 64;
 
 /// Writes `image` to `w` as `image.write().to_buffered(w)` does, with its ZIP blocks deflated
-/// at [`LEVEL`] in parallel.
+/// at level 1 (`LEVEL`), in parallel.
 pub fn write_image<'i, L>(image: &'i Image<L>, w: impl Write + Seek) -> UnitResult
 where
     L: WritableLayers<'i>,

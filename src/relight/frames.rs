@@ -59,7 +59,7 @@ pub fn write_frames(
         )
     };
     let start = Instant::now();
-    let (relighting, written) = std::thread::scope(|scope| {
+    let (relighting, files, error) = std::thread::scope(|scope| {
         // Relit frames to the writer, and written ones back: two images in all.
         let (to_writer, relit) = sync_channel::<(usize, Image)>(1);
         let (to_relight, spare) = channel::<Image>();
@@ -103,9 +103,8 @@ pub fn write_frames(
         // The writer finishes the frames sent to it, then ends.
         drop(to_writer);
         let (files, write_error) = writer.join().expect("the frame writer does not panic");
-        (relighting, (files, write_error.or(failed)))
+        (relighting, files, write_error.or(failed))
     });
-    let (files, error) = written;
     if let Some(e) = error {
         return Err(stopped(files.len(), e));
     }
