@@ -163,7 +163,9 @@ mod tests {
             .collect();
         assert!(deflate(&first).len() >= first.len());
         let f32s = |v: &Vec<f32>| FlatSamples::F32(v.clone());
-        let written: Vec<(&str, Compression, Vec<(&str, FlatSamples)>)> = vec![
+        // Per layer: its name, its compression and its channels.
+        type Written<'n> = Vec<(&'n str, Compression, Vec<(&'n str, FlatSamples)>)>;
+        let written: Written = vec![
             (
                 "zip",
                 Compression::ZIP16,
