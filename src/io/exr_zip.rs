@@ -25,7 +25,7 @@ use exr::prelude::Compression;
 use rayon::prelude::*;
 use std::io::{Seek, Write};
 
-/// The deflate level: miniz's fastest that still matches (level 0 only stores).
+/// The deflate level: miniz's fastest that compresses (level 0 only stores).
 const LEVEL: u8 = 1;
 
 /// Blocks extracted and deflated per parallel round: enough to keep every core busy, few
