@@ -14,8 +14,7 @@ const HUGE_PAGE: usize = 2 << 20;
 /// A vector of `len` zeros, its memory advised for huge pages before the zeros are written.
 #[must_use]
 pub fn zeroed<T: Copy + Default>(len: usize) -> Vec<T> {
-    let mut v = Vec::with_capacity(len);
-    advise_huge_pages(v.as_mut_ptr() as usize, len * std::mem::size_of::<T>());
+    let mut v = with_capacity(len);
     v.resize(len, T::default());
     v
 }
@@ -23,9 +22,17 @@ pub fn zeroed<T: Copy + Default>(len: usize) -> Vec<T> {
 /// A vector of `f(i)` for `i` in `0..len`, in huge pages (see [`zeroed`]).
 #[must_use]
 pub fn from_fn<T: Copy + Default>(len: usize, f: impl Fn(usize) -> T) -> Vec<T> {
+    let mut v = with_capacity(len);
+    v.extend((0..len).map(f));
+    v
+}
+
+/// An empty vector with room for `len` values, that memory advised for huge pages before
+/// anything is written to it: filled by the caller (its pages are touched as it fills them).
+#[must_use]
+pub fn with_capacity<T: Copy>(len: usize) -> Vec<T> {
     let mut v = Vec::with_capacity(len);
     advise_huge_pages(v.as_mut_ptr() as usize, len * std::mem::size_of::<T>());
-    v.extend((0..len).map(f));
     v
 }
 

@@ -17,21 +17,25 @@ use ndarray::{Array3, Array4};
 use std::path::Path;
 
 type Part = Layer<AnyChannels<FlatSamples>>;
+type Decoded = Image<Layers<AnyChannels<FlatSamples>>>;
 
 /// One RGB layer of the file, from a part of its own or from the channels `<name>.R/G/B`.
 struct NamedLayer<'a> {
     name: String,
-    rgb: Rgb<'a>,
+    rgb: Rgb,
     /// The attributes of the part it came from.
     attributes: &'a Attributes,
 }
 
-/// The R, G, B channels of one layer as the reader decoded them, each `width × height`
-/// samples (checked): copied once, into where they are kept ([`Rgb::write_into`]).
-struct Rgb<'a> {
+/// Where the decoder put the R, G, B channels of one layer (part, and channel in the part),
+/// each `width × height` samples (checked). A weighted layer's are moved out of the decoded
+/// image into the basis ([`Rgb::move_into`]), freed one layer at a time.
+#[derive(Clone, Copy)]
+struct Rgb {
+    part: usize,
+    channels: [usize; 3],
     width: usize,
     height: usize,
-    channels: [&'a FlatSamples; 3],
 }
 
 /// The layers of a basis file sorted by role.
@@ -45,17 +49,18 @@ struct Roles<'a> {
     footprint: Option<Array3<f32>>,
 }
 
-/// What the weighted layers turn into: the terms (or components) and their layers, in order.
-struct Weighted<'a> {
+/// What the weighted layers turn into: the terms (or components) and their layers (name and
+/// channels), in order.
+struct Weighted {
     terms: Vec<TermId>,
-    images: Vec<NamedLayer<'a>>,
+    images: Vec<(String, Rgb)>,
     mixing: Option<Mixing>,
 }
 
 /// Reads a basis file written by [`save`](super::save) in either layout, or by an earlier release.
 pub fn load(path: &Path) -> Result<BasisSet> {
     let bad = |message: String| Error::file(path, message);
-    let image = read_exr(path)?;
+    let mut image = read_exr(path)?;
     let first = image
         .layer_data
         .first()
@@ -80,7 +85,7 @@ pub fn load(path: &Path) -> Result<BasisSet> {
         .find(|p| !is_map_part(p) && !is_wavelet_part(p))
         .map(|p| (p.size.width(), p.size.height()))
         .ok_or_else(|| bad("the EXR file has no full-resolution part".into()))?;
-    let roles = roles(named_layers(&image).map_err(bad)?, (width, height)).map_err(bad)?;
+    let roles = roles(named_layers(&image).map_err(bad)?, &image, (width, height)).map_err(bad)?;
     let mut rig = Rig {
         lights: Vec::new(),
         ambient: None,
@@ -107,18 +112,15 @@ pub fn load(path: &Path) -> Result<BasisSet> {
     let background =
         background(roles.directions, roles.throughput, roles.footprint).map_err(bad)?;
     let k = weighted.images.len();
-    let mut data = Array4::from_shape_vec(
-        (k, height, width, 3),
-        buffer::zeroed(k * height * width * 3),
-    )
-    .expect("k × height × width × 3 values");
-    for (k, layer) in weighted.images.iter().enumerate() {
-        let out = data.slice_mut(ndarray::s![k, .., .., ..]);
-        layer
-            .rgb
-            .write_into(out)
-            .map_err(|m| bad(format!("layer '{}': {m}", layer.name)))?;
+    // Each layer moved out of the decoded image into the basis, in order: the decoded copy
+    // shrinks as the basis grows.
+    let mut values = buffer::with_capacity(k * height * width * 3);
+    for (name, rgb) in &weighted.images {
+        rgb.move_into(&mut image, &mut values)
+            .map_err(|m| bad(format!("layer '{name}': {m}")))?;
     }
+    let data = Array4::from_shape_vec((k, height, width, 3), values)
+        .expect("k × height × width × 3 values");
     Ok(BasisSet {
         meta: header.meta(width, height),
         rig,
@@ -132,13 +134,13 @@ pub fn load(path: &Path) -> Result<BasisSet> {
 
 /// The terms (or components) of the weighted layers, as the format `version` describes them:
 /// per-layer attributes (1), a term table on layer `pc.0` (2) or on part 0 (3).
-fn weighted<'a>(
+fn weighted(
     version: i32,
-    layers: Vec<NamedLayer<'a>>,
+    layers: Vec<NamedLayer>,
     part0: &Attributes,
     rig: &mut Rig,
     sh_defaults: &mut Vec<(usize, Vec3)>,
-) -> std::result::Result<Weighted<'a>, String> {
+) -> std::result::Result<Weighted, String> {
     if version == MULTIPART_VERSION {
         return per_layer_terms(layers, rig, sh_defaults);
     }
@@ -339,14 +341,15 @@ fn is_map_part(part: &Part) -> bool {
 
 /// Every RGB layer of the file: a part's bare `R, G, B` channels form the layer named by the
 /// part, channels `<name>.R/G/B` the layer `<name>`.
-fn named_layers(
-    image: &Image<Layers<AnyChannels<FlatSamples>>>,
-) -> std::result::Result<Vec<NamedLayer<'_>>, String> {
+fn named_layers(image: &Decoded) -> std::result::Result<Vec<NamedLayer<'_>>, String> {
     let mut layers: Vec<NamedLayer> = Vec::new();
-    for part in image.layer_data.iter().filter(|p| !is_wavelet_part(p)) {
+    for (index, part) in image.layer_data.iter().enumerate() {
+        if is_wavelet_part(part) {
+            continue;
+        }
         let part_name = part_name(part);
-        let mut groups: Vec<(String, [Option<&FlatSamples>; 3])> = Vec::new();
-        for channel in &part.channel_data.list {
+        let mut groups: Vec<(String, [Option<usize>; 3])> = Vec::new();
+        for (channel_index, channel) in part.channel_data.list.iter().enumerate() {
             let full = channel.name.to_string();
             let (prefix, suffix) = match full.rsplit_once('.') {
                 Some((prefix, suffix)) => (prefix.to_string(), suffix),
@@ -363,7 +366,7 @@ fn named_layers(
                     &mut groups.last_mut().expect("just pushed").1
                 }
             };
-            if group[c].replace(&channel.sample_data).is_some() {
+            if group[c].replace(channel_index).is_some() {
                 return Err(format!("channel '{full}' appears twice"));
             }
         }
@@ -375,7 +378,8 @@ fn named_layers(
             if layers.iter().any(|l| l.name == name) {
                 return Err(format!("layer '{name}' appears twice"));
             }
-            let rgb = Rgb::new(size, channels).map_err(|m| format!("layer '{name}': {m}"))?;
+            let rgb = Rgb::new(part, index, size, channels)
+                .map_err(|m| format!("layer '{name}': {m}"))?;
             layers.push(NamedLayer {
                 name,
                 rgb,
@@ -386,16 +390,20 @@ fn named_layers(
     Ok(layers)
 }
 
-impl<'a> Rgb<'a> {
-    /// The channels of a `width × height` layer, each present and of that many samples.
+impl Rgb {
+    /// The channels `channels` (indices into the `part` at `index`) of a `width × height`
+    /// layer, each present and of that many samples.
     fn new(
+        part: &Part,
+        index: usize,
         (width, height): (usize, usize),
-        channels: [Option<&'a FlatSamples>; 3],
+        channels: [Option<usize>; 3],
     ) -> std::result::Result<Self, String> {
-        let mut present = Vec::with_capacity(3);
-        for (c, samples) in channels.into_iter().enumerate() {
+        let mut present = [0; 3];
+        for (c, channel) in channels.into_iter().enumerate() {
             let name = ["R", "G", "B"][c];
-            let samples = samples.ok_or_else(|| format!("has no {name} channel"))?;
+            let channel = channel.ok_or_else(|| format!("has no {name} channel"))?;
+            let samples = &part.channel_data.list[channel].sample_data;
             if samples.len() != width * height {
                 return Err(format!(
                     "channel {name} has {} samples, expected {}",
@@ -403,19 +411,56 @@ impl<'a> Rgb<'a> {
                     width * height
                 ));
             }
-            present.push(samples);
+            present[c] = channel;
         }
         Ok(Rgb {
+            part: index,
+            channels: present,
             width,
             height,
-            channels: [present[0], present[1], present[2]],
         })
     }
 
-    /// The layer into `out`, (height, width, 3); every value must be finite.
-    fn write_into(&self, mut out: ndarray::ArrayViewMut3<f32>) -> std::result::Result<(), String> {
-        assert_eq!(out.dim(), (self.height, self.width, 3), "the layer's shape");
-        for (c, samples) in self.channels.iter().enumerate() {
+    /// The layer's three channels as f32, moved out of `image` (which keeps empty channels in
+    /// their places).
+    fn take(&self, image: &mut Decoded) -> [Vec<f32>; 3] {
+        let list = &mut image.layer_data[self.part].channel_data.list;
+        self.channels.map(|c| {
+            match std::mem::replace(&mut list[c].sample_data, FlatSamples::F32(Vec::new())) {
+                FlatSamples::F32(v) => v,
+                FlatSamples::F16(v) => v.iter().map(|h| h.to_f32()).collect(),
+                FlatSamples::U32(v) => v.iter().map(|&u| u as f32).collect(),
+            }
+        })
+    }
+
+    /// Appends the layer to `out` as (height, width, 3) values, moving its channels out of
+    /// `image`; every value must be finite.
+    fn move_into(
+        &self,
+        image: &mut Decoded,
+        out: &mut Vec<f32>,
+    ) -> std::result::Result<(), String> {
+        let [r, g, b] = self.take(image);
+        let start = out.len();
+        out.extend(
+            r.iter()
+                .zip(&g)
+                .zip(&b)
+                .flat_map(|((&r, &g), &b)| [r, g, b]),
+        );
+        if let Some(v) = out[start..].iter().find(|v| !v.is_finite()) {
+            return Err(format!("holds a non-finite value ({v})"));
+        }
+        Ok(())
+    }
+
+    /// The layer as an array of its own, (height, width, 3), copied from `image`.
+    fn to_array(&self, image: &Decoded) -> std::result::Result<Array3<f32>, String> {
+        let list = &image.layer_data[self.part].channel_data.list;
+        let mut out = Array3::<f32>::zeros((self.height, self.width, 3));
+        for (c, &channel) in self.channels.iter().enumerate() {
+            let samples = &list[channel].sample_data;
             for (t, v) in out
                 .slice_mut(ndarray::s![.., .., c])
                 .iter_mut()
@@ -427,29 +472,23 @@ impl<'a> Rgb<'a> {
         if let Some(v) = out.iter().find(|v| !v.is_finite()) {
             return Err(format!("holds a non-finite value ({v})"));
         }
-        Ok(())
-    }
-
-    /// The layer as an array of its own, (height, width, 3).
-    fn to_array(&self) -> std::result::Result<Array3<f32>, String> {
-        let mut out = Array3::<f32>::zeros((self.height, self.width, 3));
-        self.write_into(out.view_mut())?;
         Ok(out)
     }
 }
 
 /// Sorts the layers by role; every layer but `env.map` must be `width × height`.
-fn roles(
-    layers: Vec<NamedLayer<'_>>,
+fn roles<'a>(
+    layers: Vec<NamedLayer<'a>>,
+    image: &Decoded,
     (width, height): (usize, usize),
-) -> std::result::Result<Roles<'_>, String> {
+) -> std::result::Result<Roles<'a>, String> {
     let mut roles = Roles::default();
     for layer in layers {
         let (w, h) = (layer.rgb.width, layer.rgb.height);
         let array = || {
             layer
                 .rgb
-                .to_array()
+                .to_array(image)
                 .map_err(|m| format!("layer '{}': {m}", layer.name))
         };
         if layer.name == "env.map" {
@@ -480,11 +519,11 @@ fn roles(
 }
 
 /// Version 1: each term layer carries its own default setting, in file order.
-fn per_layer_terms<'a>(
-    layers: Vec<NamedLayer<'a>>,
+fn per_layer_terms(
+    layers: Vec<NamedLayer>,
     rig: &mut Rig,
     sh_defaults: &mut Vec<(usize, Vec3)>,
-) -> std::result::Result<Weighted<'a>, String> {
+) -> std::result::Result<Weighted, String> {
     let (mut terms, mut images) = (Vec::new(), Vec::new());
     for layer in layers {
         let get = |a: &str| layer.attributes.get(&key(a));
@@ -494,7 +533,7 @@ fn per_layer_terms<'a>(
             return Err(at("appears twice".into()));
         }
         terms.push(term);
-        images.push(layer);
+        images.push((layer.name, layer.rgb));
     }
     Ok(Weighted {
         terms,
@@ -505,12 +544,12 @@ fn per_layer_terms<'a>(
 
 /// A term table: the terms in table order, with either their own layers or, for a compressed
 /// basis, the components `pc.0` … `pc.<r−1>` and the mixing.
-fn tabled<'a>(
+fn tabled(
     table: &Get,
-    mut layers: Vec<NamedLayer<'a>>,
+    mut layers: Vec<NamedLayer>,
     rig: &mut Rig,
     sh_defaults: &mut Vec<(usize, Vec3)>,
-) -> std::result::Result<Weighted<'a>, String> {
+) -> std::result::Result<Weighted, String> {
     let terms = read_term_table(table, rig, sh_defaults)?;
     let names = rig.light_names();
     let (order, mixing): (Vec<String>, _) = if is_compressed(table) {
@@ -528,7 +567,8 @@ fn tabled<'a>(
             .iter()
             .position(|l| l.name == *name)
             .ok_or_else(|| format!("the layer '{name}' is missing"))?;
-        images.push(layers.swap_remove(i));
+        let layer = layers.swap_remove(i);
+        images.push((layer.name, layer.rgb));
     }
     if let Some(extra) = layers.first() {
         return Err(format!(
