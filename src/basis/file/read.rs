@@ -456,7 +456,7 @@ impl Rgb {
     }
 
     /// The layer as an array of its own, (height, width, 3), copied from `image`.
-    fn to_array(&self, image: &Decoded) -> std::result::Result<Array3<f32>, String> {
+    fn to_array(self, image: &Decoded) -> std::result::Result<Array3<f32>, String> {
         let list = &image.layer_data[self.part].channel_data.list;
         let mut out = Array3::<f32>::zeros((self.height, self.width, 3));
         for (c, &channel) in self.channels.iter().enumerate() {
