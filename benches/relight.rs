@@ -547,45 +547,41 @@ fn write_group(scene: &str, spp: u32, rounds: usize) -> (Vec<Timing>, Vec<(Strin
         .flat_map(|l| l.channel_data.list.iter())
         .map(|c| c.sample_data.len() * 4)
         .sum();
-    let encoded = |ours: bool| {
+    // The image encoded in memory, by relight's writer or by exr's own (a copyable closure:
+    // it holds only a reference).
+    let image = &image;
+    let encode = move |ours: bool| {
         let mut out = std::io::Cursor::new(Vec::new());
         if ours {
-            relight::io::write_exr(&image, &mut out).expect("encodes");
+            relight::io::write_exr(image, &mut out).expect("encodes");
         } else {
             image.write().to_buffered(&mut out).expect("encodes");
         }
-        out.into_inner().len()
+        out.into_inner()
     };
-    let sizes = vec![
-        ("exr_zip_level_4".to_string(), encoded(false)),
-        ("relight_zip_level_1".to_string(), encoded(true)),
-    ];
-    let (image, basis, file) = (&image, &basis, &file);
-    let variants = vec![
-        Variant {
-            name: "exr_zip_level_4".into(),
+    let names = ["exr_zip_level_4", "relight_zip_level_1"];
+    let sizes = [false, true]
+        .iter()
+        .zip(names)
+        .map(|(&ours, name)| (name.to_string(), encode(ours).len()))
+        .collect();
+    let (basis, file) = (&basis, &file);
+    let mut variants: Vec<Variant> = [false, true]
+        .into_iter()
+        .zip(names)
+        .map(|(ours, name)| Variant {
+            name: name.into(),
             bytes: samples,
             run: Box::new(move || {
-                let mut out = std::io::Cursor::new(Vec::new());
-                image.write().to_buffered(&mut out).unwrap();
-                black_box(out);
+                black_box(encode(ours));
             }),
-        },
-        Variant {
-            name: "relight_zip_level_1".into(),
-            bytes: samples,
-            run: Box::new(move || {
-                let mut out = std::io::Cursor::new(Vec::new());
-                relight::io::write_exr(image, &mut out).unwrap();
-                black_box(out);
-            }),
-        },
-        Variant {
-            name: "save_to_file".into(),
-            bytes: samples,
-            run: Box::new(move || basis.save(file, Precision::F32).unwrap()),
-        },
-    ];
+        })
+        .collect();
+    variants.push(Variant {
+        name: "save_to_file".into(),
+        bytes: samples,
+        run: Box::new(move || basis.save(file, Precision::F32).unwrap()),
+    });
     let timings = round_robin(variants, rounds, None);
     std::fs::remove_dir_all(&dir).expect("the temporary folder goes");
     (timings, sizes)

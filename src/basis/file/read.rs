@@ -421,58 +421,54 @@ impl Rgb {
         })
     }
 
-    /// The layer's three channels as f32, moved out of `image` (which keeps empty channels in
-    /// their places).
-    fn take(&self, image: &mut Decoded) -> [Vec<f32>; 3] {
-        let list = &mut image.layer_data[self.part].channel_data.list;
-        self.channels.map(|c| {
-            match std::mem::replace(&mut list[c].sample_data, FlatSamples::F32(Vec::new())) {
-                FlatSamples::F32(v) => v,
-                FlatSamples::F16(v) => v.iter().map(|h| h.to_f32()).collect(),
-                FlatSamples::U32(v) => v.iter().map(|&u| u as f32).collect(),
-            }
-        })
-    }
-
     /// Appends the layer to `out` as (height, width, 3) values, moving its channels out of
-    /// `image`; every value must be finite.
+    /// `image` (which keeps empty channels in their places); every value must be finite.
     fn move_into(
         &self,
         image: &mut Decoded,
         out: &mut Vec<f32>,
     ) -> std::result::Result<(), String> {
-        let [r, g, b] = self.take(image);
-        let start = out.len();
-        out.extend(
-            r.iter()
-                .zip(&g)
-                .zip(&b)
-                .flat_map(|((&r, &g), &b)| [r, g, b]),
-        );
-        if let Some(v) = out[start..].iter().find(|v| !v.is_finite()) {
-            return Err(format!("holds a non-finite value ({v})"));
-        }
-        Ok(())
+        let list = &mut image.layer_data[self.part].channel_data.list;
+        let channels = self.channels.map(|c| {
+            into_f32(std::mem::replace(
+                &mut list[c].sample_data,
+                FlatSamples::F32(Vec::new()),
+            ))
+        });
+        append_rgb(channels, out)
     }
 
     /// The layer as an array of its own, (height, width, 3), copied from `image`.
     fn to_array(self, image: &Decoded) -> std::result::Result<Array3<f32>, String> {
         let list = &image.layer_data[self.part].channel_data.list;
-        let mut out = Array3::<f32>::zeros((self.height, self.width, 3));
-        for (c, &channel) in self.channels.iter().enumerate() {
-            let samples = &list[channel].sample_data;
-            for (t, v) in out
-                .slice_mut(ndarray::s![.., .., c])
-                .iter_mut()
-                .zip(samples.values_as_f32())
-            {
-                *t = v;
-            }
-        }
-        if let Some(v) = out.iter().find(|v| !v.is_finite()) {
-            return Err(format!("holds a non-finite value ({v})"));
-        }
-        Ok(out)
+        let channels = self.channels.map(|c| into_f32(list[c].sample_data.clone()));
+        let mut out = Vec::with_capacity(self.width * self.height * 3);
+        append_rgb(channels, &mut out)?;
+        Ok(Array3::from_shape_vec((self.height, self.width, 3), out).expect("the layer's size"))
+    }
+}
+
+/// Samples as f32: f32 ones moved, f16 and u32 ones converted.
+fn into_f32(samples: FlatSamples) -> Vec<f32> {
+    match samples {
+        FlatSamples::F32(v) => v,
+        FlatSamples::F16(v) => v.iter().map(|h| h.to_f32()).collect(),
+        FlatSamples::U32(v) => v.iter().map(|&u| u as f32).collect(),
+    }
+}
+
+/// Appends the channels `[r, g, b]` to `out` pixel by pixel; every value must be finite.
+fn append_rgb([r, g, b]: [Vec<f32>; 3], out: &mut Vec<f32>) -> std::result::Result<(), String> {
+    let start = out.len();
+    out.extend(
+        r.iter()
+            .zip(&g)
+            .zip(&b)
+            .flat_map(|((&r, &g), &b)| [r, g, b]),
+    );
+    match out[start..].iter().find(|v| !v.is_finite()) {
+        Some(v) => Err(format!("holds a non-finite value ({v})")),
+        None => Ok(()),
     }
 }
 
