@@ -341,3 +341,93 @@ fn a_layer_with_a_non_finite_value_is_refused_by_name() {
     assert!(BasisSet::load(&good).is_ok());
     assert!(BasisSet::load(&with_map).is_ok());
 }
+
+/// The reader decodes the blocks itself, straight into the basis: a file that another writer
+/// laid out differently (tiles, other codecs, lines bottom up) reads back the same, bit for
+/// bit, as the file relight wrote; the direction term and the map too.
+#[test]
+fn a_basis_laid_out_by_another_writer_reads_back_bit_exactly() {
+    use exr::prelude::*;
+    let dir = tempfile::tempdir().unwrap();
+    let original = dir.path().join("original.exr");
+    map_basis().save(&original, Precision::F32).unwrap();
+    let expected = BasisSet::load(&original).unwrap();
+    let encodings = [
+        (
+            Compression::RLE,
+            Blocks::Tiles(Vec2(8, 8)),
+            LineOrder::Increasing,
+        ),
+        (Compression::PIZ, Blocks::ScanLines, LineOrder::Decreasing),
+        (
+            Compression::ZIP1,
+            Blocks::Tiles(Vec2(16, 4)),
+            LineOrder::Decreasing,
+        ),
+        (
+            Compression::Uncompressed,
+            Blocks::ScanLines,
+            LineOrder::Increasing,
+        ),
+    ];
+    for (compression, blocks, line_order) in encodings {
+        let mut image = read_all_flat_layers_from_file(&original).unwrap();
+        for layer in &mut image.layer_data {
+            layer.encoding = Encoding {
+                compression,
+                blocks,
+                line_order,
+            };
+        }
+        let path = dir.path().join("again.exr");
+        image.write().to_file(&path).unwrap();
+        let what = format!("{compression:?}, {blocks:?}, {line_order:?}");
+        let back = BasisSet::load(&path).unwrap_or_else(|e| panic!("{what}: {e}"));
+        assert_eq!(bits(&back), bits(&expected), "{what}");
+        assert_eq!(back.rig, expected.rig, "{what}");
+        let background = |b: &BasisSet| {
+            let g = b
+                .background
+                .as_ref()
+                .expect("the map basis has a direction term");
+            let footprint = g.footprint.as_ref().expect("and its footprint");
+            [&g.directions, &g.throughput, footprint]
+                .map(|a| a.iter().map(|v| v.to_bits()).collect::<Vec<_>>())
+        };
+        assert_eq!(background(&back), background(&expected), "{what}");
+    }
+}
+
+/// Every block of a part must come once: a block whose line is changed to another's is there
+/// twice and the other not at all, which is refused by part and position, not read as zeros.
+#[test]
+fn a_block_that_comes_twice_is_refused_by_its_position() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("b.exr");
+    // 21 × 40 pixels: three blocks of 16 lines in one part (ZIP, the default layout).
+    let basis = basis(&scene(
+        &(two_spheres(21, 40, 2) + &ambient([0.05, 0.06, 0.07])),
+    ));
+    basis.save(&path, Precision::F32).unwrap();
+    let mut bytes = std::fs::read(&path).unwrap();
+    let u64_at = |b: &[u8], i: usize| u64::from_le_bytes(b[i..i + 8].try_into().unwrap()) as usize;
+    // The offset table is where the first offset points just past the table's three entries.
+    let table = (8..bytes.len() - 24)
+        .find(|&i| u64_at(&bytes, i) == i + 24)
+        .expect("the offset table");
+    let second = u64_at(&bytes, table + 8);
+    // A single-part scanline chunk starts with its first line's y: 16, made 0.
+    assert_eq!(
+        i32::from_le_bytes(bytes[second..second + 4].try_into().unwrap()),
+        16
+    );
+    bytes[second..second + 4].copy_from_slice(&0i32.to_le_bytes());
+    let bad = dir.path().join("twice.exr");
+    std::fs::write(&bad, &bytes).unwrap();
+    let err = BasisSet::load(&bad).map(|_| ()).unwrap_err().to_string();
+    assert!(
+        err.contains("twice.exr") && err.contains("part 0: the block at (0, 0) appears twice"),
+        "{err}"
+    );
+    assert!(BasisSet::load(&path).is_ok(), "the file unchanged loads");
+}

@@ -19,6 +19,18 @@ pub fn zeroed<T: Copy + Default>(len: usize) -> Vec<T> {
     v
 }
 
+/// A vector of `len` zero floats whose pages are not yet touched: the system maps them in,
+/// zeroed and advised for huge pages, where each is first written. So a buffer that parallel
+/// workers fill is faulted in by those workers, not by one thread writing zeros first.
+#[must_use]
+pub fn untouched_zeros(len: usize) -> Vec<f32> {
+    // `vec!` of zeros allocates zeroed memory (`calloc`), which for a large buffer is fresh
+    // pages from the system, not written here.
+    let mut v = vec![0.0f32; len];
+    advise_huge_pages(v.as_mut_ptr() as usize, len * std::mem::size_of::<f32>());
+    v
+}
+
 /// A vector of `f(i)` for `i` in `0..len`, in huge pages (see [`zeroed`]).
 #[must_use]
 pub fn from_fn<T: Copy + Default>(len: usize, f: impl Fn(usize) -> T) -> Vec<T> {

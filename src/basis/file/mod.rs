@@ -37,6 +37,7 @@
 //! pixels, finite and non-negative intensities, finite colours, scales and rotations.
 
 mod attributes;
+mod blocks;
 mod read;
 mod write;
 

@@ -5,19 +5,21 @@ use super::attributes::{
     is_compressed, key, read_environment, read_mixing, read_term, read_term_table, Attributes, Get,
     Header,
 };
+use super::blocks::{self, Target};
 use super::{MULTIPART_COMPRESSED_VERSION, MULTIPART_VERSION, SINGLE_PART_VERSION};
 use crate::basis::{entry, Background, BasisSet, Mixing, WaveletSettings, WaveletTransport};
 use crate::environment::LatLong;
 use crate::error::{one_line, Error, Result};
 use crate::image::buffer;
 use crate::lighting::{Rig, TermId};
-use exr::prelude::*;
+use exr::meta::header::Header as Part;
+use exr::prelude::{AttributeValue, FlatSamples, Text};
 use glam::Vec3;
 use ndarray::{Array3, Array4};
 use std::path::Path;
 
-type Part = Layer<AnyChannels<FlatSamples>>;
-type Decoded = Image<Layers<AnyChannels<FlatSamples>>>;
+/// The samples of every channel not in the basis: per part, per channel (`blocks::Decoded`).
+type Kept = [Vec<Option<FlatSamples>>];
 
 /// One RGB layer of the file, from a part of its own or from the channels `<name>.R/G/B`.
 struct NamedLayer<'a> {
@@ -27,9 +29,9 @@ struct NamedLayer<'a> {
     attributes: &'a Attributes,
 }
 
-/// Where the decoder put the R, G, B channels of one layer (part, and channel in the part),
-/// each `width × height` samples (checked). A weighted layer's are moved out of the decoded
-/// image into the basis ([`Rgb::move_into`]), freed one layer at a time.
+/// Where the R, G, B channels of one layer are in the file (part, and channel in the part),
+/// each `width × height` samples (checked). A weighted layer's are decoded straight into the
+/// basis (`blocks`), any other's kept apart and copied out ([`Rgb::to_array`]).
 #[derive(Clone, Copy)]
 struct Rgb {
     part: usize,
@@ -43,10 +45,10 @@ struct Rgb {
 struct Roles<'a> {
     /// Terms or components, in file order.
     weighted: Vec<NamedLayer<'a>>,
-    map: Option<LatLong>,
-    directions: Option<Array3<f32>>,
-    throughput: Option<Array3<f32>>,
-    footprint: Option<Array3<f32>>,
+    map: Option<Rgb>,
+    directions: Option<Rgb>,
+    throughput: Option<Rgb>,
+    footprint: Option<Rgb>,
 }
 
 /// What the weighted layers turn into: the terms (or components) and their layers (name and
@@ -58,20 +60,32 @@ struct Weighted {
 }
 
 /// Reads a basis file written by [`save`](super::save) in either layout, or by an earlier release.
+///
+/// The headers come first and say, before any pixel is read, which layer is which and where
+/// each channel goes; the blocks are then decoded straight into the basis (`blocks`).
 pub fn load(path: &Path) -> Result<BasisSet> {
     let bad = |message: String| Error::file(path, message);
-    let mut image = read_exr(path)?;
-    let first = image
-        .layer_data
+    let unreadable = |message: String| {
+        bad(format!(
+            "not a readable OpenEXR basis file: {}",
+            one_line(&message)
+        ))
+    };
+    let (file, _) = crate::io::open_input(path, "basis file", crate::io::BINARY_CAP)?;
+    check_declared_size(path)?;
+    let reader = exr::block::read(std::io::BufReader::new(file), false)
+        .map_err(|e| unreadable(e.to_string()))?;
+    let parts = reader.headers().to_vec();
+    let first = parts
         .first()
         .ok_or_else(|| bad("the EXR file has no layers".into()))?;
     // Image attributes may come back on the image or on every part: look in both.
     let global = |name: &str| {
-        image
-            .attributes
+        first
+            .shared_attributes
             .other
             .get(&key(name))
-            .or_else(|| first.attributes.other.get(&key(name)))
+            .or_else(|| first.own_attributes.other.get(&key(name)))
     };
     let supported = [
         MULTIPART_VERSION,
@@ -79,21 +93,19 @@ pub fn load(path: &Path) -> Result<BasisSet> {
         SINGLE_PART_VERSION,
     ];
     let header = Header::read(&global, &supported).map_err(bad)?;
-    let (width, height) = image
-        .layer_data
+    let (width, height) = parts
         .iter()
         .find(|p| !is_map_part(p) && !is_wavelet_part(p))
-        .map(|p| (p.size.width(), p.size.height()))
+        .map(|p| (p.layer_size.width(), p.layer_size.height()))
         .ok_or_else(|| bad("the EXR file has no full-resolution part".into()))?;
-    let roles = roles(named_layers(&image).map_err(bad)?, &image, (width, height)).map_err(bad)?;
+    let roles = roles(named_layers(&parts).map_err(bad)?, (width, height)).map_err(bad)?;
     let mut rig = Rig {
         lights: Vec::new(),
         ambient: None,
         environment: None,
     };
     let mut sh_defaults = Vec::new();
-    let wavelet = read_wavelet(&image, width * height).map_err(bad)?;
-    let part0 = &first.attributes.other;
+    let part0 = &first.own_attributes.other;
     let weighted = weighted(
         header.version,
         roles.weighted,
@@ -102,23 +114,61 @@ pub fn load(path: &Path) -> Result<BasisSet> {
         &mut sh_defaults,
     )
     .map_err(bad)?;
+    // Every channel is kept apart but the weighted layers', which go into the basis.
+    let mut targets: Vec<Vec<Target>> = parts
+        .iter()
+        .map(|p| vec![Target::Keep; p.channels.list.len()])
+        .collect();
+    for (layer, (_, rgb)) in weighted.images.iter().enumerate() {
+        for (component, &c) in rgb.channels.iter().enumerate() {
+            targets[rgb.part][c] = Target::Basis { layer, component };
+        }
+    }
+    let k = weighted.images.len();
+    let mut values = buffer::untouched_zeros(k * height * width * 3);
+    let chunks = reader
+        .all_chunks(false)
+        .map_err(|e| unreadable(e.to_string()))?;
+    let meta = exr::block::reader::ChunksReader::meta_data(&chunks).clone();
+    let decoded = blocks::decode(chunks, &meta, &targets, &mut values, (width, height))
+        .map_err(unreadable)?;
+    for ((name, _), value) in weighted.images.iter().zip(&decoded.non_finite) {
+        if let Some(v) = value {
+            return Err(bad(format!(
+                "layer '{name}': holds a non-finite value ({v})"
+            )));
+        }
+    }
+    let kept = &decoded.kept;
+    let wavelet = read_wavelet(&parts, kept, width * height).map_err(bad)?;
     if wavelet.is_some() && roles.map.is_none() {
         return Err(bad("a wavelet basis needs its env.map part".into()));
     }
+    let array = |rgb: Option<Rgb>, name: &str| {
+        rgb.map(|rgb| rgb.to_array(kept))
+            .transpose()
+            .map_err(|m| bad(format!("layer '{name}': {m}")))
+    };
+    let map = array(roles.map, "env.map")?.map(|rgb| LatLong {
+        width: rgb.dim().1,
+        height: rgb.dim().0,
+        data: rgb
+            .as_slice()
+            .expect("standard layout")
+            .chunks_exact(3)
+            .map(Vec3::from_slice)
+            .collect(),
+    });
     if !sh_defaults.is_empty() || wavelet.is_some() {
-        let env = read_environment(&global, sh_defaults, roles.map).map_err(bad)?;
+        let env = read_environment(&global, sh_defaults, map).map_err(bad)?;
         rig.environment = Some(env);
     }
-    let background =
-        background(roles.directions, roles.throughput, roles.footprint).map_err(bad)?;
-    let k = weighted.images.len();
-    // Each layer moved out of the decoded image into the basis, in order: the decoded copy
-    // shrinks as the basis grows.
-    let mut values = buffer::with_capacity(k * height * width * 3);
-    for (name, rgb) in &weighted.images {
-        rgb.move_into(&mut image, &mut values)
-            .map_err(|m| bad(format!("layer '{name}': {m}")))?;
-    }
+    let background = background(
+        array(roles.directions, "env.direction")?,
+        array(roles.throughput, "env.throughput")?,
+        array(roles.footprint, "env.footprint")?,
+    )
+    .map_err(bad)?;
     let data = Array4::from_shape_vec((k, height, width, 3), values)
         .expect("k × height × width × 3 values");
     Ok(BasisSet {
@@ -181,61 +231,40 @@ fn background(
     }
 }
 
-fn read_exr(path: &Path) -> Result<Image<Layers<AnyChannels<FlatSamples>>>> {
-    let (file, _) = crate::io::open_input(path, "basis file", crate::io::BINARY_CAP)?;
-    check_declared_size(path)?;
-    read()
-        .no_deep_data()
-        .largest_resolution_level()
-        .all_channels()
-        .all_layers()
-        .all_attributes()
-        .from_buffered(std::io::BufReader::new(file))
-        .map_err(|e| {
-            Error::file(
-                path,
-                format!(
-                    "not a readable OpenEXR basis file: {}",
-                    one_line(&e.to_string())
-                ),
-            )
-        })
-}
-
-/// The memory the decoded parts take, from the sizes their headers declare: within the budget,
-/// checked before any pixel is allocated. (A file the header reader cannot parse is left to the
-/// full reader, which says what is wrong.)
+/// The memory the basis and the kept channels take, from the sizes the headers declare, with
+/// one round of blocks (`blocks::transient_bytes`): within the budget, checked before any
+/// pixel is allocated. The headers are read leniently here, so that a size past the budget is
+/// named as such even where the stricter reader would refuse the file for another reason
+/// first. (A file this reader cannot parse is left to the strict one, which says what is
+/// wrong.)
 fn check_declared_size(path: &Path) -> Result<()> {
     let Ok(meta) = exr::meta::MetaData::read_from_file(path, false) else {
         return Ok(());
     };
-    let bytes: u128 = meta
-        .headers
+    let parts = &meta.headers;
+    let bytes: u128 = parts
         .iter()
         .map(|h| h.layer_size.area() as u128 * h.channels.list.len() as u128 * 4)
         .sum();
     crate::io::check_budget(
         &path.display().to_string(),
-        &format!("a basis of {} part(s)", meta.headers.len()),
-        bytes * 2, // decoded samples, then the basis array they are copied into
+        &format!("a basis of {} part(s)", parts.len()),
+        bytes + blocks::transient_bytes(parts),
     )
 }
 
 /// A part's name (empty for an unnamed part).
 fn part_name(part: &Part) -> String {
-    part.attributes
+    part.own_attributes
         .layer_name
         .as_ref()
         .map(Text::to_string)
         .unwrap_or_default()
 }
 
-/// The part named `name`.
-fn part_named<'a>(
-    image: &'a Image<Layers<AnyChannels<FlatSamples>>>,
-    name: &str,
-) -> Option<&'a Part> {
-    image.layer_data.iter().find(|p| part_name(p) == name)
+/// The index of the part named `name`.
+fn part_named(parts: &[Part], name: &str) -> Option<usize> {
+    parts.iter().position(|p| part_name(p) == name)
 }
 
 fn is_wavelet_part(part: &Part) -> bool {
@@ -245,19 +274,20 @@ fn is_wavelet_part(part: &Part) -> bool {
 /// The wavelet transport from the parts `wavelet.rows` and `wavelet.entries` (see
 /// `write.rs`), checked whole ([`WaveletTransport::check`]); `None` without them.
 fn read_wavelet(
-    image: &Image<Layers<AnyChannels<FlatSamples>>>,
+    parts: &[Part],
+    kept: &Kept,
     pixels: usize,
 ) -> std::result::Result<Option<WaveletTransport>, String> {
     let (rows, entries) = (
-        part_named(image, "wavelet.rows"),
-        part_named(image, "wavelet.entries"),
+        part_named(parts, "wavelet.rows"),
+        part_named(parts, "wavelet.entries"),
     );
     let (rows, entries) = match (rows, entries) {
         (None, None) => return Ok(None),
         (Some(r), Some(e)) => (r, e),
         _ => return Err("the parts wavelet.rows and wavelet.entries must come together".into()),
     };
-    let attribute = |name: &str| rows.attributes.other.get(&key(name));
+    let attribute = |name: &str| parts[rows].own_attributes.other.get(&key(name));
     let int = |name: &str| match attribute(name) {
         Some(AttributeValue::I32(v)) if *v > 0 => Ok(*v as usize),
         _ => Err(format!(
@@ -281,14 +311,15 @@ fn read_wavelet(
         kept: int("wavelet.kept")?,
         samples: int("wavelet.samples")? as u32,
     };
-    fn channel<'p>(part: &'p Part, name: &str) -> std::result::Result<&'p FlatSamples, String> {
-        part.channel_data
+    let channel = |part: usize, name: &str| {
+        parts[part]
+            .channels
             .list
             .iter()
-            .find(|c| c.name.to_string() == name)
-            .map(|c| &c.sample_data)
+            .position(|c| c.name.to_string() == name)
+            .and_then(|c| kept[part][c].as_ref())
             .ok_or_else(|| format!("the wavelet parts have no channel '{name}'"))
-    }
+    };
     let counts = match channel(rows, "count")? {
         FlatSamples::U32(v) if v.len() == pixels => v,
         _ => return Err(format!("wavelet.rows: count must be {pixels} u32 samples")),
@@ -341,15 +372,15 @@ fn is_map_part(part: &Part) -> bool {
 
 /// Every RGB layer of the file: a part's bare `R, G, B` channels form the layer named by the
 /// part, channels `<name>.R/G/B` the layer `<name>`.
-fn named_layers(image: &Decoded) -> std::result::Result<Vec<NamedLayer<'_>>, String> {
+fn named_layers(parts: &[Part]) -> std::result::Result<Vec<NamedLayer<'_>>, String> {
     let mut layers: Vec<NamedLayer> = Vec::new();
-    for (index, part) in image.layer_data.iter().enumerate() {
+    for (index, part) in parts.iter().enumerate() {
         if is_wavelet_part(part) {
             continue;
         }
         let part_name = part_name(part);
         let mut groups: Vec<(String, [Option<usize>; 3])> = Vec::new();
-        for (channel_index, channel) in part.channel_data.list.iter().enumerate() {
+        for (channel_index, channel) in part.channels.list.iter().enumerate() {
             let full = channel.name.to_string();
             let (prefix, suffix) = match full.rsplit_once('.') {
                 Some((prefix, suffix)) => (prefix.to_string(), suffix),
@@ -370,7 +401,7 @@ fn named_layers(image: &Decoded) -> std::result::Result<Vec<NamedLayer<'_>>, Str
                 return Err(format!("channel '{full}' appears twice"));
             }
         }
-        let size = (part.size.width(), part.size.height());
+        let size = (part.layer_size.width(), part.layer_size.height());
         for (name, channels) in groups {
             if name.is_empty() {
                 return Err("an unnamed part has bare R, G, B channels".into());
@@ -378,12 +409,12 @@ fn named_layers(image: &Decoded) -> std::result::Result<Vec<NamedLayer<'_>>, Str
             if layers.iter().any(|l| l.name == name) {
                 return Err(format!("layer '{name}' appears twice"));
             }
-            let rgb = Rgb::new(part, index, size, channels)
-                .map_err(|m| format!("layer '{name}': {m}"))?;
+            let rgb =
+                Rgb::new(index, size, channels).map_err(|m| format!("layer '{name}': {m}"))?;
             layers.push(NamedLayer {
                 name,
                 rgb,
-                attributes: &part.attributes.other,
+                attributes: &part.own_attributes.other,
             });
         }
     }
@@ -391,10 +422,9 @@ fn named_layers(image: &Decoded) -> std::result::Result<Vec<NamedLayer<'_>>, Str
 }
 
 impl Rgb {
-    /// The channels `channels` (indices into the `part` at `index`) of a `width × height`
-    /// layer, each present and of that many samples.
+    /// The channels `channels` (indices into the part at `index`) of a `width × height`
+    /// layer, each present. (That each has a sample per pixel, `blocks` checks.)
     fn new(
-        part: &Part,
         index: usize,
         (width, height): (usize, usize),
         channels: [Option<usize>; 3],
@@ -402,16 +432,7 @@ impl Rgb {
         let mut present = [0; 3];
         for (c, channel) in channels.into_iter().enumerate() {
             let name = ["R", "G", "B"][c];
-            let channel = channel.ok_or_else(|| format!("has no {name} channel"))?;
-            let samples = &part.channel_data.list[channel].sample_data;
-            if samples.len() != width * height {
-                return Err(format!(
-                    "channel {name} has {} samples, expected {}",
-                    samples.len(),
-                    width * height
-                ));
-            }
-            present[c] = channel;
+            present[c] = channel.ok_or_else(|| format!("has no {name} channel"))?;
         }
         Ok(Rgb {
             part: index,
@@ -421,81 +442,39 @@ impl Rgb {
         })
     }
 
-    /// Appends the layer to `out` as (height, width, 3) values, moving its channels out of
-    /// `image` (which keeps empty channels in their places); every value must be finite.
-    fn move_into(
-        &self,
-        image: &mut Decoded,
-        out: &mut Vec<f32>,
-    ) -> std::result::Result<(), String> {
-        let list = &mut image.layer_data[self.part].channel_data.list;
-        let channels = self.channels.map(|c| {
-            into_f32(std::mem::replace(
-                &mut list[c].sample_data,
-                FlatSamples::F32(Vec::new()),
-            ))
-        });
-        append_rgb(channels, out)
-    }
-
-    /// The layer as an array of its own, (height, width, 3), copied from `image`.
-    fn to_array(self, image: &Decoded) -> std::result::Result<Array3<f32>, String> {
-        let list = &image.layer_data[self.part].channel_data.list;
-        let channels = self.channels.map(|c| into_f32(list[c].sample_data.clone()));
+    /// The layer as an array of its own, (height, width, 3), from its kept channels; every
+    /// value must be finite.
+    fn to_array(self, kept: &Kept) -> std::result::Result<Array3<f32>, String> {
+        let channel = |c: usize| {
+            let samples = kept[self.part][self.channels[c]]
+                .as_ref()
+                .expect("a layer out of the basis is kept");
+            samples.values_as_f32()
+        };
         let mut out = Vec::with_capacity(self.width * self.height * 3);
-        append_rgb(channels, &mut out)?;
+        out.extend(
+            channel(0)
+                .zip(channel(1))
+                .zip(channel(2))
+                .flat_map(|((r, g), b)| [r, g, b]),
+        );
+        if let Some(v) = out.iter().find(|v| !v.is_finite()) {
+            return Err(format!("holds a non-finite value ({v})"));
+        }
         Ok(Array3::from_shape_vec((self.height, self.width, 3), out).expect("the layer's size"))
     }
 }
 
-/// Samples as f32: f32 ones moved, f16 and u32 ones converted.
-fn into_f32(samples: FlatSamples) -> Vec<f32> {
-    match samples {
-        FlatSamples::F32(v) => v,
-        FlatSamples::F16(v) => v.iter().map(|h| h.to_f32()).collect(),
-        FlatSamples::U32(v) => v.iter().map(|&u| u as f32).collect(),
-    }
-}
-
-/// Appends the channels `[r, g, b]` to `out` pixel by pixel; every value must be finite.
-fn append_rgb([r, g, b]: [Vec<f32>; 3], out: &mut Vec<f32>) -> std::result::Result<(), String> {
-    let start = out.len();
-    out.extend(
-        r.iter()
-            .zip(&g)
-            .zip(&b)
-            .flat_map(|((&r, &g), &b)| [r, g, b]),
-    );
-    match out[start..].iter().find(|v| !v.is_finite()) {
-        Some(v) => Err(format!("holds a non-finite value ({v})")),
-        None => Ok(()),
-    }
-}
-
 /// Sorts the layers by role; every layer but `env.map` must be `width × height`.
-fn roles<'a>(
-    layers: Vec<NamedLayer<'a>>,
-    image: &Decoded,
+fn roles(
+    layers: Vec<NamedLayer<'_>>,
     (width, height): (usize, usize),
-) -> std::result::Result<Roles<'a>, String> {
+) -> std::result::Result<Roles<'_>, String> {
     let mut roles = Roles::default();
     for layer in layers {
         let (w, h) = (layer.rgb.width, layer.rgb.height);
-        let array = || {
-            layer
-                .rgb
-                .to_array(image)
-                .map_err(|m| format!("layer '{}': {m}", layer.name))
-        };
         if layer.name == "env.map" {
-            let rgb = array()?;
-            let data = rgb.as_slice().expect("standard layout");
-            let data = data.chunks_exact(3).map(Vec3::from_slice).collect();
-            roles.map = Some(LatLong {
-                width: w,
-                height: h,
-                data,
-            });
+            roles.map = Some(layer.rgb);
             continue;
         }
         if (w, h) != (width, height) {
@@ -505,9 +484,9 @@ fn roles<'a>(
             ));
         }
         match layer.name.as_str() {
-            "env.direction" => roles.directions = Some(array()?),
-            "env.throughput" => roles.throughput = Some(array()?),
-            "env.footprint" => roles.footprint = Some(array()?),
+            "env.direction" => roles.directions = Some(layer.rgb),
+            "env.throughput" => roles.throughput = Some(layer.rgb),
+            "env.footprint" => roles.footprint = Some(layer.rgb),
             _ => roles.weighted.push(layer),
         }
     }
