@@ -128,15 +128,21 @@ fn decode_exr(path: &Path, bytes: &[u8]) -> Result<(usize, usize, Vec<Vec3>)> {
             check_map_budget(path, size.width(), size.height())?;
         }
     }
+    // Each texel marked as it is set: `exr` places a block where the block says, so in a file
+    // with one block's position written over another's, the other block's texels are never set.
     let image = exr::prelude::read()
         .no_deep_data()
         .largest_resolution_level()
         .rgba_channels(
-            |size: Vec2<usize>, _: &RgbaChannels| (size.width(), vec![Vec3::ZERO; size.area()]),
-            |(width, data): &mut (usize, Vec<Vec3>),
-             p: Vec2<usize>,
-             (r, g, b, _a): (f32, f32, f32, f32)| {
-                data[p.y() * *width + p.x()] = Vec3::new(r, g, b);
+            |size: Vec2<usize>, _: &RgbaChannels| Texels {
+                width: size.width(),
+                data: vec![Vec3::ZERO; size.area()],
+                set: vec![false; size.area()],
+            },
+            |texels: &mut Texels, p: Vec2<usize>, (r, g, b, _a): (f32, f32, f32, f32)| {
+                let i = p.y() * texels.width + p.x();
+                texels.data[i] = Vec3::new(r, g, b);
+                texels.set[i] = true;
             },
         )
         .first_valid_layer()
@@ -151,12 +157,30 @@ fn decode_exr(path: &Path, bytes: &[u8]) -> Result<(usize, usize, Vec<Vec3>)> {
         ));
     }
     let (width, height) = (layer.size.width(), layer.size.height());
-    Ok((width, height, layer.channel_data.pixels.1))
+    let texels = layer.channel_data.pixels;
+    if let Some(i) = texels.set.iter().position(|set| !set) {
+        let (x, y) = (i % width, i / width);
+        return Err(Error::file(
+            path,
+            format!(
+                "corrupt OpenEXR ({}): texel ({x}, {y}) is in no block of the file (a block is missing, or another comes twice)",
+                compression_of(bytes)
+            ),
+        ));
+    }
+    Ok((width, height, texels.data))
 }
 
-/// Turns an `exr` error into a sentence that names the file's compression where it matters.
-fn explain_exr_error(bytes: &[u8], error: exr::error::Error) -> String {
-    use exr::error::Error as ExrError;
+/// A map's texels as the decoder sets them, row by row, and which of them it has set.
+struct Texels {
+    width: usize,
+    data: Vec<Vec3>,
+    set: Vec<bool>,
+}
+
+/// The compression of the file's first part, named for an error ("ZIP compression"), or what
+/// its raw header says where `exr` cannot read the header.
+fn compression_of(bytes: &[u8]) -> String {
     let compression = match exr::meta::MetaData::read_from_buffered(bytes, false) {
         Ok(meta) => meta
             .headers
@@ -167,7 +191,13 @@ fn explain_exr_error(bytes: &[u8], error: exr::error::Error) -> String {
             None => format!("unknown compression code {code}"),
         }),
     };
-    let compression = compression.unwrap_or_else(|| "unknown compression".into());
+    compression.unwrap_or_else(|| "unknown compression".into())
+}
+
+/// Turns an `exr` error into a sentence that names the file's compression where it matters.
+fn explain_exr_error(bytes: &[u8], error: exr::error::Error) -> String {
+    use exr::error::Error as ExrError;
+    let compression = compression_of(bytes);
     match error {
         ExrError::NotSupported(message) => {
             format!("cannot decode this OpenEXR ({compression}; readable: {READABLE}): {message}")

@@ -138,3 +138,32 @@ fn save_map_is_atomic_and_refuses_non_finite() {
         "nothing left behind"
     );
 }
+
+/// `exr` places each block where the block says: a map file in which one block's first line
+/// is written over another's has a block twice and one never, and its texels are refused by
+/// position, not read as black.
+#[test]
+fn a_block_that_comes_twice_leaves_no_black_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    // 40 rows: three blocks of 16 lines (ZIP).
+    let path = dir.path().join("tall.exr");
+    save_map(&LatLong::constant(80, 40, Vec3::splat(0.25)), &path).unwrap();
+    let mut bytes = std::fs::read(&path).unwrap();
+    let u64_at = |b: &[u8], i: usize| u64::from_le_bytes(b[i..i + 8].try_into().unwrap()) as usize;
+    // The offset table is where the first offset points just past the table's three entries.
+    let table = (8..bytes.len() - 24)
+        .find(|&i| u64_at(&bytes, i) == i + 24)
+        .expect("the offset table");
+    let second = u64_at(&bytes, table + 8);
+    assert_eq!(i32::from_le_bytes(bytes[second..second + 4].try_into().unwrap()), 16);
+    bytes[second..second + 4].copy_from_slice(&0i32.to_le_bytes());
+    let bad = dir.path().join("twice.exr");
+    std::fs::write(&bad, &bytes).unwrap();
+    let message = load_error(&bad);
+    assert!(
+        message.contains("twice.exr")
+            && message.contains("corrupt OpenEXR (ZIP compression): texel (0, 16) is in no block"),
+        "{message}"
+    );
+    assert!(relight::environment::load_map(&path).is_ok(), "the file unchanged loads");
+}
