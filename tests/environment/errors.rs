@@ -155,7 +155,10 @@ fn a_block_that_comes_twice_leaves_no_black_rows() {
         .find(|&i| u64_at(&bytes, i) == i + 24)
         .expect("the offset table");
     let second = u64_at(&bytes, table + 8);
-    assert_eq!(i32::from_le_bytes(bytes[second..second + 4].try_into().unwrap()), 16);
+    assert_eq!(
+        i32::from_le_bytes(bytes[second..second + 4].try_into().unwrap()),
+        16
+    );
     bytes[second..second + 4].copy_from_slice(&0i32.to_le_bytes());
     let bad = dir.path().join("twice.exr");
     std::fs::write(&bad, &bytes).unwrap();
@@ -165,5 +168,8 @@ fn a_block_that_comes_twice_leaves_no_black_rows() {
             && message.contains("corrupt OpenEXR (ZIP compression): texel (0, 16) is in no block"),
         "{message}"
     );
-    assert!(relight::environment::load_map(&path).is_ok(), "the file unchanged loads");
+    assert!(
+        relight::environment::load_map(&path).is_ok(),
+        "the file unchanged loads"
+    );
 }

@@ -335,25 +335,31 @@ fn read_wavelet(
         ));
     }
     let indices = match channel(entries, "index")? {
-        FlatSamples::U32(v) if v.len() >= total => v[..total].to_vec(),
+        FlatSamples::U32(v) if v.len() >= total => &v[..total],
         _ => {
             return Err(format!(
                 "wavelet.entries: index must hold {total} u32 samples"
             ))
         }
     };
-    let rgb: Vec<Vec<f32>> = ["R", "G", "B"]
-        .iter()
-        .map(|c| {
-            let samples = channel(entries, c)?;
-            if samples.len() < total || matches!(samples, FlatSamples::U32(_)) {
+    // The entries made straight from the kept channels: f32 ones read in place, f16 ones
+    // widened (an f16 basis's), so no copy of a channel is made beside them.
+    let mut rgb: Vec<std::borrow::Cow<[f32]>> = Vec::with_capacity(3);
+    for c in ["R", "G", "B"] {
+        rgb.push(match channel(entries, c)? {
+            FlatSamples::F32(v) if v.len() >= total => v[..total].into(),
+            FlatSamples::F16(v) if v.len() >= total => v[..total]
+                .iter()
+                .map(|h| h.to_f32())
+                .collect::<Vec<_>>()
+                .into(),
+            _ => {
                 return Err(format!(
                     "wavelet.entries: {c} must hold {total} float samples"
-                ));
+                ))
             }
-            Ok(samples.values_as_f32().take(total).collect())
-        })
-        .collect::<std::result::Result<_, String>>()?;
+        });
+    }
     let entries = (0..total)
         .map(|k| entry(indices[k], [rgb[0][k], rgb[1][k], rgb[2][k]]))
         .collect();
