@@ -84,6 +84,9 @@ mod tests {
         assert!(w.iter().enumerate().all(|(i, x)| *x == i as u32));
         // Below one huge page, and empty: plain vectors.
         assert_eq!(zeroed::<f32>(10), vec![0.0; 10]);
+        let u = untouched_zeros(5 << 20);
+        assert_eq!(u.len(), 5 << 20);
+        assert!(u.iter().all(|x| x.to_bits() == 0));
         assert!(zeroed::<u8>(0).is_empty());
     }
 }
