@@ -5,7 +5,7 @@
 //! `exr`'s own codecs); a round is scattered while the next is decompressed, the basis one
 //! layer per task and every other channel one per task. So the whole file is never held decoded
 //! beside the basis: two rounds of blocks are at most, one decompressed and the next on its way
-//! ([`transient_bytes`]), and the basis is written once, where it stays (its pages faulted in by
+//! (`transient_bytes`), and the basis is written once, where it stays (its pages faulted in by
 //! the tasks that fill it).
 //!
 //! Every block of every part's full-resolution level must come exactly once: `exr`'s image
