@@ -121,7 +121,7 @@ def run_kernel_bench():
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "relight.json")
         subprocess.run(
-            ["cargo", "bench", "--bench", "relight", "--", "--json", path],
+            ["cargo", "bench", "--bench", "relight", "--", "--only", "kernel", "--json", path],
             check=True,
             stdout=sys.stderr,
         )
@@ -160,8 +160,13 @@ def print_side_by_side(numpy_runs, bench_runs):
 
 
 def kernel_rows(records, k):
-    """The bench's rows of the 1024² basis with K terms, by variant."""
-    return {r["variant"]: r for r in records if r["size"] == SIZE and r["k"] == k and "bytes" in r}
+    """The bench's rows of the 1024² basis with K terms, by variant (the kernel table's records;
+    the other tables' have no size and K)."""
+    return {
+        r["variant"]: r
+        for r in records
+        if r.get("size") == SIZE and r.get("k") == k and "bytes" in r
+    }
 
 
 def main():
