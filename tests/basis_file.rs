@@ -409,19 +409,7 @@ fn a_block_that_comes_twice_is_refused_by_its_position() {
         &(two_spheres(21, 40, 2) + &ambient([0.05, 0.06, 0.07])),
     ));
     basis.save(&path, Precision::F32).unwrap();
-    let mut bytes = std::fs::read(&path).unwrap();
-    let u64_at = |b: &[u8], i: usize| u64::from_le_bytes(b[i..i + 8].try_into().unwrap()) as usize;
-    // The offset table is where the first offset points just past the table's three entries.
-    let table = (8..bytes.len() - 24)
-        .find(|&i| u64_at(&bytes, i) == i + 24)
-        .expect("the offset table");
-    let second = u64_at(&bytes, table + 8);
-    // A single-part scanline chunk starts with its first line's y: 16, made 0.
-    assert_eq!(
-        i32::from_le_bytes(bytes[second..second + 4].try_into().unwrap()),
-        16
-    );
-    bytes[second..second + 4].copy_from_slice(&0i32.to_le_bytes());
+    let bytes = second_block_made_first(&std::fs::read(&path).unwrap(), 3);
     let bad = dir.path().join("twice.exr");
     std::fs::write(&bad, &bytes).unwrap();
     let err = BasisSet::load(&bad).map(|_| ()).unwrap_err().to_string();

@@ -8,6 +8,7 @@ use relight::environment::load_map;
 use relight::environment::{LatLong, LUMINANCE};
 use std::path::{Path, PathBuf};
 
+mod common;
 #[path = "environment/errors.rs"]
 mod errors;
 #[path = "environment/files.rs"]

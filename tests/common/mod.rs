@@ -204,6 +204,26 @@ pub fn sh_scene_text(sh_order: u32, lights: bool) -> String {
     text + &format!("[environment]\nsh = [{}]\nshadows = true\n", sh.join(", "))
 }
 
+/// `bytes`, an OpenEXR file of one scanline part in `blocks` blocks of 16 lines, with the
+/// second block's first line (16) made 0: that block then comes twice and the one at line 16
+/// never. (The offset table is where the first offset points just past the table itself.)
+pub fn second_block_made_first(bytes: &[u8], blocks: usize) -> Vec<u8> {
+    let mut bytes = bytes.to_vec();
+    let table_len = 8 * blocks;
+    let u64_at = |b: &[u8], i: usize| u64::from_le_bytes(b[i..i + 8].try_into().unwrap()) as usize;
+    let table = (8..bytes.len() - table_len)
+        .find(|&i| u64_at(&bytes, i) == i + table_len)
+        .expect("the offset table");
+    let second = u64_at(&bytes, table + 8);
+    let y = i32::from_le_bytes(bytes[second..second + 4].try_into().unwrap());
+    assert_eq!(
+        y, 16,
+        "a single-part scanline chunk starts with its first line"
+    );
+    bytes[second..second + 4].copy_from_slice(&0i32.to_le_bytes());
+    bytes
+}
+
 pub mod server;
 pub mod webdriver;
 

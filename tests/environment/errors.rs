@@ -148,18 +148,7 @@ fn a_block_that_comes_twice_leaves_no_black_rows() {
     // 40 rows: three blocks of 16 lines (ZIP).
     let path = dir.path().join("tall.exr");
     save_map(&LatLong::constant(80, 40, Vec3::splat(0.25)), &path).unwrap();
-    let mut bytes = std::fs::read(&path).unwrap();
-    let u64_at = |b: &[u8], i: usize| u64::from_le_bytes(b[i..i + 8].try_into().unwrap()) as usize;
-    // The offset table is where the first offset points just past the table's three entries.
-    let table = (8..bytes.len() - 24)
-        .find(|&i| u64_at(&bytes, i) == i + 24)
-        .expect("the offset table");
-    let second = u64_at(&bytes, table + 8);
-    assert_eq!(
-        i32::from_le_bytes(bytes[second..second + 4].try_into().unwrap()),
-        16
-    );
-    bytes[second..second + 4].copy_from_slice(&0i32.to_le_bytes());
+    let bytes = crate::common::second_block_made_first(&std::fs::read(&path).unwrap(), 3);
     let bad = dir.path().join("twice.exr");
     std::fs::write(&bad, &bytes).unwrap();
     let message = load_error(&bad);
