@@ -23,18 +23,9 @@ use exr::prelude::{f16, FlatSamples};
 use rayon::prelude::*;
 use std::collections::BTreeSet;
 
-/// Where one channel of the file goes.
-#[derive(Clone, Copy, PartialEq, Debug)]
-pub(super) enum Target {
-    /// Component `component` (0, 1, 2 for R, G, B) of basis layer `layer`.
-    Basis { layer: usize, component: usize },
-    /// Samples of its own, in [`Decoded::kept`].
-    Keep,
-}
-
 /// What decoding leaves besides the basis.
 pub(super) struct Decoded {
-    /// Per part, per channel: the samples of each [`Target::Keep`] channel, the part's
+    /// Per part, per channel: the samples of each channel not in the basis, the part's
     /// `width × height` in row order; `None` for the basis's channels.
     pub kept: Vec<Vec<Option<FlatSamples>>>,
     /// Per basis layer, the first value that is not finite, in the file's block order.
@@ -57,14 +48,15 @@ pub(super) fn transient_bytes(headers: &[Header]) -> u128 {
     3 * (ROUND_BYTES + block) as u128
 }
 
-/// Reads every block of `chunks` (whose headers are `headers`), placing channel `c` of part `p`
-/// as `targets[p][c]` says: basis layer `k` is `basis[k × width × height × 3 ..]`, its pixels
-/// in row order, R, G, B each. `width × height` is every part's size that holds a basis layer.
-/// An error is a sentence on what is wrong with the file.
+/// Reads every block of `chunks` (whose headers are `meta`'s): basis layer `k` is the R, G, B
+/// channels `layers[k].1` of part `layers[k].0`, placed at `basis[k × width × height × 3 ..]`,
+/// its pixels in row order, R, G, B each; every other channel is kept apart. `width × height`
+/// is every part's size that holds a basis layer. An error is a sentence on what is wrong with
+/// the file.
 pub(super) fn decode(
     chunks: impl Iterator<Item = exr::error::Result<Chunk>>,
     meta: &MetaData,
-    targets: &[Vec<Target>],
+    layers: &[(usize, [usize; 3])],
     basis: &mut [f32],
     (width, height): (usize, usize),
 ) -> Result<Decoded, String> {
@@ -73,21 +65,10 @@ pub(super) fn decode(
         if let Some(c) = header.channels.list.iter().find(|c| c.sampling.area() != 1) {
             return Err(format!(
                 "part {p}: channel '{}' is subsampled {}×{}; every channel must have a sample per pixel",
-                c.name, c.sampling.x(), c.sampling.y()
+                c.name,
+                c.sampling.x(),
+                c.sampling.y()
             ));
-        }
-    }
-    // Which part and channels each basis layer comes from.
-    let mut layers: Vec<(usize, [usize; 3])> = Vec::new();
-    for (p, channels) in targets.iter().enumerate() {
-        for (c, target) in channels.iter().enumerate() {
-            if let Target::Basis { layer, component } = *target {
-                if layers.len() <= layer {
-                    layers.resize(layer + 1, (usize::MAX, [usize::MAX; 3]));
-                }
-                layers[layer].0 = p;
-                layers[layer].1[component] = c;
-            }
         }
     }
     assert_eq!(
@@ -95,17 +76,15 @@ pub(super) fn decode(
         layers.len() * width * height * 3,
         "the basis's size"
     );
+    let in_basis = |p: usize, c: usize| layers.iter().any(|&(q, rgb)| q == p && rgb.contains(&c));
     let mut kept: Vec<Vec<Option<FlatSamples>>> = headers
         .iter()
-        .zip(targets)
-        .map(|(header, channels)| {
+        .enumerate()
+        .map(|(p, header)| {
             let area = header.layer_size.area();
-            header
-                .channels
-                .list
-                .iter()
-                .zip(channels)
-                .map(|(c, target)| (*target == Target::Keep).then(|| zeroed(c.sample_type, area)))
+            let channels = header.channels.list.iter().enumerate();
+            channels
+                .map(|(c, channel)| (!in_basis(p, c)).then(|| zeroed(channel.sample_type, area)))
                 .collect()
         })
         .collect();
@@ -130,7 +109,7 @@ pub(super) fn decode(
         let (next, ()) = rayon::join(
             || decompress(round, meta),
             || {
-                scatter(&blocks, headers, (&layers, width), basis, &mut non_finite);
+                scatter(&blocks, headers, (layers, width), basis, &mut non_finite);
                 keep_all(&blocks, headers, &mut kept);
             },
         );

@@ -5,7 +5,7 @@ use super::attributes::{
     is_compressed, key, read_environment, read_mixing, read_term, read_term_table, Attributes, Get,
     Header,
 };
-use super::blocks::{self, Target};
+use super::blocks;
 use super::{MULTIPART_COMPRESSED_VERSION, MULTIPART_VERSION, SINGLE_PART_VERSION};
 use crate::basis::{entry, Background, BasisSet, Mixing, WaveletSettings, WaveletTransport};
 use crate::environment::LatLong;
@@ -73,9 +73,11 @@ pub fn load(path: &Path) -> Result<BasisSet> {
     };
     let (file, _) = crate::io::open_input(path, "basis file", crate::io::BINARY_CAP)?;
     check_declared_size(path)?;
-    let reader = exr::block::read(std::io::BufReader::new(file), false)
+    let chunks = exr::block::read(std::io::BufReader::new(file), false)
+        .and_then(|reader| reader.all_chunks(false))
         .map_err(|e| unreadable(e.to_string()))?;
-    let parts = reader.headers().to_vec();
+    let meta = exr::block::reader::ChunksReader::meta_data(&chunks).clone();
+    let parts = &meta.headers;
     let first = parts
         .first()
         .ok_or_else(|| bad("the EXR file has no layers".into()))?;
@@ -98,7 +100,7 @@ pub fn load(path: &Path) -> Result<BasisSet> {
         .find(|p| !is_map_part(p) && !is_wavelet_part(p))
         .map(|p| (p.layer_size.width(), p.layer_size.height()))
         .ok_or_else(|| bad("the EXR file has no full-resolution part".into()))?;
-    let roles = roles(named_layers(&parts).map_err(bad)?, (width, height)).map_err(bad)?;
+    let roles = roles(named_layers(parts).map_err(bad)?, (width, height)).map_err(bad)?;
     let mut rig = Rig {
         lights: Vec::new(),
         ambient: None,
@@ -114,24 +116,16 @@ pub fn load(path: &Path) -> Result<BasisSet> {
         &mut sh_defaults,
     )
     .map_err(bad)?;
-    // Every channel is kept apart but the weighted layers', which go into the basis.
-    let mut targets: Vec<Vec<Target>> = parts
+    // The weighted layers go into the basis, in order; every other channel is kept apart.
+    let layers: Vec<(usize, [usize; 3])> = weighted
+        .images
         .iter()
-        .map(|p| vec![Target::Keep; p.channels.list.len()])
+        .map(|(_, rgb)| (rgb.part, rgb.channels))
         .collect();
-    for (layer, (_, rgb)) in weighted.images.iter().enumerate() {
-        for (component, &c) in rgb.channels.iter().enumerate() {
-            targets[rgb.part][c] = Target::Basis { layer, component };
-        }
-    }
-    let k = weighted.images.len();
+    let k = layers.len();
     let mut values = buffer::untouched_zeros(k * height * width * 3);
-    let chunks = reader
-        .all_chunks(false)
-        .map_err(|e| unreadable(e.to_string()))?;
-    let meta = exr::block::reader::ChunksReader::meta_data(&chunks).clone();
-    let decoded = blocks::decode(chunks, &meta, &targets, &mut values, (width, height))
-        .map_err(unreadable)?;
+    let decoded =
+        blocks::decode(chunks, &meta, &layers, &mut values, (width, height)).map_err(unreadable)?;
     for ((name, _), value) in weighted.images.iter().zip(&decoded.non_finite) {
         if let Some(v) = value {
             return Err(bad(format!(
@@ -140,7 +134,7 @@ pub fn load(path: &Path) -> Result<BasisSet> {
         }
     }
     let kept = &decoded.kept;
-    let wavelet = read_wavelet(&parts, kept, width * height).map_err(bad)?;
+    let wavelet = read_wavelet(parts, kept, width * height).map_err(bad)?;
     if wavelet.is_some() && roles.map.is_none() {
         return Err(bad("a wavelet basis needs its env.map part".into()));
     }
